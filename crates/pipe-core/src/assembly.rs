@@ -1,0 +1,385 @@
+//! The finite-element model: element sets, kinematics and global assembly (2a).
+//!
+//! Nodes k = 0 … n at x = k l; node 0 (the root) is clamped and its DOFs dropped, so
+//! the free DOFs are (u, w, θ) of nodes 1 … n in that order (n_dof = 3n), measured from
+//! the straight configuration in global co-ordinates (w up, θ counter-clockwise).
+//! Element j joins nodes j and j+1 and touches global DOFs 3j−3 … 3j+2.
+//!
+//! The chord angle θ_j of element j is the angle of its deformed chord,
+//! `atan2(w_{j+1} − w_j, l + u_{j+1} − u_j)`, taken on the branch nearest the mean
+//! nodal rotation so that it stays continuous past ±π.
+//!
+//! Two formulations of the fluid terms under large rotation:
+//! - [`Formulation::Paper`]: (A6) per element with inflow/outflow terms plus the free-end
+//!   outflow terms on the last element; fictitious load (A7) only.
+//! - [`Formulation::Consistent`]: per element $c = 2\mu_f v\int N^TN_x$,
+//!   $k_f = \mu_f v^2\int N^TN_{xx}$, no inflow/outflow terms anywhere, each rotated by its
+//!   own T_j; fictitious load (A7) + $k_f\,d_{rigid}(\theta_j)$, so that a rigidly rotated
+//!   straight pipe carries no load. Both assemble to the same linear matrices at θ = 0.
+
+use crate::element::{self, axpy, matvec, Mat6, Vec6};
+use crate::error::{Error, Result};
+use crate::params::Section;
+use crate::transform::{congruence, to_global, to_local};
+use faer::Mat;
+
+/// How the fluid terms follow large rotations (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Formulation {
+    /// The paper's scheme: (A6) with inflow/outflow and free-end terms, (A7) loads.
+    #[default]
+    Paper,
+    /// Fluid matrices without boundary terms; fictitious load includes k_f d_rigid.
+    Consistent,
+}
+
+impl Formulation {
+    /// Parses `"paper"` or `"consistent"`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "paper" => Ok(Formulation::Paper),
+            "consistent" => Ok(Formulation::Consistent),
+            _ => Err(Error::invalid(
+                "formulation",
+                format!("{s:?}"),
+                "\"paper\" or \"consistent\"",
+            )),
+        }
+    }
+    /// The name accepted by [`Formulation::parse`].
+    pub fn name(self) -> &'static str {
+        match self {
+            Formulation::Paper => "paper",
+            Formulation::Consistent => "consistent",
+        }
+    }
+}
+
+/// The local matrices of one element (constant in its own frame).
+#[derive(Debug, Clone)]
+pub struct ElementLocal {
+    /// Mass m_l = m_p + m_f (2c).
+    pub m: Mat6,
+    /// Damping c_l = c_f (2c).
+    pub c: Mat6,
+    /// Stiffness k_l = k_p + k_f (2c).
+    pub k: Mat6,
+    /// Pipe stiffness k_p alone (strain energy).
+    pub kp: Mat6,
+    /// Extra fictitious-load matrix: k_f in the consistent formulation, `None` in the paper's.
+    pub kf_rigid: Option<Mat6>,
+}
+
+/// Chord angle of an element with its cosine and sine.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Angle {
+    /// θ_j [rad].
+    pub theta: f64,
+    /// cos θ_j.
+    pub cos: f64,
+    /// sin θ_j.
+    pub sin: f64,
+}
+
+impl Angle {
+    /// The angle θ.
+    pub fn new(theta: f64) -> Self {
+        let (sin, cos) = theta.sin_cos();
+        Angle { theta, cos, sin }
+    }
+}
+
+/// A meshed pipe at one flow speed, with one formulation.
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// Section data (EI, EA, masses, fluid products, mesh).
+    pub section: Section,
+    /// Fluid-term formulation.
+    pub formulation: Formulation,
+    /// Element length l [m].
+    pub l: f64,
+    interior: ElementLocal,
+    last: ElementLocal,
+}
+
+impl Model {
+    /// Builds the element matrices (A5)–(A6).
+    pub fn new(section: Section, formulation: Formulation) -> Self {
+        let l = section.element_length();
+        let m = element::mass(l, section.mass);
+        let kp = element::pipe_stiffness(l, section.ea, section.ei);
+        let boundary = formulation == Formulation::Paper;
+        let c = element::fluid_damping(l, section.mu_f_v, boundary);
+        let kf = element::fluid_stiffness(l, section.mu_f_v2, boundary);
+        let k = axpy(&kp, 1.0, &kf);
+        let kf_rigid = if boundary { None } else { Some(kf) };
+        let interior = ElementLocal {
+            m,
+            c,
+            k,
+            kp,
+            kf_rigid,
+        };
+        let mut last = interior.clone();
+        if boundary {
+            last.c = axpy(&c, 1.0, &element::free_end_damping(l, section.mu_f_v));
+            last.k = axpy(&k, 1.0, &element::free_end_stiffness(l, section.mu_f_v2));
+        }
+        Model {
+            section,
+            formulation,
+            l,
+            interior,
+            last,
+        }
+    }
+
+    /// Number of elements.
+    pub fn n_elements(&self) -> usize {
+        self.section.n_elements
+    }
+    /// Number of free DOFs (3 per free node).
+    pub fn n_dof(&self) -> usize {
+        self.section.n_dof()
+    }
+    /// Local matrices of element j.
+    #[inline]
+    pub fn element(&self, j: usize) -> &ElementLocal {
+        if j + 1 == self.section.n_elements {
+            &self.last
+        } else {
+            &self.interior
+        }
+    }
+
+    /// The six global DOFs of element j (zeros for the clamped root).
+    #[inline]
+    pub fn gather(&self, x: &[f64], j: usize) -> Vec6 {
+        if j == 0 {
+            [0.0, 0.0, 0.0, x[0], x[1], x[2]]
+        } else {
+            let b = 3 * j - 3;
+            [x[b], x[b + 1], x[b + 2], x[b + 3], x[b + 4], x[b + 5]]
+        }
+    }
+    /// Adds an element vector into a global vector (dropping the root DOFs).
+    #[inline]
+    pub fn scatter_add(&self, out: &mut [f64], j: usize, y: &Vec6) {
+        if j == 0 {
+            for a in 0..3 {
+                out[a] += y[3 + a];
+            }
+        } else {
+            let b = 3 * j - 3;
+            for a in 0..6 {
+                out[b + a] += y[a];
+            }
+        }
+    }
+    /// Global index of local DOF a of element j, `None` at the clamped root.
+    #[inline]
+    pub fn dof(j: usize, a: usize) -> Option<usize> {
+        (3 * j + a).checked_sub(3)
+    }
+
+    /// Chord angle of element j from the global displacements `d` (see module docs).
+    #[inline]
+    pub fn chord_angle(&self, d: &[f64], j: usize) -> Angle {
+        let e = self.gather(d, j);
+        let raw = (e[4] - e[1]).atan2(self.l + e[3] - e[0]);
+        let mean = 0.5 * (e[2] + e[5]);
+        let two_pi = std::f64::consts::TAU;
+        let theta = raw + two_pi * ((mean - raw) / two_pi).round();
+        Angle::new(theta)
+    }
+    /// All chord angles.
+    pub fn chord_angles(&self, d: &[f64], out: &mut [Angle]) {
+        for (j, a) in out.iter_mut().enumerate() {
+            *a = self.chord_angle(d, j);
+        }
+    }
+
+    /// Local fictitious load of element j: (A7), plus k_f d_rigid in the consistent formulation.
+    #[inline]
+    pub fn fictitious_load_local(&self, j: usize, a: Angle) -> Vec6 {
+        let s = &self.section;
+        let mut f = element::fictitious_load(self.l, s.ea, s.ei, a.theta, a.cos, a.sin);
+        if let Some(kf) = &self.element(j).kf_rigid {
+            let extra = matvec(kf, &element::rigid_rotation(self.l, a.theta, a.cos, a.sin));
+            for i in 0..6 {
+                f[i] += extra[i];
+            }
+        }
+        f
+    }
+
+    /// Global fictitious load $R_f = \sum_j T_j^T f_{l_j}$ (2a), (A7).
+    pub fn fictitious_load(&self, angles: &[Angle], out: &mut [f64]) {
+        out.fill(0.0);
+        for (j, &a) in angles.iter().enumerate() {
+            let f = to_global(a.cos, a.sin, &self.fictitious_load_local(j, a));
+            self.scatter_add(out, j, &f);
+        }
+    }
+
+    /// Dense global (M, C, K) for the given chord angles (2a); all zero for the
+    /// linear (straight-pipe) matrices.
+    pub fn assemble_dense(&self, angles: &[Angle]) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
+        let n = self.n_dof();
+        let mut mats = [
+            Mat::<f64>::zeros(n, n),
+            Mat::<f64>::zeros(n, n),
+            Mat::<f64>::zeros(n, n),
+        ];
+        for (j, &a) in angles.iter().enumerate() {
+            let e = self.element(j);
+            for (g, loc) in mats.iter_mut().zip([&e.m, &e.c, &e.k]) {
+                let r = congruence(a.cos, a.sin, loc);
+                for p in 0..6 {
+                    let Some(gp) = Model::dof(j, p) else { continue };
+                    for q in 0..6 {
+                        let Some(gq) = Model::dof(j, q) else { continue };
+                        g[(gp, gq)] += r[p][q];
+                    }
+                }
+            }
+        }
+        let [m, c, k] = mats;
+        (m, c, k)
+    }
+
+    /// Linear (straight-pipe) matrices.
+    pub fn linear_matrices(&self) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
+        self.assemble_dense(&vec![Angle::new(0.0); self.n_elements()])
+    }
+
+    /// Deformational part of element j's displacements in its own frame,
+    /// $d_{def} = T_j D_j - d_{rigid}(\theta_j)$ (translation included; k_p annihilates it).
+    pub fn deformation(&self, d: &[f64], j: usize, a: Angle) -> Vec6 {
+        let loc = to_local(a.cos, a.sin, &self.gather(d, j));
+        let r = element::rigid_rotation(self.l, a.theta, a.cos, a.sin);
+        let mut out = [0.0; 6];
+        for i in 0..6 {
+            out[i] = loc[i] - r[i];
+        }
+        out
+    }
+
+    /// Strain energy $\sum_j \tfrac12 d_{def}^T k_p d_{def}$ [J].
+    pub fn strain_energy(&self, d: &[f64]) -> f64 {
+        (0..self.n_elements())
+            .map(|j| {
+                let a = self.chord_angle(d, j);
+                let dd = self.deformation(d, j, a);
+                let kd = matvec(&self.element(j).kp, &dd);
+                0.5 * (0..6).map(|i| dd[i] * kd[i]).sum::<f64>()
+            })
+            .sum()
+    }
+
+    /// Kinetic energy ½ ḊᵀMḊ with M at the geometry of `d` [J].
+    pub fn kinetic_energy(&self, d: &[f64], v: &[f64]) -> f64 {
+        (0..self.n_elements())
+            .map(|j| {
+                let a = self.chord_angle(d, j);
+                let vl = to_local(a.cos, a.sin, &self.gather(v, j));
+                let mv = matvec(&self.element(j).m, &vl);
+                0.5 * (0..6).map(|i| vl[i] * mv[i]).sum::<f64>()
+            })
+            .sum()
+    }
+
+    /// Bending moment EI w_def'' at every node (n+1 values, root first): each element's
+    /// deformational curvature at its ends, averaged over the elements meeting at a node.
+    pub fn bending_moments(&self, d: &[f64], out: &mut [f64]) {
+        let n = self.n_elements();
+        out.fill(0.0);
+        for j in 0..n {
+            let a = self.chord_angle(d, j);
+            let dd = self.deformation(d, j, a);
+            out[j] += self.section.ei * element::curvature(self.l, 0.0, &dd);
+            out[j + 1] += self.section.ei * element::curvature(self.l, 1.0, &dd);
+        }
+        for k in 1..n {
+            out[k] *= 0.5;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Pipe;
+
+    fn max_abs(m: &Mat<f64>) -> f64 {
+        let mut s: f64 = 0.0;
+        for i in 0..m.nrows() {
+            for j in 0..m.ncols() {
+                s = s.max(m[(i, j)].abs());
+            }
+        }
+        s
+    }
+
+    /// Assembled fluid terms equal C_f = 2μf v∫NᵀN_x, K_f = μf v²∫NᵀN_xx over the whole
+    /// pipe (the consistent formulation assembles those integrals directly).
+    #[test]
+    fn paper_fluid_terms_assemble_to_whole_pipe_integrals() {
+        let sec = Pipe::lin_tsai_1997().section(22.0);
+        let (_, cp, kp) = Model::new(sec, Formulation::Paper).linear_matrices();
+        let (_, cc, kc) = Model::new(sec, Formulation::Consistent).linear_matrices();
+        let dc = &cp - &cc;
+        let dk = &kp - &kc;
+        assert!(max_abs(&dc) <= 1e-12 * max_abs(&cc));
+        assert!(max_abs(&dk) <= 1e-12 * max_abs(&kc));
+    }
+
+    #[test]
+    fn rigid_rotation_load_paper_vs_consistent() {
+        // A straight pipe turned rigidly by φ about the root (root rotation included, as
+        // for an unclamped pipe) at 22 m/s: element by element, the consistent formulation
+        // carries zero net load R_f − K D; the paper's carries a resultant moment about the
+        // root of μf v² (φ − sin φ) L.
+        let sec = Pipe::lin_tsai_1997().section(22.0);
+        let n = sec.n_elements;
+        let phi: f64 = 0.4;
+        let l = sec.element_length();
+        let (s, c) = phi.sin_cos();
+        let node = |k: usize| {
+            let x = k as f64 * l;
+            [x * (c - 1.0), x * s, phi]
+        };
+        for (form, zero) in [(Formulation::Consistent, true), (Formulation::Paper, false)] {
+            let m = Model::new(sec, form);
+            let mut moment = 0.0;
+            let mut max_net: f64 = 0.0;
+            for j in 0..n {
+                let (a, b) = (node(j), node(j + 1));
+                let dj = [a[0], a[1], a[2], b[0], b[1], b[2]];
+                let ang = Angle::new(((b[1] - a[1]).atan2(l + b[0] - a[0])).clamp(-10.0, 10.0));
+                assert!((ang.theta - phi).abs() < 1e-12);
+                let kd = matvec(&m.element(j).k, &to_local(c, s, &dj));
+                let f = m.fictitious_load_local(j, ang);
+                let net_loc: Vec6 = std::array::from_fn(|i| f[i] - kd[i]);
+                let net = to_global(c, s, &net_loc);
+                for (side, k) in [(0usize, j), (3, j + 1)] {
+                    let (x, z) = (k as f64 * l * c, k as f64 * l * s);
+                    moment += x * net[side + 1] - z * net[side] + net[side + 2];
+                    max_net = max_net
+                        .max(net[side].abs())
+                        .max(net[side + 1].abs())
+                        .max(net[side + 2].abs());
+                }
+            }
+            let pred = sec.mu_f_v2 * (phi - s) * sec.length;
+            if zero {
+                assert!(max_net < 1e-9 * sec.ei / l, "net {max_net}");
+            } else {
+                assert!(
+                    (moment.abs() - pred).abs() < 1e-9 * pred,
+                    "moment {moment} vs {pred}"
+                );
+            }
+        }
+    }
+}

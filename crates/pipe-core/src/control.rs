@@ -1,0 +1,328 @@
+//! Instantaneous optimal closed-loop control, paper §3, eqs. (12)–(21).
+//!
+//! The load at t+Δt holds the control moments, R^{t+Δt} = H F^{t+Δt} + R_f^{t+Δt} (12),
+//! with H (n × r) a unit entry at the rotation DOF of each actuator node. Minimising
+//! J = Yᵀ Q Y + Fᵀ W F (15) subject to the Newmark map (13) with p = ηY (20) gives
+//! (21), F = −W⁻¹ Hᵀ N3ᵀ Q Y^{t+Δt} (eq. (19) prints H where Hᵀ is meant). With
+//! Q = diag(Q* I, 0), W = w I and N3 = [K̂⁻¹; a7 a0 K̂⁻¹] this reduces to
+//! ```text
+//! F = −(Q*/w) Hᵀ K̂⁻ᵀ D^{t+Δt} = −κ Zᵀ D^{t+Δt},    Z = K̂⁻¹ H,   κ = Q*/w.
+//! ```
+//! D^{t+Δt} = D₀ + Z F depends on F (D₀ = K̂⁻¹ R̂ without control), so both are solved
+//! together: (I + κ ZᵀZ) F = −κ Zᵀ D₀, an r × r symmetric positive definite system.
+//! The `Lagged` law uses the previous displacement instead: F = −κ Zᵀ Dᵗ.
+
+use crate::banded::BandLu;
+use crate::error::{check_non_negative, Error, Result};
+
+/// Which displacement the feedback uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ControlLaw {
+    /// (21) with D^{t+Δt}, solved together with the Newmark step.
+    #[default]
+    Instantaneous,
+    /// F^{t+Δt} = −κ Hᵀ K̂⁻ᵀ Dᵗ (the previous state), for comparison.
+    Lagged,
+}
+
+impl ControlLaw {
+    /// Parses `"instantaneous"` or `"lagged"`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "instantaneous" => Ok(ControlLaw::Instantaneous),
+            "lagged" => Ok(ControlLaw::Lagged),
+            _ => Err(Error::invalid(
+                "law",
+                format!("{s:?}"),
+                "\"instantaneous\" or \"lagged\"",
+            )),
+        }
+    }
+    /// The accepted name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControlLaw::Instantaneous => "instantaneous",
+            ControlLaw::Lagged => "lagged",
+        }
+    }
+}
+
+/// A validated control set-up.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlSpec {
+    /// Mesh nodes (1 … n) carrying an actuator moment.
+    pub nodes: Vec<usize>,
+    /// State weight Q* (Q = diag(Q* I, 0)).
+    pub q_star: f64,
+    /// Control weight w (W = w I).
+    pub w: f64,
+    /// Switch-on time [s].
+    pub t_on: f64,
+    /// Saturation |F| ≤ max_moment [N·m], if any.
+    pub max_moment: Option<f64>,
+    /// Feedback law.
+    pub law: ControlLaw,
+}
+
+impl ControlSpec {
+    /// Builds a spec from actuator positions x/L.
+    ///
+    /// Each position must lie in (0, 1] on a mesh node, |x/L·n − round(x/L·n)| ≤ 1e-9,
+    /// without duplicates; q_over_w ≥ 0 and w > 0 finite; t_on ≥ 0; max_moment > 0.
+    pub fn new(
+        positions: &[f64],
+        n_elements: usize,
+        q_over_w: f64,
+        w: f64,
+        t_on: f64,
+        max_moment: Option<f64>,
+        law: ControlLaw,
+    ) -> Result<Self> {
+        if positions.is_empty() {
+            return Err(Error::invalid(
+                "actuators",
+                "[]",
+                "at least one position x/L in (0, 1]",
+            ));
+        }
+        let mut nodes = Vec::with_capacity(positions.len());
+        for &x in positions {
+            if !(x.is_finite() && x > 0.0 && x <= 1.0 + 1e-12) {
+                return Err(Error::invalid("actuators", x, "positions x/L in (0, 1]"));
+            }
+            let s = x * n_elements as f64;
+            let k = s.round();
+            if (s - k).abs() > 1e-9 {
+                let (lo, hi) = (s.floor(), s.ceil());
+                return Err(Error::invalid(
+                    "actuators",
+                    x,
+                    format!(
+                        "a mesh node of the {n_elements}-element mesh; the nearest nodes are x/L = {} and {}",
+                        lo / n_elements as f64,
+                        hi / n_elements as f64
+                    ),
+                ));
+            }
+            let node = k as usize;
+            if nodes.contains(&node) {
+                return Err(Error::invalid(
+                    "actuators",
+                    x,
+                    "distinct positions (this one is repeated)",
+                ));
+            }
+            nodes.push(node);
+        }
+        check_non_negative("q_over_w", q_over_w)?;
+        if !(w.is_finite() && w > 0.0) {
+            return Err(Error::invalid("w", w, "a finite weight > 0"));
+        }
+        check_non_negative("t_on", t_on)?;
+        if let Some(m) = max_moment {
+            if !(m.is_finite() && m > 0.0) {
+                return Err(Error::invalid(
+                    "max_moment",
+                    m,
+                    "a finite moment > 0 N·m, or None",
+                ));
+            }
+        }
+        Ok(ControlSpec {
+            nodes,
+            q_star: q_over_w * w,
+            w,
+            t_on,
+            max_moment,
+            law,
+        })
+    }
+    /// Number of actuators r.
+    pub fn r(&self) -> usize {
+        self.nodes.len()
+    }
+    /// Global DOF of actuator i (the rotation θ of its node).
+    pub fn dof(&self, i: usize) -> usize {
+        3 * self.nodes[i] - 1
+    }
+    /// κ = Q*/w.
+    pub fn kappa(&self) -> f64 {
+        self.q_star / self.w
+    }
+    /// Cost (15) of one sample: J = Q* DᵀD + w FᵀF.
+    pub fn cost(&self, d: &[f64], f: &[f64]) -> f64 {
+        self.q_star * d.iter().map(|x| x * x).sum::<f64>()
+            + self.w * f.iter().map(|x| x * x).sum::<f64>()
+    }
+}
+
+/// Workspace and state of the control law inside a step.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    /// The set-up.
+    pub spec: ControlSpec,
+    z: Vec<f64>,
+    s: Vec<f64>,
+    b: Vec<f64>,
+    /// Number of samples where saturation clipped a moment.
+    pub saturated: usize,
+}
+
+impl Controller {
+    /// Allocates the workspace for `n_dof` DOFs.
+    pub fn new(spec: ControlSpec, n_dof: usize) -> Self {
+        let r = spec.r();
+        Controller {
+            spec,
+            z: vec![0.0; n_dof * r],
+            s: vec![0.0; r * r],
+            b: vec![0.0; r],
+            saturated: 0,
+        }
+    }
+
+    /// Given the factorised K̂ and D₀ = K̂⁻¹R̂ (no control), computes F^{t+Δt} into `f` and
+    /// D^{t+Δt} = D₀ + Z F into `d0` (in place). `d_prev` is Dᵗ (for the lagged law);
+    /// `active` is false before `t_on` (then F = 0).
+    pub fn apply(
+        &mut self,
+        lu: &BandLu,
+        d0: &mut [f64],
+        d_prev: &[f64],
+        active: bool,
+        f: &mut [f64],
+    ) {
+        let n = d0.len();
+        let r = self.spec.r();
+        if !active || self.spec.q_star == 0.0 {
+            f.fill(0.0);
+            return;
+        }
+        let kappa = self.spec.kappa();
+        for i in 0..r {
+            let zi = &mut self.z[i * n..(i + 1) * n];
+            zi.fill(0.0);
+            zi[self.spec.dof(i)] = 1.0;
+            lu.solve(zi);
+        }
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        match self.spec.law {
+            ControlLaw::Instantaneous => {
+                for i in 0..r {
+                    let zi = &self.z[i * n..(i + 1) * n];
+                    self.b[i] = -kappa * dot(zi, d0);
+                    for j in 0..r {
+                        let zj = &self.z[j * n..(j + 1) * n];
+                        self.s[i * r + j] = kappa * dot(zi, zj) + if i == j { 1.0 } else { 0.0 };
+                    }
+                }
+                solve_spd(&mut self.s, &mut self.b, r);
+                f.copy_from_slice(&self.b);
+            }
+            ControlLaw::Lagged => {
+                for i in 0..r {
+                    f[i] = -kappa * dot(&self.z[i * n..(i + 1) * n], d_prev);
+                }
+            }
+        }
+        if let Some(m) = self.spec.max_moment {
+            let mut clipped = false;
+            for fi in f.iter_mut() {
+                if fi.abs() > m {
+                    *fi = fi.signum() * m;
+                    clipped = true;
+                }
+            }
+            if clipped {
+                self.saturated += 1;
+            }
+        }
+        for i in 0..r {
+            let zi = &self.z[i * n..(i + 1) * n];
+            for (dk, zk) in d0.iter_mut().zip(zi) {
+                *dk += zk * f[i];
+            }
+        }
+    }
+}
+
+/// Solves the small SPD system S x = b in place (Cholesky; b becomes x).
+fn solve_spd(s: &mut [f64], b: &mut [f64], r: usize) {
+    for j in 0..r {
+        let mut d = s[j * r + j];
+        for k in 0..j {
+            d -= s[j * r + k] * s[j * r + k];
+        }
+        let d = d.sqrt();
+        s[j * r + j] = d;
+        for i in j + 1..r {
+            let mut v = s[i * r + j];
+            for k in 0..j {
+                v -= s[i * r + k] * s[j * r + k];
+            }
+            s[i * r + j] = v / d;
+        }
+    }
+    for i in 0..r {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= s[i * r + k] * b[k];
+        }
+        b[i] = v / s[i * r + i];
+    }
+    for i in (0..r).rev() {
+        let mut v = b[i];
+        for k in i + 1..r {
+            v -= s[k * r + i] * b[k];
+        }
+        b[i] = v / s[i * r + i];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn positions_must_be_nodes() {
+        let ok = ControlSpec::new(
+            &[0.5, 1.0],
+            10,
+            6.0,
+            1.0,
+            0.0,
+            None,
+            ControlLaw::Instantaneous,
+        )
+        .unwrap();
+        assert_eq!(ok.nodes, vec![5, 10]);
+        assert_eq!(ok.dof(0), 14);
+        let e = ControlSpec::new(&[0.55], 10, 1.0, 1.0, 0.0, None, ControlLaw::Instantaneous)
+            .unwrap_err();
+        assert!(e.to_string().contains("0.5 and 0.6"), "{e}");
+        for bad in [&[0.0][..], &[1.2], &[0.5, 0.5], &[], &[f64::NAN]] {
+            assert!(
+                ControlSpec::new(bad, 10, 1.0, 1.0, 0.0, None, ControlLaw::Instantaneous).is_err()
+            );
+        }
+        assert!(
+            ControlSpec::new(&[0.5], 10, -1.0, 1.0, 0.0, None, ControlLaw::Instantaneous).is_err()
+        );
+        assert!(
+            ControlSpec::new(&[0.5], 10, 1.0, 0.0, 0.0, None, ControlLaw::Instantaneous).is_err()
+        );
+    }
+
+    #[test]
+    fn small_spd_solve() {
+        let mut s = vec![4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0];
+        let a = s.clone();
+        let mut b = vec![1.0, -2.0, 0.5];
+        let rhs = b.clone();
+        solve_spd(&mut s, &mut b, 3);
+        for i in 0..3 {
+            let r: f64 = (0..3).map(|j| a[i * 3 + j] * b[j]).sum();
+            assert!((r - rhs[i]).abs() < 1e-14);
+        }
+    }
+}

@@ -1,0 +1,110 @@
+//! The error type of `pipe-core`.
+//!
+//! Data-dependent failures (bad input, a diverging simulation, no instability in a
+//! scan) are returned as [`Error`]; panics are reserved for internal invariants.
+//! Every variant carries the fields a binding needs to build a precise message
+//! (argument name, value, valid range; step and time of a divergence).
+
+use thiserror::Error as ThisError;
+
+/// Everything that can go wrong in `pipe-core`.
+#[derive(Debug, Clone, PartialEq, ThisError)]
+#[non_exhaustive]
+pub enum Error {
+    /// An input is outside its valid range.
+    #[error("`{name}` = {value} is invalid: expected {expected}")]
+    InvalidParameter {
+        /// Argument name as the user spells it (Python keyword).
+        name: &'static str,
+        /// The offending value, formatted.
+        value: String,
+        /// The valid range, in words.
+        expected: String,
+    },
+    /// An array argument has the wrong length.
+    #[error("`{name}` has length {found}, expected {expected}")]
+    DimensionMismatch {
+        /// Argument name.
+        name: &'static str,
+        /// Required length.
+        expected: usize,
+        /// Given length.
+        found: usize,
+    },
+    /// The state became non-finite or left the physical range (|D| > 10 L).
+    #[error("simulation diverged at step {step} (t = {time} s): {reason}")]
+    Divergence {
+        /// Step index (1-based: the step that produced the bad state).
+        step: usize,
+        /// Time reached by that step [s].
+        time: f64,
+        /// What was detected.
+        reason: String,
+    },
+    /// A stability scan found no instability.
+    #[error("no loss of stability for {what} in (0, {limit}]; raise `{name}`")]
+    NoInstability {
+        /// Name of the scan limit argument (`v_max`, `u_max`).
+        name: &'static str,
+        /// What was scanned.
+        what: &'static str,
+        /// The scan limit.
+        limit: f64,
+    },
+    /// An iterative solver did not converge.
+    #[error("{what} did not converge: {detail}")]
+    NotConverged {
+        /// Which solver.
+        what: &'static str,
+        /// Details (iterations, residual).
+        detail: String,
+    },
+    /// The eigenvalue solver failed.
+    #[error("eigenvalue decomposition failed: {0}")]
+    Eigen(String),
+}
+
+/// Shorthand result type.
+pub type Result<T> = core::result::Result<T, Error>;
+
+impl Error {
+    /// An [`Error::InvalidParameter`] from displayable parts.
+    pub fn invalid(
+        name: &'static str,
+        value: impl std::fmt::Display,
+        expected: impl Into<String>,
+    ) -> Self {
+        Error::InvalidParameter {
+            name,
+            value: value.to_string(),
+            expected: expected.into(),
+        }
+    }
+}
+
+/// Checks that `x` is finite and strictly positive.
+pub(crate) fn check_positive(name: &'static str, x: f64) -> Result<()> {
+    if x.is_finite() && x > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(name, x, "a finite number > 0"))
+    }
+}
+
+/// Checks that `x` is finite and non-negative.
+pub(crate) fn check_non_negative(name: &'static str, x: f64) -> Result<()> {
+    if x.is_finite() && x >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(name, x, "a finite number >= 0"))
+    }
+}
+
+/// Checks that `x` is finite.
+pub(crate) fn check_finite(name: &'static str, x: f64) -> Result<()> {
+    if x.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::invalid(name, x, "a finite number"))
+    }
+}

@@ -1,0 +1,139 @@
+//! Newmark integration constants, eqs. (5) and (9).
+//!
+//! ```text
+//! a0 = 1/(β Δt²)   a1 = γ/(β Δt)   a2 = 1/(β Δt)   a3 = 1/(2β) − 1
+//! a4 = γ/β − 1     a5 = Δt/2 (γ/β − 2)   a6 = Δt (1 − γ)   a7 = γ Δt
+//! ```
+//! The paper calls (β, γ) (α, δ) and uses the average-acceleration rule
+//! α = 1/4, δ = 1/2 ([`NewmarkParams::AVERAGE_ACCELERATION`]): second-order accurate
+//! (γ = 1/2) and unconditionally stable for linear systems (β ≥ γ/2 ≥ 1/4); γ > 1/2
+//! adds numerical damping. Here β is Newmark's, not the mass ratio of [`crate::params`].
+
+use crate::error::{check_positive, Error, Result};
+
+/// Newmark parameters (β, γ) = the paper's (α, δ).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewmarkParams {
+    /// β (the paper's α), 0 < β ≤ 1/2.
+    pub beta: f64,
+    /// γ (the paper's δ), 0 < γ ≤ 1.
+    pub gamma: f64,
+}
+
+impl NewmarkParams {
+    /// Average acceleration (trapezoidal rule): α = 1/4, δ = 1/2, as in the paper.
+    pub const AVERAGE_ACCELERATION: NewmarkParams = NewmarkParams {
+        beta: 0.25,
+        gamma: 0.5,
+    };
+}
+
+impl Default for NewmarkParams {
+    fn default() -> Self {
+        Self::AVERAGE_ACCELERATION
+    }
+}
+
+/// The constants a0 … a7 for a time step Δt.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewmarkCoeffs {
+    /// Time step Δt [s].
+    pub dt: f64,
+    /// a0 … a7 of (5), (9).
+    pub a: [f64; 8],
+}
+
+impl NewmarkCoeffs {
+    /// Validates Δt > 0, 0 < β ≤ 1/2, 0 < γ ≤ 1 and computes the constants.
+    pub fn new(dt: f64, p: NewmarkParams) -> Result<Self> {
+        check_positive("dt", dt)?;
+        if !(p.beta.is_finite() && p.beta > 0.0 && p.beta <= 0.5) {
+            return Err(Error::invalid(
+                "beta",
+                p.beta,
+                "Newmark beta in (0, 0.5] (the paper's alpha = 0.25)",
+            ));
+        }
+        if !(p.gamma.is_finite() && p.gamma > 0.0 && p.gamma <= 1.0) {
+            return Err(Error::invalid(
+                "gamma",
+                p.gamma,
+                "Newmark gamma in (0, 1] (the paper's delta = 0.5)",
+            ));
+        }
+        let (b, g) = (p.beta, p.gamma);
+        Ok(NewmarkCoeffs {
+            dt,
+            a: [
+                1.0 / (b * dt * dt),
+                g / (b * dt),
+                1.0 / (b * dt),
+                1.0 / (2.0 * b) - 1.0,
+                g / b - 1.0,
+                dt / 2.0 * (g / b - 2.0),
+                dt * (1.0 - g),
+                g * dt,
+            ],
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// SDOF oscillator ẍ + ω²x = 0 with the scheme (3)–(9): the average-acceleration
+    /// rule keeps the amplitude and has a second-order period error.
+    fn run(dt: f64, t_end: f64) -> (f64, f64) {
+        let c = NewmarkCoeffs::new(dt, NewmarkParams::default()).unwrap().a;
+        let (m, k) = (1.0, 4.0 * std::f64::consts::PI.powi(2)); // 1 Hz
+        let (mut d, mut v, mut a) = (1.0, 0.0, -k);
+        let n = (t_end / dt).round() as usize;
+        let mut emax: f64 = 0.0;
+        for _ in 0..n {
+            let kh = k + c[0] * m;
+            let rh = m * (c[0] * d + c[2] * v + c[3] * a);
+            let dn = rh / kh;
+            let an = c[0] * (dn - d) - c[2] * v - c[3] * a;
+            v += c[6] * a + c[7] * an;
+            a = an;
+            d = dn;
+            let e = 0.5 * m * v * v + 0.5 * k * d * d;
+            emax = emax.max((e / (0.5 * k) - 1.0).abs());
+        }
+        (d, emax)
+    }
+
+    #[test]
+    fn sdof_energy_conserved_and_second_order() {
+        let (_, e) = run(0.01, 10.0);
+        assert!(e < 1e-12, "energy drift {e}");
+        // at a zero crossing the error is linear in the phase error, O(Δt²)
+        let exact = (2.0 * std::f64::consts::PI * 10.25).cos();
+        let e1 = (run(0.01, 10.25).0 - exact).abs();
+        let e2 = (run(0.005, 10.25).0 - exact).abs();
+        let order = (e1 / e2).log2();
+        assert!((order - 2.0).abs() < 0.1, "order {order}");
+    }
+
+    #[test]
+    fn rejects_bad_parameters() {
+        assert!(NewmarkCoeffs::new(0.0, NewmarkParams::default()).is_err());
+        assert!(NewmarkCoeffs::new(
+            1e-3,
+            NewmarkParams {
+                beta: 0.0,
+                gamma: 0.5
+            }
+        )
+        .is_err());
+        assert!(NewmarkCoeffs::new(
+            1e-3,
+            NewmarkParams {
+                beta: 0.25,
+                gamma: f64::NAN
+            }
+        )
+        .is_err());
+    }
+}

@@ -1,0 +1,298 @@
+//! Pipe properties in SI units (paper §4 data) and the derived section values.
+//!
+//! Mass per unit length of pipe and fluid, $\mu_p = \rho_p A$ and
+//! $\mu_f = \rho_f \pi r_i^2$, bending stiffness $EI$, axial stiffness $EA$ and the
+//! mass ratio $\beta = \mu_f/(\mu_p+\mu_f)$ (Païdoussis), which must not be confused
+//! with Newmark's $\beta$ (the paper's $\alpha$, see [`crate::newmark`]).
+
+use crate::error::{check_non_negative, check_positive, Error, Result};
+use std::f64::consts::PI;
+
+/// Largest mesh accepted.
+pub const MAX_ELEMENTS: usize = 10_000;
+
+/// Which area moment of inertia to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Inertia {
+    /// Exact annulus, $I = \pi (D^4 - D_i^4)/64$.
+    #[default]
+    Exact,
+    /// Thin-wall approximation $I = \pi r_m^3 t$ with the mean radius $r_m = (D-t)/2$;
+    /// with it the paper's data give the paper's critical speed of 21.2 m/s.
+    ThinWall,
+}
+
+impl Inertia {
+    /// Parses `"exact"` or `"thin_wall"`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "exact" => Ok(Inertia::Exact),
+            "thin_wall" => Ok(Inertia::ThinWall),
+            _ => Err(Error::invalid(
+                "inertia",
+                format!("{s:?}"),
+                "\"exact\" or \"thin_wall\"",
+            )),
+        }
+    }
+    /// The name accepted by [`Inertia::parse`].
+    pub fn name(self) -> &'static str {
+        match self {
+            Inertia::Exact => "exact",
+            Inertia::ThinWall => "thin_wall",
+        }
+    }
+}
+
+/// A uniform cantilever pipe conveying fluid, clamped at x = 0, discharging at x = L.
+///
+/// The flow speed is not a property of the pipe: it is an argument of each analysis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pipe {
+    /// Young's modulus E [Pa], > 0.
+    pub youngs_modulus: f64,
+    /// Length L [m], > 0.
+    pub length: f64,
+    /// Outer diameter D [m], > 0.
+    pub outer_diameter: f64,
+    /// Wall thickness t [m], 0 < t < D/2.
+    pub wall_thickness: f64,
+    /// Pipe material density ρp [kg/m³], > 0.
+    pub pipe_density: f64,
+    /// Fluid density ρf [kg/m³], ≥ 0 (0: an empty pipe).
+    pub fluid_density: f64,
+    /// Number of finite elements, 1 ≤ n ≤ 10 000.
+    pub n_elements: usize,
+    /// Area moment of inertia model.
+    pub inertia: Inertia,
+}
+
+impl Pipe {
+    /// The pipe of Lin & Tsai (1997) §4: E = 2.5217e8 Pa, L = 0.6858 m,
+    /// D = 9.525e-3 m, t = 1.5875e-3 m, ρp = 852.59 kg/m³, ρf = 1000 kg/m³, 10 elements.
+    pub fn lin_tsai_1997() -> Self {
+        Pipe {
+            youngs_modulus: 2.5217e8,
+            length: 0.6858,
+            outer_diameter: 9.525e-3,
+            wall_thickness: 1.5875e-3,
+            pipe_density: 852.59,
+            fluid_density: 1000.0,
+            n_elements: 10,
+            inertia: Inertia::Exact,
+        }
+    }
+
+    /// Checks every field; the error names the field, its value and the valid range.
+    pub fn validate(&self) -> Result<()> {
+        check_positive("youngs_modulus", self.youngs_modulus)?;
+        check_positive("length", self.length)?;
+        check_positive("outer_diameter", self.outer_diameter)?;
+        check_positive("wall_thickness", self.wall_thickness)?;
+        if self.wall_thickness >= 0.5 * self.outer_diameter {
+            return Err(Error::invalid(
+                "wall_thickness",
+                self.wall_thickness,
+                format!(
+                    "0 < wall_thickness < outer_diameter/2 = {}",
+                    0.5 * self.outer_diameter
+                ),
+            ));
+        }
+        check_positive("pipe_density", self.pipe_density)?;
+        check_non_negative("fluid_density", self.fluid_density)?;
+        if self.n_elements < 1 || self.n_elements > MAX_ELEMENTS {
+            return Err(Error::invalid(
+                "n_elements",
+                self.n_elements,
+                format!("an integer in [1, {MAX_ELEMENTS}]"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Inner diameter $D - 2t$ [m].
+    pub fn inner_diameter(&self) -> f64 {
+        self.outer_diameter - 2.0 * self.wall_thickness
+    }
+    /// Wall cross-section area $A = \pi(D^2 - D_i^2)/4$ [m²].
+    pub fn area(&self) -> f64 {
+        let (d, di) = (self.outer_diameter, self.inner_diameter());
+        PI * (d * d - di * di) / 4.0
+    }
+    /// Flow cross-section area $\pi D_i^2/4$ [m²].
+    pub fn flow_area(&self) -> f64 {
+        let di = self.inner_diameter();
+        PI * di * di / 4.0
+    }
+    /// Area moment of inertia I [m⁴] according to [`Pipe::inertia`].
+    pub fn second_moment(&self) -> f64 {
+        match self.inertia {
+            Inertia::Exact => {
+                let (d, di) = (self.outer_diameter, self.inner_diameter());
+                PI * (d.powi(4) - di.powi(4)) / 64.0
+            }
+            Inertia::ThinWall => {
+                let rm = 0.5 * (self.outer_diameter - self.wall_thickness);
+                PI * rm.powi(3) * self.wall_thickness
+            }
+        }
+    }
+    /// Bending stiffness EI [N·m²].
+    pub fn ei(&self) -> f64 {
+        self.youngs_modulus * self.second_moment()
+    }
+    /// Axial stiffness EA [N].
+    pub fn ea(&self) -> f64 {
+        self.youngs_modulus * self.area()
+    }
+    /// Pipe mass per unit length μp [kg/m].
+    pub fn mu_p(&self) -> f64 {
+        self.pipe_density * self.area()
+    }
+    /// Fluid mass per unit length μf [kg/m].
+    pub fn mu_f(&self) -> f64 {
+        self.fluid_density * self.flow_area()
+    }
+    /// Mass ratio β = μf/(μp+μf) (Païdoussis' β, not Newmark's).
+    pub fn mass_ratio(&self) -> f64 {
+        self.mu_f() / (self.mu_p() + self.mu_f())
+    }
+    /// Element length l = L/n [m].
+    pub fn element_length(&self) -> f64 {
+        self.length / self.n_elements as f64
+    }
+    /// Number of free degrees of freedom, 3 n (root clamped).
+    pub fn n_dof(&self) -> usize {
+        3 * self.n_elements
+    }
+    /// Dimensionless flow speed $u = vL\sqrt{\mu_f/EI}$.
+    pub fn dimensionless_speed(&self, flow_speed: f64) -> f64 {
+        flow_speed * self.length * (self.mu_f() / self.ei()).sqrt()
+    }
+    /// Section data for the assembly at flow speed `v`.
+    pub fn section(&self, flow_speed: f64) -> Section {
+        let mu_f = self.mu_f();
+        Section {
+            n_elements: self.n_elements,
+            length: self.length,
+            ei: self.ei(),
+            ea: self.ea(),
+            mass: self.mu_p() + mu_f,
+            mu_f_v: mu_f * flow_speed,
+            mu_f_v2: mu_f * flow_speed * flow_speed,
+        }
+    }
+}
+
+/// Everything the assembly needs: a uniform beam with a moving fluid, described by the
+/// products that enter (A5)–(A6). Physical pipes build it with [`Pipe::section`];
+/// the dimensionless form of Gregory & Païdoussis (EI = L = μp + μf = 1,
+/// μf v = u√β, μf v² = u²) with [`Section::dimensionless`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Section {
+    /// Number of elements.
+    pub n_elements: usize,
+    /// Pipe length [m].
+    pub length: f64,
+    /// Bending stiffness EI [N·m²].
+    pub ei: f64,
+    /// Axial stiffness EA [N].
+    pub ea: f64,
+    /// Total mass per length μp + μf [kg/m].
+    pub mass: f64,
+    /// μf v [kg/s].
+    pub mu_f_v: f64,
+    /// μf v² [N].
+    pub mu_f_v2: f64,
+}
+
+impl Section {
+    /// Dimensionless clamped–free pipe: $\eta'''' + u^2\eta'' + 2u\sqrt\beta\,\dot\eta' + \ddot\eta = 0$.
+    ///
+    /// β = 0 with u fixed is Beck's column (a follower load u² at the tip).
+    /// The axial stiffness (decoupled from bending) is set to 1e4.
+    pub fn dimensionless(u: f64, beta: f64, n_elements: usize) -> Result<Self> {
+        check_non_negative("u", u)?;
+        if !(beta.is_finite() && (0.0..1.0).contains(&beta)) {
+            return Err(Error::invalid("beta", beta, "a mass ratio in [0, 1)"));
+        }
+        if n_elements < 1 || n_elements > MAX_ELEMENTS {
+            return Err(Error::invalid(
+                "n_elements",
+                n_elements,
+                format!("an integer in [1, {MAX_ELEMENTS}]"),
+            ));
+        }
+        Ok(Section {
+            n_elements,
+            length: 1.0,
+            ei: 1.0,
+            ea: 1.0e4,
+            mass: 1.0,
+            mu_f_v: u * beta.sqrt(),
+            mu_f_v2: u * u,
+        })
+    }
+    /// Element length [m].
+    pub fn element_length(&self) -> f64 {
+        self.length / self.n_elements as f64
+    }
+    /// Free DOFs.
+    pub fn n_dof(&self) -> usize {
+        3 * self.n_elements
+    }
+}
+
+/// Checks a flow speed: finite and ≥ 0. A negative speed is refused on purpose:
+/// reversing v in this discharging-pipe model gives spurious flutter at every speed,
+/// it is not an aspirating pipe.
+pub fn check_flow_speed(v: f64) -> Result<()> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            "flow_speed",
+            v,
+            "a finite speed >= 0 m/s (negative speeds are refused: this discharging-pipe model is not an aspirating pipe)",
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_section_values() {
+        let p = Pipe::lin_tsai_1997();
+        p.validate().unwrap();
+        let di: f64 = 9.525e-3 - 2.0 * 1.5875e-3;
+        assert!((p.mu_f() - 1000.0 * PI * di * di / 4.0).abs() < 1e-15);
+        let b = p.mass_ratio();
+        assert!(b > 0.0 && b < 1.0);
+        let mut q = p.clone();
+        q.inertia = Inertia::ThinWall;
+        // thin-wall I is smaller than the exact annulus I for this thick wall
+        assert!(q.second_moment() < p.second_moment());
+    }
+
+    #[test]
+    fn validation_names_the_argument() {
+        let mut p = Pipe::lin_tsai_1997();
+        p.wall_thickness = 0.6 * p.outer_diameter;
+        match p.validate() {
+            Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, "wall_thickness"),
+            e => panic!("{e:?}"),
+        }
+        let mut p = Pipe::lin_tsai_1997();
+        p.fluid_density = 0.0;
+        p.validate().unwrap();
+        p.fluid_density = f64::NAN;
+        assert!(p.validate().is_err());
+        let mut p = Pipe::lin_tsai_1997();
+        p.n_elements = 0;
+        assert!(p.validate().is_err());
+        assert!(check_flow_speed(-1.0).is_err());
+    }
+}

@@ -1,0 +1,592 @@
+//! The time step: equations of motion (1) with (2a) geometry updates, fictitious loads
+//! (A7), Newmark (3)–(9) and the control load (12), (21).
+//!
+//! One step from t to t+Δt (the paper's scheme, `iterations = 0`):
+//! ```text
+//! θ_j   from Dᵗ (chord angles), T_j (2b)
+//! K̂ᵗ   = Σ T_jᵀ (k_l + a0 m_l + a1 c_l) T_j                                  (3)
+//! R̂    = R_f(θᵗ) + H F − Mᵗ r a_g(t+Δt)
+//!        + Mᵗ(a0 Dᵗ + a2 Ḋᵗ + a3 D̈ᵗ) + Cᵗ(a1 Dᵗ + a4 Ḋᵗ + a5 D̈ᵗ)              (4), (12)
+//! D^{t+Δt} = K̂⁻¹ R̂  (with F from (21) solved together)                         (6)
+//! D̈^{t+Δt} = a0 (D^{t+Δt} − Dᵗ) − a2 Ḋᵗ − a3 D̈ᵗ                               (7)
+//! Ḋ^{t+Δt} = Ḋᵗ + a6 D̈ᵗ + a7 D̈^{t+Δt}                                         (8)
+//! ```
+//! R_f is lagged (taken at θᵗ): a deliberate reading of (12). K̂ is assembled and
+//! factorised in band storage ([`BandLu`]); M and C are never assembled, their products
+//! are formed element by element. The step allocates nothing.
+//!
+//! Beyond the paper, `iterations = k` adds at most k corrector passes that rebuild the
+//! geometry, K̂, R_f and the control force from the latest D^{t+Δt} and re-solve (the
+//! history terms keep Dᵗ, Ḋᵗ, D̈ᵗ), until ‖ΔD‖∞ ≤ 1e-10 L.
+//!
+//! Base excitation: a transverse base acceleration a_g enters as −Mᵗ r a_g with r the rigid
+//! transverse translation of every node, root included (fluid mass included, as M holds it);
+//! displacements are relative to the base.
+
+use crate::assembly::{Angle, Model};
+use crate::banded::BandLu;
+use crate::control::{ControlSpec, Controller};
+use crate::element::{matvec, Mat6, Vec6};
+use crate::error::{Error, Result};
+use crate::newmark::{NewmarkCoeffs, NewmarkParams};
+use crate::transform::{congruence, to_global, to_local};
+
+/// Corrector convergence tolerance, relative to the pipe length.
+pub const CORRECTOR_TOL: f64 = 1e-10;
+/// A displacement beyond this multiple of L is a divergence.
+pub const DIVERGENCE_LIMIT: f64 = 10.0;
+
+/// Options of a [`Stepper`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepperOptions {
+    /// Time step Δt [s].
+    pub dt: f64,
+    /// Newmark (β, γ) = the paper's (α, δ).
+    pub newmark: NewmarkParams,
+    /// Maximum corrector passes per step (0 = the paper's scheme).
+    pub iterations: usize,
+    /// Control, if any.
+    pub control: Option<ControlSpec>,
+}
+
+/// Work counters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Stats {
+    /// Steps taken.
+    pub steps: usize,
+    /// Factorisations and solves of K̂ (one per pass).
+    pub solves: usize,
+    /// Corrector passes (beyond the first solve of each step).
+    pub iterations: usize,
+    /// Steps whose corrector did not converge within the allowed passes.
+    pub unconverged: usize,
+    /// Samples where the actuator saturation clipped a moment.
+    pub saturated: usize,
+}
+
+/// The state (D, Ḋ, D̈, t) of a pipe at one flow speed and its stepping workspace.
+#[derive(Debug, Clone)]
+pub struct Stepper {
+    model: Model,
+    coeffs: NewmarkCoeffs,
+    iterations: usize,
+    khat_local: [Mat6; 2],
+    t: f64,
+    d: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    d_new: Vec<f64>,
+    d_try: Vec<f64>,
+    angles: Vec<Angle>,
+    lu: BandLu,
+    controller: Option<Controller>,
+    force: Vec<f64>,
+    force_try: Vec<f64>,
+    stats: Stats,
+}
+
+impl Stepper {
+    /// A stepper starting from displacement `d0` at rest (Ḋ⁰ = 0), t = 0, with D̈⁰ from (1)
+    /// (the flow on, and the base acceleration `base_acc0` at t = 0).
+    pub fn new(model: Model, opts: StepperOptions, d0: &[f64], base_acc0: f64) -> Result<Self> {
+        let n = model.n_dof();
+        if d0.len() != n {
+            return Err(Error::DimensionMismatch {
+                name: "initial_displacement",
+                expected: n,
+                found: d0.len(),
+            });
+        }
+        if let Some(x) = d0.iter().find(|x| !x.is_finite()) {
+            return Err(Error::invalid("initial_displacement", x, "finite values"));
+        }
+        if !base_acc0.is_finite() {
+            return Err(Error::invalid(
+                "base_acceleration",
+                base_acc0,
+                "finite values",
+            ));
+        }
+        let coeffs = NewmarkCoeffs::new(opts.dt, opts.newmark)?;
+        let [a0, a1, ..] = coeffs.a;
+        let kh = |j: usize| {
+            let e = model.element(j);
+            let mut out = e.k;
+            for p in 0..6 {
+                for q in 0..6 {
+                    out[p][q] += a0 * e.m[p][q] + a1 * e.c[p][q];
+                }
+            }
+            out
+        };
+        let ne = model.n_elements();
+        let khat_local = [kh(0), kh(ne - 1)];
+        let r = opts.control.as_ref().map_or(0, |c| c.r());
+        if let Some(c) = &opts.control {
+            if let Some(&bad) = c.nodes.iter().find(|&&k| k < 1 || k > ne) {
+                return Err(Error::invalid(
+                    "actuators",
+                    bad,
+                    format!("mesh nodes 1 … {ne}"),
+                ));
+            }
+        }
+        let mut s = Stepper {
+            coeffs,
+            iterations: opts.iterations,
+            khat_local,
+            t: 0.0,
+            d: d0.to_vec(),
+            v: vec![0.0; n],
+            a: vec![0.0; n],
+            d_new: vec![0.0; n],
+            d_try: vec![0.0; n],
+            angles: vec![Angle::default(); ne],
+            lu: BandLu::new(n, 5, 5),
+            controller: opts.control.map(|c| Controller::new(c, n)),
+            force: vec![0.0; r],
+            force_try: vec![0.0; r],
+            stats: Stats::default(),
+            model,
+        };
+        s.initial_acceleration(base_acc0)?;
+        Ok(s)
+    }
+
+    /// D̈⁰ from (1): M⁰ D̈⁰ = R_f(θ⁰) − M⁰ r a_g(0) − C⁰ Ḋ⁰ − K⁰ D⁰ (F⁰ = 0).
+    fn initial_acceleration(&mut self, base_acc0: f64) -> Result<()> {
+        let model = &self.model;
+        model.chord_angles(&self.d, &mut self.angles);
+        self.lu.clear();
+        let rhs = &mut self.d_new;
+        rhs.fill(0.0);
+        for j in 0..model.n_elements() {
+            let an = self.angles[j];
+            let e = model.element(j);
+            let mg = congruence(an.cos, an.sin, &e.m);
+            add_band(&mut self.lu, j, &mg);
+            let dl = to_local(an.cos, an.sin, &model.gather(&self.d, j));
+            let vl = to_local(an.cos, an.sin, &model.gather(&self.v, j));
+            let rl = to_local(an.cos, an.sin, &rigid_translation(base_acc0));
+            let f = model.fictitious_load_local(j, an);
+            let (kd, cv, mr) = (matvec(&e.k, &dl), matvec(&e.c, &vl), matvec(&e.m, &rl));
+            let loc: Vec6 = std::array::from_fn(|i| f[i] - kd[i] - cv[i] - mr[i]);
+            model.scatter_add(rhs, j, &to_global(an.cos, an.sin, &loc));
+        }
+        if !self.lu.factor() {
+            return Err(Error::Divergence {
+                step: 0,
+                time: 0.0,
+                reason: "singular mass matrix".into(),
+            });
+        }
+        self.lu.solve(rhs);
+        self.a.copy_from_slice(rhs);
+        self.check(0, 0.0, &self.a.clone())?;
+        Ok(())
+    }
+
+    /// Assembles K̂ at the geometry of `geom` and R̂ (without control) into `self.d_try`,
+    /// factorises K̂ and solves, leaving D₀ = K̂⁻¹R̂ in `self.d_try`.
+    fn solve_pass(
+        &mut self,
+        use_new_geometry: bool,
+        base_acc: f64,
+        step: usize,
+        time: f64,
+    ) -> Result<()> {
+        let model = &self.model;
+        let c = &self.coeffs.a;
+        let geom = if use_new_geometry {
+            &self.d_new
+        } else {
+            &self.d
+        };
+        model.chord_angles(geom, &mut self.angles);
+        self.lu.clear();
+        let rhs = &mut self.d_try;
+        rhs.fill(0.0);
+        let ne = model.n_elements();
+        let rg = rigid_translation(base_acc);
+        for j in 0..ne {
+            let an = self.angles[j];
+            let e = model.element(j);
+            let kh = congruence(an.cos, an.sin, &self.khat_local[usize::from(j + 1 == ne)]);
+            add_band(&mut self.lu, j, &kh);
+            let (dj, vj, aj) = (
+                model.gather(&self.d, j),
+                model.gather(&self.v, j),
+                model.gather(&self.a, j),
+            );
+            let x: Vec6 =
+                std::array::from_fn(|i| c[0] * dj[i] + c[2] * vj[i] + c[3] * aj[i] - rg[i]);
+            let y: Vec6 = std::array::from_fn(|i| c[1] * dj[i] + c[4] * vj[i] + c[5] * aj[i]);
+            let mx = matvec(&e.m, &to_local(an.cos, an.sin, &x));
+            let cy = matvec(&e.c, &to_local(an.cos, an.sin, &y));
+            let f = model.fictitious_load_local(j, an);
+            let loc: Vec6 = std::array::from_fn(|i| mx[i] + cy[i] + f[i]);
+            model.scatter_add(rhs, j, &to_global(an.cos, an.sin, &loc));
+        }
+        self.stats.solves += 1;
+        if !self.lu.factor() {
+            return Err(Error::Divergence {
+                step,
+                time,
+                reason: "singular effective stiffness K̂".into(),
+            });
+        }
+        self.lu.solve(rhs);
+        Ok(())
+    }
+
+    /// Advances one step to t + Δt. `base_acc` is a_g(t+Δt) [m/s²] (0 without excitation).
+    /// On error (a non-finite state or |D| > 10 L) the state is left at t.
+    pub fn step(&mut self, base_acc: f64) -> Result<()> {
+        let step = self.stats.steps + 1;
+        let dt = self.coeffs.dt;
+        let time = self.t + dt;
+        if !base_acc.is_finite() {
+            return Err(Error::invalid(
+                "base_acceleration",
+                base_acc,
+                "finite values",
+            ));
+        }
+        let active = self
+            .controller
+            .as_ref()
+            .is_some_and(|c| time >= c.spec.t_on - 1e-9 * dt);
+        self.solve_pass(false, base_acc, step, time)?;
+        self.apply_control(active);
+        std::mem::swap(&mut self.d_new, &mut self.d_try);
+        std::mem::swap(&mut self.force, &mut self.force_try);
+        let tol = CORRECTOR_TOL * self.model.section.length;
+        let mut converged = self.iterations == 0;
+        for _ in 0..self.iterations {
+            self.solve_pass(true, base_acc, step, time)?;
+            self.apply_control(active);
+            self.stats.iterations += 1;
+            let delta = self
+                .d_new
+                .iter()
+                .zip(&self.d_try)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            std::mem::swap(&mut self.d_new, &mut self.d_try);
+            std::mem::swap(&mut self.force, &mut self.force_try);
+            if !delta.is_finite() {
+                break;
+            }
+            if delta <= tol {
+                converged = true;
+                break;
+            }
+        }
+        let dn = std::mem::take(&mut self.d_new);
+        let res = self.check(step, time, &dn);
+        self.d_new = dn;
+        res?;
+        if !converged {
+            self.stats.unconverged += 1;
+        }
+        // (7), (8)
+        let c = self.coeffs.a;
+        for i in 0..self.d.len() {
+            let an = c[0] * (self.d_new[i] - self.d[i]) - c[2] * self.v[i] - c[3] * self.a[i];
+            self.v[i] += c[6] * self.a[i] + c[7] * an;
+            self.a[i] = an;
+            self.d[i] = self.d_new[i];
+        }
+        if let Some(x) = self.v.iter().chain(&self.a).find(|x| !x.is_finite()) {
+            return Err(Error::Divergence {
+                step,
+                time,
+                reason: format!("non-finite velocity or acceleration ({x})"),
+            });
+        }
+        self.t = time;
+        self.stats.steps = step;
+        if let Some(cn) = &self.controller {
+            self.stats.saturated = cn.saturated;
+        }
+        Ok(())
+    }
+
+    fn apply_control(&mut self, active: bool) {
+        if let Some(cn) = self.controller.as_mut() {
+            cn.apply(
+                &self.lu,
+                &mut self.d_try,
+                &self.d,
+                active,
+                &mut self.force_try,
+            );
+        }
+    }
+
+    fn check(&self, step: usize, time: f64, x: &[f64]) -> Result<()> {
+        let lim = DIVERGENCE_LIMIT * self.model.section.length;
+        for (i, v) in x.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(Error::Divergence {
+                    step,
+                    time,
+                    reason: format!("non-finite state ({v})"),
+                });
+            }
+            if i % 3 != 2 && step > 0 && v.abs() > lim {
+                return Err(Error::Divergence {
+                    step,
+                    time,
+                    reason: format!("|displacement| = {} m exceeds 10 L = {lim} m", v.abs()),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    /// Time t [s].
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+    /// Time step Δt [s].
+    pub fn dt(&self) -> f64 {
+        self.coeffs.dt
+    }
+    /// Displacements D (global u, w, θ of nodes 1 … n).
+    pub fn displacement(&self) -> &[f64] {
+        &self.d
+    }
+    /// Velocities Ḋ.
+    pub fn velocity(&self) -> &[f64] {
+        &self.v
+    }
+    /// Accelerations D̈.
+    pub fn acceleration(&self) -> &[f64] {
+        &self.a
+    }
+    /// Control moments F at the current time [N·m] (empty without control).
+    pub fn control_force(&self) -> &[f64] {
+        &self.force
+    }
+    /// The control set-up, if any.
+    pub fn control(&self) -> Option<&ControlSpec> {
+        self.controller.as_ref().map(|c| &c.spec)
+    }
+    /// Cost (15) of the current sample, J = Q* DᵀD + w FᵀF (0 without control).
+    pub fn cost(&self) -> f64 {
+        self.control().map_or(0.0, |c| c.cost(&self.d, &self.force))
+    }
+    /// Counters.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+    /// Total energy ½ ḊᵀMḊ + Σ ½ d_defᵀ k_p d_def [J].
+    pub fn energy(&self) -> f64 {
+        self.model.kinetic_energy(&self.d, &self.v) + self.model.strain_energy(&self.d)
+    }
+}
+
+/// Rigid transverse translation of both nodes of an element, scaled by `a` (global).
+#[inline]
+fn rigid_translation(a: f64) -> Vec6 {
+    [0.0, a, 0.0, 0.0, a, 0.0]
+}
+
+fn add_band(lu: &mut BandLu, j: usize, g: &Mat6) {
+    for p in 0..6 {
+        let Some(gp) = Model::dof(j, p) else { continue };
+        for q in 0..6 {
+            let Some(gq) = Model::dof(j, q) else { continue };
+            lu.add(gp, gq, g[p][q]);
+        }
+    }
+}
+
+/// A recorded run: samples k = 0 … N (time first).
+#[derive(Debug, Clone, Default)]
+pub struct Trajectory {
+    /// Number of DOFs per sample.
+    pub n_dof: usize,
+    /// Actuators per sample.
+    pub r: usize,
+    /// Number of nodes per sample (n + 1, root included) for the bending moment.
+    pub n_nodes: usize,
+    /// Times [s], (N+1).
+    pub t: Vec<f64>,
+    /// Displacements, (N+1) × n_dof, row-major.
+    pub d: Vec<f64>,
+    /// Velocities, (N+1) × n_dof.
+    pub v: Vec<f64>,
+    /// Accelerations, (N+1) × n_dof.
+    pub a: Vec<f64>,
+    /// Control moments, (N+1) × r.
+    pub f: Vec<f64>,
+    /// Cost (15) of each sample.
+    pub cost: Vec<f64>,
+    /// Bending moments at the nodes, (N+1) × (n+1) [N·m].
+    pub moment: Vec<f64>,
+}
+
+impl Trajectory {
+    /// An empty record for `stepper`, with room for `capacity` samples.
+    pub fn new(stepper: &Stepper, capacity: usize) -> Self {
+        let n_dof = stepper.displacement().len();
+        let r = stepper.control_force().len();
+        let n_nodes = stepper.model().n_elements() + 1;
+        Trajectory {
+            n_dof,
+            r,
+            n_nodes,
+            t: Vec::with_capacity(capacity),
+            d: Vec::with_capacity(capacity * n_dof),
+            v: Vec::with_capacity(capacity * n_dof),
+            a: Vec::with_capacity(capacity * n_dof),
+            f: Vec::with_capacity(capacity * r),
+            cost: Vec::with_capacity(capacity),
+            moment: Vec::with_capacity(capacity * n_nodes),
+        }
+    }
+    /// Appends the stepper's current sample.
+    pub fn record(&mut self, s: &Stepper) {
+        self.t.push(s.t());
+        self.d.extend_from_slice(s.displacement());
+        self.v.extend_from_slice(s.velocity());
+        self.a.extend_from_slice(s.acceleration());
+        self.f.extend_from_slice(s.control_force());
+        self.cost.push(s.cost());
+        let k = self.moment.len();
+        self.moment.resize(k + self.n_nodes, 0.0);
+        s.model()
+            .bending_moments(s.displacement(), &mut self.moment[k..]);
+    }
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+    /// Whether no sample is recorded.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+}
+
+/// Steps `n_steps` times, recording every sample after each step into `out`.
+/// `base_acc`, if given, holds a_g at the times of the steps' ends (length ≥ n_steps).
+pub fn run(
+    stepper: &mut Stepper,
+    n_steps: usize,
+    base_acc: Option<&[f64]>,
+    out: &mut Trajectory,
+) -> Result<()> {
+    if let Some(b) = base_acc {
+        if b.len() < n_steps {
+            return Err(Error::DimensionMismatch {
+                name: "base_acceleration",
+                expected: n_steps,
+                found: b.len(),
+            });
+        }
+    }
+    for k in 0..n_steps {
+        stepper.step(base_acc.map_or(0.0, |b| b[k]))?;
+        out.record(stepper);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assembly::Formulation;
+    use crate::params::Pipe;
+
+    fn tip_start(p: &Pipe, w: f64) -> Vec<f64> {
+        // linear static shape under a tip force, scaled to tip deflection w (small: no stretch)
+        let n = p.n_elements;
+        let l = p.length;
+        let mut d = vec![0.0; 3 * n];
+        for k in 1..=n {
+            let x = k as f64 * l / n as f64;
+            d[3 * k - 2] = w * x * x * (3.0 * l - x) / (2.0 * l.powi(3));
+            d[3 * k - 1] = w * 3.0 * x * (2.0 * l - x) / (2.0 * l.powi(3));
+        }
+        d
+    }
+
+    fn opts(dt: f64) -> StepperOptions {
+        StepperOptions {
+            dt,
+            newmark: NewmarkParams::default(),
+            iterations: 0,
+            control: None,
+        }
+    }
+
+    fn tip_amplitude(v: f64, t_end: f64) -> (f64, f64) {
+        let p = Pipe::lin_tsai_1997();
+        let m = Model::new(p.section(v), Formulation::Paper);
+        let mut s = Stepper::new(m, opts(1e-3), &tip_start(&p, 1e-3), 0.0).unwrap();
+        let n = (t_end / 1e-3) as usize;
+        let mut early: f64 = 0.0;
+        let mut late: f64 = 0.0;
+        for k in 0..n {
+            s.step(0.0).unwrap();
+            let w = s.displacement()[3 * p.n_elements - 2].abs();
+            if k < n / 4 {
+                early = early.max(w);
+            }
+            if k > 3 * n / 4 {
+                late = late.max(w);
+            }
+        }
+        (early, late)
+    }
+
+    #[test]
+    fn stable_below_and_unstable_above_critical_speed() {
+        let (e18, l18) = tip_amplitude(18.0, 2.0);
+        assert!(l18 < 0.5 * e18, "18 m/s: {e18} → {l18}");
+        let (e22, l22) = tip_amplitude(22.0, 2.0);
+        assert!(l22 > 2.0 * e22, "22 m/s: {e22} → {l22}");
+    }
+
+    fn energy_drift(w: f64) -> f64 {
+        let p = Pipe::lin_tsai_1997();
+        let m = Model::new(p.section(0.0), Formulation::Paper);
+        let mut s = Stepper::new(m, opts(1e-3), &tip_start(&p, w), 0.0).unwrap();
+        let e0 = s.energy();
+        let mut worst: f64 = 0.0;
+        for _ in 0..2000 {
+            s.step(0.0).unwrap();
+            worst = worst.max((s.energy() / e0 - 1.0).abs());
+        }
+        worst
+    }
+
+    /// v = 0: the energy ½ḊᵀMḊ + Σ½d_defᵀk_p d_def is conserved up to the formulation's
+    /// own non-variational terms (Kohnke's Tᵀ in place of ∂d_def/∂D, M(θ) without its
+    /// velocity terms), which are O(θ²): the drift vanishes quadratically with amplitude.
+    #[test]
+    fn energy_conserved_at_rest_small_amplitude() {
+        let (big, small) = (energy_drift(1e-3), energy_drift(1e-4));
+        assert!(small < 1e-7, "0.1 mm: relative energy drift {small}");
+        let ratio = big / small;
+        assert!(
+            (50.0..200.0).contains(&ratio),
+            "drift ratio 1 mm / 0.1 mm = {ratio} (expected ≈ 100)"
+        );
+    }
+
+    #[test]
+    fn divergence_is_an_error() {
+        let p = Pipe::lin_tsai_1997();
+        let m = Model::new(p.section(0.0), Formulation::Paper);
+        let mut d = vec![0.0; p.n_dof()];
+        d[1] = f64::NAN;
+        assert!(Stepper::new(m, opts(1e-3), &d, 0.0).is_err());
+    }
+}

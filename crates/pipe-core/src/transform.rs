@@ -1,0 +1,145 @@
+//! Co-ordinate transformation (2b) and the element-to-global congruence (2a).
+//!
+//! ```text
+//!       ⎡ cos θ  sin θ  0    0      0     0 ⎤
+//!       ⎢−sin θ  cos θ  0    0      0     0 ⎥
+//! T_j = ⎢   0      0    1    0      0     0 ⎥        M = Σ T_jᵀ m T_j,  K = Σ T_jᵀ k T_j,
+//!       ⎢   0      0    0  cos θ  sin θ   0 ⎥        R = Σ T_jᵀ r_j                 (2a)
+//!       ⎢   0      0    0 −sin θ  cos θ   0 ⎥
+//!       ⎣   0      0    0    0      0     1 ⎦
+//! ```
+//! T maps global (u, w, θ) to the element's frame turned by its chord angle θ_j.
+//! T is orthogonal: its inverse is its transpose, and no inverse is ever formed.
+
+use crate::element::{Mat6, Vec6, ZERO6};
+
+/// The matrix (2b) for cos θ = `c`, sin θ = `s`.
+pub fn rotation(c: f64, s: f64) -> Mat6 {
+    let mut t = ZERO6;
+    for b in [0, 3] {
+        t[b][b] = c;
+        t[b][b + 1] = s;
+        t[b + 1][b] = -s;
+        t[b + 1][b + 1] = c;
+        t[b + 2][b + 2] = 1.0;
+    }
+    t
+}
+
+/// Global → local: `T x`.
+#[inline]
+pub fn to_local(c: f64, s: f64, x: &Vec6) -> Vec6 {
+    [
+        c * x[0] + s * x[1],
+        -s * x[0] + c * x[1],
+        x[2],
+        c * x[3] + s * x[4],
+        -s * x[3] + c * x[4],
+        x[5],
+    ]
+}
+
+/// Local → global: `Tᵀ y`.
+#[inline]
+pub fn to_global(c: f64, s: f64, y: &Vec6) -> Vec6 {
+    [
+        c * y[0] - s * y[1],
+        s * y[0] + c * y[1],
+        y[2],
+        c * y[3] - s * y[4],
+        s * y[3] + c * y[4],
+        y[5],
+    ]
+}
+
+/// The congruence `Tᵀ a T` (2a), using the block structure of T.
+#[inline]
+pub fn congruence(c: f64, s: f64, a: &Mat6) -> Mat6 {
+    // B = a T (columns mixed pairwise), then Tᵀ B (rows mixed pairwise).
+    let mut b = ZERO6;
+    for i in 0..6 {
+        let r = &a[i];
+        b[i] = [
+            c * r[0] - s * r[1],
+            s * r[0] + c * r[1],
+            r[2],
+            c * r[3] - s * r[4],
+            s * r[3] + c * r[4],
+            r[5],
+        ];
+    }
+    let mut out = ZERO6;
+    for j in 0..6 {
+        let col = [b[0][j], b[1][j], b[2][j], b[3][j], b[4][j], b[5][j]];
+        let g = to_global(c, s, &col);
+        for i in 0..6 {
+            out[i][j] = g[i];
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mul(a: &Mat6, b: &Mat6) -> Mat6 {
+        let mut o = ZERO6;
+        for i in 0..6 {
+            for j in 0..6 {
+                o[i][j] = (0..6).map(|k| a[i][k] * b[k][j]).sum();
+            }
+        }
+        o
+    }
+    fn tr(a: &Mat6) -> Mat6 {
+        let mut o = ZERO6;
+        for i in 0..6 {
+            for j in 0..6 {
+                o[i][j] = a[j][i];
+            }
+        }
+        o
+    }
+
+    #[test]
+    fn orthogonal_and_inverse() {
+        for th in [-3.0, -1.0, 0.0, 0.3, 2.0] {
+            let (s, c) = f64::sin_cos(th);
+            let t = rotation(c, s);
+            let p = mul(&tr(&t), &t);
+            for i in 0..6 {
+                for j in 0..6 {
+                    let e = if i == j { 1.0 } else { 0.0 };
+                    assert!((p[i][j] - e).abs() < 1e-15);
+                }
+            }
+            // rotation(θ) rotation(−θ) = I
+            let q = mul(&t, &rotation(c, -s));
+            assert!((0..6)
+                .all(|i| (0..6).all(|j| (q[i][j] - if i == j { 1.0 } else { 0.0 }).abs() < 1e-15)));
+        }
+    }
+
+    #[test]
+    fn congruence_matches_dense_product() {
+        let mut a = ZERO6;
+        for i in 0..6 {
+            for j in 0..6 {
+                a[i][j] = ((i * 7 + j * 3) % 11) as f64 - 5.0;
+            }
+        }
+        let (s, c) = f64::sin_cos(0.77);
+        let t = rotation(c, s);
+        let dense = mul(&tr(&t), &mul(&a, &t));
+        let fast = congruence(c, s, &a);
+        for i in 0..6 {
+            for j in 0..6 {
+                assert!((dense[i][j] - fast[i][j]).abs() < 1e-13);
+            }
+        }
+        let x = [1.0, -2.0, 0.5, 3.0, 0.25, -1.0];
+        let back = to_global(c, s, &to_local(c, s, &x));
+        assert!((0..6).all(|i| (back[i] - x[i]).abs() < 1e-15));
+    }
+}

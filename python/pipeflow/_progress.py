@@ -1,0 +1,50 @@
+"""Progress bars for long runs (sweeps, figure reproduction).
+
+This is a thin wrapper around :class:`tqdm.tqdm`. The bar is always
+written to standard error, so standard output stays clean for results.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterable
+from typing import Any
+
+from tqdm import tqdm
+
+__all__ = ["progress"]
+
+
+def progress(
+    iterable: Iterable[Any] | None = None,
+    total: int | None = None,
+    desc: str | None = None,
+    enabled: bool = True,
+) -> tqdm:
+    """Return a tqdm progress bar on standard error.
+
+    Parameters
+    ----------
+    iterable : iterable, optional
+        Items to iterate over. If omitted, update the bar by hand with
+        ``bar.update(n)``.
+    total : int, optional
+        Expected number of items. The default is ``len(iterable)`` when
+        that is defined.
+    desc : str, optional
+        Text shown before the bar.
+    enabled : bool, default True
+        If False, the bar is disabled: it yields the items of `iterable`
+        unchanged and prints nothing.
+
+    Returns
+    -------
+    tqdm.tqdm
+        The progress bar. Iterate over it, or use it as a context manager.
+
+    Examples
+    --------
+    >>> [x for x in progress(range(3), enabled=False)]
+    [0, 1, 2]
+    """
+    return tqdm(iterable, total=total, desc=desc, disable=not enabled, file=sys.stderr)

@@ -1,0 +1,346 @@
+"""Random base excitation and response spectra (Lin & Tsai 1997, Section 4).
+
+The last example in Lin & Tsai (1997) drives the cantilever with a random
+base excitation "with a normal distribution" (Fig. 10). Figs. 11 and 12
+show the tip response and the control input. Fig. 13 shows the spectra of
+the vertical tip response, with a peak near 10 Hz from the second
+(fluttering) mode at 22 m/s. This module supplies both ends of that
+example:
+
+* :func:`random_base_acceleration` draws the excitation record;
+* :func:`spectrum` estimates the one-sided power spectral density of a tip
+  response with Welch's method, and :func:`peak_frequency` locates its
+  maximum.
+
+The paper does not give the standard deviation, seed or filtering of its
+excitation. The standard deviation is therefore an explicit input, and the
+samples are white: independent draws, one for each time step.
+
+Units are SI throughout: seconds, metres, m/s² for the base acceleration,
+Hz for frequency and m²/Hz for the displacement PSD.
+
+References
+----------
+.. [1] Y.-H. Lin and Y.-K. Tsai (1997), "Non-linear active vibration
+   control of a cantilever pipe conveying fluid", Section 4 and
+   Figs. 10-13.
+.. [2] P. D. Welch, "The use of fast Fourier transform for the estimation
+   of power spectra", IEEE Trans. Audio Electroacoust. 15 (1967) 70-73.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import signal
+
+__all__ = ["Spectrum", "peak_frequency", "random_base_acceleration", "spectrum"]
+
+#: Relative tolerance on ``duration / dt`` being a whole number of steps.
+_STEP_TOLERANCE = 1e-9
+
+#: Shortest record (and segment) for which a spectrum is computed.
+_MIN_SAMPLES = 8
+
+
+def _real(name: str, value: Any) -> float:
+    """Return `value` as a float, or raise a TypeError naming `name`."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"`{name}` must be a real number, got {value!r}.")
+    return float(value)
+
+
+def _integer(name: str, value: Any) -> int:
+    """Return `value` as an int, or raise a TypeError naming `name`."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"`{name}` must be an integer, got {value!r}.")
+    return int(value)
+
+
+def _n_steps(duration: float, dt: float) -> int:
+    """Validate `duration` and `dt` and return ``round(duration / dt)``."""
+    if not (math.isfinite(duration) and duration > 0.0):
+        raise ValueError(f"`duration` must be finite and > 0 s, got {duration!r}.")
+    if not (math.isfinite(dt) and 0.0 < dt <= duration):
+        raise ValueError(
+            f"`dt` must be finite and satisfy 0 < dt <= duration "
+            f"(= {duration!r} s), got {dt!r}."
+        )
+    ratio = duration / dt
+    n_steps = round(ratio)
+    if abs(ratio - n_steps) > _STEP_TOLERANCE * n_steps:
+        raise ValueError(
+            f"`duration`/`dt` must be a whole number of steps (within "
+            f"{_STEP_TOLERANCE:g} relative), got duration={duration!r} s, "
+            f"dt={dt!r} s, duration/dt={ratio!r}."
+        )
+    return n_steps
+
+
+def random_base_acceleration(
+    duration: float,
+    dt: float,
+    std: float = 1.0,
+    seed: int | np.random.Generator | None = None,
+) -> NDArray[np.float64]:
+    """Draw a white Gaussian base-acceleration record (Lin & Tsai 1997, Fig. 10).
+
+    One independent sample is drawn at each time ``t_k = k dt`` for
+    ``k = 0, ..., n_steps``, where ``n_steps = duration / dt``. The samples
+    are ``numpy.random.default_rng(seed).normal(0.0, std, n_steps + 1)``,
+    so a given seed always gives the same record.
+
+    Parameters
+    ----------
+    duration : float
+        Length of the record [s]. Must be finite and positive.
+    dt : float
+        Time step [s]. Must satisfy ``0 < dt <= duration``, and
+        ``duration / dt`` must be within ``1e-9 * N`` of an integer ``N``.
+        Use the same `dt` as the simulation so that each Newmark step
+        gets one sample.
+    std : float, default 1.0
+        Standard deviation of the acceleration [m/s²]. Must be finite and
+        non-negative. The paper does not report the value it used.
+    seed : int, numpy.random.Generator or None, optional
+        Passed to :func:`numpy.random.default_rng`. None draws fresh
+        entropy, so the record is not reproducible.
+
+    Returns
+    -------
+    a : ndarray, shape (n_steps + 1,)
+        Base acceleration [m/s²] at ``t = dt * arange(n_steps + 1)``.
+
+    Raises
+    ------
+    ValueError
+        If `duration`, `dt` or `std` is out of range, or `duration` is not
+        a whole number of steps. The message names the argument, gives its
+        value and states the valid range.
+    TypeError
+        If an argument is not a real number.
+
+    See Also
+    --------
+    spectrum : PSD of the resulting tip response (Fig. 13).
+
+    Examples
+    --------
+    >>> a = random_base_acceleration(0.9, 1e-3, std=0.5, seed=1)
+    >>> a.shape
+    (901,)
+    """
+    duration = _real("duration", duration)
+    dt = _real("dt", dt)
+    std = _real("std", std)
+    n_steps = _n_steps(duration, dt)
+    if not (math.isfinite(std) and std >= 0.0):
+        raise ValueError(f"`std` must be finite and >= 0 m/s^2, got {std!r}.")
+    rng = np.random.default_rng(seed)
+    return rng.normal(0.0, std, n_steps + 1)
+
+
+@dataclass(frozen=True, eq=False)
+class Spectrum:
+    """One-sided power spectral density of a tip response.
+
+    Instances compare by identity, because the fields are NumPy arrays.
+
+    Attributes
+    ----------
+    frequency : ndarray, shape (nfft // 2 + 1,)
+        Frequencies [Hz], from 0 to the Nyquist frequency in steps of
+        ``fs / nfft``.
+    psd : ndarray, shape (nfft // 2 + 1,)
+        One-sided PSD of the tip displacement [m²/Hz]. Its integral over
+        `frequency` is the mean-square of the (segment-mean-removed)
+        displacement [m²].
+    resolution : float
+        Frequency resolution ``fs / nperseg`` [Hz]. This is the width of the
+        analysis window, not the (finer, zero-padded) bin spacing
+        ``fs / nfft``.
+    nperseg : int
+        Samples per Welch segment actually used.
+    nfft : int
+        FFT length actually used (``>= nperseg``; zero-padded).
+    window : str or tuple
+        Window passed to :func:`scipy.signal.get_window`.
+    """
+
+    frequency: NDArray[np.float64]
+    psd: NDArray[np.float64]
+    resolution: float
+    nperseg: int
+    nfft: int
+    window: str | tuple[Any, ...]
+
+
+def spectrum(
+    result: Any,
+    nperseg: int = 2048,
+    window: str | tuple[Any, ...] = "hann",
+    nfft: int | None = 16384,
+) -> Spectrum:
+    """Welch PSD of the vertical tip displacement (Lin & Tsai 1997, Fig. 13).
+
+    The record is split into segments of `nperseg` samples that overlap by
+    half. Each segment has its mean removed, is windowed, and is
+    zero-padded to `nfft`. The averaged periodograms are scaled as a
+    density (:func:`scipy.signal.welch` with ``scaling="density"``). With
+    this scaling, the area under the PSD equals the mean-square of the
+    signal: a sinusoid ``A sin(2 pi f0 t)`` has area ``A**2 / 2``
+    (Parseval).
+
+    Parameters
+    ----------
+    result : object
+        Any object with attributes ``t``, shape (n,), the uniformly spaced
+        sample times [s], and ``tip_displacement``, shape (n,), the tip
+        displacement [m]. This includes a ``SimulationResult``. The
+        sampling rate is ``fs = 1 / (t[1] - t[0])``.
+    nperseg : int, default 2048
+        Segment length in samples, at least 8. If the record is shorter,
+        the whole record is used as a single segment.
+    window : str or tuple, default "hann"
+        Window name or ``(name, parameter)`` tuple for
+        :func:`scipy.signal.get_window`.
+    nfft : int or None, default 16384
+        FFT length, at least the segment length. None means no
+        zero-padding. When a short record shrinks the segment, `nfft`
+        becomes ``max(nfft, nperseg)``.
+
+    Returns
+    -------
+    Spectrum
+        Frequencies [Hz], PSD [m²/Hz] and the settings actually used.
+
+    Raises
+    ------
+    ValueError
+        If the record has fewer than 8 samples, if `t` and
+        `tip_displacement` are not 1-D arrays of the same length, if `t` is
+        not strictly increasing with uniform spacing, if the data are not
+        finite, if `nperseg` < 8, or if `nfft` < `nperseg`.
+
+    See Also
+    --------
+    peak_frequency : frequency of the largest PSD value.
+
+    Notes
+    -----
+    Two frequencies can be told apart only if they are at least
+    ``resolution = fs / nperseg`` apart. Zero-padding to `nfft` makes the
+    curve smoother and places the peak more precisely, but it does not
+    improve the resolution. In the paper's 22 m/s case (dt = 1 ms), the
+    default 2048-sample segment gives a resolution of about 0.49 Hz
+    around the 10 Hz second-mode peak.
+    """
+    t = np.asarray(result.t, dtype=float)
+    w = np.asarray(result.tip_displacement, dtype=float)
+    if t.ndim != 1 or w.ndim != 1:
+        raise ValueError(
+            f"`result.t` and `result.tip_displacement` must be 1-D, got shapes "
+            f"{t.shape} and {w.shape}."
+        )
+    if t.shape != w.shape:
+        raise ValueError(
+            f"`result.t` and `result.tip_displacement` must have the same length, "
+            f"got {t.size} and {w.size}."
+        )
+    if w.size < _MIN_SAMPLES:
+        raise ValueError(
+            f"`result.tip_displacement` must have at least {_MIN_SAMPLES} samples "
+            f"for a spectrum, got {w.size}."
+        )
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(w))):
+        raise ValueError("`result.t` and `result.tip_displacement` must be finite.")
+    dt = float(t[1] - t[0])
+    if not dt > 0.0:
+        raise ValueError(f"`result.t` must be strictly increasing, got t[1] - t[0] = {dt!r} s.")
+    if not np.allclose(np.diff(t), dt, rtol=1e-6, atol=0.0):
+        raise ValueError("`result.t` must be uniformly spaced (within 1e-6 relative).")
+
+    nperseg = _integer("nperseg", nperseg)
+    if nperseg < _MIN_SAMPLES:
+        raise ValueError(f"`nperseg` must be >= {_MIN_SAMPLES}, got {nperseg}.")
+    if nfft is not None:
+        nfft = _integer("nfft", nfft)
+        if nfft < nperseg:
+            raise ValueError(f"`nfft` must be >= `nperseg` (= {nperseg}), got {nfft}.")
+    if w.size < nperseg:
+        nperseg = w.size
+    nfft = nperseg if nfft is None else max(nfft, nperseg)
+
+    fs = 1.0 / dt
+    frequency, psd = signal.welch(
+        w,
+        fs=fs,
+        window=window,
+        nperseg=nperseg,
+        nfft=nfft,
+        detrend="constant",
+        return_onesided=True,
+        scaling="density",
+    )
+    return Spectrum(
+        frequency=frequency,
+        psd=psd,
+        resolution=fs / nperseg,
+        nperseg=nperseg,
+        nfft=nfft,
+        window=window,
+    )
+
+
+def peak_frequency(spec: Any, fmin: float = 0.0) -> float:
+    """Frequency of the largest PSD value above `fmin`.
+
+    Parameters
+    ----------
+    spec : Spectrum or object
+        Anything with 1-D ``frequency`` [Hz] and ``psd`` attributes of the
+        same length.
+    fmin : float, default 0.0
+        Only bins with ``frequency > fmin`` are searched, so the DC bin is
+        never returned. Raise `fmin` to skip low-frequency drift.
+
+    Returns
+    -------
+    float
+        Frequency [Hz] of the bin with the largest PSD. Its precision is the
+        bin spacing; the two-peak resolution is ``spec.resolution``.
+
+    Raises
+    ------
+    ValueError
+        If `fmin` is not finite, the arrays do not match, or no bin lies
+        above `fmin`.
+
+    Examples
+    --------
+    The second-mode peak of Fig. 13 is near 10 Hz:
+    ``peak_frequency(spectrum(result), fmin=1.0)``.
+    """
+    fmin = _real("fmin", fmin)
+    if not math.isfinite(fmin):
+        raise ValueError(f"`fmin` must be finite, got {fmin!r}.")
+    frequency = np.asarray(spec.frequency, dtype=float)
+    psd = np.asarray(spec.psd, dtype=float)
+    if frequency.ndim != 1 or frequency.shape != psd.shape:
+        raise ValueError(
+            f"`spec.frequency` and `spec.psd` must be 1-D of the same length, got "
+            f"shapes {frequency.shape} and {psd.shape}."
+        )
+    above = frequency > fmin
+    if not np.any(above):
+        raise ValueError(
+            f"`fmin` must be below the highest frequency "
+            f"({frequency.max(initial=-np.inf)!r} Hz), got {fmin!r}."
+        )
+    candidates = np.flatnonzero(above)
+    return float(frequency[candidates[np.argmax(psd[candidates])]])
