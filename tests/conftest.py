@@ -1,15 +1,22 @@
-"""pytest configuration: import ``pipeflow`` from the source tree.
+"""pytest configuration shared by the suite.
 
-``python/`` is put first on ``sys.path`` so the tests exercise the package
-in this checkout (with ``maturin develop`` the compiled ``_core`` lands in
-``python/pipeflow/`` as well).
+The tests import the *installed* ``pipeflow`` (``pip install .``), so that they
+exercise exactly what a user gets, compiled extension included. ``tests/`` itself
+is on ``sys.path`` (pytest's rootdir insertion), which makes the independent
+references ``analytic`` and ``reference.numpy_pipe`` importable.
 """
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
+import matplotlib
 
-_PYTHON_SRC = str(Path(__file__).resolve().parent.parent / "python")
-if _PYTHON_SRC not in sys.path:
-    sys.path.insert(0, _PYTHON_SRC)
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import pytest  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    plt.close("all")

@@ -140,9 +140,7 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
         fh.write(data)
 
 
-def atomic_write_text(
-    path: str | os.PathLike[str], text: str, encoding: str = "utf-8"
-) -> None:
+def atomic_write_text(path: str | os.PathLike[str], text: str, encoding: str = "utf-8") -> None:
     """Write `text` to `path` atomically.
 
     The text is encoded as given and written byte for byte. Newlines are

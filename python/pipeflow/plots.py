@@ -132,7 +132,7 @@ def plot_tip_response(
     items = _as_list(results)
     labs = _labels(labels, kwargs, len(items))
     ax = _axes(ax)
-    for res, lab in zip(items, labs):
+    for res, lab in zip(items, labs, strict=True):
         ax.plot(np.asarray(res.t), np.asarray(res.tip_displacement), label=lab, **kwargs)
     ax.set_xlabel(_TIME_LABEL)
     ax.set_ylabel("tip displacement w [m]")
@@ -189,7 +189,7 @@ def plot_control_input(
             )
         columns.append(u[:, actuator])
     ax = _axes(ax)
-    for res, col, lab in zip(items, columns, labs):
+    for res, col, lab in zip(items, columns, labs, strict=True):
         ax.plot(np.asarray(res.t), col, label=lab, **kwargs)
     ax.set_xlabel(_TIME_LABEL)
     ax.set_ylabel("control moment F [N·m]")
@@ -211,8 +211,10 @@ def plot_cost_vs_location(
     locations : array_like, shape (m,)
         Actuator positions as a fraction x/L of the pipe length [-].
     costs : array_like, shape (m,)
-        Control cost J of eq. (15) for each location, in the units of the
-        weights Q and W.
+        Control cost J of eq. (15) for each location. J has no fixed SI
+        unit: it carries the units of the weights Q and W, which the paper
+        gives as plain numbers (Q*/W = 1). The y label therefore names
+        the quantity without a unit.
     ax : matplotlib.axes.Axes, optional
         Axes to draw on. The default creates a new figure.
     label : str, optional
@@ -305,7 +307,7 @@ def plot_shapes(
         kwargs.pop("label", None)
         kwargs.setdefault("color", "k")
         seen: set[int] = set()
-        for snapshot, sign in zip(shapes, direction):
+        for snapshot, sign in zip(shapes, direction, strict=True):
             sign = int(sign)
             style, name = ("-", "downward motion") if sign < 0 else (":", "upward motion")
             lab = None if sign in seen else name
@@ -351,7 +353,7 @@ def plot_spectrum(
     items = _as_list(spectra)
     labs = _labels(labels, kwargs, len(items))
     ax = _axes(ax)
-    for spec, lab in zip(items, labs):
+    for spec, lab in zip(items, labs, strict=True):
         f = np.asarray(spec.frequency)
         p = np.asarray(spec.psd)
         if fmax is not None:

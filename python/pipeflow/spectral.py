@@ -68,8 +68,7 @@ def _n_steps(duration: float, dt: float) -> int:
         raise ValueError(f"`duration` must be finite and > 0 s, got {duration!r}.")
     if not (math.isfinite(dt) and 0.0 < dt <= duration):
         raise ValueError(
-            f"`dt` must be finite and satisfy 0 < dt <= duration "
-            f"(= {duration!r} s), got {dt!r}."
+            f"`dt` must be finite and satisfy 0 < dt <= duration (= {duration!r} s), got {dt!r}."
         )
     ratio = duration / dt
     n_steps = round(ratio)

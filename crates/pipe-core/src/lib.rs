@@ -20,6 +20,7 @@
 
 pub mod assembly;
 pub mod banded;
+pub mod batch;
 pub mod control;
 pub mod element;
 pub mod error;

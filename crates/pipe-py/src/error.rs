@@ -1,0 +1,63 @@
+//! The one error mapping: `pipe_core::Error` → Python exceptions.
+//!
+//! Bad input (`InvalidParameter`, `DimensionMismatch`, `NoInstability`) → `ValueError`
+//! (`InvalidParameterError` for the first two); a diverging state → `DivergenceError`
+//! (a `RuntimeError`); a solver that fails → `SolverError` (a `RuntimeError`).
+
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+
+pyo3::create_exception!(
+    _core,
+    InvalidParameterError,
+    PyValueError,
+    "An argument is outside its valid range."
+);
+pyo3::create_exception!(
+    _core,
+    NoInstabilityError,
+    PyValueError,
+    "A stability scan found no loss of stability."
+);
+pyo3::create_exception!(
+    _core,
+    DivergenceError,
+    PyRuntimeError,
+    "The simulated state became non-finite or exceeded 10 L."
+);
+pyo3::create_exception!(
+    _core,
+    SolverError,
+    PyRuntimeError,
+    "A numerical solver failed to converge."
+);
+
+/// Newtype so that the orphan rule allows the conversion.
+pub struct CoreError(pub pipe_core::Error);
+
+impl From<pipe_core::Error> for CoreError {
+    fn from(e: pipe_core::Error) -> Self {
+        CoreError(e)
+    }
+}
+
+impl From<CoreError> for PyErr {
+    fn from(e: CoreError) -> PyErr {
+        use pipe_core::Error as E;
+        let msg = e.0.to_string();
+        match e.0 {
+            E::InvalidParameter { .. } | E::DimensionMismatch { .. } => {
+                InvalidParameterError::new_err(msg)
+            }
+            E::NoInstability { .. } => NoInstabilityError::new_err(msg),
+            E::Divergence { .. } => DivergenceError::new_err(msg),
+            E::NotConverged { .. } | E::Eigen(_) => SolverError::new_err(msg),
+            _ => SolverError::new_err(msg),
+        }
+    }
+}
+
+/// `Result` of the core as a `PyResult`.
+pub fn py<T>(r: pipe_core::Result<T>) -> PyResult<T> {
+    r.map_err(|e| CoreError(e).into())
+}

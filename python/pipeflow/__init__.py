@@ -1,0 +1,62 @@
+"""pipeflow: a cantilever pipe conveying fluid at post-critical flow speed, with
+geometric non-linearity and instantaneous optimal closed-loop control.
+
+Implements Y.-H. Lin and Y.-K. Tsai (1997), *Non-linear active vibration control of a
+cantilever pipe conveying fluid*, Journal of Sound and Vibration, with a Rust core.
+SI units throughout.
+"""
+
+from pipeflow._core import __version__
+from pipeflow.errors import DivergenceError, InvalidParameterError, NoInstabilityError, SolverError
+from pipeflow.linear import (
+    EigenvalueLoci,
+    Flutter,
+    Modes,
+    StabilityBoundary,
+    critical_flow_speed,
+    dimensionless_critical_speed,
+    dimensionless_stability_boundaries,
+    eigenvalue_loci,
+    eigenvalues,
+    flutter,
+    global_matrices,
+    modes,
+    natural_frequencies,
+    stability_boundaries,
+)
+from pipeflow.model import Control, Pipe
+from pipeflow.results import SimulationResult, load
+from pipeflow.simulate import Stepper, simulate, static_deflection
+from pipeflow.spectral import Spectrum, random_base_acceleration, spectrum
+
+__all__ = [
+    "__version__",
+    "Pipe",
+    "Control",
+    "simulate",
+    "Stepper",
+    "SimulationResult",
+    "load",
+    "static_deflection",
+    "global_matrices",
+    "eigenvalues",
+    "modes",
+    "Modes",
+    "natural_frequencies",
+    "critical_flow_speed",
+    "flutter",
+    "Flutter",
+    "stability_boundaries",
+    "StabilityBoundary",
+    "eigenvalue_loci",
+    "EigenvalueLoci",
+    "dimensionless_critical_speed",
+    "dimensionless_stability_boundaries",
+    "random_base_acceleration",
+    "spectrum",
+    "Spectrum",
+    "DivergenceError",
+    "InvalidParameterError",
+    "NoInstabilityError",
+    "SolverError",
+]

@@ -1,0 +1,210 @@
+"""Linear stability of the straight pipe (paper Appendix (A5)–(A6)).
+
+M D̈ + C Ḋ + K D = 0 with the assembled element matrices at θ = 0. C is gyroscopic and
+K is not symmetric (the free-end term μf v² NᵀN_x makes the problem circulatory), so a
+general eigensolver is used; D = φ e^{λt}. One eigenvalue is returned per conjugate
+pair (Im λ ≥ 0). Axial modes are decoupled from bending and exactly neutral; they are
+flagged and never trigger an instability.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeflow import _core
+from pipeflow.model import Pipe
+
+__all__ = [
+    "Modes",
+    "Flutter",
+    "StabilityBoundary",
+    "EigenvalueLoci",
+    "global_matrices",
+    "eigenvalues",
+    "modes",
+    "natural_frequencies",
+    "critical_flow_speed",
+    "flutter",
+    "stability_boundaries",
+    "eigenvalue_loci",
+    "dimensionless_critical_speed",
+    "dimensionless_stability_boundaries",
+]
+
+
+def _speed(flow_speed: float) -> float:
+    try:
+        v = float(flow_speed)
+    except (TypeError, ValueError):
+        raise _core.InvalidParameterError(f"`flow_speed` = {flow_speed!r} is invalid: expected a finite speed >= 0 m/s") from None
+    return v
+
+
+def global_matrices(pipe: Pipe, flow_speed: float, formulation: str = "paper") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Global mass, damping and stiffness (M, C, K) of the straight pipe, eq. (2a).
+
+    Free DOFs (u, w, θ) of nodes 1 … n (root clamped), shape (3n, 3n) each, SI units.
+    """
+    return _core.global_matrices(pipe._core_pipe, _speed(flow_speed), formulation)
+
+
+@dataclass(frozen=True, eq=False)
+class Modes:
+    """Eigen-solution at one flow speed.
+
+    Attributes
+    ----------
+    flow_speed : float
+        v [m/s].
+    eigenvalues : ndarray, complex, (m,)
+        λ [1/s], Im λ ≥ 0, sorted by frequency. Re λ > 0 is a growing mode.
+    is_axial : ndarray, bool, (m,)
+        True for the (decoupled, neutral) axial modes.
+    shapes : ndarray, complex, (m, n_nodes, 3)
+        Mode shapes as (u, w, θ) at every node, root row (zeros) included, unit max modulus.
+    """
+
+    flow_speed: float
+    eigenvalues: np.ndarray
+    is_axial: np.ndarray
+    shapes: np.ndarray
+
+    @property
+    def frequency(self) -> np.ndarray:
+        """Im λ / 2π [Hz]."""
+        return self.eigenvalues.imag / (2 * math.pi)
+
+    @property
+    def growth_rate(self) -> np.ndarray:
+        """Re λ [1/s]."""
+        return self.eigenvalues.real
+
+    @property
+    def bending(self) -> "Modes":
+        """The bending modes only."""
+        k = ~self.is_axial
+        return Modes(self.flow_speed, self.eigenvalues[k], self.is_axial[k], self.shapes[k])
+
+
+def modes(pipe: Pipe, flow_speed: float) -> Modes:
+    """Eigenvalues, axial flags and mode shapes (w and θ along the pipe) at ``flow_speed``."""
+    lam, shapes, axial = _core.modes(pipe._core_pipe, _speed(flow_speed))
+    m = lam.shape[0]
+    full = np.zeros((m, pipe.n_nodes, 3), dtype=complex)
+    full[:, 1:, :] = shapes.reshape(m, pipe.n_elements, 3)
+    return Modes(float(flow_speed), lam, axial, full)
+
+
+def eigenvalues(pipe: Pipe, flow_speed: float) -> np.ndarray:
+    """Complex eigenvalues λ [1/s], one per conjugate pair (Im λ ≥ 0), sorted by frequency.
+
+    Use :func:`modes` for the axial flags and the mode shapes.
+    """
+    return modes(pipe, flow_speed).eigenvalues
+
+
+def natural_frequencies(pipe: Pipe, flow_speed: float = 0.0) -> np.ndarray:
+    """All natural frequencies Im λ / 2π [Hz], ascending (bending and axial)."""
+    return np.sort(modes(pipe, flow_speed).frequency)
+
+
+@dataclass(frozen=True)
+class Flutter:
+    """The first loss of stability: critical speed [m/s], flutter frequency [Hz]."""
+
+    flow_speed: float
+    frequency: float
+    dimensionless_speed: float
+
+
+def flutter(pipe: Pipe, v_max: float = 100.0) -> Flutter:
+    """Critical flow speed and flutter frequency.
+
+    The smallest v in (0, v_max] where a bending mode has Re λ > 1e-9 |λ|: 40 evenly
+    spaced eigen-solves, then bisection to 1e-6 m/s. Raises
+    :class:`~pipeflow.errors.NoInstabilityError` (a ``ValueError``) if there is none.
+    """
+    v, _, omega = _core.critical_flow_speed(pipe._core_pipe, float(v_max))
+    return Flutter(v, omega / (2 * math.pi), pipe.dimensionless_speed(v))
+
+
+def critical_flow_speed(pipe: Pipe, v_max: float = 100.0) -> float:
+    """Critical flow speed [m/s] (see :func:`flutter`)."""
+    return flutter(pipe, v_max).flow_speed
+
+
+@dataclass(frozen=True)
+class StabilityBoundary:
+    """A speed where stability is ``"lost"`` or ``"regained"`` as v rises."""
+
+    flow_speed: float
+    kind: str
+    frequency: float
+
+
+def stability_boundaries(pipe: Pipe, v_max: float, n_scan: int = 400) -> list[StabilityBoundary]:
+    """Every speed in (0, v_max] where stability is lost or regained.
+
+    ``n_scan`` evenly spaced eigen-solves, each change refined by bisection to 1e-6 m/s.
+    """
+    out = _core.stability_boundaries(pipe._core_pipe, float(v_max), int(n_scan))
+    return [StabilityBoundary(v, "lost" if lost else "regained", om / (2 * math.pi)) for v, lost, om in out]
+
+
+def dimensionless_critical_speed(beta: float, n_elements: int = 20, u_max: float = 20.0) -> tuple[float, float]:
+    """First loss of stability (u_cr, ω_cr) of η'''' + u²η'' + 2u√β η̇' + η̈ = 0 (FE form).
+
+    ``beta = 0`` with u fixed is Beck's follower-load column (u_cr² = 20.05).
+    """
+    u, _, om = _core.dimensionless_critical_speed(float(beta), int(n_elements), float(u_max))
+    return u, om
+
+
+def dimensionless_stability_boundaries(beta: float, u_max: float, n_elements: int = 20, n_scan: int = 400) -> list[tuple[float, str]]:
+    """Every (u, "lost"|"regained") of the dimensionless FE form in (0, u_max]."""
+    out = _core.dimensionless_stability_boundaries(float(beta), int(n_elements), float(u_max), int(n_scan))
+    return [(u, "lost" if lost else "regained") for u, lost, _ in out]
+
+
+@dataclass(frozen=True, eq=False)
+class EigenvalueLoci:
+    """Bending eigenvalues over a range of flow speeds, modes tracked by continuity.
+
+    ``eigenvalues[i, k]`` is mode k at ``flow_speed[i]`` (an Argand diagram's data).
+    """
+
+    flow_speed: np.ndarray
+    eigenvalues: np.ndarray
+
+    def plot(self, ax=None, **kwargs):
+        """Argand diagram (see :func:`pipeflow.plots.plot_argand`)."""
+        from pipeflow.plots import plot_argand
+
+        return plot_argand(self, ax=ax, **kwargs)
+
+
+def eigenvalue_loci(pipe: Pipe, flow_speeds, n_modes: int = 4) -> EigenvalueLoci:
+    """Argand-diagram data: the lowest ``n_modes`` bending eigenvalues at each speed,
+    matched from speed to speed by minimum total distance (Hungarian assignment)."""
+    from scipy.optimize import linear_sum_assignment
+
+    vs = np.asarray(flow_speeds, dtype=float)
+    if vs.ndim != 1 or vs.size < 1:
+        raise _core.InvalidParameterError(f"`flow_speeds` has shape {vs.shape}: expected a non-empty 1-D array")
+    out = np.empty((vs.size, n_modes), dtype=complex)
+    prev = None
+    for i, v in enumerate(vs):
+        lam = modes(pipe, v).bending.eigenvalues
+        if prev is None:
+            cur = lam[:n_modes]
+        else:
+            pool = lam[: n_modes + 4]
+            cost = np.abs(prev[:, None] - pool[None, :])
+            r, c = linear_sum_assignment(cost)
+            cur = pool[c[np.argsort(r)]]
+        out[i] = cur
+        prev = cur
+    return EigenvalueLoci(vs, out)

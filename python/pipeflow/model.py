@@ -1,0 +1,264 @@
+"""Inputs: the pipe (paper §4 data) and the controller (paper §3).
+
+Units are SI throughout: Pa, m, kg/m³, N·m, s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, Sequence
+
+from pipeflow import _core
+
+__all__ = ["Pipe", "Control"]
+
+
+@dataclass(frozen=True)
+class Pipe:
+    """A uniform cantilever pipe conveying fluid, clamped at x = 0, discharging at x = L.
+
+    Parameters
+    ----------
+    youngs_modulus : float
+        Young's modulus E [Pa], > 0.
+    length : float
+        Length L [m], > 0.
+    outer_diameter : float
+        Outer diameter D [m], > 0.
+    wall_thickness : float
+        Wall thickness t [m], 0 < t < D/2.
+    pipe_density : float
+        Pipe material density ρp [kg/m³], > 0.
+    fluid_density : float
+        Fluid density ρf [kg/m³], ≥ 0 (0 is an empty pipe).
+    n_elements : int
+        Number of finite elements, 1 … 10 000 (paper: 10).
+    inertia : {"exact", "thin_wall"}
+        Area moment of inertia: the exact annulus ``π(D⁴ − Dᵢ⁴)/64`` or the thin-wall
+        ``π r_m³ t`` (r_m the mean radius). With the paper's data the exact I gives a
+        critical speed of about 21.6 m/s; the thin-wall I gives the paper's 21.2 m/s.
+
+    The flow speed is not a property of the pipe; it is an argument of each analysis.
+    Invalid values raise :class:`ValueError` (checked in the Rust core).
+    """
+
+    youngs_modulus: float
+    length: float
+    outer_diameter: float
+    wall_thickness: float
+    pipe_density: float
+    fluid_density: float
+    n_elements: int = 10
+    inertia: str = "exact"
+    _core_pipe: Any = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.n_elements, bool) or not isinstance(self.n_elements, (int,)) and not (
+            isinstance(self.n_elements, float) and self.n_elements.is_integer()
+        ):
+            raise _core.InvalidParameterError(
+                f"`n_elements` = {self.n_elements!r} is invalid: expected an integer in [1, 10000]"
+            )
+        object.__setattr__(self, "n_elements", int(self.n_elements))
+        for name in ("youngs_modulus", "length", "outer_diameter", "wall_thickness", "pipe_density", "fluid_density"):
+            value = getattr(self, name)
+            try:
+                object.__setattr__(self, name, float(value))
+            except (TypeError, ValueError):
+                raise _core.InvalidParameterError(f"`{name}` = {value!r} is invalid: expected a finite number") from None
+        core = _core.CorePipe(
+            self.youngs_modulus,
+            self.length,
+            self.outer_diameter,
+            self.wall_thickness,
+            self.pipe_density,
+            self.fluid_density,
+            self.n_elements,
+            str(self.inertia),
+        )
+        object.__setattr__(self, "_core_pipe", core)
+
+    @classmethod
+    def lin_tsai_1997(cls, **overrides: Any) -> "Pipe":
+        """The pipe of Lin & Tsai (1997) §4, with optional field overrides.
+
+        E = 2.5217e8 Pa, L = 0.6858 m, D = 9.525e-3 m, t = 1.5875e-3 m,
+        ρp = 852.59 kg/m³, ρf = 1000 kg/m³, 10 elements.
+        """
+        data = dict(
+            youngs_modulus=2.5217e8,
+            length=0.6858,
+            outer_diameter=9.525e-3,
+            wall_thickness=1.5875e-3,
+            pipe_density=852.59,
+            fluid_density=1000.0,
+            n_elements=10,
+            inertia="exact",
+        )
+        unknown = set(overrides) - set(data)
+        if unknown:
+            raise TypeError(f"unknown Pipe field(s): {sorted(unknown)}")
+        data.update(overrides)
+        return cls(**data)
+
+    def replace(self, **changes: Any) -> "Pipe":
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The constructor arguments."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.init}
+
+    def __reduce__(self):
+        return (_pipe_from_dict, (self.to_dict(),))
+
+    # derived values ------------------------------------------------------------------
+    @property
+    def second_moment(self) -> float:
+        """Area moment of inertia I [m⁴]."""
+        return self._core_pipe.second_moment
+
+    @property
+    def area(self) -> float:
+        """Wall cross-section A [m²]."""
+        return self._core_pipe.area
+
+    @property
+    def bending_stiffness(self) -> float:
+        """EI [N·m²]."""
+        return self._core_pipe.bending_stiffness
+
+    @property
+    def axial_stiffness(self) -> float:
+        """EA [N]."""
+        return self._core_pipe.axial_stiffness
+
+    @property
+    def pipe_mass_per_length(self) -> float:
+        """μp = ρp A [kg/m]."""
+        return self._core_pipe.pipe_mass_per_length
+
+    @property
+    def fluid_mass_per_length(self) -> float:
+        """μf = ρf π Dᵢ²/4 [kg/m]."""
+        return self._core_pipe.fluid_mass_per_length
+
+    @property
+    def mass_ratio(self) -> float:
+        """β = μf/(μp + μf) (Païdoussis' mass ratio; not Newmark's β)."""
+        return self._core_pipe.mass_ratio
+
+    @property
+    def n_nodes(self) -> int:
+        """Mesh nodes including the root, n_elements + 1."""
+        return self.n_elements + 1
+
+    @property
+    def node_positions(self):
+        """x of every node [m], root first."""
+        import numpy as np
+
+        return np.linspace(0.0, self.length, self.n_nodes)
+
+    def dimensionless_speed(self, flow_speed: float) -> float:
+        """u = v L √(μf/EI)."""
+        return flow_speed * self.length * math.sqrt(self.fluid_mass_per_length / self.bending_stiffness)
+
+
+def _pipe_from_dict(d: dict[str, Any]) -> Pipe:
+    return Pipe(**d)
+
+
+@dataclass(frozen=True)
+class Control:
+    """Instantaneous optimal closed-loop control, paper §3, eq. (21).
+
+    Control moments act at the rotation DOF of the mesh nodes at ``actuators`` (x/L,
+    each in (0, 1] and on a node). Weights: Q = diag(Q*·I, 0) over u, w, θ of every free
+    node with Q* = ``q_over_w`` · ``w``, and W = ``w`` · I. The law (21) reduces to
+    F = −W⁻¹ Q* Hᵀ K̂⁻ᵀ D^{t+Δt}, solved together with the Newmark step.
+
+    Parameters
+    ----------
+    actuators : sequence of float
+        Actuator positions x/L (r ≥ 1, distinct).
+    q_over_w : float
+        Q*/W ≥ 0 (the paper's weighting parameter). The controlled response depends on
+        Δt at a fixed Q*/W (the law contains K̂⁻¹): quote Q*/W together with Δt.
+    w : float
+        Control weight W > 0.
+    t_on : float
+        Switch-on time [s] (0: on from the start).
+    max_moment : float or None
+        Actuator saturation |F| ≤ max_moment [N·m]; clipped moments are counted in stats.
+    law : {"instantaneous", "lagged"}
+        ``"lagged"`` uses the previous displacement, F^{t+Δt} = −W⁻¹Q*HᵀK̂⁻ᵀDᵗ.
+    """
+
+    actuators: Sequence[float] = (0.5,)
+    q_over_w: float = 1.0
+    w: float = 1.0
+    t_on: float = 0.0
+    max_moment: float | None = None
+    law: str = "instantaneous"
+
+    def __post_init__(self) -> None:
+        acts = self.actuators
+        if isinstance(acts, (int, float)):
+            acts = (acts,)
+        try:
+            acts = tuple(float(a) for a in acts)
+        except (TypeError, ValueError):
+            raise _core.InvalidParameterError(
+                f"`actuators` = {self.actuators!r} is invalid: expected positions x/L in (0, 1]"
+            ) from None
+        object.__setattr__(self, "actuators", acts)
+        if not acts:
+            raise _core.InvalidParameterError("`actuators` = () is invalid: expected at least one position x/L in (0, 1]")
+        for a in acts:
+            if not (math.isfinite(a) and 0.0 < a <= 1.0):
+                raise _core.InvalidParameterError(f"`actuators` = {a!r} is invalid: expected positions x/L in (0, 1]")
+        if len(set(acts)) != len(acts):
+            raise _core.InvalidParameterError(f"`actuators` = {acts!r} is invalid: expected distinct positions")
+        for name, lo, strict in (("q_over_w", 0.0, False), ("w", 0.0, True), ("t_on", 0.0, False)):
+            v = getattr(self, name)
+            try:
+                v = float(v)
+            except (TypeError, ValueError):
+                raise _core.InvalidParameterError(f"`{name}` = {v!r} is invalid: expected a finite number") from None
+            ok = math.isfinite(v) and (v > lo if strict else v >= lo)
+            if not ok:
+                rng = "> 0" if strict else ">= 0"
+                raise _core.InvalidParameterError(f"`{name}` = {v!r} is invalid: expected a finite number {rng}")
+            object.__setattr__(self, name, v)
+        if self.max_moment is not None:
+            m = float(self.max_moment)
+            if not (math.isfinite(m) and m > 0):
+                raise _core.InvalidParameterError(
+                    f"`max_moment` = {self.max_moment!r} is invalid: expected a finite moment > 0 N·m, or None"
+                )
+            object.__setattr__(self, "max_moment", m)
+        if self.law not in ("instantaneous", "lagged"):
+            raise _core.InvalidParameterError(
+                f"`law` = {self.law!r} is invalid: expected \"instantaneous\" or \"lagged\""
+            )
+
+    @property
+    def q_star(self) -> float:
+        """Q* = (Q*/W) · W."""
+        return self.q_over_w * self.w
+
+    def to_dict(self) -> dict[str, Any]:
+        """The constructor arguments."""
+        return dict(
+            actuators=list(self.actuators),
+            q_over_w=self.q_over_w,
+            w=self.w,
+            t_on=self.t_on,
+            max_moment=self.max_moment,
+            law=self.law,
+        )
+
+    def _kwargs(self) -> dict[str, Any]:
+        return self.to_dict()
