@@ -9,6 +9,8 @@ SI units throughout.
 from pipeflow._core import __version__
 from pipeflow.errors import DivergenceError, InvalidParameterError, NoInstabilityError, SolverError
 from pipeflow.linear import (
+    ClosedLoop,
+    closed_loop,
     EigenvalueLoci,
     Flutter,
     Modes,
@@ -59,4 +61,6 @@ __all__ = [
     "InvalidParameterError",
     "NoInstabilityError",
     "SolverError",
+    "ClosedLoop",
+    "closed_loop",
 ]

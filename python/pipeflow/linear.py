@@ -32,6 +32,8 @@ __all__ = [
     "eigenvalue_loci",
     "dimensionless_critical_speed",
     "dimensionless_stability_boundaries",
+    "ClosedLoop",
+    "closed_loop",
 ]
 
 
@@ -208,3 +210,48 @@ def eigenvalue_loci(pipe: Pipe, flow_speeds, n_modes: int = 4) -> EigenvalueLoci
         out[i] = cur
         prev = cur
     return EigenvalueLoci(vs, out)
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoop:
+    """Linearised closed-loop step map about the straight pipe (Newmark step + law (21)).
+
+    Attributes
+    ----------
+    multipliers : ndarray, complex
+        Eigenvalues μ of the one-step map z' = Φ z, z = (D, Ḋ, D̈), by decreasing |μ|.
+    spectral_radius : float
+        max |μ|; the setting stabilises the pipe when it is ≤ 1 + 1e-9.
+    dt : float
+        The time step of the map [s] (the law contains K̂⁻¹, so Δt matters).
+    """
+
+    multipliers: np.ndarray
+    spectral_radius: float
+    dt: float
+
+    @property
+    def stable(self) -> bool:
+        """Whether no multiplier exceeds 1 + 1e-9 in modulus."""
+        return self.spectral_radius <= 1.0 + 1e-9
+
+    @property
+    def growth_rate(self) -> float:
+        """Equivalent continuous rate ln ρ / Δt [1/s] (> 0: growing)."""
+        return math.log(self.spectral_radius) / self.dt
+
+
+def closed_loop(pipe: Pipe, flow_speed: float, control=None, dt: float = 1e-3, formulation: str = "paper",
+                beta: float = 0.25, gamma: float = 0.5) -> ClosedLoop:
+    """Stability of a control setting, from the discrete-time map of one Newmark step
+    (3)–(9) with the control law (21) linearised about the straight state.
+
+    ``control`` is a :class:`pipeflow.Control` (its ``t_on`` and ``max_moment`` do not
+    enter a linear analysis) or None for the uncontrolled pipe.
+    """
+    kw = {}
+    if control is not None:
+        kw = dict(actuators=list(control.actuators), q_over_w=control.q_over_w, w=control.w, law=control.law)
+    mu, rho = _core.closed_loop(pipe._core_pipe, _speed(flow_speed), float(dt), beta=float(beta), gamma=float(gamma),
+                                formulation=formulation, **kw)
+    return ClosedLoop(mu, rho, float(dt))

@@ -21,6 +21,7 @@
 pub mod assembly;
 pub mod banded;
 pub mod batch;
+pub mod closed_loop;
 pub mod control;
 pub mod element;
 pub mod error;

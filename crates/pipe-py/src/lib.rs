@@ -562,13 +562,59 @@ fn simulate_cases<'py>(
     Ok(out)
 }
 
+/// Multipliers (complex, by decreasing modulus) and spectral radius of the linearised
+/// closed-loop step map about the straight state.
+#[pyfunction]
+#[pyo3(signature = (pipe, flow_speed, dt, *, beta = 0.25, gamma = 0.5, formulation = "paper", actuators = None,
+    q_over_w = 1.0, w = 1.0, law = "instantaneous"))]
+#[allow(clippy::too_many_arguments)]
+fn closed_loop<'py>(
+    py_: Python<'py>,
+    pipe: &CorePipe,
+    flow_speed: f64,
+    dt: f64,
+    beta: f64,
+    gamma: f64,
+    formulation: &str,
+    actuators: Option<Vec<f64>>,
+    q_over_w: f64,
+    w: f64,
+    law: &str,
+) -> PyResult<(Bound<'py, PyArray1<Complex64>>, f64)> {
+    let s = section(pipe, flow_speed)?;
+    let form = py(Formulation::parse(formulation))?;
+    let opts = options(
+        &pipe.inner,
+        dt,
+        beta,
+        gamma,
+        0,
+        actuators,
+        q_over_w,
+        w,
+        0.0,
+        None,
+        law,
+    )?;
+    let res = py_.detach(|| {
+        pipe_core::closed_loop::analyse(&s, form, dt, opts.newmark, opts.control.as_ref())
+    });
+    let cl = py(res)?;
+    let mu: Vec<Complex64> = cl
+        .multipliers
+        .iter()
+        .map(|z| Complex64::new(z.re, z.im))
+        .collect();
+    Ok((mu.into_pyarray(py_), cl.spectral_radius))
+}
+
 #[pymodule]
 mod _core {
     #[pymodule_export]
     use super::error::{DivergenceError, InvalidParameterError, NoInstabilityError, SolverError};
     #[pymodule_export]
     use super::{
-        critical_flow_speed, deflection_with_tip_w, dimensionless_critical_speed,
+        closed_loop, critical_flow_speed, deflection_with_tip_w, dimensionless_critical_speed,
         dimensionless_eigenvalues, dimensionless_stability_boundaries, global_matrices, modes,
         simulate_cases, stability_boundaries, static_deflection, CorePipe, Stepper,
     };

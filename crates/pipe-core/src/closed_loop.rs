@@ -1,0 +1,159 @@
+//! Linearised closed-loop analysis: the discrete-time map of one Newmark step (3)–(9)
+//! with the control law (21) about the straight state.
+//!
+//! About θ = 0 the fictitious loads (A7) are of second order in the displacements (and
+//! the consistent formulation's k_f d_rigid annihilates the linear rigid rotation), so
+//! the step is linear in the state z = (D, Ḋ, D̈):
+//! ```text
+//! R̂₀ = M(a0 D + a2 Ḋ + a3 D̈) + C(a1 D + a4 Ḋ + a5 D̈),   D₀ = K̂⁻¹ R̂₀,   Z = K̂⁻¹ H
+//! F  = −κ (I + κ ZᵀZ)⁻¹ Zᵀ D₀   (instantaneous)    or   F = −κ Zᵀ D   (lagged)
+//! D' = D₀ + Z F,   D̈' = a0 (D' − D) − a2 Ḋ − a3 D̈,   Ḋ' = Ḋ + a6 D̈ + a7 D̈'
+//! ```
+//! z' = Φ z; the setting is stable when the spectral radius of Φ is ≤ 1 (within
+//! [`MULTIPLIER_TOL`]); ln ρ(Φ)/Δt is the equivalent continuous growth rate.
+
+use crate::assembly::{Formulation, Model};
+use crate::control::{ControlLaw, ControlSpec};
+use crate::error::{Error, Result};
+use crate::newmark::{NewmarkCoeffs, NewmarkParams};
+use crate::params::Section;
+use faer::linalg::solvers::Solve;
+use faer::{c64, Mat};
+
+/// A multiplier beyond 1 + `MULTIPLIER_TOL` is growing.
+pub const MULTIPLIER_TOL: f64 = 1e-9;
+
+/// The closed-loop map and its multipliers.
+#[derive(Debug, Clone)]
+pub struct ClosedLoop {
+    /// Eigenvalues μ of Φ (3 n_dof of them), by decreasing modulus.
+    pub multipliers: Vec<c64>,
+    /// max |μ|.
+    pub spectral_radius: f64,
+}
+
+/// Builds Φ for `section` at Δt with the control (or without: `None`).
+pub fn step_map(
+    section: &Section,
+    formulation: Formulation,
+    dt: f64,
+    newmark: NewmarkParams,
+    control: Option<&ControlSpec>,
+) -> Result<Mat<f64>> {
+    let c = NewmarkCoeffs::new(dt, newmark)?.a;
+    let model = Model::new(*section, formulation);
+    let (m, cm, k) = model.linear_matrices();
+    let n = m.nrows();
+    let khat = &k + &m * faer::Scale(c[0]) + &cm * faer::Scale(c[1]);
+    let lu = khat.partial_piv_lu();
+    let (r, kappa, law) = match control {
+        Some(s) => (s.r(), s.kappa(), s.law),
+        None => (0, 0.0, ControlLaw::Instantaneous),
+    };
+    let mut h = Mat::<f64>::zeros(n, r);
+    if let Some(s) = control {
+        for i in 0..r {
+            if s.nodes[i] < 1 || s.nodes[i] > section.n_elements {
+                return Err(Error::invalid(
+                    "actuators",
+                    s.nodes[i],
+                    "mesh nodes of this pipe",
+                ));
+            }
+            h[(s.dof(i), i)] = 1.0;
+        }
+    }
+    let z = lu.solve(&h);
+    let s_mat = Mat::<f64>::identity(r, r) + z.transpose() * &z * faer::Scale(kappa);
+    let s_lu = s_mat.partial_piv_lu();
+    // The map is built for the scaled state (D, Δt Ḋ, Δt² D̈) (a similarity transform,
+    // same multipliers) so that its entries are O(1): the step annihilates the
+    // equilibrium residual M D̈ + C Ḋ + K D − R, and those zero multipliers would be
+    // badly perturbed in an unscaled, strongly non-normal matrix.
+    let scale = [1.0, dt, dt * dt];
+    let mut phi = Mat::<f64>::zeros(3 * n, 3 * n);
+    for col in 0..3 * n {
+        let mut st = Mat::<f64>::zeros(3 * n, 1);
+        st[(col, 0)] = 1.0 / scale[col / n];
+        let d = st.subrows(0, n).to_owned();
+        let v = st.subrows(n, n).to_owned();
+        let a = st.subrows(2 * n, n).to_owned();
+        let x = &d * faer::Scale(c[0]) + &v * faer::Scale(c[2]) + &a * faer::Scale(c[3]);
+        let y = &d * faer::Scale(c[1]) + &v * faer::Scale(c[4]) + &a * faer::Scale(c[5]);
+        let rhat = &m * &x + &cm * &y;
+        let d0 = lu.solve(&rhat);
+        let f = if r == 0 || kappa == 0.0 {
+            Mat::<f64>::zeros(r, 1)
+        } else {
+            match law {
+                ControlLaw::Instantaneous => {
+                    s_lu.solve(&(z.transpose() * &d0)) * faer::Scale(-kappa)
+                }
+                ControlLaw::Lagged => (z.transpose() * &d) * faer::Scale(-kappa),
+            }
+        };
+        let dn = &d0 + &z * &f;
+        let an = (&dn - &d) * faer::Scale(c[0]) - &v * faer::Scale(c[2]) - &a * faer::Scale(c[3]);
+        let vn = &v + &a * faer::Scale(c[6]) + &an * faer::Scale(c[7]);
+        for i in 0..n {
+            phi[(i, col)] = dn[(i, 0)];
+            phi[(n + i, col)] = vn[(i, 0)] * scale[1];
+            phi[(2 * n + i, col)] = an[(i, 0)] * scale[2];
+        }
+    }
+    Ok(phi)
+}
+
+/// Multipliers and spectral radius of the closed-loop step map.
+pub fn analyse(
+    section: &Section,
+    formulation: Formulation,
+    dt: f64,
+    newmark: NewmarkParams,
+    control: Option<&ControlSpec>,
+) -> Result<ClosedLoop> {
+    let phi = step_map(section, formulation, dt, newmark, control)?;
+    for j in 0..phi.ncols() {
+        for i in 0..phi.nrows() {
+            if !phi[(i, j)].is_finite() {
+                return Err(Error::Eigen("non-finite step map (singular K̂?)".into()));
+            }
+        }
+    }
+    let mut mu = phi
+        .eigenvalues()
+        .map_err(|e| Error::Eigen(format!("{e:?}")))?;
+    mu.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
+    let rho = mu.first().map_or(0.0, |z| z.norm());
+    Ok(ClosedLoop {
+        multipliers: mu,
+        spectral_radius: rho,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Pipe;
+
+    #[test]
+    fn uncontrolled_map_matches_linear_stability() {
+        // Without control the map is the Newmark (trapezoidal) image of the linear
+        // problem: |μ| > 1 exactly when a mode has Re λ > 0.
+        let p = Pipe::lin_tsai_1997();
+        let nm = NewmarkParams::default();
+        let s18 = analyse(&p.section(18.0), Formulation::Paper, 1e-3, nm, None).unwrap();
+        let s22 = analyse(&p.section(22.0), Formulation::Paper, 1e-3, nm, None).unwrap();
+        assert!(
+            s18.spectral_radius <= 1.0 + MULTIPLIER_TOL,
+            "{}",
+            s18.spectral_radius
+        );
+        assert!(s22.spectral_radius > 1.0 + 1e-4, "{}", s22.spectral_radius);
+        // growth rate ln ρ / Δt ≈ the most unstable Re λ
+        let lam = crate::linear::bending_eigenvalues(&p.section(22.0)).unwrap();
+        let re = lam.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+        let rate = s22.spectral_radius.ln() / 1e-3;
+        assert!((rate / re - 1.0).abs() < 1e-2, "{rate} vs {re}");
+    }
+}
