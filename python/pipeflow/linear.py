@@ -24,6 +24,7 @@ __all__ = [
     "EigenvalueLoci",
     "global_matrices",
     "eigenvalues",
+    "axial_flags",
     "modes",
     "natural_frequencies",
     "critical_flow_speed",
@@ -103,14 +104,20 @@ def modes(pipe: Pipe, flow_speed: float) -> Modes:
 def eigenvalues(pipe: Pipe, flow_speed: float) -> np.ndarray:
     """Complex eigenvalues λ [1/s], one per conjugate pair (Im λ ≥ 0), sorted by frequency.
 
-    Use :func:`modes` for the axial flags and the mode shapes.
+    The axial modes are identifiable with :func:`axial_flags` (or :func:`modes`, which
+    also returns the mode shapes).
     """
-    return modes(pipe, flow_speed).eigenvalues
+    return _core.eigenvalues(pipe._core_pipe, _speed(flow_speed))[0]
+
+
+def axial_flags(pipe: Pipe, flow_speed: float) -> np.ndarray:
+    """For each entry of :func:`eigenvalues`, whether it is an (exactly neutral) axial mode."""
+    return _core.eigenvalues(pipe._core_pipe, _speed(flow_speed))[1]
 
 
 def natural_frequencies(pipe: Pipe, flow_speed: float = 0.0) -> np.ndarray:
     """All natural frequencies Im λ / 2π [Hz], ascending (bending and axial)."""
-    return np.sort(modes(pipe, flow_speed).frequency)
+    return np.sort(eigenvalues(pipe, flow_speed).imag / (2 * math.pi))
 
 
 @dataclass(frozen=True)

@@ -393,13 +393,32 @@ def control_law_literal(M, C, K, H, q_star, w, D_t, V_t, A_t, Rf_t, Rf_next,
     return np.linalg.solve(np.eye(r) + P @ N3 @ H, -P @ Y0)
 
 
-def _base_load(M, ag):
-    """-M r a_g, r = 1 at every w DOF (rigid transverse base translation)."""
+def _root_w_mass_coupling(em, thetas):
+    """Column of the full (root-included) mass matrix at the root's w DOF, free rows.
+
+    Only element 1 couples the root to the free DOFs: the rows of its node 2
+    (free DOFs 0..2) of T_1^T m T_1, column of its local DOF w1.
+    """
+    T1 = transformation_matrices(np.asarray(thetas, dtype=float)[:1])[0]
+    m1 = T1.T @ em["m"] @ T1
+    n_el = len(thetas)
+    col = np.zeros(3 * n_el)
+    col[0:3] = m1[3:6, 1]
+    return col
+
+
+def _base_load(M, ag, m_root_w):
+    """Free-DOF part of -M_full r a_g, r = 1 at every node's w DOF, root included.
+
+    M_full is the assembled mass with the root node's rows and columns; the root
+    moves with the base, so its coupling column ``m_root_w`` = M_fc r_c is added
+    to M r restricted to the free DOFs.
+    """
     if ag == 0.0:
         return np.zeros(M.shape[0])
     r = np.zeros(M.shape[0])
     r[1::3] = 1.0
-    return -ag * (M @ r)
+    return -ag * (M @ r + m_root_w)
 
 
 def simulate_reference(E, L, D, t, rho_p, rho_f, n_el, v, D0, dt, n_steps,
@@ -461,12 +480,12 @@ def simulate_reference(E, L, D, t, rho_p, rho_f, n_el, v, D0, dt, n_steps,
         th = chord_angles(props, n_el, Dvec)
         M, C, K = _global_from_em(em, n_el, th)
         Rf = _fictitious_from_thetas(props, n_el, em, th, formulation)
-        return M, C, K, Rf
+        return M, C, K, Rf, _root_w_mass_coupling(em, th)
 
     Dc = np.asarray(D0, dtype=float).reshape(n_dof).copy()
     Vc = np.zeros(n_dof)
-    M, C, K, Rf = geometry(Dc)
-    R0 = Rf + _base_load(M, ag[0])
+    M, C, K, Rf, Mc = geometry(Dc)
+    R0 = Rf + _base_load(M, ag[0], Mc)
     Ac = np.linalg.solve(M, R0 - C @ Vc - K @ Dc)
     Dh[0], Vh[0], Ah[0] = Dc, Vc, Ac
     Jh[0] = q_ * Dc @ Dc
@@ -478,10 +497,10 @@ def simulate_reference(E, L, D, t, rho_p, rho_f, n_el, v, D0, dt, n_steps,
         hist_m = a0 * Dc + a2 * Vc + a3 * Ac
         hist_c = a1 * Dc + a4 * Vc + a5 * Ac
 
-        def solve(M, C, K, Rf):
+        def solve(M, C, K, Rf, Mc):
             Kh = K + a0 * M + a1 * C
             lu = sla.lu_factor(Kh)
-            Rhat0 = Rf + _base_load(M, ag[k + 1]) + M @ hist_m + C @ hist_c
+            Rhat0 = Rf + _base_load(M, ag[k + 1], Mc) + M @ hist_m + C @ hist_c
             Dn0 = sla.lu_solve(lu, Rhat0)
             if not active:
                 return Dn0, np.zeros(r)
@@ -495,7 +514,7 @@ def simulate_reference(E, L, D, t, rho_p, rho_f, n_el, v, D0, dt, n_steps,
                 F = np.linalg.solve(np.eye(r) + g * (Z.T @ Z), -g * (Z.T @ Dn0))
             return Dn0 + Z @ F, F
 
-        Dn, F = solve(M, C, K, Rf)
+        Dn, F = solve(M, C, K, Rf, Mc)
         for _ in range(iterations):
             Dprev = Dn
             Dn, F = solve(*geometry(Dn))
@@ -509,7 +528,7 @@ def simulate_reference(E, L, D, t, rho_p, rho_f, n_el, v, D0, dt, n_steps,
         Dh[k + 1], Vh[k + 1], Ah[k + 1], Fh[k + 1] = Dc, Vc, Ac, F
         Jh[k + 1] = q_ * Dc @ Dc + w_ * F @ F
         if k + 1 < n_steps:
-            M, C, K, Rf = geometry(Dc)
+            M, C, K, Rf, Mc = geometry(Dc)
 
     return {"t": times, "D": Dh, "V": Vh, "A": Ah, "F": Fh,
             "cost_history": Jh, "cost": float(Jh[1:].sum()),

@@ -141,10 +141,24 @@ pub fn modes(section: &Section) -> Result<Modes> {
 
 /// Eigenvalues of the bending DOFs (w, θ) only, Im λ ≥ 0, sorted by frequency.
 pub fn bending_eigenvalues(section: &Section) -> Result<Vec<c64>> {
+    block_eigenvalues(section, |i| i % 3 != 0)
+}
+
+/// All eigenvalues (Im λ ≥ 0, sorted by frequency) with axial flags, without vectors:
+/// the axial (u) and bending (w, θ) blocks are decoupled at θ = 0 and solved apart.
+pub fn eigenvalues(section: &Section) -> Result<(Vec<c64>, Vec<bool>)> {
+    let mut all: Vec<(c64, bool)> = bending_eigenvalues(section)?.into_iter().map(|z| (z, false)).collect();
+    all.extend(block_eigenvalues(section, |i| i % 3 == 0)?.into_iter().map(|z| (z, true)));
+    all.sort_by(|a, b| sort_key(&a.0, &b.0));
+    Ok(all.into_iter().unzip())
+}
+
+/// Eigenvalues (Im λ ≥ 0) of the DOFs selected by `keep`.
+fn block_eigenvalues(section: &Section, keep: impl Fn(usize) -> bool) -> Result<Vec<c64>> {
     let model = Model::new(*section, Formulation::Paper);
     let (m, c, k) = model.linear_matrices();
-    let nb = 2 * section.n_elements;
-    let keep: Vec<usize> = (0..section.n_dof()).filter(|i| i % 3 != 0).collect();
+    let keep: Vec<usize> = (0..section.n_dof()).filter(|&i| keep(i)).collect();
+    let nb = keep.len();
     let pick = |x: &Mat<f64>| Mat::<f64>::from_fn(nb, nb, |i, j| x[(keep[i], keep[j])]);
     let (a, _, _) = state_matrix(&pick(&m), &pick(&c), &pick(&k))?;
     check_finite_matrix(&a)?;
