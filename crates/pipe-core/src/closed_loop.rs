@@ -20,6 +20,9 @@ use crate::params::Section;
 use faer::linalg::solvers::Solve;
 use faer::{c64, Mat};
 
+/// Largest mesh for the (dense, 9n × 9n) closed-loop map.
+pub const MAX_MAP_ELEMENTS: usize = 150;
+
 /// A multiplier beyond 1 + `MULTIPLIER_TOL` is growing.
 pub const MULTIPLIER_TOL: f64 = 1e-9;
 
@@ -40,6 +43,13 @@ pub fn step_map(
     newmark: NewmarkParams,
     control: Option<&ControlSpec>,
 ) -> Result<Mat<f64>> {
+    if section.n_elements > MAX_MAP_ELEMENTS {
+        return Err(Error::invalid(
+            "n_elements",
+            section.n_elements,
+            format!("at most {MAX_MAP_ELEMENTS} elements for the (dense) closed-loop map"),
+        ));
+    }
     let c = NewmarkCoeffs::new(dt, newmark)?.a;
     let model = Model::new(*section, formulation);
     let (m, cm, k) = model.linear_matrices();

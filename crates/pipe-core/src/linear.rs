@@ -17,6 +17,21 @@ use crate::error::{check_positive, Error, Result};
 use crate::params::Section;
 use faer::{c64, Mat};
 
+/// Largest mesh for the dense eigen-analyses (a 6n × 6n state matrix: 400 elements is
+/// 2400², about 46 MB and a few seconds; beyond that the memory grows as n²).
+pub const MAX_EIGEN_ELEMENTS: usize = 400;
+
+fn check_size(section: &Section) -> Result<()> {
+    if section.n_elements > MAX_EIGEN_ELEMENTS {
+        return Err(Error::invalid(
+            "n_elements",
+            section.n_elements,
+            format!("at most {MAX_EIGEN_ELEMENTS} elements for a (dense) eigen-analysis"),
+        ));
+    }
+    Ok(())
+}
+
 /// Relative growth-rate threshold: unstable when Re λ > `GROWTH_TOL` · |λ|.
 pub const GROWTH_TOL: f64 = 1e-9;
 /// Number of scan points before bisection in [`critical_speed`].
@@ -89,6 +104,7 @@ fn sort_key(a: &c64, b: &c64) -> std::cmp::Ordering {
 
 /// All eigenvalues with their mode shapes and an axial flag.
 pub fn modes(section: &Section) -> Result<Modes> {
+    check_size(section)?;
     let model = Model::new(*section, Formulation::Paper);
     let (m, c, k) = model.linear_matrices();
     let (a, l, _) = state_matrix(&m, &c, &k)?;
@@ -155,6 +171,7 @@ pub fn eigenvalues(section: &Section) -> Result<(Vec<c64>, Vec<bool>)> {
 
 /// Eigenvalues (Im λ ≥ 0) of the DOFs selected by `keep`.
 fn block_eigenvalues(section: &Section, keep: impl Fn(usize) -> bool) -> Result<Vec<c64>> {
+    check_size(section)?;
     let model = Model::new(*section, Formulation::Paper);
     let (m, c, k) = model.linear_matrices();
     let keep: Vec<usize> = (0..section.n_dof()).filter(|&i| keep(i)).collect();
