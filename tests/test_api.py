@@ -1,0 +1,120 @@
+"""API hygiene: type stubs match the extension, objects pickle, errors are typed.
+
+The stubs check is a light stand-in for ``mypy.stubtest``: every public name of
+``pipeflow._core`` is declared in ``_core.pyi`` and vice versa, and the parameter
+names of each function/method agree with the compiled signatures.
+"""
+
+from __future__ import annotations
+
+import ast
+import inspect
+import pickle
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import pipeflow as pf
+from pipeflow import _core
+
+STUB = Path(pf.__file__).with_name("_core.pyi")
+
+
+def _stub_tree():
+    return ast.parse(STUB.read_text())
+
+
+def _stub_signatures():
+    sigs = {}
+    for node in _stub_tree().body:
+        if isinstance(node, ast.FunctionDef):
+            sigs[node.name] = node
+        elif isinstance(node, ast.ClassDef):
+            sigs[node.name] = node
+            for sub in node.body:
+                if isinstance(sub, ast.FunctionDef):
+                    sigs[f"{node.name}.{sub.name}"] = sub
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            sigs[node.target.id] = node
+    return sigs
+
+
+def _params(fn: ast.FunctionDef) -> list[str]:
+    a = fn.args
+    names = [x.arg for x in a.posonlyargs + a.args + a.kwonlyargs]
+    return [n for n in names if n not in ("self", "cls")]
+
+
+def test_stub_declares_every_public_name():
+    public = {n for n in dir(_core) if not n.startswith("_")} | {"__version__"}
+    declared = {k for k in _stub_signatures() if "." not in k}
+    assert public == declared, (public ^ declared)
+
+
+def test_stub_parameter_names_match_compiled_signatures():
+    sigs = _stub_signatures()
+    checked = 0
+    for name, node in sigs.items():
+        if not isinstance(node, ast.FunctionDef):
+            continue
+        owner, _, attr = name.rpartition(".")
+        if owner:
+            cls = getattr(_core, owner)
+            if isinstance(inspect.getattr_static(cls, attr, None), property):
+                continue
+            obj = cls if attr == "__init__" else getattr(cls, attr)
+        else:
+            obj = getattr(_core, name)
+        try:
+            sig = inspect.signature(obj)
+        except (TypeError, ValueError):
+            continue
+        compiled = [p for p in sig.parameters if p not in ("self", "cls", "args", "kwargs", "type")]
+        assert compiled == _params(node), name
+        checked += 1
+    assert checked >= 10
+
+
+def test_objects_pickle_round_trip():
+    pipe = pf.Pipe.lin_tsai_1997(n_elements=6)
+    ctl = pf.Control(actuators=[0.5], q_over_w=2.0)
+    assert pickle.loads(pickle.dumps(pipe)) == pipe
+    assert pickle.loads(pickle.dumps(ctl)) == ctl
+    res = pf.simulate(pipe, 22.0, 0.01, control=ctl)
+    back = pickle.loads(pickle.dumps(res))
+    assert back == res
+    assert back.inputs["pipe"] == pipe.to_dict()
+
+
+def test_error_hierarchy():
+    assert issubclass(pf.InvalidParameterError, ValueError)
+    assert issubclass(pf.NoInstabilityError, ValueError)
+    assert issubclass(pf.DivergenceError, RuntimeError)
+    assert issubclass(pf.SolverError, RuntimeError)
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda p: pf.eigenvalues(pf.Pipe.lin_tsai_1997(n_elements=401), 1.0),
+        lambda p: pf.closed_loop(pf.Pipe.lin_tsai_1997(n_elements=151), 22.0),
+        lambda p: pf.stability_boundaries(p, 30.0, n_scan=1),
+        lambda p: pf.dimensionless_critical_speed(float("nan")),
+        lambda p: _core.Stepper(p._core_pipe, 22.0, 1e-3, np.zeros(3)),
+        lambda p: _core.Stepper(p._core_pipe, 22.0, 1e-3, np.full(p.n_elements * 3, np.nan)),
+        lambda p: pf.simulate(p, 22.0, 0.1, beta=0.0),
+        lambda p: pf.simulate(p, 22.0, 0.1, gamma=float("inf")),
+        lambda p: pf.simulate(p, 22.0, 0.1, base_acceleration=np.zeros(5)),
+        lambda p: pf.simulate(p, 22.0, 0.1, base_acceleration=np.full(101, np.nan)),
+    ],
+)
+def test_bad_input_is_a_value_error_not_a_panic(call):
+    with pytest.raises(ValueError):
+        call(pf.Pipe.lin_tsai_1997())
+
+
+def test_large_static_load_fails_cleanly():
+    pipe = pf.Pipe.lin_tsai_1997()
+    with pytest.raises((ValueError, RuntimeError)):
+        pf.static_deflection(pipe, float("inf"))
