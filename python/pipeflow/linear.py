@@ -226,7 +226,10 @@ class ClosedLoop:
     Attributes
     ----------
     multipliers : ndarray, complex
-        Eigenvalues μ of the one-step map z' = Φ z, z = (D, Ḋ, D̈), by decreasing |μ|.
+        Eigenvalues μ of the one-step map z' = Φ z, z = (D, Ḋ, D̈) over the bending DOFs
+        (w, θ), by decreasing |μ| (6n values, 2n of them zero). The axial DOFs are left out:
+        at θ = 0 they are decoupled from bending and from the control, and their
+        multipliers lie exactly on the unit circle.
     spectral_radius : float
         max |μ|; the setting stabilises the pipe when it is ≤ 1 + 1e-9.
     dt : float

@@ -11,6 +11,12 @@
 //! ```
 //! z' = Φ z; the setting is stable when the spectral radius of Φ is ≤ 1 (within
 //! [`MULTIPLIER_TOL`]); ln ρ(Φ)/Δt is the equivalent continuous growth rate.
+//!
+//! The map is built on the bending DOFs (w, θ) only: at θ = 0 the axial DOFs are
+//! decoupled from bending and from the control moments, and their multipliers lie exactly
+//! on the unit circle (undamped, trapezoidal rule), so they would only mask the rate of
+//! the bending motion. Φ has 6n multipliers, 2n of them zero (the step annihilates the
+//! equilibrium residual M D̈ + C Ḋ + K D − R).
 
 use crate::assembly::{Formulation, Model};
 use crate::control::{ControlLaw, ControlSpec};
@@ -29,7 +35,7 @@ pub const MULTIPLIER_TOL: f64 = 1e-9;
 /// The closed-loop map and its multipliers.
 #[derive(Debug, Clone)]
 pub struct ClosedLoop {
-    /// Eigenvalues μ of Φ (3 n_dof of them), by decreasing modulus.
+    /// Eigenvalues μ of Φ on the bending DOFs (6 n of them), by decreasing modulus.
     pub multipliers: Vec<c64>,
     /// max |μ|.
     pub spectral_radius: f64,
@@ -52,8 +58,17 @@ pub fn step_map(
     }
     let c = NewmarkCoeffs::new(dt, newmark)?.a;
     let model = Model::new(*section, formulation);
-    let (m, cm, k) = model.linear_matrices();
-    let n = m.nrows();
+    let (m_full, c_full, k_full) = model.linear_matrices();
+    let keep: Vec<usize> = (0..m_full.nrows()).filter(|i| i % 3 != 0).collect();
+    let n = keep.len();
+    let pick = |x: &Mat<f64>| Mat::<f64>::from_fn(n, n, |i, j| x[(keep[i], keep[j])]);
+    let (m, cm, k) = (pick(&m_full), pick(&c_full), pick(&k_full));
+    // bending index of a full DOF index (θ of node k: 3k − 1 → 2k − 1)
+    let bending = |dof: usize| {
+        keep.iter()
+            .position(|&g| g == dof)
+            .expect("actuators act on θ, a bending DOF")
+    };
     let khat = &k + &m * faer::Scale(c[0]) + &cm * faer::Scale(c[1]);
     let lu = khat.partial_piv_lu();
     let (r, kappa, law) = match control {
@@ -70,7 +85,7 @@ pub fn step_map(
                     "mesh nodes of this pipe",
                 ));
             }
-            h[(s.dof(i), i)] = 1.0;
+            h[(bending(s.dof(i)), i)] = 1.0;
         }
     }
     let z = lu.solve(&h);
