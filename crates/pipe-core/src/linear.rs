@@ -163,8 +163,15 @@ pub fn bending_eigenvalues(section: &Section) -> Result<Vec<c64>> {
 /// All eigenvalues (Im λ ≥ 0, sorted by frequency) with axial flags, without vectors:
 /// the axial (u) and bending (w, θ) blocks are decoupled at θ = 0 and solved apart.
 pub fn eigenvalues(section: &Section) -> Result<(Vec<c64>, Vec<bool>)> {
-    let mut all: Vec<(c64, bool)> = bending_eigenvalues(section)?.into_iter().map(|z| (z, false)).collect();
-    all.extend(block_eigenvalues(section, |i| i % 3 == 0)?.into_iter().map(|z| (z, true)));
+    let mut all: Vec<(c64, bool)> = bending_eigenvalues(section)?
+        .into_iter()
+        .map(|z| (z, false))
+        .collect();
+    all.extend(
+        block_eigenvalues(section, |i| i % 3 == 0)?
+            .into_iter()
+            .map(|z| (z, true)),
+    );
     all.sort_by(|a, b| sort_key(&a.0, &b.0));
     Ok(all.into_iter().unzip())
 }
