@@ -1,0 +1,258 @@
+"""The ``pipeflow`` command line.
+
+Subcommands
+-----------
+``pipeflow reproduce [--out DIR] [--only fig2,fig6] [--format png|pdf|svg] [--inertia exact|thin_wall]``
+    Regenerate the figures of Lin & Tsai (1997) §4 and write ``DIR/report.md``
+    and ``DIR/report.html`` (see :func:`pipeflow.report.reproduce`).
+``pipeflow simulate --flow-speed 22 --actuator 0.5 --q-over-w 6 --duration 0.9 --out run.npz``
+    One simulation, saved with every input and the pipeflow version
+    (load it back with :func:`pipeflow.load`).
+``pipeflow stability [--inertia exact|thin_wall]``
+    Critical flow speed, flutter frequency and the v = 0 bending frequencies.
+``pipeflow animate --out flutter.gif [--flow-speed 22 --q-over-w 6 --actuator 0.5 --duration 0.9]``
+    A GIF of the fluttering pipe, uncontrolled beside controlled.
+
+Errors (bad arguments, unknown figure, invalid parameter, unwritable file)
+print one line ``pipeflow: error: …`` to standard error and return exit
+status 2. A simulation that diverges returns status 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+__all__ = ["main"]
+
+_PROG = "pipeflow"
+
+
+class _UsageError(Exception):
+    """An argument error (argparse's would print usage and exit)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # type: ignore[override]
+        raise _UsageError(message)
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
+    return value
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog=_PROG, description="Cantilever pipe conveying fluid: Lin & Tsai (1997) reproduced.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
+
+    rep = sub.add_parser("reproduce", help="regenerate Figs 2-13 and write report.md / report.html")
+    rep.add_argument("--out", default="pipeflow-paper", help="output folder (default ./pipeflow-paper)")
+    rep.add_argument("--only", default=None, help="comma-separated figures, e.g. fig2,fig6 (default: all)")
+    rep.add_argument("--format", dest="fmt", default="png", choices=("png", "pdf", "svg"))
+    rep.add_argument("--inertia", default="exact", choices=("exact", "thin_wall"))
+    rep.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    sim = sub.add_parser("simulate", help="run one simulation and save it (.npz)")
+    _run_options(sim, q_default=None)
+    sim.add_argument("--dt", type=_finite_float, default=1e-3, help="time step [s] (default 1e-3)")
+    sim.add_argument("--formulation", default="paper", choices=("paper", "consistent"))
+    sim.add_argument("--iterations", type=_count, default=0, help="corrector passes per step (default 0)")
+    sim.add_argument("--initial-tip", type=_finite_float, default=0.05, help="initial tip displacement [m]")
+    sim.add_argument("--out", required=True, help="output file (.npz)")
+
+    stab = sub.add_parser("stability", help="critical flow speed and natural frequencies of the paper's pipe")
+    stab.add_argument("--inertia", default="exact", choices=("exact", "thin_wall"))
+
+    ani = sub.add_parser("animate", help="GIF of the fluttering pipe, uncontrolled beside controlled")
+    _run_options(ani, q_default=6.0)
+    ani.add_argument("--fps", type=_count, default=25, help="frames per second of the GIF (default 25)")
+    ani.add_argument("--frame-step", type=_finite_float, default=0.01, help="simulated time per frame [s]")
+    ani.add_argument("--out", required=True, help="output file (.gif)")
+    return parser
+
+
+def _run_options(p: argparse.ArgumentParser, q_default: float | None) -> None:
+    p.add_argument("--flow-speed", type=_finite_float, default=22.0, help="flow speed v [m/s] (default 22)")
+    p.add_argument("--actuator", type=_finite_float, action="append", default=None,
+                   help="actuator position x/L (repeatable; default 0.5 when --q-over-w is given)")
+    p.add_argument("--q-over-w", type=_finite_float, default=q_default,
+                   help="weighting parameter Q*/W (omit for an uncontrolled run)" if q_default is None
+                   else f"weighting parameter Q*/W (default {q_default:g})")
+    p.add_argument("--duration", type=_finite_float, default=0.9, help="simulated time [s] (default 0.9)")
+
+
+def _control(args: argparse.Namespace):
+    import pipeflow as pf
+
+    if args.q_over_w is None and args.actuator is None:
+        return None
+    q = 1.0 if args.q_over_w is None else args.q_over_w
+    return pf.Control(actuators=args.actuator or [0.5], q_over_w=q)
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from pipeflow.report import reproduce, select_figures
+
+    select_figures(args.only)  # unknown names fail before any work
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(f"--out {str(out)!r} exists and is not a folder")
+    report = reproduce(out, only=args.only, fmt=args.fmt, inertia=args.inertia, progress=not args.no_progress)
+    print(f"wrote {report} and {report.with_suffix('.html')}")
+    return 0
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    import pipeflow as pf
+
+    pipe = pf.Pipe.lin_tsai_1997()
+    result = pf.simulate(pipe, args.flow_speed, args.duration, dt=args.dt, initial_tip_displacement=args.initial_tip,
+                         formulation=args.formulation, iterations=args.iterations, control=_control(args))
+    path = result.save(args.out)
+    tip = result.tip_displacement
+    print(f"wrote {path}: {result.n_steps} steps, final tip w = {tip[-1]:.6g} m, max |tip w| = "
+          f"{abs(tip).max():.6g} m, cost = {result.cost:.6g}")
+    return 0
+
+
+def _cmd_stability(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    import pipeflow as pf
+
+    pipe = pf.Pipe.lin_tsai_1997(inertia=args.inertia)
+    fl = pf.flutter(pipe)
+    bending = np.sort(pf.modes(pipe, 0.0).bending.frequency)[:4]
+    print(f"pipe: Lin & Tsai (1997) §4, {pipe.n_elements} elements, I ({args.inertia}) = {pipe.second_moment:.6g} m^4")
+    print(f"critical flow speed: {fl.flow_speed:.4f} m/s (dimensionless u = {fl.dimensionless_speed:.4f})")
+    print(f"flutter frequency: {fl.frequency:.4f} Hz")
+    print("bending frequencies at v = 0: " + ", ".join(f"{f:.4f}" for f in bending) + " Hz")
+    return 0
+
+
+def _gif_writer(fps: int):
+    """A PillowWriter that names the GIF format explicitly.
+
+    The atomic temporary file (``.<name>.tmp-<hex>``) has no ``.gif``
+    suffix, from which Pillow would otherwise guess the format.
+    """
+    from matplotlib.animation import PillowWriter
+
+    class GifWriter(PillowWriter):
+        def finish(self) -> None:
+            self._frames[0].save(self.outfile, format="GIF", save_all=True, append_images=self._frames[1:],
+                                 duration=int(1000 / self.fps), loop=0)
+
+    return GifWriter(fps=fps)
+
+
+def _cmd_animate(args: argparse.Namespace) -> int:
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from matplotlib.animation import FuncAnimation
+
+    import pipeflow as pf
+    from pipeflow._io import atomic_path
+
+    if args.fps < 1:
+        raise ValueError(f"`--fps` = {args.fps} is invalid: expected an integer >= 1")
+    if not args.frame_step > 0:
+        raise ValueError(f"`--frame-step` = {args.frame_step!r} is invalid: expected a time > 0 s")
+    pipe = pf.Pipe.lin_tsai_1997()
+    control = pf.Control(actuators=args.actuator or [0.5], q_over_w=args.q_over_w)
+    free = pf.simulate(pipe, args.flow_speed, args.duration)
+    ctrl = pf.simulate(pipe, args.flow_speed, args.duration, control=control)
+    stride = max(1, round(args.frame_step / free.dt))
+    frames = np.arange(0, free.t.size, stride)
+    fig, axes = plt.subplots(1, 2, figsize=(8, 3.2), sharey=True)
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.16, top=0.82, wspace=0.08)  # fixed: no per-frame layout
+    lim = 1.1 * max(np.abs(free.tip_displacement).max(), np.abs(ctrl.tip_displacement).max(), 1e-6)
+    lines = []
+    titles = ("uncontrolled", f"Q*/W = {args.q_over_w:g} (Δt = {free.dt * 1e3:g} ms), "
+              f"x/L = {', '.join(f'{a:g}' for a in control.actuators)}")
+    for ax, title in zip(axes, titles, strict=True):
+        ax.set_xlim(-0.05 * pipe.length, 1.05 * pipe.length)
+        ax.set_ylim(-lim, lim)
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("x [m]")
+        ax.axhline(0.0, color="0.8", linewidth=0.6)
+        (line,) = ax.plot([], [], "o-", color="C0", markersize=3)
+        lines.append(line)
+    axes[0].set_ylabel("w [m]")
+    stamp = fig.suptitle("")
+
+    def draw(k: int):
+        for line, res in zip(lines, (free, ctrl), strict=True):
+            d = res.displacement[k]
+            line.set_data(res.x + d[:, 0], d[:, 1])
+        stamp.set_text(f"v = {args.flow_speed:g} m/s, t = {free.t[k]:.3f} s")
+        return [*lines, stamp]
+
+    anim = FuncAnimation(fig, draw, frames=frames, blit=False)
+    try:
+        with atomic_path(args.out) as tmp:
+            anim.save(tmp, writer=_gif_writer(args.fps), dpi=72)
+    finally:
+        plt.close(fig)
+    print(f"wrote {args.out}: {frames.size} frames")
+    return 0
+
+
+_COMMANDS = {"reproduce": _cmd_reproduce, "simulate": _cmd_simulate, "stability": _cmd_stability,
+             "animate": _cmd_animate}
+
+
+def _error(message: str, status: int = 2) -> int:
+    one_line = " ".join(str(message).split())
+    print(f"{_PROG}: error: {one_line}", file=sys.stderr)
+    return status
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``pipeflow`` command line; returns the exit status (0 success, 2 error, 1 divergence)."""
+    import matplotlib
+
+    matplotlib.use("Agg")  # files only, never a window
+    try:
+        args = _parser().parse_args(None if argv is None else list(argv))
+    except _UsageError as exc:
+        return _error(exc)
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0)
+    from pipeflow.errors import DivergenceError, SolverError
+
+    try:
+        return _COMMANDS[args.command](args)
+    except (DivergenceError, SolverError) as exc:
+        return _error(exc, status=1)
+    except (ValueError, TypeError, OSError) as exc:
+        text = str(exc)
+        if isinstance(exc, OSError) and exc.strerror:
+            target = getattr(args, "out", None) or exc.filename
+            text = f"cannot write {target!s}: {exc.strerror}"
+        return _error(text or type(exc).__name__)
+    except KeyboardInterrupt:
+        return _error("interrupted", status=130)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,271 @@
+"""Lin & Tsai (1997) §4: every figure function, the claims of §4 and the report.
+
+Settings (SI units): flow speed v = 22 m/s (18 m/s for Fig 3), Δt = 1e-3 s,
+0.9 s, initial disturbance the static tip-loaded shape with tip w = 0.05 m
+(an assumption: the paper gives none), base excitation white Gaussian with
+std 1 m/s² and seed ``paper.BASE_SEED`` (an assumption), actuator at
+x/L = 0.5 unless stated. Every Q*/W is at Δt = 1e-3 s: the controlled
+response depends on Δt at a fixed Q*/W.
+
+The smoke tests run each figure on a short horizon; the claim tests run
+the paper's full settings (about 5 s in all) and assert explicit criteria.
+A claim that pipeflow does not reproduce would be listed in ``NOT_REPRODUCED``
+and become a strict xfail carrying its numbers; at present all reproduce.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pipeflow as pf
+import pytest
+from matplotlib.figure import Figure
+from pipeflow import paper
+from pipeflow.report import reproduce, select_figures
+from pipeflow.spectral import peak_frequency
+
+#: claim id -> reason with its numbers, for claims pipeflow does not reproduce (strict xfail).
+NOT_REPRODUCED: dict[str, str] = {}
+
+SHORT = {"fig4": 0.2, "fig5": 0.2, "fig13": 0.2}
+
+
+def _mark(cid: str):
+    if cid in NOT_REPRODUCED:
+        return pytest.mark.xfail(strict=True, reason=NOT_REPRODUCED[cid])
+    return []
+
+
+# --------------------------------------------------------------------------------------
+# constants and smoke tests
+# --------------------------------------------------------------------------------------
+
+
+def test_caption_constants():
+    assert paper.FLOW_SPEED == 22.0 and paper.FLOW_SPEED_STABLE == 18.0
+    assert paper.DT == 1e-3 and paper.DURATION == 0.9
+    assert paper.LOCATIONS == pytest.approx([0.1 * k for k in range(1, 11)])
+    assert paper.FIG6_LOCATIONS == (0.2, 0.4, 0.5, 0.7) and paper.FIG6_Q_OVER_W == 6
+    assert paper.FIG8_WEIGHTS == (1, 2, 4, 5, 6) and paper.FIG11_WEIGHTS == (1, 2, 6)
+    assert paper.INITIAL_TIP == 0.05 and paper.BASE_STD == 1.0 and paper.SPECTRUM_DURATION == 10.0
+    assert list(paper.FIGURES) == [f"fig{k}" for k in range(2, 14)]
+
+
+@pytest.mark.parametrize("name", list(paper.FIGURES))
+def test_figure_runs_on_short_horizon(name, tmp_path):
+    res = paper.FIGURES[name](duration=SHORT.get(name, 0.15))
+    assert isinstance(res, paper.FigureResult)
+    assert isinstance(res.figure, Figure) and res.figure.axes
+    assert isinstance(res.data, dict) and res.data
+    assert all(isinstance(c, paper.Claim) and c.id in paper.CLAIM_TEXT for c in res.claims)
+    res.figure.savefig(tmp_path / f"{name}.png", format="png")
+    assert (tmp_path / f"{name}.png").stat().st_size > 1000
+
+
+def test_figure_draws_on_given_axes():
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots()
+    res = paper.figure_10(duration=0.1, ax=ax)
+    assert res.figure is fig and ax.lines
+
+
+def test_figure_accepts_thin_wall_pipe():
+    res = paper.figure_2(pf.Pipe.lin_tsai_1997(inertia="thin_wall"), duration=0.1)
+    assert np.all(np.isfinite(res.data["cost"]))
+
+
+def test_cost_sweep_reports_divergence_without_aborting():
+    # Q*/W = 1e4 at the tip is far outside the stable range; whatever happens, every location is reported.
+    data = paper.cost_sweep(locations=(0.5, 1.0), q_over_w=1e4, duration=0.3)
+    assert data["cost"].shape == (2,)
+    for x, c in zip(data["locations"], data["cost"], strict=True):
+        assert math.isfinite(c) or float(x) in data["diverged"]
+
+
+# --------------------------------------------------------------------------------------
+# the claims of §4 at the paper's settings (Δt = 1e-3 s, 0.9 s)
+# --------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def full():
+    names = ["fig2", "fig3", "fig4", "fig6", "fig8", "fig9", "fig11", "fig13"]
+    return {n: paper.FIGURES[n]() for n in names}
+
+
+def _claim(full, cid):
+    found = [c for r in full.values() for c in r.claims if c.id == cid]
+    assert len(found) == 1
+    return found[0]
+
+
+@pytest.mark.parametrize("cid", [pytest.param(c, marks=_mark(c)) for c in ("a", "a6", "b", "c", "d", "e", "f", "g",
+                                                                            "g10", "h")])
+def test_claim_reproduced(full, cid):
+    claim = _claim(full, cid)
+    assert claim.reproduced, claim.numbers
+
+
+@pytest.mark.parametrize("_", [pytest.param(0, marks=_mark("a"))])
+def test_claim_a_midspan_cheapest_at_22(full, _):
+    d = full["fig2"].data
+    assert d["dt"] == 1e-3 and d["q_over_w"] == 1.0 and d["duration"] == 0.9
+    costs = dict(zip(np.round(d["locations"], 1), d["cost"], strict=True))
+    assert all(costs[0.5] < c for x, c in costs.items() if x != 0.5), costs
+    # measured: 146.5, 148.8, 178.8, 63.0, 24.4, 80.7, 144.6, 69.8, 61.1, 847
+    assert costs[0.5] == pytest.approx(24.43, rel=1e-2)
+
+
+def test_at_18_the_cheapest_location_is_not_midspan(full):
+    """Claim (a) is made for 22 m/s only: at 18 m/s x/L = 0.6 is cheapest (Q*/W = 1, Δt = 1e-3 s)."""
+    d = full["fig3"].data
+    assert d["locations"][np.argmin(d["cost"])] == pytest.approx(0.6)
+
+
+@pytest.mark.parametrize("_", [pytest.param(0, marks=_mark("b"))])
+def test_claim_b_variation_larger_at_22(full, _):
+    d = full["fig3"].data
+    r22 = np.max(d["cost_22"]) / np.min(d["cost_22"])
+    r18 = np.max(d["cost"]) / np.min(d["cost"])
+    assert r22 > r18, (r22, r18)
+
+
+@pytest.mark.parametrize("_", [pytest.param(0, marks=_mark("c"))])
+def test_claim_c_vibration_eliminated_after_0_3_s(full, _):
+    runs = full["fig8"].data["runs"]
+    for q in (5, 6):
+        r = runs[f"Q*/W = {q} (Δt = 1 ms)"]
+        assert r.inputs["dt"] == 1e-3
+        late = np.abs(r.tip_displacement[r.t >= 0.3]).max()
+        assert late < 0.05 * abs(r.tip_displacement[0]), (q, late)
+
+
+@pytest.mark.parametrize("_", [pytest.param(0, marks=_mark("d"))])
+def test_claim_d_peak_moment_below_0_04(full, _):
+    runs = full["fig9"].data["runs"]
+    for q in (5, 6):
+        assert np.abs(runs[f"Q*/W = {q} (Δt = 1 ms)"].control_input).max() < 0.04
+    n = _claim(full, "d").numbers
+    # peak |F| scales about linearly with the disturbance; the limit is passed between 0.06 and 0.07 m
+    assert n["holds_up_to_initial_tip_m"] == pytest.approx(0.06)
+    assert 0.06 <= n["linear_estimate_limit_initial_tip_m"] < 0.07
+    scan = np.array(n["scan_peak_moment_Nm"]) / np.array(n["scanned_initial_tip_m"])
+    assert np.ptp(scan) < 0.05 * scan.mean()  # peak/disturbance constant within 5 %
+
+
+@pytest.mark.parametrize("_", [pytest.param(0, marks=_mark("e"))])
+def test_claim_e_less_control_first_more_later(full, _):
+    runs = full["fig9"].data["runs"]
+    r1, r6 = runs["Q*/W = 1 (Δt = 1 ms)"], runs["Q*/W = 6 (Δt = 1 ms)"]
+    first = lambda r: np.abs(r.control_input[r.t <= 0.1]).max()
+    later = lambda r: np.abs(r.control_input[r.t > 0.3]).max()
+    assert first(r1) < first(r6)
+    assert later(r1) > later(r6)
+
+
+def test_claim_h_zero_crossing_travels(full):
+    d = full["fig4"].data
+    crossings = [c for cs in d["zero_crossings_w"] for c in cs]
+    assert len(d["t"]) == paper.CYCLE_INSTANTS
+    assert set(d["direction"]) == {-1, 1}
+    length = pf.Pipe.lin_tsai_1997().length
+    assert max(crossings) - min(crossings) > 0.1 * length, crossings
+    assert d["frequency"] == pytest.approx(10.1, abs=0.3)
+
+
+# --------------------------------------------------------------------------------------
+# base excitation: spectrum peak and RMS reduction (10 s records, from rest)
+# --------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def base_runs():
+    pipe = pf.Pipe.lin_tsai_1997()
+    a = pf.random_base_acceleration(paper.SPECTRUM_DURATION, paper.DT, std=paper.BASE_STD, seed=paper.BASE_SEED)
+    runs = {None: pf.simulate(pipe, 22.0, paper.SPECTRUM_DURATION, initial_tip_displacement=0.0, base_acceleration=a)}
+    for q in (1.0, 2.0, 6.0):
+        runs[q] = pf.simulate(pipe, 22.0, paper.SPECTRUM_DURATION, initial_tip_displacement=0.0,
+                              base_acceleration=a, control=pf.Control([0.5], q))
+    return pipe, runs
+
+
+def _zero_crossing_frequency(t, w):
+    w = w - w.mean()
+    i = np.flatnonzero((w[:-1] < 0) & (w[1:] >= 0))
+    tc = t[i] - w[i] * (t[i + 1] - t[i]) / (w[i + 1] - w[i])
+    return (tc.size - 1) / (tc[-1] - tc[0])
+
+
+@pytest.mark.parametrize("_", [pytest.param(0, marks=_mark("f"))])
+def test_spectrum_peak_at_limit_cycle_and_flutter_frequency(base_runs, _):
+    pipe, runs = base_runs
+    r = runs[None]
+    assert np.abs(r.tip_displacement[r.t < 0.5]).max() < 0.01  # starts from rest, small
+    assert np.abs(r.tip_displacement[r.t > 7]).max() > 0.05  # grown into the limit cycle
+    late = r.t >= r.t[-1] - 3.0
+    f_lc = _zero_crossing_frequency(r.t[late], r.tip_displacement[late])
+    spec = pf.spectrum(r)
+    peak = peak_frequency(spec, fmin=1.0)
+    assert abs(peak - f_lc) <= spec.resolution, (peak, f_lc, spec.resolution)
+    assert abs(peak - pf.flutter(pipe).frequency) <= 0.5, (peak, pf.flutter(pipe).frequency)
+    assert f_lc == pytest.approx(paper.limit_cycle_frequency(r), rel=1e-12)
+
+
+@pytest.mark.parametrize("q", [1.0, 2.0, 6.0])
+def test_control_lowers_tip_rms(base_runs, q):
+    _, runs = base_runs
+    rms = lambda r: float(np.sqrt(np.mean(r.tip_displacement**2)))
+    assert rms(runs[q]) < 0.1 * rms(runs[None]), (q, rms(runs[q]), rms(runs[None]))
+
+
+# --------------------------------------------------------------------------------------
+# report
+# --------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper")
+    path = reproduce(out, progress=False)
+    assert path == out / "report.md"
+    return out
+
+
+def test_report_files_written(report_dir):
+    names = {p.name for p in report_dir.iterdir()}
+    assert {f"fig{k}.png" for k in range(2, 14)} | {"report.md", "report.html"} <= names
+    assert not [n for n in names if ".tmp-" in n]  # atomic writes leave no temporary files
+
+
+def test_report_contents(report_dir):
+    md = (report_dir / "report.md").read_text(encoding="utf-8")
+    for inertia in ("exact", "thin_wall"):
+        fl = pf.flutter(pf.Pipe.lin_tsai_1997(inertia=inertia))
+        assert f"| {inertia} |" in md and f"{fl.flow_speed:.3f}" in md and f"{fl.frequency:.3f}" in md
+    assert "cost at 22 m/s" in md and "cost at 18 m/s" in md
+    assert "| 0.5 | 24.43 |" in md  # 22 m/s, x/L = 0.5, Q*/W = 1, Δt = 1 ms
+    for cid in ("a", "b", "c", "d", "e", "f", "g", "h"):
+        assert f"- ({cid}) **reproduced**" in md or f"- ({cid}) **NOT reproduced**" in md
+    assert "holds_up_to_initial_tip_m" in md
+    for word in ("Initial disturbance", "standard deviation 1 m/s²", "seed", "Cost scale", "\"paper\" formulation",
+                 "Δt with Q*/W", "Young's modulus"):
+        assert word in md, word
+    html = (report_dir / "report.html").read_text(encoding="utf-8")
+    assert '<img src="fig2.png"' in html and '<img src="fig13.png"' in html and "<table>" in html
+
+
+def test_report_subset_svg_thin_wall(tmp_path):
+    reproduce(tmp_path, only="fig2,fig10", fmt="svg", inertia="thin_wall", progress=False)
+    assert (tmp_path / "fig2.svg").read_text().lstrip().startswith("<?xml")
+    md = (tmp_path / "report.md").read_text(encoding="utf-8")
+    assert "**thin_wall**" in md and "Figures not run" in md and "fig13" in md
+
+
+def test_select_figures_rejects_unknown():
+    assert select_figures("fig2, fig6") == ["fig2", "fig6"]
+    with pytest.raises(ValueError, match="fig99"):
+        select_figures("fig2,fig99")
+    with pytest.raises(ValueError, match="fmt"):
+        reproduce("unused", only="fig2", fmt="jpg")
