@@ -31,6 +31,7 @@ from pipeflow.model import Control, Pipe
 from pipeflow.results import SimulationResult, load
 from pipeflow.simulate import Stepper, simulate, static_deflection
 from pipeflow.spectral import Spectrum, random_base_acceleration, spectrum
+from pipeflow.sweep import FailedCase, sweep
 
 __all__ = [
     "__version__",
@@ -65,4 +66,6 @@ __all__ = [
     "SolverError",
     "ClosedLoop",
     "closed_loop",
+    "sweep",
+    "FailedCase",
 ]

@@ -83,7 +83,8 @@ def _check_tip(pipe: Pipe, w0: Any) -> float:
 def _check_base(base_acceleration: Any, n_steps: int) -> np.ndarray | None:
     if base_acceleration is None:
         return None
-    a = np.ascontiguousarray(base_acceleration, dtype=float)
+    # aligned too: an array unpickled from a buffer (e.g. by dask) may be misaligned
+    a = np.require(base_acceleration, dtype=float, requirements=("C_CONTIGUOUS", "ALIGNED"))
     if a.ndim != 1 or a.shape[0] != n_steps + 1:
         raise _core.InvalidParameterError(
             f"`base_acceleration` has shape {a.shape}: expected ({n_steps + 1},), one sample per step plus t = 0"
@@ -165,6 +166,38 @@ def _inputs(pipe, flow_speed, duration, dt, w0, formulation, iterations, control
     )
 
 
+def _prepare(
+    pipe: Pipe,
+    flow_speed: float,
+    duration: float,
+    dt: float = 1e-3,
+    initial_tip_displacement: float = 0.05,
+    formulation: str = "paper",
+    iterations: int = 0,
+    control: Control | None = None,
+    base_acceleration: Any = None,
+    beta: float = 0.25,
+    gamma: float = 0.5,
+) -> tuple[dict, dict, np.ndarray | None]:
+    """Validates the keyword arguments of :func:`simulate` (the one place that does) and
+    returns (core case dict for ``_core.simulate_cases``, result ``inputs``, base record)."""
+    flow_speed = _finite("flow_speed", flow_speed)
+    n_steps = n_steps_for(duration, dt)
+    formulation = _check_formulation(formulation)
+    iterations = _check_iterations(iterations)
+    control = _check_control(control)
+    base = _check_base(base_acceleration, n_steps)
+    w0 = _check_tip(pipe, initial_tip_displacement)
+    inputs = _inputs(pipe, flow_speed, float(duration), float(dt), float(initial_tip_displacement), formulation,
+                     iterations, control, float(beta), float(gamma))
+    case = dict(
+        flow_speed=flow_speed, n_steps=n_steps, dt=float(dt), beta=float(beta), gamma=float(gamma),
+        iterations=iterations, formulation=formulation, initial_tip_displacement=w0, base_acceleration=base,
+        **({} if control is None else control._kwargs()),
+    )
+    return case, inputs, base
+
+
 def simulate(
     pipe: Pipe,
     flow_speed: float,
@@ -222,34 +255,34 @@ def simulate(
     pipeflow.DivergenceError
         The state became non-finite or exceeded 10 L (the message names step and time).
     """
-    flow_speed = _finite("flow_speed", flow_speed)
-    n_steps = n_steps_for(duration, dt)
-    formulation = _check_formulation(formulation)
-    iterations = _check_iterations(iterations)
-    control = _check_control(control)
-    base = _check_base(base_acceleration, n_steps)
-    force, d0 = initial_state(pipe, initial_tip_displacement)
-    inputs = _inputs(pipe, flow_speed, float(duration), float(dt), float(initial_tip_displacement), formulation,
-                     iterations, control, float(beta), float(gamma))
+    case, inputs, base = _prepare(pipe, flow_speed, duration, dt, initial_tip_displacement, formulation, iterations,
+                                  control, base_acceleration, beta, gamma)
+    n_steps = case["n_steps"]
+    show = n_steps >= PROGRESS_THRESHOLD if progress is None else bool(progress)
+    if not show:
+        # the whole run in Rust: static start, stepping and recording, one result dict
+        # (the same path as pipeflow.sweep)
+        (raw,) = _core.simulate_cases(pipe._core_pipe, [case])
+        if isinstance(raw, BaseException):
+            raise raw
+        return _result(pipe, raw, inputs, base, raw["initial_tip_force"])
+    force, d0 = initial_state(pipe, case["initial_tip_displacement"])
     ckw = {} if control is None else control._kwargs()
     stepper = _core.Stepper(
-        pipe._core_pipe, flow_speed, float(dt), d0, beta=float(beta), gamma=float(gamma), formulation=formulation,
-        iterations=iterations, base_acceleration=0.0 if base is None else float(base[0]), **ckw,
+        pipe._core_pipe, case["flow_speed"], case["dt"], d0, beta=case["beta"], gamma=case["gamma"],
+        formulation=case["formulation"], iterations=case["iterations"],
+        base_acceleration=0.0 if base is None else float(base[0]), **ckw,
     )
-    show = n_steps >= PROGRESS_THRESHOLD if progress is None else bool(progress)
     chunks = [stepper.sample()]
-    if show:
-        bar = _progress(total=n_steps, desc=f"simulate v={flow_speed:g} m/s", enabled=True)
-        done = 0
-        with bar:
-            while done < n_steps:
-                k = min(_CHUNK, n_steps - done)
-                acc = None if base is None else base[done + 1 : done + 1 + k]
-                chunks.append(stepper.run(k, acc))
-                done += k
-                bar.update(k)
-    else:
-        chunks.append(stepper.run(n_steps, None if base is None else base[1:]))
+    bar = _progress(total=n_steps, desc=f"simulate v={case['flow_speed']:g} m/s", enabled=True)
+    done = 0
+    with bar:
+        while done < n_steps:
+            k = min(_CHUNK, n_steps - done)
+            acc = None if base is None else base[done + 1 : done + 1 + k]
+            chunks.append(stepper.run(k, acc))
+            done += k
+            bar.update(k)
     raw = {key: np.concatenate([c[key] for c in chunks]) for key in chunks[0]}
     raw["stats"] = stepper.stats
     return _result(pipe, raw, inputs, base, force)

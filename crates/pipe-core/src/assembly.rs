@@ -304,6 +304,21 @@ impl Model {
             out[k] *= 0.5;
         }
     }
+
+    /// [`Model::bending_moments`] with the chord angles of `d` already known.
+    pub fn bending_moments_at(&self, d: &[f64], angles: &[Angle], out: &mut [f64]) {
+        let n = self.n_elements();
+        out.fill(0.0);
+        for j in 0..n {
+            let a = angles[j];
+            let dd = self.deformation(d, j, a);
+            out[j] += self.section.ei * element::curvature(self.l, 0.0, &dd);
+            out[j + 1] += self.section.ei * element::curvature(self.l, 1.0, &dd);
+        }
+        for k in 1..n {
+            out[k] *= 0.5;
+        }
+    }
 }
 
 #[cfg(test)]

@@ -15,6 +15,8 @@ pub struct BandLu {
     width: usize,
     ab: Vec<f64>,
     ipiv: Vec<usize>,
+    /// Last column of each row of U (set by `factor`).
+    uext: Vec<usize>,
 }
 
 impl BandLu {
@@ -28,6 +30,7 @@ impl BandLu {
             width,
             ab: vec![0.0; n * width],
             ipiv: vec![0; n],
+            uext: vec![0; n],
         }
     }
     /// Dimension.
@@ -68,13 +71,44 @@ impl BandLu {
 
     /// In-place LU with partial pivoting. Returns `false` if a pivot is exactly zero
     /// (the matrix is singular); the factors are then unusable.
+    ///
+    /// As LAPACK `dgbtf2`, the row operations stop at the last column `ju` that row
+    /// interchanges can have filled in so far (beyond it both rows hold exact zeros), and
+    /// each row of U remembers its extent for [`BandLu::solve`].
     pub fn factor(&mut self) -> bool {
+        if self.kl == 5 && self.ku == 5 {
+            // K̂'s shape: the interior columns run with compile-time trip counts
+            self.factor_impl::<5, 5, 16>()
+        } else {
+            self.factor_impl::<0, 0, 0>()
+        }
+    }
+
+    /// `KL`, `KU`, `W` = kl, ku, width known at compile time (W > 0), or W = 0 (generic).
+    #[inline(always)]
+    fn factor_impl<const KL: usize, const KU: usize, const W: usize>(&mut self) -> bool {
         let (n, kl, ku, w) = (self.n, self.kl, self.ku, self.width);
-        let ab = &mut self.ab;
         let mut ok = true;
-        for k in 0..n {
+        let mut ju = 0usize;
+        // columns whose whole band lies inside the matrix take the fixed-size kernel
+        let interior = if W > 0 { n.saturating_sub(KL + KU) } else { 0 };
+        for k in 0..interior {
+            match Self::column_fixed::<KL, KU, W>(&mut self.ab, k) {
+                Some(p) => {
+                    self.ipiv[k] = p;
+                    ju = ju.max(p + KU);
+                    self.uext[k] = k + KL + KU;
+                }
+                None => {
+                    self.ipiv[k] = k;
+                    self.uext[k] = k + KL + KU;
+                    ok = false;
+                }
+            }
+        }
+        let ab = &mut self.ab[..];
+        for k in interior..n {
             let last_row = (k + kl).min(n - 1);
-            let last_col = (k + kl + ku).min(n - 1);
             let mut p = k;
             let mut best = ab[k * w + kl].abs();
             for i in k + 1..=last_row {
@@ -87,20 +121,27 @@ impl BandLu {
             self.ipiv[k] = p;
             if best == 0.0 {
                 ok = false;
+                self.uext[k] = (k + kl + ku).min(n - 1);
                 continue;
             }
+            ju = ju.max((p + ku).min(n - 1)).max(k);
+            self.uext[k] = ju;
             if p != k {
-                for j in k..=last_col {
+                for j in k..=ju {
                     ab.swap(k * w + (j + kl - k), p * w + (j + kl - p));
                 }
             }
             let inv = 1.0 / ab[k * w + kl];
+            let len = ju - k; // columns k+1 ..= ju
             for i in k + 1..=last_row {
-                let lik = ab[i * w + (k + kl - i)] * inv;
-                ab[i * w + (k + kl - i)] = lik;
+                let (head, tail) = ab.split_at_mut(i * w);
+                let pivot_row = &head[k * w + kl + 1..k * w + kl + 1 + len];
+                let row = &mut tail[kl + k - i..kl + k - i + 1 + len];
+                let lik = row[0] * inv;
+                row[0] = lik;
                 if lik != 0.0 {
-                    for j in k + 1..=last_col {
-                        ab[i * w + (j + kl - i)] -= lik * ab[k * w + (j + kl - k)];
+                    for (x, u) in row[1..].iter_mut().zip(pivot_row) {
+                        *x -= lik * u;
                     }
                 }
             }
@@ -108,10 +149,57 @@ impl BandLu {
         ok
     }
 
+    /// One elimination step at column k with k + KL + KU < n (rows k … k+KL, columns
+    /// k … k+KL+KU, all inside the matrix). Returns the pivot row, `None` if singular.
+    /// Entries beyond a row's fill are exact zeros, so updating the full width gives the
+    /// same numbers as stopping at the fill.
+    #[inline(always)]
+    fn column_fixed<const KL: usize, const KU: usize, const W: usize>(
+        ab: &mut [f64],
+        k: usize,
+    ) -> Option<usize> {
+        let blk = &mut ab[k * W..(k + KL + 1) * W];
+        let mut p = 0;
+        let mut best = blk[KL].abs();
+        for d in 1..=KL {
+            let v = blk[d * W + KL - d].abs();
+            if v > best {
+                best = v;
+                p = d;
+            }
+        }
+        if best == 0.0 {
+            return None;
+        }
+        let (rowk, rest) = blk.split_at_mut(W);
+        let rowk: &mut [f64; W] = rowk.try_into().unwrap();
+        if p != 0 {
+            let rowp: &mut [f64] = &mut rest[(p - 1) * W..p * W];
+            for m in 0..=KL + KU {
+                std::mem::swap(&mut rowk[KL + m], &mut rowp[KL - p + m]);
+            }
+        }
+        let inv = 1.0 / rowk[KL];
+        for (i, row) in rest.chunks_exact_mut(W).enumerate() {
+            let d = i + 1;
+            let row: &mut [f64; W] = row.try_into().unwrap();
+            let lik = row[KL - d] * inv;
+            row[KL - d] = lik;
+            // (no `lik != 0` test: x − 0·u = x for the finite u of a factorisable matrix)
+            let dst: &mut [f64] = &mut row[KL - d + 1..KL - d + 1 + KL + KU];
+            let src: &[f64] = &rowk[KL + 1..KL + 1 + KL + KU];
+            for (x, u) in dst.iter_mut().zip(src) {
+                *x -= lik * u;
+            }
+        }
+        Some(k + p)
+    }
+
     /// Solves A x = b in place (after [`BandLu::factor`]).
     pub fn solve(&self, b: &mut [f64]) {
-        let (n, kl, ku, w) = (self.n, self.kl, self.ku, self.width);
-        let ab = &self.ab;
+        let (n, kl, w) = (self.n, self.kl, self.width);
+        let ab = &self.ab[..];
+        let b = &mut b[..n];
         for k in 0..n {
             let p = self.ipiv[k];
             if p != k {
@@ -125,9 +213,11 @@ impl BandLu {
             }
         }
         for k in (0..n).rev() {
+            let hi = self.uext[k];
+            let row = &ab[k * w + kl + 1..k * w + kl + 1 + (hi - k)];
             let mut s = b[k];
-            for j in k + 1..=(k + kl + ku).min(n - 1) {
-                s -= ab[k * w + (j + kl - k)] * b[j];
+            for (u, x) in row.iter().zip(&b[k + 1..=hi]) {
+                s -= u * x;
             }
             b[k] = s / ab[k * w + kl];
         }

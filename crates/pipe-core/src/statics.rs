@@ -5,29 +5,91 @@
 //! r(D) = K(θ(D)) D − R_f(θ(D)) − P e_tip = Σ_j T_jᵀ k_p (T_j D_j − d_rigid(θ_j)) − P e_tip = 0
 //! ```
 //! Kohnke's plain fixed point D ← K(θ)⁻¹(P + R_f(θ)) stalls beyond PL²/EI ≈ 3, so this
-//! solves r(D) = 0 by Newton's method (finite-difference Jacobian, dense faer LU) with
-//! load stepping: the increment is halved whenever a Newton solve fails.
+//! solves r(D) = 0 by Newton's method with load stepping: the increment is halved
+//! whenever a Newton solve fails. The Jacobian is a central difference, assembled in band
+//! storage (each DOF perturbation touches two elements: O(n) work, not O(n²)) and
+//! factorised by the band LU of [`crate::banded`] (O(n), not the O(n³) of a dense LU).
 
 use crate::assembly::{Angle, Formulation, Model};
+use crate::banded::BandLu;
 use crate::error::{check_finite, Error, Result};
 use crate::params::Pipe;
-use faer::linalg::solvers::Solve;
-use faer::Mat;
 
 const NEWTON_MAX: usize = 40;
 
 fn residual(model: &Model, d: &[f64], p: f64, angles: &mut [Angle], out: &mut [f64]) {
-    use crate::element::matvec;
-    use crate::transform::to_global;
     out.fill(0.0);
     model.chord_angles(d, angles);
     for j in 0..model.n_elements() {
-        let dd = model.deformation(d, j, angles[j]);
-        let f = matvec(&model.element(j).kp, &dd);
-        model.scatter_add(out, j, &to_global(angles[j].cos, angles[j].sin, &f));
+        add_element(model, d, angles[j], j, out);
     }
     let n = out.len();
     out[n - 2] -= p;
+}
+
+#[inline]
+fn add_element(model: &Model, d: &[f64], a: Angle, j: usize, out: &mut [f64]) {
+    use crate::element::matvec;
+    use crate::transform::to_global;
+    let dd = model.deformation(d, j, a);
+    let f = matvec(&model.element(j).kp, &dd);
+    model.scatter_add(out, j, &to_global(a.cos, a.sin, &f));
+}
+
+/// Rows `rows` of the residual, bit for bit as [`residual`] computes them: row block of
+/// node m only receives elements m−1 and m, so summing elements `elems` (which hold
+/// them) in the same ascending order from zero reproduces those rows exactly.
+fn residual_rows(
+    model: &Model,
+    d: &[f64],
+    p: f64,
+    elems: std::ops::RangeInclusive<usize>,
+    rows: std::ops::Range<usize>,
+    out: &mut [f64],
+) {
+    let n = out.len();
+    let lo = 3 * elems.start().saturating_sub(1);
+    let hi = (3 * (elems.end() + 1)).min(n);
+    out[lo..hi].fill(0.0);
+    for j in elems {
+        add_element(model, d, model.chord_angle(d, j), j, out);
+    }
+    if rows.contains(&(n - 2)) {
+        out[n - 2] -= p;
+    }
+}
+
+/// The central-difference Jacobian of [`residual`] (step `h`) in band storage: the
+/// perturbation of a DOF of node k moves elements k−1 and k only, so only rows of nodes
+/// k−1 … k+1 change (the others difference to exact zeros, as in the dense Jacobian).
+fn jacobian(
+    model: &Model,
+    d: &mut [f64],
+    p: f64,
+    h: f64,
+    rp: &mut [f64],
+    rm: &mut [f64],
+    jac: &mut BandLu,
+) {
+    let n = d.len();
+    let ne = model.n_elements();
+    jac.clear();
+    for col in 0..n {
+        let node = col / 3 + 1; // 1 … ne
+        let first_node = node.saturating_sub(1).max(1);
+        let last_node = (node + 1).min(ne);
+        let rows = 3 * (first_node - 1)..3 * last_node;
+        let elems = first_node - 1..=last_node.min(ne - 1);
+        let keep = d[col];
+        d[col] = keep + h;
+        residual_rows(model, d, p, elems.clone(), rows.clone(), rp);
+        d[col] = keep - h;
+        residual_rows(model, d, p, elems, rows.clone(), rm);
+        d[col] = keep;
+        for i in rows {
+            jac.add(i, col, (rp[i] - rm[i]) / (2.0 * h));
+        }
+    }
 }
 
 fn newton(model: &Model, d: &mut [f64], p: f64) -> bool {
@@ -36,34 +98,29 @@ fn newton(model: &Model, d: &mut [f64], p: f64) -> bool {
     let mut angles = vec![Angle::default(); model.n_elements()];
     let mut r = vec![0.0; n];
     let mut rp = vec![0.0; n];
+    let mut rm = vec![0.0; n];
+    let mut jac = BandLu::new(n, 5, 5);
     let mut prev = f64::INFINITY;
     for _ in 0..NEWTON_MAX {
         residual(model, d, p, &mut angles, &mut r);
         let h = 1e-7 * len;
-        let jac = Mat::<f64>::from_fn(n, n, |_, _| 0.0);
-        let mut jac = jac;
-        for j in 0..n {
-            let keep = d[j];
-            d[j] = keep + h;
-            residual(model, d, p, &mut angles, &mut rp);
-            d[j] = keep - h;
-            let mut rm = vec![0.0; n];
-            residual(model, d, p, &mut angles, &mut rm);
-            d[j] = keep;
-            for i in 0..n {
-                jac[(i, j)] = (rp[i] - rm[i]) / (2.0 * h);
-            }
+        jacobian(model, d, p, h, &mut rp, &mut rm, &mut jac);
+        if !jac.factor() {
+            return false;
         }
-        let rhs = Mat::<f64>::from_fn(n, 1, |i, _| -r[i]);
-        let dx = jac.partial_piv_lu().solve(&rhs);
+        for x in r.iter_mut() {
+            *x = -*x;
+        }
+        jac.solve(&mut r);
+        let dx = &r;
         let mut step: f64 = 0.0;
         for i in 0..n {
-            if !dx[(i, 0)].is_finite() {
+            if !dx[i].is_finite() {
                 return false;
             }
-            d[i] += dx[(i, 0)];
+            d[i] += dx[i];
             if i % 3 != 2 {
-                step = step.max(dx[(i, 0)].abs());
+                step = step.max(dx[i].abs());
             }
         }
         if step > len {

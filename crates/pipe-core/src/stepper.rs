@@ -78,6 +78,9 @@ pub struct Stepper {
     d_new: Vec<f64>,
     d_try: Vec<f64>,
     angles: Vec<Angle>,
+    /// Chord angles of `d` (kept from the end of the last step: the next step's first
+    /// pass and the recorded bending moments reuse them).
+    angles_d: Vec<Angle>,
     lu: BandLu,
     controller: Option<Controller>,
     force: Vec<f64>,
@@ -142,6 +145,7 @@ impl Stepper {
             d_new: vec![0.0; n],
             d_try: vec![0.0; n],
             angles: vec![Angle::default(); ne],
+            angles_d: vec![Angle::default(); ne],
             lu: BandLu::new(n, 5, 5),
             controller: opts.control.map(|c| Controller::new(c, n)),
             force: vec![0.0; r],
@@ -156,12 +160,12 @@ impl Stepper {
     /// D̈⁰ from (1): M⁰ D̈⁰ = R_f(θ⁰) − M⁰ r a_g(0) − C⁰ Ḋ⁰ − K⁰ D⁰ (F⁰ = 0).
     fn initial_acceleration(&mut self, base_acc0: f64) -> Result<()> {
         let model = &self.model;
-        model.chord_angles(&self.d, &mut self.angles);
+        model.chord_angles(&self.d, &mut self.angles_d);
         self.lu.clear();
         let rhs = &mut self.d_new;
         rhs.fill(0.0);
         for j in 0..model.n_elements() {
-            let an = self.angles[j];
+            let an = self.angles_d[j];
             let e = model.element(j);
             let mg = congruence(an.cos, an.sin, &e.m);
             add_band(&mut self.lu, j, &mg);
@@ -186,6 +190,24 @@ impl Stepper {
         Ok(())
     }
 
+    /// Assembles K̂ (3) at the chord angles of the displacements `geom` into `lu` (band
+    /// storage, not factorised). For benchmarks and diagnostics; the step does the same.
+    pub fn effective_stiffness(&self, geom: &[f64], lu: &mut BandLu) {
+        let model = &self.model;
+        let ne = model.n_elements();
+        lu.clear();
+        for j in 0..ne {
+            let an = model.chord_angle(geom, j);
+            let kh = congruence(an.cos, an.sin, &self.khat_local[usize::from(j + 1 == ne)]);
+            add_band(lu, j, &kh);
+        }
+    }
+
+    /// An empty band matrix of K̂'s shape (for [`Stepper::effective_stiffness`]).
+    pub fn band_workspace(&self) -> BandLu {
+        BandLu::new(self.model.n_dof(), 5, 5)
+    }
+
     /// Assembles K̂ at the geometry of `geom` and R̂ (without control) into `self.d_try`,
     /// factorises K̂ and solves, leaving D₀ = K̂⁻¹R̂ in `self.d_try`.
     fn solve_pass(
@@ -197,19 +219,19 @@ impl Stepper {
     ) -> Result<()> {
         let model = &self.model;
         let c = &self.coeffs.a;
-        let geom = if use_new_geometry {
-            &self.d_new
+        let angles = if use_new_geometry {
+            model.chord_angles(&self.d_new, &mut self.angles);
+            &self.angles
         } else {
-            &self.d
+            &self.angles_d
         };
-        model.chord_angles(geom, &mut self.angles);
         self.lu.clear();
         let rhs = &mut self.d_try;
         rhs.fill(0.0);
         let ne = model.n_elements();
         let rg = rigid_translation(base_acc);
         for j in 0..ne {
-            let an = self.angles[j];
+            let an = angles[j];
             let e = model.element(j);
             let kh = congruence(an.cos, an.sin, &self.khat_local[usize::from(j + 1 == ne)]);
             add_band(&mut self.lu, j, &kh);
@@ -244,7 +266,8 @@ impl Stepper {
     pub fn step(&mut self, base_acc: f64) -> Result<()> {
         let step = self.stats.steps + 1;
         let dt = self.coeffs.dt;
-        let time = self.t + dt;
+        // t = k Δt exactly (no accumulated round-off)
+        let time = step as f64 * dt;
         if !base_acc.is_finite() {
             return Err(Error::invalid(
                 "base_acceleration",
@@ -297,6 +320,7 @@ impl Stepper {
             self.a[i] = an;
             self.d[i] = self.d_new[i];
         }
+        self.model.chord_angles(&self.d, &mut self.angles_d);
         if let Some(x) = self.v.iter().chain(&self.a).find(|x| !x.is_finite()) {
             return Err(Error::Divergence {
                 step,
@@ -381,6 +405,24 @@ impl Stepper {
     pub fn cost(&self) -> f64 {
         self.control().map_or(0.0, |c| c.cost(&self.d, &self.force))
     }
+    /// Bending moments at the nodes (n+1 values, root first) of the current sample [N·m].
+    pub fn bending_moments(&self, out: &mut [f64]) {
+        self.model.bending_moments_at(&self.d, &self.angles_d, out);
+    }
+    /// Copies the state (t, D, Ḋ, D̈, F, counters) of `other`, a stepper of the same
+    /// model and options, without allocating (e.g. to restart a benchmark).
+    pub fn copy_state_from(&mut self, other: &Stepper) {
+        self.t = other.t;
+        self.d.copy_from_slice(&other.d);
+        self.v.copy_from_slice(&other.v);
+        self.a.copy_from_slice(&other.a);
+        self.angles_d.copy_from_slice(&other.angles_d);
+        self.force.copy_from_slice(&other.force);
+        self.stats = other.stats;
+        if let (Some(c), Some(o)) = (self.controller.as_mut(), other.controller.as_ref()) {
+            c.saturated = o.saturated;
+        }
+    }
     /// Counters.
     pub fn stats(&self) -> Stats {
         self.stats
@@ -461,8 +503,7 @@ impl Trajectory {
         self.cost.push(s.cost());
         let k = self.moment.len();
         self.moment.resize(k + self.n_nodes, 0.0);
-        s.model()
-            .bending_moments(s.displacement(), &mut self.moment[k..]);
+        s.bending_moments(&mut self.moment[k..]);
     }
     /// Number of samples.
     pub fn len(&self) -> usize {
@@ -557,7 +598,8 @@ mod tests {
     fn energy_drift(w: f64) -> f64 {
         let p = Pipe::lin_tsai_1997();
         let m = Model::new(p.section(0.0), Formulation::Paper);
-        let mut s = Stepper::new(m, opts(1e-3), &tip_start(&p, w), 0.0).unwrap();
+        let (_, d0) = crate::statics::deflection_with_tip_w(&p, w).unwrap();
+        let mut s = Stepper::new(m, opts(1e-3), &d0, 0.0).unwrap();
         let e0 = s.energy();
         let mut worst: f64 = 0.0;
         for _ in 0..2000 {
@@ -567,13 +609,13 @@ mod tests {
         worst
     }
 
-    /// v = 0: the energy ½ḊᵀMḊ + Σ½d_defᵀk_p d_def is conserved up to the formulation's
-    /// own non-variational terms (Kohnke's Tᵀ in place of ∂d_def/∂D, M(θ) without its
-    /// velocity terms), which are O(θ²): the drift vanishes quadratically with amplitude.
+    /// v = 0, released from the non-linear static shape with tip w = 1 mm: the energy
+    /// ½ḊᵀMḊ + Σ½d_defᵀk_p d_def stays constant within 1e-6 over 2 s. What drift there is
+    /// comes from the non-linear terms (lagged R_f): it falls with the amplitude squared.
     #[test]
     fn energy_conserved_at_rest_small_amplitude() {
         let (big, small) = (energy_drift(1e-3), energy_drift(1e-4));
-        assert!(small < 1e-7, "0.1 mm: relative energy drift {small}");
+        assert!(big < 1e-6, "1 mm: relative energy drift {big}");
         let ratio = big / small;
         assert!(
             (50.0..200.0).contains(&ratio),

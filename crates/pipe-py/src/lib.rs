@@ -168,11 +168,17 @@ fn modes<'py>(py_: Python<'py>, pipe: &CorePipe, flow_speed: f64) -> PyResult<Bo
 
 /// Eigenvalues λ (Im ≥ 0, by frequency) and axial flags, without mode shapes.
 #[pyfunction]
-fn eigenvalues<'py>(py_: Python<'py>, pipe: &CorePipe, flow_speed: f64) -> PyResult<Bound<'py, PyAny>> {
+fn eigenvalues<'py>(
+    py_: Python<'py>,
+    pipe: &CorePipe,
+    flow_speed: f64,
+) -> PyResult<Bound<'py, PyAny>> {
     let s = section(pipe, flow_speed)?;
     let (lam, axial) = py(py_.detach(|| linear::eigenvalues(&s)))?;
     let lam: Vec<Complex64> = lam.iter().map(|z| Complex64::new(z.re, z.im)).collect();
-    Ok((lam.into_pyarray(py_), axial.into_pyarray(py_)).into_pyobject(py_)?.into_any())
+    Ok((lam.into_pyarray(py_), axial.into_pyarray(py_))
+        .into_pyobject(py_)?
+        .into_any())
 }
 
 fn boundary_tuple(b: linear::Boundary) -> (f64, bool, f64) {
@@ -624,8 +630,9 @@ mod _core {
     #[pymodule_export]
     use super::{
         closed_loop, critical_flow_speed, deflection_with_tip_w, dimensionless_critical_speed,
-        dimensionless_eigenvalues, dimensionless_stability_boundaries, eigenvalues, global_matrices, modes,
-        simulate_cases, stability_boundaries, static_deflection, CorePipe, Stepper,
+        dimensionless_eigenvalues, dimensionless_stability_boundaries, eigenvalues,
+        global_matrices, modes, simulate_cases, stability_boundaries, static_deflection, CorePipe,
+        Stepper,
     };
     use pyo3::prelude::*;
 
