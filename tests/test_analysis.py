@@ -20,6 +20,9 @@ def test_limit_cycle_of_a_sinusoid():
     assert lc.frequency == pytest.approx(10.1, rel=1e-4)
     with pytest.raises(ValueError, match="window"):
         limit_cycle(res, window=10.0)
+    flat = SimpleNamespace(t=t, tip_displacement=np.exp(-t))
+    with pytest.raises(ValueError, match="zero crossings"):
+        limit_cycle(flat, window=1.0)
 
 
 def test_bifurcation_is_supercritical_near_onset():
@@ -33,3 +36,13 @@ def test_bifurcation_is_supercritical_near_onset():
     assert abs(b.onset - b.critical_speed) < 0.2
     with pytest.raises(ValueError, match="flow_speeds"):
         bifurcation(pipe, [20.0, 22.0])
+
+
+def test_report_has_the_bifurcation_section(tmp_path):
+    from pipeflow.report import reproduce
+
+    md = reproduce(tmp_path, only="fig2", progress=False, extras=True).read_text()
+    assert "## Beyond the paper: the post-critical bifurcation" in md
+    assert "supercritical Hopf" in md
+    assert (tmp_path / "bifurcation.png").stat().st_size > 0
+    assert not any(p.name.startswith(".") for p in tmp_path.iterdir())  # no temporary files left

@@ -39,7 +39,12 @@ def limit_cycle(result: SimulationResult, window: float = 1.0) -> LimitCycle:
     ts, ws = t[sel], w[sel]
     up = np.nonzero((ws[:-1] < 0) & (ws[1:] >= 0))[0]
     tz = ts[up] - ws[up] * (ts[up + 1] - ts[up]) / (ws[up + 1] - ws[up])
-    freq = (len(tz) - 1) / (tz[-1] - tz[0]) if len(tz) >= 2 else float("nan")
+    if len(tz) < 2:
+        raise ValueError(
+            f"no oscillation to measure: fewer than two upward zero crossings of the tip w in the last "
+            f"`window` = {window!r} s"
+        )
+    freq = (len(tz) - 1) / (tz[-1] - tz[0])
     return LimitCycle(float(np.max(np.abs(ws))), float(freq), float(window))
 
 

@@ -20,10 +20,17 @@ import numpy as np
 from pipeflow import paper
 from pipeflow._io import atomic_path, atomic_write_text
 from pipeflow._progress import progress as _progress
+from pipeflow.analysis import bifurcation
 from pipeflow.linear import flutter, modes
 from pipeflow.model import Pipe
 
 __all__ = ["FORMATS", "reproduce", "select_figures"]
+
+#: Flow speeds [m/s] of the bifurcation diagram (beyond the paper), all above v_cr.
+BIFURCATION_SPEEDS = (21.8, 22.0, 22.5, 23.0, 24.0)
+#: Its run length [s] and corrector passes (converged steps: amplitudes independent of Δt).
+BIFURCATION_DURATION = 10.0
+BIFURCATION_ITERATIONS = 20
 
 #: Figure file formats accepted by :func:`reproduce`.
 FORMATS = ("png", "pdf", "svg")
@@ -104,8 +111,37 @@ def _claims(results: dict[str, paper.FigureResult]) -> list[tuple[str, paper.Cla
     return [(name, c) for name, r in results.items() for c in r.claims]
 
 
+def _bifurcation_section(bif: dict, file: str | None) -> list[str]:
+    if not bif:
+        return []
+    first = next(iter(bif.values()))
+    out = [
+        "",
+        "## Beyond the paper: the post-critical bifurcation",
+        "",
+        f"Uncontrolled limit cycles ({BIFURCATION_DURATION:g} s runs, Δt = {paper.DT * 1e3:g} ms, "
+        f"{BIFURCATION_ITERATIONS} corrector passes per step, amplitude = max |tip w| over the last second), "
+        f"for both formulations of the fluid terms under large rotation. Linear critical speed "
+        f"v_cr = {first.critical_speed:.3f} m/s.",
+        "",
+        "| v [m/s] | " + " | ".join(f"{f}: amplitude [m] | {f}: frequency [Hz]" for f in bif) + " |",
+        "|---|" + "---|---|" * len(bif),
+    ]
+    for i, v in enumerate(first.flow_speed):
+        out.append(f"| {v:g} | " + " | ".join(f"{b.amplitude[i]:.4f} | {b.frequency[i]:.2f}" for b in bif.values()) + " |")
+    out.append("")
+    for f, b in bif.items():
+        hopf = b.r_squared > 0.99 and abs(b.onset - b.critical_speed) < 0.2
+        out.append(f"- {f}: amplitude² = {b.slope:.4g}·(v − v_cr) + {b.intercept:.3g} m² (R² = {b.r_squared:.4f}), "
+                   f"zero at {b.onset:.3f} m/s: {'close to linear, a supercritical Hopf bifurcation' if hopf else 'not linear'}.")
+    if file:
+        out += ["", f"![bifurcation]({file})"]
+    return out
+
+
 def _markdown(pipe: Pipe, names: list[str], results: dict[str, paper.FigureResult], files: dict[str, str],
-              stab: list, table: tuple, fmt: str, elapsed: float, failures: dict[str, str]) -> str:
+              stab: list, table: tuple, fmt: str, elapsed: float, failures: dict[str, str],
+              bif: dict | None = None) -> str:
     from pipeflow import __version__
 
     loc, c22, c18, _ = table
@@ -169,6 +205,7 @@ def _markdown(pipe: Pipe, names: list[str], results: dict[str, paper.FigureResul
     diverged = {n: r.data.get("diverged") for n, r in results.items() if r.data.get("diverged")}
     out += ["", "## Diverged cases", ""]
     out += [f"- {n}: {d}" for n, d in diverged.items()] if diverged else ["None."]
+    out += _bifurcation_section(bif or {}, files.get("bifurcation"))
     out += ["", "## Assumptions where the paper is silent", ""] + [f"- {a}" for a in _assumptions()]
     out += ["", "## Figures", ""]
     for name in names:
@@ -244,6 +281,7 @@ def reproduce(
     fmt: str = "png",
     inertia: str = "exact",
     progress: bool = True,
+    extras: bool | None = None,
 ) -> Path:
     """Regenerate the figures of Lin & Tsai (1997) §4 and write a report.
 
@@ -262,6 +300,9 @@ def reproduce(
         critical speeds of both are always reported.
     progress : bool, default True
         Show a progress bar on standard error.
+    extras : bool, optional
+        Also compute what goes beyond the paper (the bifurcation diagram of the limit
+        cycle for both formulations). Default: only when all figures are run.
 
     Returns
     -------
@@ -305,10 +346,28 @@ def reproduce(
         finally:
             plt.close(res.figure)
         files[name] = target.name
+    bif = {}
+    if extras if extras is not None else only is None:
+        for form in ("paper", "consistent"):
+            bif[form] = bifurcation(pipe, BIFURCATION_SPEEDS, duration=BIFURCATION_DURATION, formulation=form,
+                                    iterations=BIFURCATION_ITERATIONS)
+        fig, ax = plt.subplots()
+        for form, b in bif.items():
+            b.plot(ax=ax, label=f"{form} formulation", marker="o")
+        ax.axvline(next(iter(bif.values())).critical_speed, color="0.5", lw=0.8, ls="--")
+        ax.set_title("Limit-cycle amplitude above the critical speed (uncontrolled)")
+        ax.legend()
+        target = out / f"bifurcation.{fmt}"
+        try:
+            with atomic_path(target) as tmp:
+                fig.savefig(tmp, format=fmt, dpi=120)
+        finally:
+            plt.close(fig)
+        files["bifurcation"] = target.name
     stab = _stability_rows()
     table = _cost_table(pipe, results)
     elapsed = time.perf_counter() - start
-    md = _markdown(pipe, names, results, files, stab, table, fmt, elapsed, failures)
+    md = _markdown(pipe, names, results, files, stab, table, fmt, elapsed, failures, bif)
     report = out / "report.md"
     atomic_write_text(report, md)
     atomic_write_text(out / "report.html", _html(md, files, fmt))
