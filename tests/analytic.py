@@ -386,7 +386,7 @@ def collocation_frequencies(u: float, beta: float, n_points: int = 32, radius: f
     C = 2.0 * u * math.sqrt(beta) * D1
     A = np.block([[Z, I], [-K, -C]])
     B = np.eye(2 * n)
-    for r, bc in zip((n, n + 1, n + N - 1, n + N), (I[0], D1[0], D2[N], D3[N])):
+    for r, bc in zip((n, n + 1, n + N - 1, n + N), (I[0], D1[0], D2[N], D3[N]), strict=False):
         A[r] = 0.0
         A[r, :n] = bc
         B[r] = 0.0

@@ -3,9 +3,8 @@
 from types import SimpleNamespace
 
 import numpy as np
-import pytest
-
 import pipeflow as pf
+import pytest
 from pipeflow.analysis import bifurcation, limit_cycle
 
 

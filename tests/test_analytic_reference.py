@@ -230,7 +230,7 @@ def test_beta_0295_s_shaped_boundaries():
     events = an.stability_boundaries(0.295, 9.0)
     kinds = [k for _, k in events]
     assert kinds == ["lost", "regained", "lost"]
-    for (u, _), ref in zip(events, [7.3, 7.9, 8.2]):
+    for (u, _), ref in zip(events, [7.3, 7.9, 8.2], strict=False):
         assert u == pytest.approx(ref, abs=0.1)
     assert an.critical_flow_velocity(0.295)[0] == pytest.approx(events[0][0], rel=1e-12)
 

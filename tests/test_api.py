@@ -13,9 +13,8 @@ import pickle
 from pathlib import Path
 
 import numpy as np
-import pytest
-
 import pipeflow as pf
+import pytest
 from pipeflow import _core
 
 STUB = Path(pf.__file__).with_name("_core.pyi")

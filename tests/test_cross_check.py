@@ -64,7 +64,7 @@ def test_global_matrices_straight(formulation, v, n_el):
     p = pf.Pipe.lin_tsai_1997(n_elements=n_el)
     rust = pf.global_matrices(p, v, formulation)
     numpy = ref.global_matrices(_props(p), n_el, v, formulation)
-    for name, a, b in zip("MCK", rust, numpy):
+    for name, a, b in zip("MCK", rust, numpy, strict=False):
         assert a.shape == b.shape == (3 * n_el, 3 * n_el)
         scale = np.abs(b).max()
         if scale == 0.0:  # C at v = 0

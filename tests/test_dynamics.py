@@ -309,7 +309,7 @@ def test_bifurcation_diagram(bifurcation, formulation, record_property):
     s3, i3 = np.polyfit(x[:3], y[:3], 1)
     print(f"\n{formulation} (iterations=20, dt=1e-3), v_cr = {v_cr:.4f} m/s")
     for row in table[formulation]:
-        print("  v = %5.2f m/s: amplitude %.5f m, f = %.3f Hz, last-second change %+.1e" % tuple(row))
+        print("  v = {:5.2f} m/s: amplitude {:.5f} m, f = {:.3f} Hz, last-second change {:+.1e}".format(*tuple(row)))
     print(f"  A² = {slope:.5g}·(v − v_cr) + {icpt:.4g}, R² = {r2:.5f}, onset from fit "
           f"{v_cr - icpt / slope:.3f} m/s (first three speeds: {v_cr - i3 / s3:.3f} m/s)")
     record_property(f"bifurcation_{formulation}", dict(
@@ -344,7 +344,7 @@ def test_paper_scheme_diverges_at_24(pipe):
 def test_formulations_share_linear_matrices(pipe, v):
     """At θ = 0 the paper's boundary terms telescope: both formulations assemble the same
     M, C, K, hence the same linear eigenvalues (pf.modes takes no formulation)."""
-    for a, b in zip(pf.global_matrices(pipe, v, "paper"), pf.global_matrices(pipe, v, "consistent")):
+    for a, b in zip(pf.global_matrices(pipe, v, "paper"), pf.global_matrices(pipe, v, "consistent"), strict=False):
         scale = max(np.abs(b).max(), np.finfo(float).tiny)
         assert np.abs(a - b).max() <= 1e-12 * scale
 

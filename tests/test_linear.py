@@ -23,14 +23,13 @@ from __future__ import annotations
 import math
 import re
 
+import analytic as an
 import numpy as np
+import pipeflow as pf
 import pytest
 import scipy.linalg as sla
-from scipy.optimize import linear_sum_assignment
-
-import analytic as an
-import pipeflow as pf
 from reference import numpy_pipe as npp
+from scipy.optimize import linear_sum_assignment
 
 # Lin & Tsai (1997), Section 4
 E, L, D, T = 2.5217e8, 0.6858, 9.525e-3, 1.5875e-3
@@ -216,7 +215,7 @@ def test_beta_0_295_lost_regained_lost():
     v_max = an.u_to_v(10.0, EI, mu_f, L)
     got = pf.stability_boundaries(beta_pipe(0.295, 20), v_max)
     assert [b.kind for b in got] == ["lost", "regained", "lost"]
-    for b, (u_ref, _) in zip(got, ref):
+    for b, (u_ref, _) in zip(got, ref, strict=False):
         assert b.flow_speed == pytest.approx(an.u_to_v(u_ref, EI, mu_f, L), rel=1e-2)
         assert an.v_to_u(b.flow_speed, EI, mu_f, L) == pytest.approx(u_ref, rel=1e-2)
         assert b.frequency > 0
@@ -253,7 +252,7 @@ def test_global_matrices_match_numpy_reference(props, formulation):
     """10 elements, v = 22 m/s: M, C, K equal the NumPy reference within 1e-12 of max|entry|."""
     got = pf.global_matrices(paper_pipe(n_elements=10), 22.0, formulation)
     ref = npp.global_matrices(props, 10, 22.0, formulation)
-    for name, a, b in zip("MCK", got, ref):
+    for name, a, b in zip("MCK", got, ref, strict=False):
         assert a.shape == b.shape == (30, 30), name
         assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b)), name
 
@@ -262,7 +261,7 @@ def test_paper_and_consistent_linear_matrices_equal():
     """The per-element inflow/outflow terms cancel after assembly with the free-end correction."""
     p = paper_pipe(n_elements=10)
     for v in (0.0, 7.5, 22.0):
-        for a, b in zip(pf.global_matrices(p, v, "paper"), pf.global_matrices(p, v, "consistent")):
+        for a, b in zip(pf.global_matrices(p, v, "paper"), pf.global_matrices(p, v, "consistent"), strict=False):
             assert np.max(np.abs(a - b)) <= 1e-12 * max(np.max(np.abs(b)), 1e-300)
 
 
@@ -378,7 +377,7 @@ def _element_from_pipeflow(v: float, formulation: str = "paper", l: float = L / 
         tip[1][1, 1] = MU_F * v
         tip[2][1, 2] = MU_F * v**2
     out = []
-    for a1, a2, t in zip(one, two, tip):
+    for a1, a2, t in zip(one, two, tip, strict=False):
         np.testing.assert_allclose(a2[3:, 3:], a1, rtol=0, atol=1e-12 * np.max(np.abs(a2)) + 1e-300)
         e = np.zeros((6, 6))
         e[3:, 3:] = a1 - t

@@ -6,9 +6,8 @@ from __future__ import annotations
 import pickle
 
 import numpy as np
-import pytest
-
 import pipeflow as pf
+import pytest
 from pipeflow.sweep import FailedCase, sweep
 
 PIPE = pf.Pipe.lin_tsai_1997()
@@ -36,7 +35,7 @@ def test_sweep_equals_simulate_exactly():
     cases = _cases()
     out = sweep(PIPE, cases)
     assert len(out) == len(cases)
-    for case, res in zip(cases, out):
+    for case, res in zip(cases, out, strict=False):
         _same(res, pf.simulate(PIPE, **case))
 
 
@@ -79,7 +78,7 @@ def test_empty_and_progress(capsys):
     assert sweep(PIPE, []) == []
     cases = [dict(flow_speed=v, duration=0.02) for v in (10.0, 20.0, 22.0)]
     out = sweep(PIPE, cases, progress=True)
-    for c, r in zip(cases, out):
+    for c, r in zip(cases, out, strict=False):
         _same(r, pf.simulate(PIPE, **c))
 
 
@@ -104,7 +103,7 @@ def test_dask_executor_equals_default_path():
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
         remote = sweep(PIPE, cases, executor=client.get_executor())
     assert len(remote) == len(default)
-    for a, b in zip(default, remote):
+    for a, b in zip(default, remote, strict=False):
         if isinstance(a, FailedCase):
             assert b == a
         else:

@@ -10,16 +10,16 @@ from pipeflow._core import __version__
 from pipeflow.errors import DivergenceError, InvalidParameterError, NoInstabilityError, SolverError
 from pipeflow.linear import (
     ClosedLoop,
-    closed_loop,
     EigenvalueLoci,
     Flutter,
     Modes,
     StabilityBoundary,
+    axial_flags,
+    closed_loop,
     critical_flow_speed,
     dimensionless_critical_speed,
     dimensionless_stability_boundaries,
     eigenvalue_loci,
-    axial_flags,
     eigenvalues,
     flutter,
     global_matrices,

@@ -86,7 +86,7 @@ class Modes:
         return self.eigenvalues.real
 
     @property
-    def bending(self) -> "Modes":
+    def bending(self) -> Modes:
         """The bending modes only."""
         k = ~self.is_axial
         return Modes(self.flow_speed, self.eigenvalues[k], self.is_axial[k], self.shapes[k])

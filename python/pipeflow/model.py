@@ -6,8 +6,9 @@ Units are SI throughout: Pa, m, kg/m³, N·m, s.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, fields, replace
-from typing import Any, Sequence
+from typing import Any
 
 from pipeflow import _core
 
@@ -80,7 +81,7 @@ class Pipe:
         object.__setattr__(self, "_core_pipe", core)
 
     @classmethod
-    def lin_tsai_1997(cls, **overrides: Any) -> "Pipe":
+    def lin_tsai_1997(cls, **overrides: Any) -> Pipe:
         """The pipe of Lin & Tsai (1997) §4, with optional field overrides.
 
         E = 2.5217e8 Pa, L = 0.6858 m, D = 9.525e-3 m, t = 1.5875e-3 m,
@@ -102,7 +103,7 @@ class Pipe:
         data.update(overrides)
         return cls(**data)
 
-    def replace(self, **changes: Any) -> "Pipe":
+    def replace(self, **changes: Any) -> Pipe:
         """A copy with some fields changed (validated again)."""
         return replace(self, **changes)
 

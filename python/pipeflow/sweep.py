@@ -4,9 +4,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 from pipeflow import _core
 from pipeflow._progress import progress as _progress
@@ -124,7 +125,7 @@ def sweep(
             for start in range(0, len(todo), size):
                 batch = todo[start : start + size]
                 raws = _core.simulate_cases(pipe._core_pipe, [prepared[i][0] for i in batch])
-                for i, raw in zip(batch, raws):
+                for i, raw in zip(batch, raws, strict=False):
                     _, inputs, base = prepared[i]
                     if isinstance(raw, BaseException):
                         out[i] = _failed(i, cases[i], raw)

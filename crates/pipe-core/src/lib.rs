@@ -16,6 +16,8 @@
 //! | [`stepper`] | (1)–(9), (12) the time step |
 //! | [`statics`] | large static deflection by fictitious loads (Kohnke) |
 #![allow(non_snake_case)]
+// index loops mirror the matrix notation of the paper (i, j over DOFs)
+#![allow(clippy::needless_range_loop)]
 #![warn(missing_docs)]
 
 pub mod assembly;

@@ -217,7 +217,7 @@ impl Section {
         if !(beta.is_finite() && (0.0..1.0).contains(&beta)) {
             return Err(Error::invalid("beta", beta, "a mass ratio in [0, 1)"));
         }
-        if n_elements < 1 || n_elements > MAX_ELEMENTS {
+        if !(1..=MAX_ELEMENTS).contains(&n_elements) {
             return Err(Error::invalid(
                 "n_elements",
                 n_elements,
