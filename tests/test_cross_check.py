@@ -73,11 +73,22 @@ def test_global_matrices_straight(formulation, v, n_el):
             assert np.abs(a - b).max() <= 1e-12 * scale, (name, np.abs(a - b).max() / scale)
 
 
-@pytest.mark.skip(reason="pipeflow exposes no path to M, C, K at a deformed geometry (pf.global_matrices is "
-                         "θ = 0 only); the deformed geometry is covered by the energy check below and by "
-                         "the trajectories, which rebuild the matrices at every step")
-def test_global_matrices_deformed():
-    pass
+@pytest.mark.parametrize("formulation", ["paper", "consistent"])
+def test_global_matrices_deformed(pipe, formulation):
+    """M, C, K at a strongly deformed state (|θ| up to ≈ 0.45 rad) against the reference's
+    assembly at the same chord angles."""
+    s = pf.Stepper(pipe, V, DT, 0.3, formulation)
+    for _ in range(57):
+        s.step()
+    D = s.displacement
+    th = ref.chord_angles(_props(pipe), pipe.n_elements, D[1:].ravel())
+    assert np.abs(th).max() > 0.3
+    rust = pf.global_matrices(pipe, V, formulation, displacement=D)
+    numpy = ref.global_matrices(_props(pipe), pipe.n_elements, V, formulation, thetas=th)
+    for name, a, b in zip("MCK", rust, numpy, strict=True):
+        assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max(), name
+    with pytest.raises(ValueError, match="displacement"):
+        pf.global_matrices(pipe, V, formulation, displacement=np.zeros(5))
 
 
 @pytest.mark.parametrize("formulation", ["paper", "consistent"])

@@ -46,12 +46,23 @@ def _speed(flow_speed: float) -> float:
     return v
 
 
-def global_matrices(pipe: Pipe, flow_speed: float, formulation: str = "paper") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Global mass, damping and stiffness (M, C, K) of the straight pipe, eq. (2a).
+def global_matrices(
+    pipe: Pipe, flow_speed: float, formulation: str = "paper", displacement=None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Global mass, damping and stiffness (M, C, K), eq. (2a).
 
-    Free DOFs (u, w, θ) of nodes 1 … n (root clamped), shape (3n, 3n) each, SI units.
+    Free DOFs (u, w, θ) of nodes 1 … n (root clamped), shape (3n, 3n) each, SI units. With
+    ``displacement`` (global (u, w, θ) as (n_nodes, 3) with the root row, or flat over the
+    free DOFs) the element matrices are rotated by the chord angles of that deformed
+    configuration (2b); otherwise the pipe is straight.
     """
-    return _core.global_matrices(pipe._core_pipe, _speed(flow_speed), formulation)
+    d = None
+    if displacement is not None:
+        d = np.asarray(displacement, dtype=float)
+        if d.ndim == 2 and d.shape == (pipe.n_nodes, 3):
+            d = d[1:].ravel()
+        d = np.ascontiguousarray(d.ravel() if d.ndim == 2 else d)
+    return _core.global_matrices(pipe._core_pipe, _speed(flow_speed), formulation, d)
 
 
 @dataclass(frozen=True, eq=False)

@@ -248,6 +248,23 @@ impl Model {
         (m, c, k)
     }
 
+    /// (M, C, K) at the geometry of the displacements `d` (chord angles from `d`), (2a).
+    pub fn matrices_at(&self, d: &[f64]) -> crate::error::Result<(Mat<f64>, Mat<f64>, Mat<f64>)> {
+        if d.len() != self.n_dof() {
+            return Err(Error::DimensionMismatch {
+                name: "displacement",
+                expected: self.n_dof(),
+                found: d.len(),
+            });
+        }
+        if let Some(x) = d.iter().find(|x| !x.is_finite()) {
+            return Err(Error::invalid("displacement", x, "finite values"));
+        }
+        let mut angles = vec![Angle::default(); self.n_elements()];
+        self.chord_angles(d, &mut angles);
+        Ok(self.assemble_dense(&angles))
+    }
+
     /// Linear (straight-pipe) matrices.
     pub fn linear_matrices(&self) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
         self.assemble_dense(&vec![Angle::new(0.0); self.n_elements()])

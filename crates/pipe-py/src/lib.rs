@@ -119,20 +119,25 @@ fn section(p: &CorePipe, v: f64) -> PyResult<Section> {
     Ok(p.inner.section(v))
 }
 
-/// Global (M, C, K) of the straight pipe at `flow_speed` (free DOFs, (u, w, θ) per node).
+/// Global (M, C, K) at `flow_speed` (free DOFs, (u, w, θ) per node), of the straight pipe
+/// or at the geometry of `displacement` (n_dof,).
 #[pyfunction]
-#[pyo3(signature = (pipe, flow_speed, formulation = "paper"))]
+#[pyo3(signature = (pipe, flow_speed, formulation = "paper", displacement = None))]
 fn global_matrices<'py>(
     py_: Python<'py>,
     pipe: &CorePipe,
     flow_speed: f64,
     formulation: &str,
+    displacement: Option<PyReadonlyArray1<'py, f64>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let m = Model::new(
         section(pipe, flow_speed)?,
         py(Formulation::parse(formulation))?,
     );
-    let (mm, cc, kk) = m.linear_matrices();
+    let (mm, cc, kk) = match &displacement {
+        Some(d) => py(m.matrices_at(d.as_slice()?))?,
+        None => m.linear_matrices(),
+    };
     Ok((
         faer_to_numpy(py_, &mm)?,
         faer_to_numpy(py_, &cc)?,
