@@ -35,18 +35,6 @@ fn bench_steps(b: &mut Bencher, proto: &Stepper) {
     })
 }
 
-fn tip_start(p: &Pipe, w: f64) -> Vec<f64> {
-    let n = p.n_elements;
-    let l = p.length;
-    let mut d = vec![0.0; 3 * n];
-    for k in 1..=n {
-        let x = k as f64 * l / n as f64;
-        d[3 * k - 2] = w * x * x * (3.0 * l - x) / (2.0 * l.powi(3));
-        d[3 * k - 1] = w * 3.0 * x * (2.0 * l - x) / (2.0 * l.powi(3));
-    }
-    d
-}
-
 fn stepper(n_el: usize, control: bool) -> Stepper {
     let mut p = Pipe::lin_tsai_1997();
     p.n_elements = n_el;
@@ -60,7 +48,13 @@ fn stepper(n_el: usize, control: bool) -> Stepper {
         iterations: 0,
         control,
     };
-    Stepper::new(model, opts, &tip_start(&p, 1e-3), 0.0).unwrap()
+    Stepper::new(
+        model,
+        opts,
+        &pipe_core::statics::linear_tip_shape(&p, 1e-3),
+        0.0,
+    )
+    .unwrap()
 }
 
 fn benches(c: &mut Criterion) {

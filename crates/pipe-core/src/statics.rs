@@ -135,6 +135,20 @@ fn newton(model: &Model, d: &mut [f64], p: f64) -> bool {
     false
 }
 
+/// The small-deflection cantilever shape under a tip force, scaled to tip w = `tip_w`:
+/// w(x) = tip_w x²(3L − x)/(2L³), θ = w', u = 0 (Euler–Bernoulli). A cheap start for
+/// small-amplitude runs and benchmarks; large starts use [`deflection_with_tip_w`].
+pub fn linear_tip_shape(pipe: &Pipe, tip_w: f64) -> Vec<f64> {
+    let (n, l) = (pipe.n_elements, pipe.length);
+    let mut d = vec![0.0; 3 * n];
+    for k in 1..=n {
+        let x = k as f64 * l / n as f64;
+        d[3 * k - 2] = tip_w * x * x * (3.0 * l - x) / (2.0 * l.powi(3));
+        d[3 * k - 1] = tip_w * 3.0 * x * (2.0 * l - x) / (2.0 * l.powi(3));
+    }
+    d
+}
+
 /// Nodal (u, w, θ) of nodes 1 … n under a transverse dead tip force `tip_force` [N] at v = 0.
 pub fn static_deflection(pipe: &Pipe, tip_force: f64) -> Result<Vec<f64>> {
     pipe.validate()?;

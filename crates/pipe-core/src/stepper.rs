@@ -545,19 +545,6 @@ mod tests {
     use crate::assembly::Formulation;
     use crate::params::Pipe;
 
-    fn tip_start(p: &Pipe, w: f64) -> Vec<f64> {
-        // linear static shape under a tip force, scaled to tip deflection w (small: no stretch)
-        let n = p.n_elements;
-        let l = p.length;
-        let mut d = vec![0.0; 3 * n];
-        for k in 1..=n {
-            let x = k as f64 * l / n as f64;
-            d[3 * k - 2] = w * x * x * (3.0 * l - x) / (2.0 * l.powi(3));
-            d[3 * k - 1] = w * 3.0 * x * (2.0 * l - x) / (2.0 * l.powi(3));
-        }
-        d
-    }
-
     fn opts(dt: f64) -> StepperOptions {
         StepperOptions {
             dt,
@@ -570,7 +557,13 @@ mod tests {
     fn tip_amplitude(v: f64, t_end: f64) -> (f64, f64) {
         let p = Pipe::lin_tsai_1997();
         let m = Model::new(p.section(v), Formulation::Paper);
-        let mut s = Stepper::new(m, opts(1e-3), &tip_start(&p, 1e-3), 0.0).unwrap();
+        let mut s = Stepper::new(
+            m,
+            opts(1e-3),
+            &crate::statics::linear_tip_shape(&p, 1e-3),
+            0.0,
+        )
+        .unwrap();
         let n = (t_end / 1e-3) as usize;
         let mut early: f64 = 0.0;
         let mut late: f64 = 0.0;
