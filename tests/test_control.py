@@ -401,11 +401,11 @@ def _simulated_rate(p, control):
     _, d0 = initial_state(p, W0_SMALL)
     kw = {} if control is None else control._kwargs()
     s = _core.Stepper(p._core_pipe, V, DT, d0, **kw)
-    ws = [s.sample()["d"][:, -2]]
+    ws = [s.sample()["d"][:, -1, 1]]
     n, done = round(T_SIM / DT), 0
     while done < n:
         k = min(50, n - done)
-        ws.append(s.run(k)["d"][:, -2])
+        ws.append(s.run(k)["d"][:, -1, 1])
         done += k
         if np.abs(ws[-1]).max() > LINEAR_LIMIT:
             break

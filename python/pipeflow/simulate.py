@@ -118,15 +118,7 @@ def static_deflection(pipe: Pipe, tip_force: float) -> np.ndarray:
     return np.vstack([np.zeros((1, 3)), d.reshape(-1, 3)])
 
 
-def _nodes(flat: np.ndarray, n_el: int) -> np.ndarray:
-    k = flat.shape[0]
-    out = np.zeros((k, n_el + 1, 3))
-    out[:, 1:, :] = flat.reshape(k, n_el, 3)
-    return out
-
-
 def _result(pipe: Pipe, raw: dict, inputs: dict, base: np.ndarray | None, force: float) -> SimulationResult:
-    n_el = pipe.n_elements
     stats = dict(raw["stats"])
     if stats.get("unconverged", 0):
         warnings.warn(
@@ -137,9 +129,9 @@ def _result(pipe: Pipe, raw: dict, inputs: dict, base: np.ndarray | None, force:
         )
     return SimulationResult(
         t=raw["t"],
-        displacement=_nodes(raw["d"], n_el),
-        velocity=_nodes(raw["v"], n_el),
-        acceleration=_nodes(raw["a"], n_el),
+        displacement=raw["d"],
+        velocity=raw["v"],
+        acceleration=raw["a"],
         bending_moment=raw["moment"],
         control_input=raw["f"],
         cost_history=raw["cost"],

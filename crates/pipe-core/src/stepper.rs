@@ -460,11 +460,12 @@ pub struct Trajectory {
     pub n_nodes: usize,
     /// Times [s], (N+1).
     pub t: Vec<f64>,
-    /// Displacements, (N+1) × n_dof, row-major.
+    /// Displacements (u, w, θ) of every node, root row (zeros) included:
+    /// (N+1) × (n+1) × 3, row-major.
     pub d: Vec<f64>,
-    /// Velocities, (N+1) × n_dof.
+    /// Velocities, same layout.
     pub v: Vec<f64>,
-    /// Accelerations, (N+1) × n_dof.
+    /// Accelerations, same layout.
     pub a: Vec<f64>,
     /// Control moments, (N+1) × r.
     pub f: Vec<f64>,
@@ -485,9 +486,9 @@ impl Trajectory {
             r,
             n_nodes,
             t: Vec::with_capacity(capacity),
-            d: Vec::with_capacity(capacity * n_dof),
-            v: Vec::with_capacity(capacity * n_dof),
-            a: Vec::with_capacity(capacity * n_dof),
+            d: Vec::with_capacity(capacity * (n_dof + 3)),
+            v: Vec::with_capacity(capacity * (n_dof + 3)),
+            a: Vec::with_capacity(capacity * (n_dof + 3)),
             f: Vec::with_capacity(capacity * r),
             cost: Vec::with_capacity(capacity),
             moment: Vec::with_capacity(capacity * n_nodes),
@@ -496,9 +497,14 @@ impl Trajectory {
     /// Appends the stepper's current sample.
     pub fn record(&mut self, s: &Stepper) {
         self.t.push(s.t());
-        self.d.extend_from_slice(s.displacement());
-        self.v.extend_from_slice(s.velocity());
-        self.a.extend_from_slice(s.acceleration());
+        for (out, x) in [
+            (&mut self.d, s.displacement()),
+            (&mut self.v, s.velocity()),
+            (&mut self.a, s.acceleration()),
+        ] {
+            out.extend_from_slice(&[0.0; 3]); // the clamped root
+            out.extend_from_slice(x);
+        }
         self.f.extend_from_slice(s.control_force());
         self.cost.push(s.cost());
         let k = self.moment.len();

@@ -340,9 +340,9 @@ fn trajectory_dict<'py>(py_: Python<'py>, tr: Trajectory) -> PyResult<Bound<'py,
     let d = PyDict::new(py_);
     let k = tr.len();
     d.set_item("t", tr.t.into_pyarray(py_))?;
-    d.set_item("d", mat(py_, tr.d, k, tr.n_dof)?)?;
-    d.set_item("v", mat(py_, tr.v, k, tr.n_dof)?)?;
-    d.set_item("a", mat(py_, tr.a, k, tr.n_dof)?)?;
+    for (key, x) in [("d", tr.d), ("v", tr.v), ("a", tr.a)] {
+        d.set_item(key, PyArray1::from_vec(py_, x).reshape([k, tr.n_nodes, 3])?)?;
+    }
     d.set_item("f", mat(py_, tr.f, k, tr.r)?)?;
     d.set_item("cost", tr.cost.into_pyarray(py_))?;
     d.set_item("moment", mat(py_, tr.moment, k, tr.n_nodes)?)?;
