@@ -58,7 +58,7 @@ def test_atomic_path_yields_hidden_sibling_and_replaces_on_success(tmp_path):
     target.write_text("old")
     with _io.atomic_path(target) as tmp:
         assert tmp.parent == target.parent
-        assert tmp.name.startswith(".result.txt.tmp-")
+        assert tmp.name.startswith(".result.tmp-") and tmp.suffix == ".txt"
         assert not tmp.exists()
         tmp.write_text("new")
         assert target.read_text() == "old"

@@ -7,14 +7,14 @@ moved onto the target with :func:`os.replace`. That rename is atomic on
 POSIX and on Windows. An interrupted or failing run therefore leaves
 either the old file or the complete new one, never a half-written file.
 
-The temporary file is named ``.<name>.tmp-<random>``. It lives in the same
+The temporary file is named ``.<stem>.tmp-<random><suffix>`` (for
+``fig6.png``: ``.fig6.tmp-1a2b3c4d5e6f.png``). It lives in the same
 directory as the target, because :func:`os.replace` cannot move a file
-across file systems. Its suffix is not the target's suffix, so a writer
-that guesses the format from the file name has to be told the format
-explicitly. For example::
+across file systems, and it keeps the target's suffix, so writers that
+guess the format from the file name (matplotlib, Pillow) still work::
 
     with atomic_path("fig6.png") as tmp:
-        fig.savefig(tmp, format="png")
+        fig.savefig(tmp)
 
 This module is pure Python and does not need the compiled extension.
 """
@@ -32,7 +32,7 @@ __all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text"]
 
 def _temporary_name(path: Path) -> Path:
     """Return a hidden, randomly suffixed sibling of `path`."""
-    return path.with_name(f".{path.name}.tmp-{secrets.token_hex(6)}")
+    return path.with_name(f".{path.stem}.tmp-{secrets.token_hex(6)}{path.suffix}")
 
 
 def _fsync_file(path: Path) -> None:
@@ -81,7 +81,7 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     ------
     tmp : pathlib.Path
         A path in the same directory as `path`, named
-        ``.<name>.tmp-<random hex>``. It does not exist when yielded.
+        ``.<stem>.tmp-<random hex><suffix>``. It does not exist when yielded.
 
     Raises
     ------
@@ -90,9 +90,8 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
 
     Notes
     -----
-    The temporary file's suffix is not that of `path`, so give the format
-    explicitly to writers that infer it from the name, for example
-    ``fig.savefig(tmp, format="png")``.
+    The temporary file keeps the suffix of `path`, so writers that infer the
+    format from the name (``fig.savefig(tmp)``, Pillow) work unchanged.
 
     Examples
     --------

@@ -149,26 +149,10 @@ def _cmd_stability(args: argparse.Namespace) -> int:
     return 0
 
 
-def _gif_writer(fps: int):
-    """A PillowWriter that names the GIF format explicitly.
-
-    The atomic temporary file (``.<name>.tmp-<hex>``) has no ``.gif``
-    suffix, from which Pillow would otherwise guess the format.
-    """
-    from matplotlib.animation import PillowWriter
-
-    class GifWriter(PillowWriter):
-        def finish(self) -> None:
-            self._frames[0].save(self.outfile, format="GIF", save_all=True, append_images=self._frames[1:],
-                                 duration=int(1000 / self.fps), loop=0)
-
-    return GifWriter(fps=fps)
-
-
 def _cmd_animate(args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
     import numpy as np
-    from matplotlib.animation import FuncAnimation
+    from matplotlib.animation import FuncAnimation, PillowWriter
 
     import pipeflow as pf
     from pipeflow._io import atomic_path
@@ -210,7 +194,7 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     anim = FuncAnimation(fig, draw, frames=frames, blit=False)
     try:
         with atomic_path(args.out) as tmp:
-            anim.save(tmp, writer=_gif_writer(args.fps), dpi=72)
+            anim.save(tmp, writer=PillowWriter(fps=args.fps), dpi=72)
     finally:
         plt.close(fig)
     print(f"wrote {args.out}: {frames.size} frames")
