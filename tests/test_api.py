@@ -86,6 +86,14 @@ def test_objects_pickle_round_trip():
     assert back.inputs["pipe"] == pipe.to_dict()
 
 
+def test_exceptions_pickle():
+    """Exceptions cross process boundaries (multiprocessing, dask) intact."""
+    for cls in (pf.InvalidParameterError, pf.NoInstabilityError, pf.DivergenceError, pf.SolverError):
+        assert cls.__module__ == "pipeflow._core"
+        back = pickle.loads(pickle.dumps(cls("message")))
+        assert type(back) is cls and str(back) == "message"
+
+
 def test_error_hierarchy():
     assert issubclass(pf.InvalidParameterError, ValueError)
     assert issubclass(pf.NoInstabilityError, ValueError)

@@ -65,15 +65,6 @@ def _check_keys(case: Any) -> dict:
     return case
 
 
-def _simulate_flagged(pipe: Pipe, case: dict) -> SimulationResult | tuple[str, str]:
-    """Runs on an executor's worker: the result, or (error type, message) — pyo3
-    exceptions do not pickle, plain strings do."""
-    try:
-        return simulate(pipe, progress=False, **case)
-    except (ValueError, TypeError, RuntimeError) as err:
-        return type(err).__name__, str(err)
-
-
 def sweep(
     pipe: Pipe,
     cases: Sequence[dict],
@@ -133,13 +124,11 @@ def sweep(
                         out[i] = _result(pipe, raw, inputs, base, raw["initial_tip_force"])
                 bar.update(len(batch))
         else:
-            futures = [(i, executor.submit(_simulate_flagged, pipe, cases[i])) for i in todo]
+            futures = [(i, executor.submit(simulate, pipe, progress=False, **cases[i])) for i in todo]
             for i, fut in futures:
                 try:
-                    res = fut.result()
-                except Exception as err:  # the executor itself failed for this case
+                    out[i] = fut.result()
+                except Exception as err:  # noqa: BLE001 -- a failing case (or worker) is flagged, not raised
                     out[i] = _failed(i, cases[i], err)
-                else:
-                    out[i] = FailedCase(i, cases[i], *res) if isinstance(res, tuple) else res
                 bar.update(1)
     return out

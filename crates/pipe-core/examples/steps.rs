@@ -9,15 +9,29 @@ use pipe_core::stepper::{Stepper, StepperOptions};
 use pipe_core::{Formulation, Model, Pipe};
 
 fn main() {
-    let args: Vec<usize> = std::env::args().skip(1).map(|a| a.parse().expect("integers")).collect();
-    let (n_el, n_steps) = (args.first().copied().unwrap_or(10), args.get(1).copied().unwrap_or(1000));
+    let args: Vec<usize> = std::env::args()
+        .skip(1)
+        .map(|a| a.parse().expect("integers"))
+        .collect();
+    let (n_el, n_steps) = (
+        args.first().copied().unwrap_or(10),
+        args.get(1).copied().unwrap_or(1000),
+    );
     let mut p = Pipe::lin_tsai_1997();
     p.n_elements = n_el;
     let model = Model::new(p.section(22.0), Formulation::Paper);
-    let opts = StepperOptions { dt: 1e-3, newmark: NewmarkParams::default(), iterations: 0, control: None };
+    let opts = StepperOptions {
+        dt: 1e-3,
+        newmark: NewmarkParams::default(),
+        iterations: 0,
+        control: None,
+    };
     let mut s = Stepper::new(model, opts, &linear_tip_shape(&p, 1e-3), 0.0).expect("valid set-up");
     for _ in 0..n_steps {
         s.step(0.0).expect("finite state");
     }
-    println!("{n_el} elements, {n_steps} steps, tip w = {:e} m", s.displacement()[3 * n_el - 2]);
+    println!(
+        "{n_el} elements, {n_steps} steps, tip w = {:e} m",
+        s.displacement()[3 * n_el - 2]
+    );
 }

@@ -8,25 +8,25 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 pyo3::create_exception!(
-    _core,
+    pipeflow._core,
     InvalidParameterError,
     PyValueError,
     "An argument is outside its valid range."
 );
 pyo3::create_exception!(
-    _core,
+    pipeflow._core,
     NoInstabilityError,
     PyValueError,
     "A stability scan found no loss of stability."
 );
 pyo3::create_exception!(
-    _core,
+    pipeflow._core,
     DivergenceError,
     PyRuntimeError,
     "The simulated state became non-finite or exceeded 10 L."
 );
 pyo3::create_exception!(
-    _core,
+    pipeflow._core,
     SolverError,
     PyRuntimeError,
     "A numerical solver failed to converge."
