@@ -49,6 +49,8 @@ fn simulation(n_el: usize, control: bool, n_steps: usize) -> Simulation {
         max_moment: None,
         law: ControlLaw::Instantaneous,
         weighting: pipe_core::control::Weighting::Nodal,
+        feedback: Default::default(),
+        lag: None,
     });
     sim
 }

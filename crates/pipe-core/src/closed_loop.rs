@@ -73,6 +73,88 @@ pub fn step_map(
     step_map_and_loop(section, formulation, dt, integrator, control).map(|(phi, _)| phi)
 }
 
+/// The exact one-step map of the integrator with explicit inputs (the open-loop plant of
+/// the explicit laws, [`crate::sensors`]), unscaled:
+/// ```text
+/// z_{k+1} = Φ z_k + Γ u_k + Γ_g a_g(t_{k+1}),   u_k = F^{k+1} (the moments of the new level)
+/// z = (D, Ḋ, D̈) over the bending DOFs (w, θ of nodes 1 … n)            Newmark
+/// z = (D, Ḋ, D̈, F^k, a_g(t_k))                                        generalized-α
+/// ```
+/// generalized-α carries the previous moments and base acceleration because its load is
+/// the two-level (1−α_f) H F^{k+1} + α_f H F^k − M r ((1−α_f) a_g^{k+1} + α_f a_g^k). Its
+/// non-zero multipliers are those of [`analyse`] without control: it is the same map.
+#[derive(Debug, Clone)]
+pub struct DiscretePlant {
+    /// Φ (dim × dim).
+    pub phi: Mat<f64>,
+    /// Γ (dim × r): response to the moments u_k.
+    pub gamma: Mat<f64>,
+    /// Γ_g (dim × 1): response to a_g(t_{k+1}) [m/s²].
+    pub gamma_g: Mat<f64>,
+    /// Bending DOFs (2n of them) in the full (u, w, θ) numbering.
+    pub bending: Vec<usize>,
+    /// Whether the state carries F^k and a_g(t_k) (generalized-α).
+    pub carries_f: bool,
+}
+
+/// The open-loop [`DiscretePlant`] with moments at the rotation of the mesh nodes `nodes`.
+pub fn discrete_plant(
+    section: &Section,
+    formulation: Formulation,
+    dt: f64,
+    integrator: Integrator,
+    nodes: &[usize],
+) -> Result<DiscretePlant> {
+    let map = build_map(section, formulation, dt, integrator, None, nodes, true)?;
+    let dim = map.phi.nrows();
+    let s = &map.scale;
+    let phi = Mat::<f64>::from_fn(dim, dim, |i, j| map.phi[(i, j)] * s[j] / s[i]);
+    let nu = map.gamma.ncols();
+    let r = nodes.len();
+    let gamma = Mat::<f64>::from_fn(dim, r, |i, j| map.gamma[(i, j)] / s[i]);
+    let gamma_g = Mat::<f64>::from_fn(dim, 1, |i, _| map.gamma[(i, nu - 1)] / s[i]);
+    Ok(DiscretePlant {
+        phi,
+        gamma,
+        gamma_g,
+        bending: map.bending,
+        carries_f: map.carries_f,
+    })
+}
+
+/// The closed loop with the law of `control` and the base input: (Φ, Γ_g) unscaled over
+/// the state of [`DiscretePlant`] (with the law's F), for H2 norms from a_g.
+pub fn closed_loop_with_base(
+    section: &Section,
+    formulation: Formulation,
+    dt: f64,
+    integrator: Integrator,
+    control: &ControlSpec,
+) -> Result<DiscretePlant> {
+    let map = build_map(section, formulation, dt, integrator, Some(control), &[], true)?;
+    let dim = map.phi.nrows();
+    let s = &map.scale;
+    let phi = Mat::<f64>::from_fn(dim, dim, |i, j| map.phi[(i, j)] * s[j] / s[i]);
+    let gamma_g = Mat::<f64>::from_fn(dim, 1, |i, _| map.gamma[(i, 0)] / s[i]);
+    Ok(DiscretePlant {
+        phi,
+        gamma: Mat::zeros(dim, 0),
+        gamma_g,
+        bending: map.bending,
+        carries_f: map.carries_f,
+    })
+}
+
+/// A step map in the scaled state (D, Δt Ḋ, Δt² D̈, F, a_g) with its input columns.
+struct Map {
+    phi: Mat<f64>,
+    gamma: Mat<f64>,
+    scale: Vec<f64>,
+    a: Mat<f64>,
+    bending: Vec<usize>,
+    carries_f: bool,
+}
+
 /// Φ and the continuous closed-loop matrix A (2n × 2n on (D, Ḋ) of the bending DOFs):
 /// A = [0 I; −M⁻¹(K + H G)  −M⁻¹C] with the law's gain G frozen at Δt.
 fn step_map_and_loop(
@@ -82,6 +164,23 @@ fn step_map_and_loop(
     integrator: Integrator,
     control: Option<&ControlSpec>,
 ) -> Result<(Mat<f64>, Mat<f64>)> {
+    let map = build_map(section, formulation, dt, integrator, control, &[], false)?;
+    Ok((map.phi, map.a))
+}
+
+/// The one builder of the step maps: with the law of `control`, or (without it) with
+/// explicit moment inputs at `inputs` (mesh nodes); `with_base` adds the base input (and,
+/// for generalized-α, the previous a_g to the state).
+#[allow(clippy::too_many_arguments)]
+fn build_map(
+    section: &Section,
+    formulation: Formulation,
+    dt: f64,
+    integrator: Integrator,
+    control: Option<&ControlSpec>,
+    inputs: &[usize],
+    with_base: bool,
+) -> Result<Map> {
     if section.n_elements > MAX_MAP_ELEMENTS {
         return Err(Error::invalid(
             "n_elements",
@@ -92,7 +191,6 @@ fn step_map_and_loop(
     let c = integrator.coeffs(dt)?.a;
     let (am, af) = integrator.alphas();
     let (wm, wl) = (1.0 - am, 1.0 - af);
-    let carries_f = af != 0.0;
     let model = Model::new(*section, formulation);
     let (m_full, c_full, k_full) = model.linear_matrices();
     let keep: Vec<usize> = (0..m_full.nrows()).filter(|i| i % 3 != 0).collect();
@@ -108,23 +206,34 @@ fn step_map_and_loop(
     let khat = &k * faer::Scale(wl) + &m * faer::Scale(wm * c[0]) + &cm * faer::Scale(wl * c[1]);
     let lu = khat.partial_piv_lu();
     let (r, kappa, law) = match control {
+        Some(s) if s.law.is_explicit() => {
+            return Err(Error::invalid(
+                "law",
+                format!("{:?}", s.law.name()),
+                "\"instantaneous\" or \"lagged\" for the closed-loop map of law (21); an explicit law's loop \
+                 is Φ − Γ K C of the exported plant (`state_space(...).discretize(...)`)",
+            ))
+        }
         Some(s) if s.q.reference.is_some() => (s.r(), 1.0, s.law),
         Some(s) => (s.r(), wl / s.w, s.law),
-        None => (0, 0.0, ControlLaw::Instantaneous),
+        None => (inputs.len(), 0.0, ControlLaw::Instantaneous),
+    };
+    let nodes: Vec<usize> = match control {
+        Some(s) => s.nodes.clone(),
+        None => inputs.to_vec(),
     };
     let mut h = Mat::<f64>::zeros(n, r);
-    if let Some(s) = control {
-        for i in 0..r {
-            if s.nodes[i] < 1 || s.nodes[i] > section.n_elements {
-                return Err(Error::invalid(
-                    "actuators",
-                    s.nodes[i],
-                    "mesh nodes of this pipe",
-                ));
-            }
-            h[(bending(s.dof(i)), i)] = 1.0;
+    for i in 0..r {
+        if nodes[i] < 1 || nodes[i] > section.n_elements {
+            return Err(Error::invalid(
+                "actuators",
+                nodes[i],
+                "mesh nodes of this pipe",
+            ));
         }
+        h[(bending(3 * nodes[i] - 1), i)] = 1.0;
     }
+    let carries_f = af != 0.0 && r > 0;
     let z = lu.solve(&h);
     // Q Z with Q the law's state weight (Q* I, or the consistent weighting with its Δt factor)
     let qz = match control {
@@ -161,21 +270,35 @@ fn step_map_and_loop(
     };
     let s_mat = Mat::<f64>::identity(r, r) + qz.transpose() * &z * faer::Scale(kappa * wl);
     let s_lu = s_mat.partial_piv_lu();
+    // rigid transverse translation r (1 on the w DOFs) for the base load −M r a_g
+    let rvec = Mat::<f64>::from_fn(n, 1, |i, _| if keep[i] % 3 == 1 { 1.0 } else { 0.0 });
+    let mr = &m * &rvec;
     // The map is built for the scaled state (D, Δt Ḋ, Δt² D̈) (a similarity transform,
     // same multipliers) so that its entries are O(1): the step annihilates the
     // equilibrium residual M D̈ + C Ḋ + K D − R, and those zero multipliers would be
     // badly perturbed in an unscaled, strongly non-normal matrix.
-    let scale = [1.0, dt, dt * dt, 1.0];
     let rf = if carries_f { r } else { 0 };
-    let dim = 3 * n + rf;
+    let ra = usize::from(carries_f && with_base);
+    let dim = 3 * n + rf + ra;
+    let nu = if control.is_none() { r } else { 0 };
+    let nb = usize::from(with_base);
+    let mut scale = vec![1.0; dim];
+    for i in 0..n {
+        scale[n + i] = dt;
+        scale[2 * n + i] = dt * dt;
+    }
     let mut phi = Mat::<f64>::zeros(dim, dim);
-    for col in 0..dim {
-        let mut st = Mat::<f64>::zeros(dim, 1);
-        st[(col, 0)] = 1.0 / scale[(col / n).min(3)];
+    let mut gamma = Mat::<f64>::zeros(dim, nu + nb);
+    for col in 0..dim + nu + nb {
+        let mut st = Mat::<f64>::zeros(dim + nu + nb, 1);
+        st[(col, 0)] = if col < dim { 1.0 / scale[col] } else { 1.0 };
         let d = st.subrows(0, n).to_owned();
         let v = st.subrows(n, n).to_owned();
         let a = st.subrows(2 * n, n).to_owned();
         let fprev = st.subrows(3 * n, rf).to_owned();
+        let ag_prev = if ra > 0 { st[(3 * n + rf, 0)] } else { 0.0 };
+        let u = st.subrows(dim, nu).to_owned();
+        let ag_new = if nb > 0 { st[(dim + nu, 0)] } else { 0.0 };
         let x = (&d * faer::Scale(c[0]) + &v * faer::Scale(c[2]) + &a * faer::Scale(c[3]))
             * faer::Scale(wm);
         let y = (&d * faer::Scale(c[1]) + &v * faer::Scale(c[4]) + &a * faer::Scale(c[5]))
@@ -187,8 +310,13 @@ fn step_map_and_loop(
                 rhat = rhat + &h * &fprev * faer::Scale(af);
             }
         }
+        if with_base {
+            rhat = rhat - &mr * faer::Scale(wl * ag_new + af * ag_prev);
+        }
         let d0 = lu.solve(&rhat);
-        let f = if r == 0 || kappa == 0.0 {
+        let f = if control.is_none() {
+            u.clone()
+        } else if r == 0 || kappa == 0.0 {
             Mat::<f64>::zeros(r, 1)
         } else {
             match law {
@@ -196,22 +324,28 @@ fn step_map_and_loop(
                     s_lu.solve(&(qz.transpose() * &d0)) * faer::Scale(-kappa)
                 }
                 ControlLaw::Lagged => (qz.transpose() * &d) * faer::Scale(-kappa),
+                ControlLaw::Gain | ControlLaw::External => unreachable!("refused above"),
             }
         };
         let dn = &d0 + &z * &f * faer::Scale(wl);
         let an = (&dn - &d) * faer::Scale(c[0]) - &v * faer::Scale(c[2]) - &a * faer::Scale(c[3]);
         let vn = &v + &a * faer::Scale(c[6]) + &an * faer::Scale(c[7]);
+        let out = if col < dim { &mut phi } else { &mut gamma };
+        let oc = if col < dim { col } else { col - dim };
         for i in 0..n {
-            phi[(i, col)] = dn[(i, 0)];
-            phi[(n + i, col)] = vn[(i, 0)] * scale[1];
-            phi[(2 * n + i, col)] = an[(i, 0)] * scale[2];
+            out[(i, oc)] = dn[(i, 0)];
+            out[(n + i, oc)] = vn[(i, 0)] * scale[n + i];
+            out[(2 * n + i, oc)] = an[(i, 0)] * scale[2 * n + i];
         }
         for i in 0..rf {
-            phi[(3 * n + i, col)] = f[(i, 0)];
+            out[(3 * n + i, oc)] = f[(i, 0)];
+        }
+        if ra > 0 {
+            out[(3 * n + rf, oc)] = ag_new;
         }
     }
     // the continuous loop: F = −G D with G = κ (QZ)ᵀ (the law in terms of the new state)
-    let khg = if r == 0 || kappa == 0.0 {
+    let khg = if control.is_none() || r == 0 || kappa == 0.0 {
         k.clone()
     } else {
         &k + &h * qz.transpose() * faer::Scale(kappa)
@@ -226,7 +360,14 @@ fn step_map_and_loop(
             a[(n + i, n + j)] = -mc[(i, j)];
         }
     }
-    Ok((phi, a))
+    Ok(Map {
+        phi,
+        gamma,
+        scale,
+        a,
+        bending: keep,
+        carries_f,
+    })
 }
 
 /// Multipliers and spectral radius of the closed-loop step map.

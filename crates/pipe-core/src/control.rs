@@ -23,6 +23,11 @@ pub enum ControlLaw {
     Instantaneous,
     /// F^{t+Δt} = −κ Hᵀ K̂⁻ᵀ Dᵗ (the previous state), for comparison.
     Lagged,
+    /// Explicit linear feedback u_k = −K ỹ_k from the sensors (see [`crate::sensors`]).
+    Gain,
+    /// Explicit moments commanded by the caller at every step (a controller outside the
+    /// core, e.g. a Python callable), through the same sensors and actuator model.
+    External,
 }
 
 impl ControlLaw {
@@ -31,21 +36,30 @@ impl ControlLaw {
         match s {
             "instantaneous" => Ok(ControlLaw::Instantaneous),
             "lagged" => Ok(ControlLaw::Lagged),
+            "gain" => Ok(ControlLaw::Gain),
+            "external" => Ok(ControlLaw::External),
             _ => Err(Error::invalid(
                 "law",
                 format!("{s:?}"),
-                "\"instantaneous\" or \"lagged\"",
+                "\"instantaneous\", \"lagged\", \"gain\" or \"external\" (a callable in Python)",
             )),
         }
     }
     /// Accepted names, in the order the Python layer and the CLI list them.
-    pub const NAMES: [&'static str; 2] = ["instantaneous", "lagged"];
+    pub const NAMES: [&'static str; 4] = ["instantaneous", "lagged", "gain", "external"];
     /// The accepted name.
     pub fn name(self) -> &'static str {
         match self {
             ControlLaw::Instantaneous => "instantaneous",
             ControlLaw::Lagged => "lagged",
+            ControlLaw::Gain => "gain",
+            ControlLaw::External => "external",
         }
+    }
+    /// Whether the law is explicit (a command from the measurements of t_k, applied over
+    /// the step to t_{k+1}) rather than solved with the step.
+    pub fn is_explicit(self) -> bool {
+        matches!(self, ControlLaw::Gain | ControlLaw::External)
     }
 }
 
@@ -141,6 +155,10 @@ pub struct ControlSpec {
     pub weighting: Weighting,
     /// Q on the mesh (set by [`ControlSpec::weighted`]).
     pub q: StateWeight,
+    /// Sensors and gain of the explicit laws (checked on the mesh).
+    pub feedback: crate::sensors::Feedback,
+    /// Actuator lag τ [s] of the explicit laws, if any.
+    pub lag: Option<f64>,
 }
 
 impl ControlSpec {
@@ -281,6 +299,8 @@ impl ControlSpec {
                 law_scale: 1.0,
                 cost_scale: 1.0,
             },
+            feedback: Default::default(),
+            lag: None,
         })
     }
     /// Checks the values that do not depend on the mesh: at least one position, each
@@ -454,6 +474,8 @@ impl Controller {
                         f[i] = -spec.reference_apply(d_prev, i);
                     }
                 }
+                // explicit laws prescribe F (the stepper's command path)
+                ControlLaw::Gain | ControlLaw::External => f.fill(0.0),
             }
             self.finish(d0, f, wl);
             return;
@@ -495,6 +517,7 @@ impl Controller {
                     f[i] = -kappa * dot(&qz[i * n..(i + 1) * n], d_prev);
                 }
             }
+            ControlLaw::Gain | ControlLaw::External => f.fill(0.0),
         }
         self.finish(d0, f, wl);
     }

@@ -13,6 +13,7 @@
 //! | [`newmark`] | (5), (9) integration constants |
 //! | [`banded`] | band LU of K̂ (3) |
 //! | [`control`] | §3, (15)–(21) instantaneous optimal control |
+//! //! | [`sensors`] | outputs, sensors (noise, delay), explicit feedback laws and actuator lag |
 //! | [`stepper`] | (1)–(9), (12) the time step |
 //! | [`simulation`] | the typed spec of a run, its validator, whole runs and batches |
 //! | [`diagnostics`] | run diagnostics: axial strain, energy balance, high-frequency share |
@@ -32,6 +33,7 @@ pub mod error;
 pub mod linear;
 pub mod newmark;
 pub mod params;
+pub mod sensors;
 pub mod simulation;
 pub mod statics;
 pub mod stepper;

@@ -34,6 +34,7 @@ use crate::diagnostics::{Accumulator, Diagnostics};
 use crate::error::{check_non_negative, Error, Result};
 use crate::newmark::{GeneralizedAlpha, NewmarkCoeffs, NewmarkParams};
 use crate::params::{check_flow_speed, Pipe};
+use crate::sensors::Feedback;
 use crate::statics::deflection_with_tip_w;
 use crate::stepper::{Stats, Stepper, Trajectory};
 
@@ -183,10 +184,15 @@ pub struct Control {
     pub law: ControlLaw,
     /// How the state weight of (15) is built.
     pub weighting: Weighting,
+    /// Sensors and gain of the explicit laws (`Gain`, `External`; see [`crate::sensors`]).
+    pub feedback: Feedback,
+    /// First-order actuator lag τ [s] > 0 of the explicit laws, if any.
+    pub lag: Option<f64>,
 }
 
 impl Control {
-    /// Checks what does not depend on the mesh (positions in (0, 1], distinct; weights).
+    /// Checks what does not depend on the mesh (positions in (0, 1], distinct; weights;
+    /// the explicit-law options only with an explicit law, the lag > 0).
     pub fn check(&self) -> Result<()> {
         ControlSpec::check_values(
             &self.actuators,
@@ -194,6 +200,46 @@ impl Control {
             self.w,
             self.t_on,
             self.max_moment,
+        )?;
+        if let Some(tau) = self.lag {
+            if !(tau.is_finite() && tau > 0.0) {
+                return Err(Error::invalid("lag", tau, "a finite time constant > 0 s, or None"));
+            }
+        }
+        if !self.law.is_explicit() {
+            let fb = &self.feedback;
+            let extra = [
+                ("gain", fb.gain.is_some()),
+                ("lag", self.lag.is_some()),
+                ("noise", fb.noise.iter().any(|x| *x != 0.0)),
+                ("delay", fb.delay != 0),
+            ];
+            if let Some((name, _)) = extra.iter().find(|(_, on)| *on) {
+                return Err(Error::invalid(
+                    name,
+                    "a value",
+                    format!(
+                        "None (or 0) with law={:?}: sensors, gains and actuator lag belong to the explicit laws \"gain\" and \"external\"",
+                        self.law.name()
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks the explicit law's sensors and gain on a mesh of `n_elements` with the
+    /// state that `integrator` carries.
+    pub fn check_feedback(&self, n_elements: usize, integrator: Integrator) -> Result<()> {
+        if !self.law.is_explicit() {
+            return Ok(());
+        }
+        let carries_f = integrator.alphas().1 != 0.0;
+        self.feedback.check(
+            n_elements,
+            self.actuators.len(),
+            carries_f,
+            self.law == ControlLaw::Gain,
         )
     }
     /// The spec on the mesh of `pipe` at Δt (each position must fall on a node; for the
@@ -210,7 +256,7 @@ impl Control {
             }
             ControlSpec::new(&self.actuators, n_ref, 1.0, 1.0, 0.0, None, self.law)?;
         }
-        Ok(ControlSpec::new(
+        let mut spec = ControlSpec::new(
             &self.actuators,
             pipe.n_elements,
             self.q_over_w,
@@ -219,7 +265,10 @@ impl Control {
             self.max_moment,
             self.law,
         )?
-        .weighted(self.weighting, pipe.length, pipe.n_elements, dt))
+        .weighted(self.weighting, pipe.length, pipe.n_elements, dt);
+        spec.feedback = self.feedback.clone();
+        spec.lag = self.lag;
+        Ok(spec)
     }
 
     /// [`Control::resolve`], with the reference gain computed for the run's flow speed,
@@ -513,7 +562,9 @@ impl Simulation {
         }
         self.integrator.coeffs(self.dt)?;
         if let Some(c) = &self.control {
+            c.check()?;
             c.resolve(&self.pipe, self.dt)?;
+            c.check_feedback(self.pipe.n_elements, self.integrator)?;
         }
         let n_dof = self.pipe.n_dof();
         match &self.start {
@@ -611,7 +662,20 @@ impl Simulation {
     /// As [`Simulation::run`], reporting progress to `monitor` and stopping with
     /// [`Error::Interrupted`] once it is cancelled.
     pub fn run_monitored(&self, monitor: &Monitor) -> std::result::Result<Outcome, Failure> {
+        self.run_commanded(monitor, None)
+    }
+
+    /// As [`Simulation::run_monitored`], with the moments of an external controller:
+    /// before each step from t_k, `command(t_k, ỹ_k, u)` writes the commanded moments u_k
+    /// (r values [N·m]) from the measurement ỹ_k (see [`crate::sensors`]); they go through
+    /// the actuator model like the gain law's. An error from `command` ends the run.
+    pub fn run_commanded(
+        &self,
+        monitor: &Monitor,
+        mut command: Option<&mut dyn FnMut(f64, &[f64], &mut [f64]) -> Result<()>>,
+    ) -> std::result::Result<Outcome, Failure> {
         let mut s = Stepper::new(self).map_err(Failure::early)?;
+        let mut u = vec![0.0; s.control_input().len()];
         let mut out = Trajectory::new(&s, &self.record, self.record.n_samples(self.n_steps))
             .map_err(Failure::early)?;
         out.record(&s);
@@ -633,7 +697,12 @@ impl Simulation {
                     return Err(Failure::late(error, out, (cost, cost_integral), &s, &diag));
                 }
             }
-            if let Err(error) = s.step(self.base_acceleration_at(k)) {
+            let stepped = match command.as_mut() {
+                Some(cmd) => cmd(s.t(), s.measurement(), &mut u)
+                    .and_then(|_| s.step_with(self.base_acceleration_at(k), Some(&u))),
+                None => s.step(self.base_acceleration_at(k)),
+            };
+            if let Err(error) = stepped {
                 monitor.done.fetch_add(k - 1 - reported, Ordering::Relaxed);
                 if k % every != 0 {
                     // keep the last finite sample
@@ -805,6 +874,8 @@ mod tests {
             max_moment: None,
             law: ControlLaw::Instantaneous,
             weighting: Weighting::Nodal,
+            feedback: Default::default(),
+            lag: None,
         });
         let mut thin = full.clone();
         thin.record = Record::parse(&["tip"], 10).unwrap();
@@ -878,6 +949,8 @@ mod law_tests {
                 max_moment: None,
                 law: ControlLaw::Instantaneous,
                 weighting: Weighting::Nodal,
+                feedback: Default::default(),
+                lag: None,
             });
             let mut s = Stepper::new(&sim).unwrap();
             for _ in 0..5 {

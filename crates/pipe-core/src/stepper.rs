@@ -25,7 +25,8 @@
 
 use crate::assembly::{Angle, Model};
 use crate::banded::BandLu;
-use crate::control::{ControlSpec, Controller};
+use crate::control::{ControlLaw, ControlSpec, Controller};
+use crate::sensors::{Sensing, SensorState};
 use crate::element::{matvec, Mat6, Vec6};
 use crate::error::{Error, Result};
 use crate::newmark::NewmarkCoeffs;
@@ -91,6 +92,22 @@ pub struct Stepper {
     force_try: Vec<f64>,
     stats: Stats,
     initial_tip_force: f64,
+    /// The sensor of an explicit law (see [`crate::sensors`]).
+    sensor: Option<SensorState>,
+    /// The command u_k of an explicit law, and the moment F^{k+1} it gives.
+    cmd: Vec<f64>,
+    f_cmd: Vec<f64>,
+    /// e^{−Δt/τ} of the actuator lag (0 without lag).
+    lag_a: f64,
+}
+
+/// A checkpoint of a [`Stepper`]'s mutable state (see [`Stepper::snapshot`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    /// t, a_g, D, Ḋ, D̈, F and the sensor's delay line and measurement.
+    pub floats: Vec<f64>,
+    /// The counters, the sensor's sample count and its generator state.
+    pub ints: Vec<u64>,
 }
 
 impl Stepper {
@@ -120,6 +137,18 @@ impl Stepper {
         )?;
         s.corrector = sim.corrector;
         s.initial_tip_force = force;
+        if let Some(cn) = &s.controller {
+            if cn.spec.law.is_explicit() {
+                let carries_f = s.alpha_f != 0.0;
+                let m = cn
+                    .spec
+                    .feedback
+                    .n_measured(s.model.n_elements(), cn.spec.r(), carries_f);
+                s.sensor = Some(SensorState::new(&cn.spec.feedback, m));
+                s.lag_a = cn.spec.lag.map_or(0.0, |tau| (-sim.dt / tau).exp());
+                s.sample_sensor();
+            }
+        }
         Ok(s)
     }
 
@@ -194,6 +223,10 @@ impl Stepper {
             force_try: vec![0.0; r],
             stats: Stats::default(),
             initial_tip_force: 0.0,
+            sensor: None,
+            cmd: vec![0.0; r],
+            f_cmd: vec![0.0; r],
+            lag_a: 0.0,
             model,
         };
         s.initial_acceleration(base_acc0)?;
@@ -448,7 +481,189 @@ impl Stepper {
     /// As [`Stepper::step`], with the control moments of this step prescribed (`applied`,
     /// r values [N·m]) instead of computed by the law; they still enter the step's load
     /// with the integrator's weight (1, or 1 − α_f for generalized-α).
+    ///
+    /// With an explicit law (`gain`, `external`) `applied` is the command u_k instead,
+    /// which goes through the actuator model (switch-on time, saturation, lag) to give
+    /// F^{k+1} (see [`crate::sensors`]); without it the gain law commands u_k = −K ỹ_k
+    /// and the external law is an error.
     pub fn step_with(&mut self, base_acc: f64, applied: Option<&[f64]>) -> Result<()> {
+        let Some(cn) = self.controller.as_mut() else {
+            return self.step_inner(base_acc, applied);
+        };
+        if !cn.spec.law.is_explicit() {
+            return self.step_inner(base_acc, applied);
+        }
+        let r = cn.spec.r();
+        let dt = self.coeffs.dt;
+        let time = (self.stats.steps + 1) as f64 * dt;
+        let active = time >= cn.spec.t_on - 1e-9 * dt;
+        match applied {
+            Some(f) => {
+                if f.len() != r {
+                    return Err(Error::DimensionMismatch {
+                        name: "moment",
+                        expected: r,
+                        found: f.len(),
+                    });
+                }
+                if let Some(x) = f.iter().find(|x| !x.is_finite()) {
+                    return Err(Error::invalid("moment", x, "finite moments [N·m]"));
+                }
+                self.cmd.copy_from_slice(f);
+            }
+            None => match (&cn.spec.feedback.gain, &self.sensor) {
+                (Some(k), Some(sn)) if cn.spec.law == ControlLaw::Gain => {
+                    let m = sn.m;
+                    for i in 0..r {
+                        let mut acc = 0.0;
+                        for j in 0..m {
+                            acc += k[i * m + j] * sn.measured[j];
+                        }
+                        self.cmd[i] = -acc;
+                    }
+                }
+                _ => {
+                    return Err(Error::invalid(
+                        "moment",
+                        "None",
+                        "the commanded moments (one per actuator) at every step with law=\"external\"",
+                    ))
+                }
+            },
+        }
+        if !active {
+            self.cmd.fill(0.0);
+        }
+        if let Some(mx) = cn.spec.max_moment {
+            let mut clipped = false;
+            for u in self.cmd.iter_mut() {
+                if u.abs() > mx {
+                    *u = u.signum() * mx;
+                    clipped = true;
+                }
+            }
+            if clipped {
+                cn.saturated += 1;
+            }
+        }
+        if cn.spec.lag.is_some() {
+            let a = self.lag_a;
+            for i in 0..r {
+                self.f_cmd[i] = a * self.force[i] + (1.0 - a) * self.cmd[i];
+            }
+        } else {
+            self.f_cmd.copy_from_slice(&self.cmd);
+        }
+        let f = std::mem::take(&mut self.f_cmd);
+        let res = self.step_inner(base_acc, Some(&f));
+        self.f_cmd = f;
+        res?;
+        self.sample_sensor();
+        Ok(())
+    }
+
+    /// Samples the sensor of an explicit law at the current level (see [`crate::sensors`]).
+    fn sample_sensor(&mut self) {
+        let (Some(sn), Some(cn)) = (self.sensor.as_mut(), self.controller.as_ref()) else {
+            return;
+        };
+        let raw = sn.raw_mut();
+        match &cn.spec.feedback.sensing {
+            Sensing::Outputs(o) => {
+                for (x, out) in raw.iter_mut().zip(o) {
+                    *x = out.measure(&self.model, &self.d);
+                }
+            }
+            Sensing::State => {
+                let mut i = 0;
+                for src in [&self.d, &self.v, &self.a] {
+                    for (k, x) in src.iter().enumerate() {
+                        if k % 3 != 0 {
+                            raw[i] = *x;
+                            i += 1;
+                        }
+                    }
+                }
+                if self.alpha_f != 0.0 {
+                    for f in &self.force {
+                        raw[i] = *f;
+                        i += 1;
+                    }
+                    raw[i] = self.ag;
+                }
+            }
+        }
+        sn.take();
+    }
+
+    /// The measurement ỹ_k available at the current level to an explicit law (empty
+    /// without one): the sensed outputs or state, delayed and noisy.
+    pub fn measurement(&self) -> &[f64] {
+        self.sensor.as_ref().map_or(&[], |s| &s.measured)
+    }
+
+    /// A checkpoint of the mutable state: restoring it into a stepper of the same
+    /// simulation ([`Stepper::restore`]) continues the run bit for bit.
+    pub fn snapshot(&self) -> Snapshot {
+        let mut floats = vec![self.t, self.ag];
+        for x in [&self.d, &self.v, &self.a, &self.force] {
+            floats.extend_from_slice(x);
+        }
+        let st = self.stats;
+        let mut ints = vec![
+            st.steps as u64,
+            st.solves as u64,
+            st.iterations as u64,
+            st.unconverged as u64,
+            st.saturated as u64,
+        ];
+        if let Some(sn) = &self.sensor {
+            floats.extend(sn.floats());
+            ints.extend([sn.count, sn.rng.0]);
+        }
+        Snapshot { floats, ints }
+    }
+
+    /// Restores a [`Stepper::snapshot`] of a stepper of the same simulation.
+    pub fn restore(&mut self, snap: &Snapshot) -> Result<()> {
+        let n = self.d.len();
+        let r = self.force.len();
+        let ns = self.sensor.as_ref().map_or(0, |s| s.n_floats());
+        let nf = 2 + 3 * n + r + ns;
+        let ni = 5 + if self.sensor.is_some() { 2 } else { 0 };
+        if snap.floats.len() != nf || snap.ints.len() != ni {
+            return Err(Error::DimensionMismatch {
+                name: "state",
+                expected: nf + ni,
+                found: snap.floats.len() + snap.ints.len(),
+            });
+        }
+        let f = &snap.floats;
+        self.t = f[0];
+        self.ag = f[1];
+        self.d.copy_from_slice(&f[2..2 + n]);
+        self.v.copy_from_slice(&f[2 + n..2 + 2 * n]);
+        self.a.copy_from_slice(&f[2 + 2 * n..2 + 3 * n]);
+        self.force.copy_from_slice(&f[2 + 3 * n..2 + 3 * n + r]);
+        let i = &snap.ints;
+        self.stats = Stats {
+            steps: i[0] as usize,
+            solves: i[1] as usize,
+            iterations: i[2] as usize,
+            unconverged: i[3] as usize,
+            saturated: i[4] as usize,
+        };
+        if let Some(cn) = self.controller.as_mut() {
+            cn.saturated = self.stats.saturated;
+        }
+        if let Some(sn) = self.sensor.as_mut() {
+            sn.restore(&f[2 + 3 * n + r..], i[5], i[6])?;
+        }
+        self.model.chord_angles(&self.d, &mut self.angles_d);
+        Ok(())
+    }
+
+    fn step_inner(&mut self, base_acc: f64, applied: Option<&[f64]>) -> Result<()> {
         let step = self.stats.steps + 1;
         let dt = self.coeffs.dt;
         // t = k Δt exactly (no accumulated round-off)
