@@ -6,9 +6,11 @@ Units are SI throughout: Pa, m, kg/m³, N·m, s.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
+
+import numpy as np
 
 from pipeflow import _core
 
@@ -168,7 +170,8 @@ class Control:
     law : {"instantaneous", "lagged"}
         ``"lagged"`` uses the previous displacement, F^{t+Δt} = −W⁻¹Q*HᵀK̂⁻ᵀDᵗ.
     weighting : {"reference", "nodal", "consistent"}
-        How the state weight of (15) enters the law.
+        How the state weight of (15) enters the law (and, for the explicit laws, only the
+        reported cost).
 
         - ``"reference"`` (default): the paper's law designed on the paper's discretisation
           (10 elements, Δt = 1 ms, Q = Q*·I over the nodal DOFs, the straight pipe at the
@@ -186,6 +189,38 @@ class Control:
           (Δt_ref/Δt)² in the law: mesh-convergent, but several times weaker than the
           paper's law at the paper's mesh (the nodal weight acts also through the
           mesh-scale part of K̂⁻¹H).
+
+    Explicit laws (bring your own controller)
+    -----------------------------------------
+    ``law="gain"`` with ``gain=K`` is a linear output or state feedback evaluated in
+    Rust at every step; ``law=callable`` calls ``callable(t, y) -> moments`` once per
+    step from Python (slower: one Python call per step). Both are explicit: the command
+    over the step from t_k to t_{k+1} is u_k = −K ỹ_k (or the callable's value at t_k,
+    ỹ_k), from the measurement ỹ_k = y_{k−d} + noise at t_k, while (21) stays implicit.
+    The actuator clips the command to ``max_moment`` and, with ``lag=τ``, follows it as
+    τ Ḟ + F = u (zero-order hold: F^{k+1} = e^{−Δt/τ} F^k + (1 − e^{−Δt/τ}) u_k). F^{k+1}
+    is the moment of the new time level in the load (12): Newmark solves
+    K̂ D^{k+1} = R̂ + H F^{k+1}; generalized-α applies (1 − α_f) H F^{k+1} + α_f H F^k.
+    F^{k+1} is the recorded ``control_input`` and enters the cost (15).
+
+    gain : array_like (r, m) or None
+        K of ``law="gain"``: one row per actuator, one column per measured value.
+    sensors : sequence of str or "state", default ("tip_w",)
+        What the explicit laws measure: outputs ``"tip_w"``, ``"tip_theta"``,
+        ``"w@X"``, ``"theta@X"`` (X = x/L on a node), ``"moment@X"`` (the bending moment
+        EI w″ at any section), or ``"state"``, the integrator's state over the bending
+        DOFs (that of :meth:`pipeflow.StateSpace.discretize` with ``"integrator"``), for
+        full-state gains such as :func:`pipeflow.lqr`'s.
+    noise : float or sequence of float, default 0
+        Standard deviation of the Gaussian measurement noise, one for all or one per
+        measured value [output units].
+    delay : int, default 0
+        Measurement delay d [steps]: ỹ_k = y_{k−d} + noise (zero before the first sample
+        arrives).
+    seed : int, default 0
+        Seed of the noise (runs are reproducible bit for bit).
+    lag : float or None, default None
+        First-order actuator lag τ [s].
     """
 
     actuators: Sequence[float] = (0.5,)
@@ -193,8 +228,14 @@ class Control:
     w: float = 1.0
     t_on: float = 0.0
     max_moment: float | None = None
-    law: str = "instantaneous"
+    law: str | Callable[[float, Any], Any] = "instantaneous"
     weighting: str = "reference"
+    gain: Any = None
+    sensors: Sequence[str] | str = ("tip_w",)
+    noise: float | Sequence[float] = 0.0
+    delay: int = 0
+    seed: int = 0
+    lag: float | None = None
 
     _core_control: Any = field(init=False, repr=False, compare=False)
 
@@ -202,13 +243,60 @@ class Control:
         acts = self.actuators
         if isinstance(acts, (int, float)) and not isinstance(acts, bool):
             acts = (acts,)
+        law = self.law
+        if callable(law):
+            law = "external"
+        elif not isinstance(law, str):
+            raise _core.InvalidParameterError(
+                f"`law` = {law!r:.80} is invalid: expected one of {list(_core.LAWS[:3])} or a callable (t, y) -> moments")
+        elif law == "external":
+            raise _core.InvalidParameterError(
+                '`law` = \'external\' is invalid: pass the controller itself, a callable (t, y) -> moments')
+        sensors = (self.sensors,) if isinstance(self.sensors, str) else tuple(self.sensors)
+        noise = self.noise
+        noise = (noise,) if isinstance(noise, (int, float, np.floating, np.integer)) else tuple(noise)
+        gain = self.gain
+        if gain is not None:
+            g = np.asarray(gain)
+            if np.iscomplexobj(g) or g.dtype == object:
+                raise _core.InvalidParameterError(f"`gain` = {gain!r:.80} is invalid: expected a real (r, m) array")
+            g = np.atleast_2d(np.require(g, dtype=float, requirements=("C_CONTIGUOUS", "ALIGNED"))).copy()
+            if g.ndim != 2:
+                raise _core.InvalidParameterError(f"`gain` has shape {g.shape}: expected a two-dimensional (r, m) array")
+            gain = g
         # the core converts and validates (mesh-independent checks; the mesh is
         # checked with the run)
         core = _core.CoreControl(actuators=acts, q_over_w=self.q_over_w, w=self.w, t_on=self.t_on,
-                                 max_moment=self.max_moment, law=self.law, weighting=self.weighting)
+                                 max_moment=self.max_moment, law=law, weighting=self.weighting, gain=gain,
+                                 sensors=list(sensors), noise=noise, delay=self.delay, seed=self.seed, lag=self.lag)
         for name, value in core.fields().items():
+            if name == "law" and callable(self.law):
+                continue
+            if name == "noise":
+                value = tuple(value)
+            if name == "gain" and value is not None:
+                value.flags.writeable = False
             object.__setattr__(self, name, value)
         object.__setattr__(self, "_core_control", core)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Control):
+            return NotImplemented
+        a, b = self.to_dict(), other.to_dict()
+        ga, gb = a.pop("gain"), b.pop("gain")
+        if (ga is None) != (gb is None) or (ga is not None and not np.array_equal(ga, gb)):
+            return False
+        return a == b
+
+    def __hash__(self) -> int:
+        d = self.to_dict()
+        d.pop("gain")
+        return hash(tuple((k, tuple(v) if isinstance(v, list) else v) for k, v in d.items()))
+
+    @property
+    def is_explicit(self) -> bool:
+        """Whether the law is explicit (a gain or a callable) rather than (21)."""
+        return callable(self.law) or self.law == "gain"
 
     def __reduce__(self):
         return (_control_from_dict, (self.to_dict(),))
@@ -228,6 +316,12 @@ class Control:
             max_moment=self.max_moment,
             law=self.law,
             weighting=self.weighting,
+            gain=None if self.gain is None else np.array(self.gain).tolist(),
+            sensors=list(self.sensors),
+            noise=list(self.noise),
+            delay=self.delay,
+            seed=self.seed,
+            lag=self.lag,
         )
 
 

@@ -85,7 +85,9 @@ class Stepper:
     :meth:`Simulation.run`), for interactive use or a controller written in Python.
 
     The simulation's ``duration`` does not limit the stepper, except that its base
-    acceleration record (if any) must cover the steps taken.
+    acceleration record (if any) must cover the steps taken. A stepper can be copied
+    (:meth:`copy`, :func:`copy.copy`) and pickled: a checkpoint that continues bit for
+    bit.
 
     >>> s = Stepper(Simulation(Pipe.lin_tsai_1997(), 22.0, 1.0))   # doctest: +SKIP
     >>> s.step(); s.t                                               # doctest: +SKIP
@@ -98,10 +100,46 @@ class Stepper:
         self.simulation = simulation
         self._s = _core.Stepper(simulation._core)
 
-    def step(self, base_acceleration: float | None = None) -> None:
-        """Advances one step; ``base_acceleration`` is a_g at the end of the step [m/s²]
-        (None: the simulation's record, or 0 without one)."""
-        self._s.step(base_acceleration)
+    def step(self, base_acceleration: float | None = None, *, moment=None) -> None:
+        """Advances one step from t_k to t_{k+1}.
+
+        Parameters
+        ----------
+        base_acceleration : float or None
+            a_g(t_{k+1}) [m/s²] (None: the simulation's record, or 0 without one).
+        moment : array_like (r,) or None
+            The moments of this step [N·m], one per actuator of the simulation's
+            :class:`pipeflow.Control` (required to apply any). With an explicit law
+            (``"gain"`` or a callable) they are its command u_k, which goes through the
+            actuator model (switch-on time, saturation ``max_moment``, ``lag``); with law
+            (21) they replace the law's F^{k+1} for this step. Either way they enter the
+            load (12) at the new level (generalized-α: (1 − α_f) H F^{k+1} + α_f H F^k).
+            None: the law decides (a callable law is called here with (t_k, ỹ_k)).
+        """
+        control = self.simulation.control
+        if moment is None and control is not None and callable(control.law):
+            moment = control.law(self.t, self.measurement)
+        self._s.step(base_acceleration, moment)
+
+    @property
+    def measurement(self) -> np.ndarray:
+        """ỹ_k, what an explicit law's sensors deliver at the current time (empty without
+        one): the sensed outputs (or state), delayed by ``delay`` steps, with noise."""
+        return self._s.measurement
+
+    def __copy__(self) -> Stepper:
+        new = object.__new__(Stepper)
+        new.simulation = self.simulation
+        new._s = self._s.__copy__()
+        return new
+
+    def __deepcopy__(self, memo) -> Stepper:
+        return self.__copy__()
+
+    def copy(self) -> Stepper:
+        """An independent copy of the state (a branch point: stepping either copy leaves
+        the other unchanged, and both continue bit for bit as the original would)."""
+        return self.__copy__()
 
     def run(self, n_steps: int) -> dict[str, Any]:
         """Advances ``n_steps`` steps in Rust (Ctrl-C honoured); returns the samples

@@ -156,7 +156,9 @@ class Simulation:
         they stop at ‖ΔD‖∞ ≤ 1e-10 L. Unconverged steps are counted in ``stats`` and
         warned about.
     control : Control or None, default None
-        Instantaneous optimal control (21).
+        Instantaneous optimal control (21), or an explicit law: a gain on measured
+        outputs evaluated in Rust, or a Python callable ``law(t, y) -> moments`` called
+        once per step (see :class:`pipeflow.Control`).
     base_acceleration : array_like (N + 1,) or None, default None
         Transverse base acceleration a_g(t_k) [m/s²], k = 0 … N, applied as −M r a_g;
         displacements are relative to the base.
@@ -443,9 +445,20 @@ def run_all(
     if desc is None:
         desc = f"simulate v={sims[0].flow_speed:g} m/s" if len(sims) == 1 else f"{len(sims)} simulations"
     bar = _progress(total=total, desc=desc, enabled=show)
+    # a Python controller (law=callable) runs in this thread, one call per step
+    external = [i for i, s in enumerate(sims) if s.control is not None and callable(s.control.law)]
     with bar:
         callback = (lambda done: bar.update(done - bar.n)) if show else None
-        raws = _core.run_simulations([s._core for s in sims], callback)
+        inner = [s for i, s in enumerate(sims) if i not in external]
+        raws_inner = iter(_core.run_simulations([s._core for s in inner], callback) if inner else [])
+        raws = []
+        for i, s in enumerate(sims):
+            if i in external:
+                raws.append(_core.run_external(s._core, s.control.law))
+                if show:
+                    bar.update(s.n_steps)
+            else:
+                raws.append(next(raws_inner))
     out: list[Any] = []
     for i, (sim, raw) in enumerate(zip(sims, raws, strict=True)):
         if isinstance(raw, tuple):

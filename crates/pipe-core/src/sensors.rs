@@ -198,11 +198,22 @@ pub enum Sensing {
     State,
 }
 
+/// A gain matrix K (rows × cols, row-major).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gain {
+    /// Rows (one per actuator).
+    pub rows: usize,
+    /// Columns (one per measured value).
+    pub cols: usize,
+    /// The entries, row-major.
+    pub values: Vec<f64>,
+}
+
 /// The sensor and gain of an explicit law, as given (mesh-independent).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Feedback {
-    /// The gain K (r × m, row-major) of `law = "gain"`; `None` otherwise.
-    pub gain: Option<Vec<f64>>,
+    /// The gain K (r × m) of `law = "gain"`; `None` otherwise.
+    pub gain: Option<Gain>,
     /// What is measured.
     pub sensing: Sensing,
     /// Noise standard deviations σ (one for every output, or one each) [output units];
@@ -255,14 +266,14 @@ impl Feedback {
         let m = self.n_measured(n_elements, r, carries_f);
         match (&self.gain, has_gain) {
             (Some(k), true) => {
-                if k.len() != r * m {
+                if (k.rows, k.cols) != (r, m) || k.values.len() != r * m {
                     return Err(Error::invalid(
                         "gain",
-                        format!("an array of {} values", k.len()),
+                        format!("an array of shape ({}, {})", k.rows, k.cols),
                         format!("shape (r, m) = ({r}, {m}): one row per actuator, one column per measured value"),
                     ));
                 }
-                if let Some(x) = k.iter().find(|x| !x.is_finite()) {
+                if let Some(x) = k.values.iter().find(|x| !x.is_finite()) {
                     return Err(Error::invalid("gain", x, "finite values"));
                 }
             }

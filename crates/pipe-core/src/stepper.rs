@@ -517,7 +517,7 @@ impl Stepper {
                     for i in 0..r {
                         let mut acc = 0.0;
                         for j in 0..m {
-                            acc += k[i * m + j] * sn.measured[j];
+                            acc += k.values[i * m + j] * sn.measured[j];
                         }
                         self.cmd[i] = -acc;
                     }

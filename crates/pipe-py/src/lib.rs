@@ -24,16 +24,16 @@ mod _core {
     use super::error::{DivergenceError, InvalidParameterError, NoInstabilityError, SolverError};
     #[pymodule_export]
     use super::linear::{
-        closed_loop, critical_flow_speed, deflection_with_tip_w, dimensionless_critical_speed,
+        closed_loop, closed_loop_base, critical_flow_speed, discrete_plant, output_matrix, deflection_with_tip_w, dimensionless_critical_speed,
         dimensionless_eigenvalues, dimensionless_stability_boundaries, eigenvalues,
         global_matrices, modes, stability_boundaries, static_deflection,
     };
     #[pymodule_export]
     use super::pipe::{lin_tsai_1997, CoreControl, CorePipe};
     #[pymodule_export]
-    use super::simulation::{_rebuild, n_steps_for, run_simulations, Simulation};
+    use super::simulation::{_rebuild, n_steps_for, run_external, run_simulations, Simulation};
     #[pymodule_export]
-    use super::stepper::Stepper;
+    use super::stepper::{_stepper_from_snapshot, Stepper};
     use pyo3::prelude::*;
 
     #[pymodule_init]

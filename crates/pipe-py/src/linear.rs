@@ -299,3 +299,106 @@ pub fn closed_loop<'py>(
         cl.physical.into_pyarray(py_),
     ))
 }
+
+/// (C_D (m, n_dof), names, units) of the outputs on the straight pipe: y = C_D D over the
+/// free DOFs (u, w, θ of nodes 1 … n).
+#[pyfunction]
+pub fn output_matrix<'py>(
+    py_: Python<'py>,
+    pipe: &CorePipe,
+    outputs: Vec<String>,
+) -> PyResult<(Bound<'py, PyAny>, Vec<String>, Vec<&'static str>)> {
+    use pipe_core::sensors::{output_rows, Output};
+    let outs = outputs
+        .iter()
+        .map(|s| py(Output::parse(s)))
+        .collect::<PyResult<Vec<_>>>()?;
+    let model = Model::new(pipe.inner.section(0.0), Formulation::Paper);
+    let c = py(output_rows(&model, &outs))?;
+    let n = model.n_dof();
+    Ok((
+        crate::conversion::mat(py_, c, outs.len(), n)?,
+        outs.iter().map(|o| o.name()).collect(),
+        outs.iter().map(|o| o.unit()).collect(),
+    ))
+}
+
+fn nodes_of(pipe: &CorePipe, actuators: &[f64]) -> PyResult<Vec<usize>> {
+    use pipe_core::control::{ControlLaw, ControlSpec};
+    let spec = py(ControlSpec::new(
+        actuators,
+        pipe.inner.n_elements,
+        0.0,
+        1.0,
+        0.0,
+        None,
+        ControlLaw::Instantaneous,
+    ))?;
+    Ok(spec.nodes)
+}
+
+/// The integrator's exact one-step map with explicit moments at `actuators` (x/L) and the
+/// base input: (Φ, Γ, Γ_g, carries_f) over (D, Ḋ, D̈[, F, a_g]) of the bending DOFs.
+#[pyfunction]
+#[pyo3(signature = (pipe, flow_speed, *, dt, formulation, integrator, beta, gamma, rho_inf, actuators))]
+#[allow(clippy::too_many_arguments)]
+pub fn discrete_plant<'py>(
+    py_: Python<'py>,
+    pipe: &CorePipe,
+    flow_speed: f64,
+    dt: f64,
+    formulation: &str,
+    integrator: &str,
+    beta: f64,
+    gamma: f64,
+    rho_inf: f64,
+    actuators: Vec<f64>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>, bool)> {
+    let s = section(pipe, flow_speed)?;
+    let form = py(Formulation::parse(formulation))?;
+    let integrator = py(Integrator::parse(integrator, beta, gamma, rho_inf))?;
+    py(integrator.coeffs(dt))?;
+    let nodes = nodes_of(pipe, &actuators)?;
+    let p = py(py_.detach(|| {
+        pipe_core::closed_loop::discrete_plant(&s, form, dt, integrator, &nodes)
+    }))?;
+    Ok((
+        faer_to_numpy(py_, &p.phi)?,
+        faer_to_numpy(py_, &p.gamma)?,
+        faer_to_numpy(py_, &p.gamma_g)?,
+        p.carries_f,
+    ))
+}
+
+/// The closed loop of law (21) with the base input: (Φ, Γ_g, carries_f) over the state of
+/// `discrete_plant` (unscaled).
+#[pyfunction]
+#[pyo3(signature = (pipe, flow_speed, *, dt, formulation, integrator, beta, gamma, rho_inf, control))]
+#[allow(clippy::too_many_arguments)]
+pub fn closed_loop_base<'py>(
+    py_: Python<'py>,
+    pipe: &CorePipe,
+    flow_speed: f64,
+    dt: f64,
+    formulation: &str,
+    integrator: &str,
+    beta: f64,
+    gamma: f64,
+    rho_inf: f64,
+    control: PyRef<'py, CoreControl>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, bool)> {
+    let s = section(pipe, flow_speed)?;
+    let form = py(Formulation::parse(formulation))?;
+    let integrator = py(Integrator::parse(integrator, beta, gamma, rho_inf))?;
+    let spec = py(control
+        .inner
+        .resolve_for(&pipe.inner, flow_speed, form, integrator, dt))?;
+    let p = py(py_.detach(|| {
+        pipe_core::closed_loop::closed_loop_with_base(&s, form, dt, integrator, &spec)
+    }))?;
+    Ok((
+        faer_to_numpy(py_, &p.phi)?,
+        faer_to_numpy(py_, &p.gamma_g)?,
+        p.carries_f,
+    ))
+}

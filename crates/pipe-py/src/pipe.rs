@@ -8,6 +8,7 @@ use crate::conversion::{f64_arg, f64_vec_arg, opt_f64_arg, usize_arg};
 use crate::error::py;
 use crate::simulation::reduce_with;
 use pipe_core::control::{ControlLaw, Weighting};
+use pipe_core::sensors::{Feedback, Gain, Output, Sensing};
 use pipe_core::simulation::Control;
 use pipe_core::{Inertia, Pipe};
 
@@ -125,7 +126,9 @@ pub struct CoreControl {
 #[pymethods]
 impl CoreControl {
     #[new]
-    #[pyo3(signature = (*, actuators, q_over_w, w, t_on, max_moment, law, weighting))]
+    #[pyo3(signature = (*, actuators, q_over_w, w, t_on, max_moment, law, weighting, gain, sensors, noise,
+        delay, seed, lag))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         actuators: &Bound<'_, PyAny>,
         q_over_w: &Bound<'_, PyAny>,
@@ -134,7 +137,50 @@ impl CoreControl {
         max_moment: &Bound<'_, PyAny>,
         law: &str,
         weighting: &str,
+        gain: Option<Bound<'_, PyAny>>,
+        sensors: Vec<String>,
+        noise: &Bound<'_, PyAny>,
+        delay: &Bound<'_, PyAny>,
+        seed: &Bound<'_, PyAny>,
+        lag: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
+        let gain = match &gain {
+            None => None,
+            Some(g) => {
+                let a: numpy::PyReadonlyArray2<'_, f64> = g.extract().map_err(|_| {
+                    py::<()>(Err(pipe_core::Error::invalid(
+                        "gain",
+                        g.repr().map(|r| r.to_string()).unwrap_or_default(),
+                        "a two-dimensional float64 array (r, m)",
+                    )))
+                    .unwrap_err()
+                })?;
+                let arr = a.as_array();
+                let shape = arr.shape().to_vec();
+                Some(Gain {
+                    rows: shape[0],
+                    cols: shape[1],
+                    values: arr.iter().copied().collect(),
+                })
+            }
+        };
+        let sensing = if sensors.len() == 1 && sensors[0] == "state" {
+            Sensing::State
+        } else {
+            Sensing::Outputs(
+                sensors
+                    .iter()
+                    .map(|s| py(Output::parse(s)))
+                    .collect::<PyResult<Vec<_>>>()?,
+            )
+        };
+        let feedback = Feedback {
+            gain,
+            sensing,
+            noise: f64_vec_arg("noise", noise)?,
+            delay: usize_arg("delay", delay)?,
+            seed: usize_arg("seed", seed)? as u64,
+        };
         let inner = Control {
             actuators: f64_vec_arg("actuators", actuators)?,
             q_over_w: f64_arg("q_over_w", q_over_w)?,
@@ -143,6 +189,8 @@ impl CoreControl {
             max_moment: opt_f64_arg("max_moment", max_moment)?,
             law: py(ControlLaw::parse(law))?,
             weighting: py(Weighting::parse(weighting))?,
+            feedback,
+            lag: opt_f64_arg("lag", lag)?,
         };
         py(inner.check())?;
         Ok(CoreControl { inner })
@@ -161,6 +209,23 @@ impl CoreControl {
         d.set_item("max_moment", c.max_moment)?;
         d.set_item("law", c.law.name())?;
         d.set_item("weighting", c.weighting.name())?;
+        let fb = &c.feedback;
+        match &fb.gain {
+            Some(g) => d.set_item(
+                "gain",
+                crate::conversion::mat(py_, g.values.clone(), g.rows, g.cols)?,
+            )?,
+            None => d.set_item("gain", py_.None())?,
+        }
+        let sensors: Vec<String> = match &fb.sensing {
+            Sensing::State => vec!["state".into()],
+            Sensing::Outputs(o) => o.iter().map(|x| x.name()).collect(),
+        };
+        d.set_item("sensors", pyo3::types::PyTuple::new(py_, sensors)?)?;
+        d.set_item("noise", pyo3::types::PyTuple::new(py_, &fb.noise)?)?;
+        d.set_item("delay", fb.delay)?;
+        d.set_item("seed", fb.seed)?;
+        d.set_item("lag", c.lag)?;
         Ok(d)
     }
 }

@@ -251,3 +251,61 @@ pub fn run_simulations<'py>(
 pub fn base_record(sim: &core::Simulation) -> Option<&[f64]> {
     sim.base_acceleration.as_deref()
 }
+
+/// Runs one simulation whose moments come from a Python callable `law(t, y)` (called once
+/// per step with the time t_k [s] and the measurement ỹ_k, returning r moments [N·m]);
+/// returns its result dict or (exception, partial result dict or None), as
+/// `run_simulations`. An exception raised by `law` ends the run and is raised.
+#[pyfunction]
+pub fn run_external<'py>(
+    py_: Python<'py>,
+    simulation: PyRef<'py, Simulation>,
+    law: Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let sim = simulation.inner.clone();
+    let mut raised: Option<PyErr> = None;
+    let mut k = 0usize;
+    let mut command = |t: f64, y: &[f64], u: &mut [f64]| -> pipe_core::Result<()> {
+        k += 1;
+        let call = || -> PyResult<Vec<f64>> {
+            if k % pipe_core::simulation::CHECK_EVERY == 0 {
+                py_.check_signals()?;
+            }
+            let out = law.call1((t, numpy::PyArray1::from_slice(py_, y)))?;
+            crate::conversion::f64_vec_arg("moment", &out)
+        };
+        match call() {
+            Ok(f) if f.len() == u.len() => {
+                u.copy_from_slice(&f);
+                Ok(())
+            }
+            Ok(f) => Err(pipe_core::Error::DimensionMismatch {
+                name: "moment",
+                expected: u.len(),
+                found: f.len(),
+            }),
+            Err(e) => {
+                raised = Some(e);
+                Err(pipe_core::Error::Interrupted { step: k - 1, time: t })
+            }
+        }
+    };
+    let res = sim.run_commanded(&Monitor::new(), Some(&mut command));
+    if let Some(e) = raised {
+        return Err(e);
+    }
+    match res {
+        Ok(o) => Ok(outcome_dict(py_, o)?.into_any()),
+        Err(f) => {
+            let exc = PyErr::from(CoreError(f.error))
+                .into_value(py_)
+                .into_bound(py_)
+                .into_any();
+            let partial = match f.partial {
+                Some(o) => outcome_dict(py_, *o)?.into_any(),
+                None => py_.None().into_bound(py_),
+            };
+            Ok(PyTuple::new(py_, [exc, partial])?.into_any())
+        }
+    }
+}

@@ -5,19 +5,21 @@ use std::sync::Arc;
 
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
 use crate::conversion::{stats_dict, trajectory_dict};
 use crate::error::py;
 use crate::simulation::{base_record, Simulation};
 use pipe_core::simulation::{self as core, CHECK_EVERY};
-use pipe_core::stepper::{Stepper as CoreStepper, Trajectory};
+use pipe_core::stepper::{Snapshot, Stepper as CoreStepper, Trajectory};
 
 /// Step-by-step simulation of a spec. See `pipeflow.Stepper`.
 #[pyclass(module = "pipeflow._core", name = "Stepper")]
 pub struct Stepper {
     inner: CoreStepper,
     sim: Arc<core::Simulation>,
+    /// The Python spec (for pickling).
+    spec: Py<Simulation>,
 }
 
 impl Stepper {
@@ -42,21 +44,100 @@ impl Stepper {
     }
 }
 
+/// Rebuilds a pickled `Stepper`: a fresh stepper of `simulation`, then its state.
+#[pyfunction]
+pub fn _stepper_from_snapshot(
+    py_: Python<'_>,
+    simulation: Bound<'_, Simulation>,
+    floats: numpy::PyReadonlyArray1<'_, f64>,
+    ints: numpy::PyReadonlyArray1<'_, u64>,
+) -> PyResult<Stepper> {
+    let sim = simulation.get().inner.clone();
+    let mut inner = py(py_.detach(|| CoreStepper::new(&sim)))?;
+    let snap = Snapshot {
+        floats: floats.as_slice()?.to_vec(),
+        ints: ints.as_slice()?.to_vec(),
+    };
+    py(inner.restore(&snap))?;
+    Ok(Stepper {
+        inner,
+        sim,
+        spec: simulation.unbind(),
+    })
+}
+
 #[pymethods]
 impl Stepper {
     #[new]
-    fn new(py_: Python<'_>, simulation: PyRef<'_, Simulation>) -> PyResult<Self> {
-        let sim = simulation.inner.clone();
+    fn new(py_: Python<'_>, simulation: Bound<'_, Simulation>) -> PyResult<Self> {
+        let sim = simulation.get().inner.clone();
         let inner = py(py_.detach(|| CoreStepper::new(&sim)))?;
-        Ok(Stepper { inner, sim })
+        Ok(Stepper {
+            inner,
+            sim,
+            spec: simulation.unbind(),
+        })
     }
     /// Advance one step; `base_acceleration` is a_g at the end of the step [m/s²] (None:
-    /// the simulation's record, or 0 without one).
-    #[pyo3(signature = (base_acceleration = None))]
-    fn step(&mut self, base_acceleration: Option<f64>) -> PyResult<()> {
+    /// the simulation's record, or 0 without one); `moment` (r values [N·m]) prescribes
+    /// this step's moments (the command of an explicit law, through its actuator model).
+    #[pyo3(signature = (base_acceleration = None, moment = None))]
+    fn step(
+        &mut self,
+        base_acceleration: Option<f64>,
+        moment: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
         let a = self.base_acc(base_acceleration)?;
-        py(self.inner.step(a))
+        match &moment {
+            None => py(self.inner.step(a)),
+            Some(m) => {
+                let f = crate::conversion::f64_vec_arg("moment", m)?;
+                if self.inner.control().is_none() {
+                    return py(Err(pipe_core::Error::invalid(
+                        "moment",
+                        format!("{f:?}"),
+                        "None for a simulation without control (a Control names the actuators)",
+                    )));
+                }
+                py(self.inner.step_with(a, Some(&f)))
+            }
+        }
     }
+    /// The measurement ỹ_k of an explicit law's sensors at the current level (empty
+    /// without one).
+    #[getter]
+    fn measurement<'py>(&self, py_: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.measurement().to_vec().into_pyarray(py_)
+    }
+    /// An independent copy (the same state, bit for bit).
+    fn __copy__(&self, py_: Python<'_>) -> Self {
+        Stepper {
+            inner: self.inner.clone(),
+            sim: self.sim.clone(),
+            spec: self.spec.clone_ref(py_),
+        }
+    }
+    fn __deepcopy__(&self, py_: Python<'_>, _memo: &Bound<'_, PyAny>) -> Self {
+        self.__copy__(py_)
+    }
+    /// Pickles as the simulation and a snapshot of the state.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py_ = slf.py();
+        let me = slf.borrow();
+        let snap = me.inner.snapshot();
+        let module = py_.import("pipeflow._core")?;
+        let sim = me.spec.bind(py_).clone().into_any();
+        let args = PyTuple::new(
+            py_,
+            [
+                sim,
+                snap.floats.into_pyarray(py_).into_any(),
+                snap.ints.into_pyarray(py_).into_any(),
+            ],
+        )?;
+        PyTuple::new(py_, [module.getattr("_stepper_from_snapshot")?, args.into_any()])
+    }
+
     /// Advance `n_steps` steps without the GIL (Ctrl-C checked every 64 steps); returns
     /// the samples after each step (the spec's channels, every step).
     fn run<'py>(&mut self, py_: Python<'py>, n_steps: usize) -> PyResult<Bound<'py, PyDict>> {
