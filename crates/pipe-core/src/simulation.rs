@@ -206,6 +206,13 @@ impl Control {
                 return Err(Error::invalid("lag", tau, "a finite time constant > 0 s, or None"));
             }
         }
+        if self.law == ControlLaw::Gain && self.feedback.gain.is_none() {
+            return Err(Error::invalid(
+                "gain",
+                "None",
+                "an (r, m) array with law=\"gain\" (one row per actuator, one column per measured value)",
+            ));
+        }
         if !self.law.is_explicit() {
             let fb = &self.feedback;
             let extra = [

@@ -402,3 +402,20 @@ pub fn closed_loop_base<'py>(
         p.carries_f,
     ))
 }
+
+/// H (n_dof, r): a unit moment at the rotation θ of the node at each actuator position
+/// x/L (each on a mesh node, distinct), the actuator matrix of (12).
+#[pyfunction]
+pub fn actuator_matrix<'py>(
+    py_: Python<'py>,
+    pipe: &CorePipe,
+    actuators: Vec<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let nodes = nodes_of(pipe, &actuators)?;
+    let (n, r) = (pipe.inner.n_dof(), nodes.len());
+    let mut h = vec![0.0; n * r];
+    for (i, k) in nodes.iter().enumerate() {
+        h[(3 * k - 1) * r + i] = 1.0;
+    }
+    crate::conversion::mat(py_, h, n, r)
+}

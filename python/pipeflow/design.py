@@ -1,0 +1,281 @@
+"""Controller design on the exported plant: discrete LQR, and actuator placement
+(beyond the paper, which names optimal placement and several actuators as future work).
+
+LQR
+---
+On the integrator's exact one-step map z_{k+1} = Φ z_k + Γ u_k
+(:meth:`pipeflow.StateSpace.discretize`, ``method="integrator"``), the moments
+u_k = −K z_k minimise
+
+.. math::
+
+    J = \\sum_{k \\ge 0} z_k^T Q z_k + u_k^T R u_k ,
+
+with K = (R + ΓᵀPΓ)⁻¹ ΓᵀPΦ and P the stabilising solution of the discrete algebraic
+Riccati equation P = ΦᵀPΦ − ΦᵀPΓ(R + ΓᵀPΓ)⁻¹ΓᵀPΦ + Q (scipy's
+``solve_discrete_are``). Because u_k = F^{k+1} is the moment of the new time level, the
+gain is exactly the explicit law ``Control(law="gain", gain=K, sensors="state")`` of the
+simulations (see :mod:`pipeflow.sensors <pipeflow.model>`). Compare with the paper's law
+(21), which minimises the one-step cost (15), J^{t+Δt} = Yᵀ Q Y + Fᵀ W F, at each step.
+
+Placement
+---------
+:func:`place_actuators` searches node subsets for the best objective: the paper's cost
+(15) of a run with law (21), the physical growth rate of the linearised closed loop, or
+its H2 norm from the base acceleration to the tip w.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+
+from pipeflow import _core
+from pipeflow.model import Control, Pipe
+
+__all__ = ["dlqr", "lqr", "Placement", "place_actuators", "h2_norm", "EXHAUSTIVE_MAX"]
+
+#: The largest number of subsets :func:`place_actuators` evaluates exhaustively; beyond
+#: it (``method="auto"``) the search is greedy.
+EXHAUSTIVE_MAX = 256
+
+
+def dlqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Discrete LQR: the gain K of u_k = −K x_k minimising Σ xᵀQx + uᵀRu subject to
+    x_{k+1} = A x_k + B u_k.
+
+    Returns
+    -------
+    K : ndarray (r, n)
+        (R + BᵀPB)⁻¹ BᵀPA.
+    P : ndarray (n, n)
+        The stabilising solution of the DARE (scipy ``solve_discrete_are``).
+    poles : ndarray
+        Eigenvalues of A − BK.
+    """
+    A, B, Q, R = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (A, B, Q, R))
+    P = scipy.linalg.solve_discrete_are(A, B, Q, R)
+    K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+    return K, P, np.linalg.eigvals(A - B @ K)
+
+
+def _weight(name: str, value, n: int) -> np.ndarray:
+    a = np.asarray(value, dtype=float)
+    if a.ndim == 0:
+        if not (np.isfinite(a) and a >= 0):
+            raise _core.InvalidParameterError(f"`{name}` = {value!r} is invalid: expected a finite weight >= 0")
+        return a
+    if a.shape != (n, n) or not np.all(np.isfinite(a)):
+        raise _core.InvalidParameterError(f"`{name}` has shape {a.shape}: expected a finite scalar or a ({n}, {n}) matrix")
+    return a
+
+
+def lqr(pipe: Pipe, flow_speed: float, actuators, q, r, dt: float, *, scheme: str | None = None,
+        integrator: str | None = None, beta: float | None = None, gamma: float | None = None,
+        rho_inf: float | None = None, **control: Any) -> Control:
+    """A discrete LQR on the exported plant, as a gain :class:`pipeflow.Control`.
+
+    Parameters
+    ----------
+    pipe : Pipe
+    flow_speed : float
+        v [m/s] of the linearised plant.
+    actuators : sequence of float
+        Actuator positions x/L (on mesh nodes).
+    q : float or ndarray (n_z, n_z)
+        State weight Q: a scalar weighs the displacements D over the bending DOFs,
+        Q = q·diag(I, 0, …) (the paper's Q* I of (15) without the u DOFs); a matrix is
+        used as given over the integrator's state (``discretize(dt).states``).
+    r : float or ndarray (r, r)
+        Moment weight R (scalar: r·I) > 0.
+    dt : float
+        Δt [s]; the gain is for runs with this Δt and these numerics.
+    scheme, integrator, beta, gamma, rho_inf
+        The integrator whose one-step map is the plant, as in :class:`pipeflow.Simulation`
+        (the one home of their defaults): run the gain with the same numerics (the gain
+        has one column per state the integrator carries, so a mismatch is refused).
+    **control
+        Further :class:`pipeflow.Control` fields (``max_moment``, ``noise``, ``t_on``,
+        ``weighting``, ``q_over_w``/``w`` for the reported cost (15), …).
+
+    Returns
+    -------
+    Control
+        ``law="gain"``, ``sensors="state"``, ``gain=K``. ``control.lqr`` holds
+        (K, P, closed-loop multipliers).
+    """
+    from pipeflow.statespace import state_space
+
+    numerics = {k: v for k, v in dict(scheme=scheme, integrator=integrator, beta=beta, gamma=gamma,
+                                       rho_inf=rho_inf).items() if v is not None}
+    plant = state_space(pipe, flow_speed, actuators).discretize(dt, **numerics)
+    nz, nr = plant.Gamma.shape
+    Q = _weight("q", q, nz)
+    if Q.ndim == 0:
+        qd = np.zeros(nz)
+        qd[:nz // 3 if plant.integrator == "newmark" else (nz - nr - 1) // 3] = float(Q)
+        Q = np.diag(qd)
+    R = _weight("r", r, nr)
+    if R.ndim == 0:
+        R = float(R) * np.eye(nr)
+    if not np.all(np.linalg.eigvalsh((R + R.T) / 2) > 0):
+        raise _core.InvalidParameterError(f"`r` = {r!r} is invalid: expected a positive definite weight")
+    try:
+        K, P, poles = dlqr(plant.Phi, plant.Gamma, Q, R)
+    except (np.linalg.LinAlgError, ValueError) as e:
+        raise _core.SolverError(f"the discrete Riccati equation has no stabilising solution: {e}") from None
+    acts = (actuators,) if isinstance(actuators, (int, float)) else tuple(actuators)
+    ctl = Control(acts, law="gain", gain=K, sensors="state", **control)
+    object.__setattr__(ctl, "lqr", (K, P, poles))
+    return ctl
+
+
+# -- placement -------------------------------------------------------------------------
+
+
+def h2_norm(pipe: Pipe, flow_speed: float, control: Control, *, dt: float | None = None,
+            output: str = "tip_w", **numerics: Any) -> float:
+    """H2 norm from the base acceleration to ``output`` of the linearised closed loop
+    with law (21), from the integrator's one-step map z' = Φ_cl z + Γ_g a_g:
+    ‖G‖₂ = √(trace(C P Cᵀ)/Δt), P = Φ_cl P Φ_clᵀ + Γ_g Γ_gᵀ, which for a white a_g of
+    spectral density S₀ (per-step variance S₀/Δt) gives the output variance S₀‖G‖₂²
+    [output unit · s^{1/2} per m/s²]. ``inf`` when the closed loop is unstable.
+    """
+    from pipeflow.linear import _speed
+    from pipeflow.simulation import Simulation
+
+    sim = Simulation(pipe, 0.0, 1e-3 if dt is None else dt, **numerics)
+    kw = sim._core_kwargs(1)
+    phi, gam_g, _ = _core.closed_loop_base(pipe._core_pipe, _speed(flow_speed), dt=sim.dt,
+                                           formulation=kw["formulation"], integrator=kw["integrator"],
+                                           beta=kw["beta"], gamma=kw["gamma"], rho_inf=kw["rho_inf"],
+                                           control=control._core_control)
+    if np.max(np.abs(np.linalg.eigvals(phi))) >= 1.0:
+        return math.inf
+    c_dof, _, _ = _core.output_matrix(pipe._core_pipe, [output])
+    keep = np.flatnonzero(np.arange(c_dof.shape[1]) % 3 != 0)
+    c = np.zeros((1, phi.shape[0]))
+    c[:, :keep.size] = c_dof[:, keep]
+    P = scipy.linalg.solve_discrete_lyapunov(phi, gam_g @ gam_g.T)
+    return float(np.sqrt(np.trace(c @ P @ c.T) / sim.dt))
+
+
+@dataclass(frozen=True)
+class Placement:
+    """The result of :func:`place_actuators`.
+
+    Attributes
+    ----------
+    actuators : tuple of float
+        The best positions x/L.
+    value : float
+        Its objective value.
+    method : {"exhaustive", "greedy"}
+    evaluated : dict
+        Every evaluated subset (tuple of x/L) and its objective value.
+    """
+
+    actuators: tuple[float, ...]
+    value: float
+    method: str
+    evaluated: dict[tuple[float, ...], float]
+
+
+OBJECTIVES = ("cost", "growth_rate", "h2")
+
+
+def place_actuators(pipe: Pipe, flow_speed: float, n_actuators: int, *, objective: str = "cost",
+                    candidates: Sequence[float] | None = None, control: Control | None = None,
+                    method: str = "auto", duration: float = 0.9, executor=None, progress: bool = False,
+                    **options: Any) -> Placement:
+    """The best ``n_actuators`` positions among node subsets.
+
+    Parameters
+    ----------
+    pipe : Pipe
+    flow_speed : float
+        v [m/s].
+    n_actuators : int
+        r ≥ 1.
+    objective : {"cost", "growth_rate", "h2"}
+        ``"cost"``: the paper's cost (15), Σ J^k, of a run of ``duration`` with law (21)
+        (the ``control`` template with the candidate actuators) — the paper's criterion
+        for Fig. 2. ``"growth_rate"``: the physical growth rate of the linearised closed
+        loop (:func:`pipeflow.closed_loop`). ``"h2"``: the H2 norm from a_g to the tip w
+        of the linearised closed loop (:func:`h2_norm`). Lower is better for all three.
+    candidates : sequence of float or None
+        Allowed positions x/L (None: every node x/L = 1/n … 1).
+    control : Control or None
+        The law's settings (``q_over_w``, ``w``, ``weighting``, …); its ``actuators`` are
+        replaced. None: ``Control()``'s defaults.
+    method : {"auto", "exhaustive", "greedy"}
+        ``"exhaustive"`` evaluates every subset; ``"greedy"`` adds one actuator at a time,
+        each the best given those chosen; ``"auto"`` is exhaustive up to
+        :data:`EXHAUSTIVE_MAX` (256) subsets and greedy beyond.
+    duration : float
+        Run length [s] of the ``"cost"`` objective (the paper's 0.9 s).
+    executor, progress
+        As in :func:`pipeflow.sweep`, through which the ``"cost"`` runs go (in parallel).
+    **options
+        :class:`pipeflow.Simulation` options of the runs (``scheme``, ``dt``,
+        ``initial_tip_displacement``, …); for the linear objectives only the numerics
+        (``dt``, ``scheme``, ``integrator``, ``beta``, ``gamma``, ``rho_inf``).
+
+    Returns
+    -------
+    Placement
+    """
+    from pipeflow.linear import closed_loop
+    from pipeflow.simulation import Simulation
+    from pipeflow.sweep import FailedCase, sweep
+
+    if objective not in OBJECTIVES:
+        raise _core.InvalidParameterError(f"`objective` = {objective!r} is invalid: expected one of {list(OBJECTIVES)}")
+    if method not in ("auto", "exhaustive", "greedy"):
+        raise _core.InvalidParameterError(f"`method` = {method!r} is invalid: expected 'auto', 'exhaustive' or 'greedy'")
+    if candidates is None:
+        candidates = [k / pipe.n_elements for k in range(1, pipe.n_elements + 1)]
+    cands = tuple(sorted({float(x) for x in candidates}))
+    if not (isinstance(n_actuators, (int, np.integer)) and 1 <= n_actuators <= len(cands)):
+        raise _core.InvalidParameterError(
+            f"`n_actuators` = {n_actuators!r} is invalid: expected an integer in [1, {len(cands)}] (the candidates)")
+    template = Control() if control is None else control
+    if template.is_explicit:
+        raise _core.InvalidParameterError("`control` is invalid: placement uses law (21) (instantaneous or lagged)")
+
+    def controls(subsets):
+        return [Control(**{**template.to_dict(), "actuators": list(s)}) for s in subsets]
+
+    def evaluate(subsets: list[tuple[float, ...]]) -> list[float]:
+        if objective == "cost":
+            cases = [Simulation(pipe, flow_speed, duration, control=c, **options) for c in controls(subsets)]
+            res = sweep(cases, executor=executor, progress=progress, reduce=lambda r: r.cost)
+            return [math.inf if isinstance(v, FailedCase) else float(v) for v in res]
+        numerics = {k: options[k] for k in ("dt", "scheme", "integrator", "beta", "gamma", "rho_inf") if k in options}
+        unknown = set(options) - set(numerics)
+        if unknown:
+            raise TypeError(f"options {sorted(unknown)} do not apply to objective={objective!r}")
+        if objective == "growth_rate":
+            return [closed_loop(pipe, flow_speed, control=c, **numerics).growth_rate for c in controls(subsets)]
+        return [h2_norm(pipe, flow_speed, c, **numerics) for c in controls(subsets)]
+
+    n_subsets = math.comb(len(cands), n_actuators)
+    exhaustive = method == "exhaustive" or (method == "auto" and n_subsets <= EXHAUSTIVE_MAX)
+    evaluated: dict[tuple[float, ...], float] = {}
+    if exhaustive:
+        subsets = list(itertools.combinations(cands, n_actuators))
+        evaluated.update(zip(subsets, evaluate(subsets), strict=True))
+        best = min(subsets, key=lambda s: evaluated[s])
+    else:
+        best = ()
+        for _ in range(n_actuators):
+            subsets = [tuple(sorted((*best, x))) for x in cands if x not in best]
+            evaluated.update(zip(subsets, evaluate(subsets), strict=True))
+            best = min(subsets, key=lambda s: evaluated[s])
+    return Placement(best, evaluated[best], "exhaustive" if exhaustive else "greedy", evaluated)
