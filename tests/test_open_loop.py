@@ -65,8 +65,13 @@ def test_plant_inputs_outputs_and_labels():
     h = np.zeros((n, 2))
     h[2 * 5 - 1, 0] = h[2 * 10 - 1, 1] = 1.0
     np.testing.assert_allclose(mb @ ss.B[n:], h, atol=1e-12)
-    r = (BENDING % 3 == 1).astype(float)
-    np.testing.assert_allclose(mb @ ss.E[n:, 0], -mb @ r, atol=1e-12)
+    # M r for the rigid translation of the whole pipe (root included) is the consistent
+    # load of the uniform line load μ = μp + μf: μl at interior nodes, μl/2 and −μl²/12 at the tip
+    mu, l = PIPE.pipe_mass_per_length + PIPE.fluid_mass_per_length, PIPE.length / 10
+    load = np.zeros(n)
+    load[0:n:2] = mu * l
+    load[n - 2], load[n - 1] = mu * l / 2, -mu * l * l / 12
+    np.testing.assert_allclose(mb @ ss.E[n:, 0], -load, rtol=1e-12, atol=1e-15)
     # the tip rows pick the tip DOFs; the moment row is EI w'' (exact on a cubic w = x³)
     assert ss.C[0, n - 2] == 1.0 and ss.C[1, n - 1] == 1.0 and ss.C[2, 2 * 5 - 2] == 1.0
     x = np.repeat(np.arange(1, 11) * PIPE.length / 10, 2)

@@ -9,6 +9,7 @@ SI units throughout.
 from pipeflow._core import __version__
 from pipeflow._data import grid
 from pipeflow.convergence import ConvergenceReport, check_convergence
+from pipeflow.design import Placement, dlqr, h2_norm, lqr, place_actuators
 from pipeflow.errors import DivergenceError, InvalidParameterError, NoInstabilityError, NumericalWarning, SolverError
 from pipeflow.linear import (
     ClosedLoop,
@@ -82,4 +83,9 @@ __all__ = [
     "state_space",
     "StateSpace",
     "DiscreteStateSpace",
+    "dlqr",
+    "lqr",
+    "h2_norm",
+    "place_actuators",
+    "Placement",
 ]

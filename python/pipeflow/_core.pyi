@@ -65,6 +65,12 @@ class CoreControl:
         max_moment: float | None,
         law: str,
         weighting: str,
+        gain: npt.NDArray[np.float64] | None,
+        sensors: list[str],
+        noise: Sequence[float],
+        delay: int,
+        seed: int,
+        lag: float | None,
     ) -> CoreControl: ...
     def fields(self) -> dict[str, Any]: ...
     def __reduce__(self) -> tuple[Any, ...]: ...
@@ -111,6 +117,12 @@ def run_simulations(
     or (exception, partial dict or None) for a run that failed."""
     ...
 
+def run_external(
+    simulation: Simulation, law: Callable[[float, npt.NDArray[np.float64]], Any]
+) -> dict[str, Any] | tuple[BaseException, dict[str, Any] | None]:
+    """One run whose moments come from ``law(t_k, y_k)`` (once per step), as ``run_simulations``."""
+    ...
+
 def global_matrices(
     pipe: CorePipe, flow_speed: float, formulation: str, displacement: npt.NDArray[np.float64] | None
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
@@ -144,9 +156,54 @@ def closed_loop(
     control: CoreControl | None,
 ) -> tuple[npt.NDArray[np.complex128], float, npt.NDArray[np.complex128], npt.NDArray[np.bool_]]: ...
 
+def output_matrix(
+    pipe: CorePipe, outputs: list[str]
+) -> tuple[npt.NDArray[np.float64], list[str], list[str]]:
+    """(C_D (m, n_dof), names, units): y = C_D D on the straight pipe."""
+    ...
+def actuator_matrix(pipe: CorePipe, actuators: list[float]) -> npt.NDArray[np.float64]:
+    """H (n_dof, r) of (12)."""
+    ...
+def base_inertia(pipe: CorePipe) -> npt.NDArray[np.float64]:
+    """M r (n_dof,): the base load per unit a_g (r the rigid translation, root included)."""
+    ...
+def discrete_plant(
+    pipe: CorePipe,
+    flow_speed: float,
+    *,
+    dt: float,
+    formulation: str,
+    integrator: str,
+    beta: float,
+    gamma: float,
+    rho_inf: float,
+    actuators: list[float],
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], bool]:
+    """(Φ, Γ, Γ_g, carries_f): the integrator's one-step map with explicit moments and the base input."""
+    ...
+def closed_loop_base(
+    pipe: CorePipe,
+    flow_speed: float,
+    *,
+    dt: float,
+    formulation: str,
+    integrator: str,
+    beta: float,
+    gamma: float,
+    rho_inf: float,
+    control: CoreControl,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], bool]:
+    """(Φ_cl, Γ_g, carries_f): the closed loop of law (21) with the base input."""
+    ...
+
 class Stepper:
     def __new__(cls, simulation: Simulation) -> Stepper: ...
-    def step(self, base_acceleration: float | None = None) -> None: ...
+    def step(self, base_acceleration: float | None = None, moment: Sequence[float] | None = None) -> None: ...
+    @property
+    def measurement(self) -> npt.NDArray[np.float64]: ...
+    def __copy__(self) -> Stepper: ...
+    def __deepcopy__(self, _memo: Any) -> Stepper: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
     def run(self, n_steps: int) -> dict[str, Any]:
         """Samples after each step: t (k,), cost_history (k,) and the simulation's recorded channels."""
         ...

@@ -162,7 +162,13 @@ def h2_norm(pipe: Pipe, flow_speed: float, control: Control, *, dt: float | None
     keep = np.flatnonzero(np.arange(c_dof.shape[1]) % 3 != 0)
     c = np.zeros((1, phi.shape[0]))
     c[:, :keep.size] = c_dof[:, keep]
-    P = scipy.linalg.solve_discrete_lyapunov(phi, gam_g @ gam_g.T)
+    # solved for the scaled state (D, Δt Ḋ, Δt² D̈, …), a similarity transform whose entries
+    # are O(1): on the raw, strongly non-normal map the solver loses several digits
+    nb = keep.size
+    s = np.ones(phi.shape[0])
+    s[nb:2 * nb], s[2 * nb:3 * nb] = sim.dt, sim.dt**2
+    phi_s, g_s = phi * s[:, None] / s[None, :], gam_g * s[:, None]
+    P = scipy.linalg.solve_discrete_lyapunov(phi_s, g_s @ g_s.T)
     return float(np.sqrt(np.trace(c @ P @ c.T) / sim.dt))
 
 

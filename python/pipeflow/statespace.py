@@ -8,7 +8,9 @@ excitation are linear (the fictitious loads (A7) are of second order):
     M \\ddot D + C \\dot D + K D = H F - M r\\, a_g ,
 
 with M, C, K the assembled (A5)–(A6) matrices at θ = 0 (2a), H the unit moments at the
-actuators' rotation DOFs (12) and r the rigid transverse translation (1 on every w).
+actuators' rotation DOFs (12) and r the rigid transverse translation of every node, root
+included (so M r, over the free DOFs, holds the root's coupling through the first
+element; displacements are relative to the base).
 In first-order form over the chosen DOFs, x = [D; Ḋ]:
 
 .. math::
@@ -17,7 +19,7 @@ In first-order form over the chosen DOFs, x = [D; Ḋ]:
 
     A = \\begin{bmatrix} 0 & I \\\\ -M^{-1}K & -M^{-1}C \\end{bmatrix},\\;
     B = \\begin{bmatrix} 0 \\\\ M^{-1}H \\end{bmatrix},\\;
-    E = \\begin{bmatrix} 0 \\\\ -r \\end{bmatrix} .
+    E = \\begin{bmatrix} 0 \\\\ -M^{-1} M r \\end{bmatrix} .
 
 ``dofs="bending"`` (default) keeps w and θ: at θ = 0 the axial DOFs are decoupled from
 bending and from the moments, undamped and uncontrollable, and they make Riccati solvers
@@ -307,7 +309,7 @@ def state_space(pipe: Pipe, flow_speed: float, actuators, outputs=("tip_w",), do
     b = np.zeros((2 * nb, len(actuators)))
     b[nb:] = minv_h
     e = np.zeros((2 * nb, 1))
-    e[nb:, 0] = -(keep % 3 == 1).astype(float)
+    e[nb:, 0] = -np.linalg.solve(m, _core.base_inertia(pipe._core_pipe)[keep])
     cm = np.zeros((len(outputs), 2 * nb))
     cm[:, :nb] = c_dof[:, keep]
     labels = _node_labels(pipe.n_nodes, keep)

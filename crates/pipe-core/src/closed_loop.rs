@@ -145,6 +145,18 @@ pub fn closed_loop_with_base(
     })
 }
 
+/// The base-excitation load per unit a_g on the straight pipe, M r over the free DOFs,
+/// with r the rigid transverse translation of every node *root included* (the load is
+/// −M r a_g; the root's translation couples into node 1 through the first element's mass).
+pub fn base_inertia(model: &Model) -> Vec<f64> {
+    let mut out = vec![0.0; model.n_dof()];
+    for j in 0..model.n_elements() {
+        let mr = crate::element::matvec(&model.element(j).m, &[0.0, 1.0, 0.0, 0.0, 1.0, 0.0]);
+        model.scatter_add(&mut out, j, &mr);
+    }
+    out
+}
+
 /// A step map in the scaled state (D, Δt Ḋ, Δt² D̈, F, a_g) with its input columns.
 struct Map {
     phi: Mat<f64>,
@@ -270,9 +282,9 @@ fn build_map(
     };
     let s_mat = Mat::<f64>::identity(r, r) + qz.transpose() * &z * faer::Scale(kappa * wl);
     let s_lu = s_mat.partial_piv_lu();
-    // rigid transverse translation r (1 on the w DOFs) for the base load −M r a_g
-    let rvec = Mat::<f64>::from_fn(n, 1, |i, _| if keep[i] % 3 == 1 { 1.0 } else { 0.0 });
-    let mr = &m * &rvec;
+    // the base load −M r a_g (r the rigid translation, root included)
+    let mr_full = base_inertia(&model);
+    let mr = Mat::<f64>::from_fn(n, 1, |i, _| mr_full[keep[i]]);
     // The map is built for the scaled state (D, Δt Ḋ, Δt² D̈) (a similarity transform,
     // same multipliers) so that its entries are O(1): the step annihilates the
     // equilibrium residual M D̈ + C Ḋ + K D − R, and those zero multipliers would be

@@ -252,6 +252,21 @@ impl Feedback {
             Sensing::State => 6 * n_elements + if carries_f { r + 1 } else { 0 },
         }
     }
+    /// Checks what does not depend on the mesh: at least one output, the noise finite
+    /// ≥ 0, the delay ≤ [`MAX_DELAY`].
+    pub fn check_values(&self) -> Result<()> {
+        if matches!(&self.sensing, Sensing::Outputs(o) if o.is_empty()) {
+            return Err(Error::invalid("sensors", "[]", "at least one output, or \"state\""));
+        }
+        if let Some(x) = self.noise.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
+            return Err(Error::invalid("noise", x, "finite standard deviations >= 0"));
+        }
+        if self.delay > MAX_DELAY {
+            return Err(Error::invalid("delay", self.delay, format!("an integer in [0, {MAX_DELAY}] steps")));
+        }
+        Ok(())
+    }
+
     /// Checks the feedback on a mesh: outputs on nodes, the gain r × m and finite, the
     /// noise finite ≥ 0 with 1 or m values, the delay ≤ [`MAX_DELAY`].
     pub fn check(&self, n_elements: usize, r: usize, carries_f: bool, has_gain: bool) -> Result<()> {

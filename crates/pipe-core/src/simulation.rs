@@ -206,6 +206,7 @@ impl Control {
                 return Err(Error::invalid("lag", tau, "a finite time constant > 0 s, or None"));
             }
         }
+        self.feedback.check_values()?;
         if self.law == ControlLaw::Gain && self.feedback.gain.is_none() {
             return Err(Error::invalid(
                 "gain",

@@ -24,7 +24,7 @@ mod _core {
     use super::error::{DivergenceError, InvalidParameterError, NoInstabilityError, SolverError};
     #[pymodule_export]
     use super::linear::{
-        actuator_matrix, closed_loop, closed_loop_base, critical_flow_speed, discrete_plant, output_matrix, deflection_with_tip_w, dimensionless_critical_speed,
+        actuator_matrix, base_inertia, closed_loop, closed_loop_base, critical_flow_speed, discrete_plant, output_matrix, deflection_with_tip_w, dimensionless_critical_speed,
         dimensionless_eigenvalues, dimensionless_stability_boundaries, eigenvalues,
         global_matrices, modes, stability_boundaries, static_deflection,
     };

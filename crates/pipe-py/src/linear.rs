@@ -419,3 +419,11 @@ pub fn actuator_matrix<'py>(
     }
     crate::conversion::mat(py_, h, n, r)
 }
+
+/// M r (n_dof,): the base-excitation load per unit a_g on the straight pipe (the load is
+/// −M r a_g, r the rigid transverse translation of every node, root included).
+#[pyfunction]
+pub fn base_inertia<'py>(py_: Python<'py>, pipe: &CorePipe) -> Bound<'py, PyArray1<f64>> {
+    let model = Model::new(pipe.inner.section(0.0), Formulation::Paper);
+    pipe_core::closed_loop::base_inertia(&model).into_pyarray(py_)
+}

@@ -1,0 +1,140 @@
+"""Controller design on the exported plant: discrete LQR against closed forms and
+python-control, LQR on the non-linear pipe, actuator placement against the paper.
+
+Glossary (SI): z the integrator's state over the bending DOFs (D [m, rad], Ḋ, D̈, and for
+generalized-α the previous F [N·m] and a_g [m/s²]); Q, R the LQR weights; (15) the
+paper's cost Σ J^k.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import pipeflow as pf
+from pipeflow import _core
+
+PIPE = pf.Pipe.lin_tsai_1997()
+BENDING = np.flatnonzero(np.arange(PIPE.n_elements * 3) % 3 != 0)
+
+
+@pytest.mark.parametrize("a, b, q, r", [(1.2, 0.5, 2.0, 0.3), (0.7, 2.0, 1.0, 5.0), (-3.0, 1.0, 0.1, 1.0)])
+def test_dlqr_solves_the_scalar_riccati_equation_in_closed_form(a, b, q, r):
+    # p = a²p − (abp)²/(r + b²p) + q  ⇔  b²p² + (r(1 − a²) − qb²)p − qr = 0 (positive root)
+    c1 = r * (1 - a * a) - q * b * b
+    p = (-c1 + math.sqrt(c1 * c1 + 4 * b * b * q * r)) / (2 * b * b)
+    k = a * b * p / (r + b * b * p)
+    K, P, poles = pf.dlqr([[a]], [[b]], [[q]], [[r]])
+    assert P[0, 0] == pytest.approx(p, rel=1e-12)
+    assert K[0, 0] == pytest.approx(k, rel=1e-12)
+    assert abs(poles[0]) < 1 and poles[0] == pytest.approx(a - b * k, rel=1e-12)
+
+
+@pytest.mark.parametrize("scheme", ["paper", "accurate"])
+def test_lqr_matches_python_control(scheme):
+    ct = pytest.importorskip("control")
+    c = pf.lqr(PIPE, 22.0, [0.5, 1.0], q=2.0, r=0.5, dt=1e-3, scheme=scheme, weighting="nodal")
+    K = c.gain
+    d = pf.state_space(PIPE, 22.0, [0.5, 1.0]).discretize(1e-3, scheme=scheme)
+    nz = d.Phi.shape[0]
+    Q = np.diag(np.r_[2.0 * np.ones(20), np.zeros(nz - 20)])
+    K_ct, _, _ = ct.dlqr(d.Phi, d.Gamma, Q, 0.5 * np.eye(2))
+    assert np.abs(K - K_ct).max() <= 1e-8 * np.abs(K_ct).max()  # measured 2e-17
+    assert c.law == "gain" and c.sensors == ("state",) and K.shape == (2, nz)
+    assert np.abs(np.linalg.eigvals(d.Phi - d.Gamma @ K)).max() < 1
+
+
+@pytest.mark.parametrize("scheme", ["paper", "accurate"])
+def test_state_feedback_run_follows_the_lqr_closed_loop(scheme):
+    """The core's "state" sensor is the exported integrator state, in its order (the
+    previous F and a_g of generalized-α included): from a 1e-6 m start the run follows
+    z_{k+1} = (Φ − Γ K) z_k."""
+    c = pf.lqr(PIPE, 22.0, [0.5], q=1.0, r=1.0, dt=1e-3, scheme=scheme, weighting="nodal")
+    d = pf.state_space(PIPE, 22.0, [0.5]).discretize(1e-3, scheme=scheme)
+    d0 = _core.deflection_with_tip_w(PIPE._core_pipe, 1e-6)[1]
+    start = np.vstack([np.zeros((1, 3)), d0.reshape(-1, 3)])
+    sim = pf.Simulation(PIPE, 22.0, 0.3, scheme=scheme, control=c, initial_displacement=start)
+    st = sim.stepper()
+    z = st.measurement.copy()  # the sampled state at t = 0 (no noise, no delay)
+    np.testing.assert_array_equal(z[:20], st.displacement[1:].ravel()[BENDING])
+    np.testing.assert_array_equal(z[40:60], st.acceleration[1:].ravel()[BENDING])
+    phi_cl = d.closed_loop(c.gain, sensing="state")
+    worst = 0.0
+    for _ in range(300):
+        st.step()
+        z = phi_cl @ z
+        worst = max(worst, np.linalg.norm(st.measurement[:20] - z[:20]) / np.linalg.norm(z[:20]))
+    assert worst <= 1e-6  # measured ~1e-10
+
+
+def test_lqr_stabilises_the_non_linear_pipe_beyond_flutter():
+    c = pf.lqr(PIPE, 22.0, [0.5], q=1.0, r=1.0, dt=1e-3, scheme="paper", weighting="nodal")
+    r = pf.Simulation(PIPE, 22.0, 0.9, scheme="paper", control=c).run()
+    assert np.abs(r.tip[:, 1]).max() == pytest.approx(0.05, rel=0.02)
+    assert np.abs(r.tip[r.t > 0.8, 1]).max() < 1e-5  # measured 2e-7 (uncontrolled: a growing flutter)
+
+
+def test_lqr_bad_weights_are_refused():
+    with pytest.raises(ValueError, match="`q`"):
+        pf.lqr(PIPE, 22.0, [0.5], q=-1.0, r=1.0, dt=1e-3)
+    with pytest.raises(ValueError, match="`r`"):
+        pf.lqr(PIPE, 22.0, [0.5], q=1.0, r=0.0, dt=1e-3)
+    with pytest.raises(ValueError, match="`q`"):
+        pf.lqr(PIPE, 22.0, [0.5], q=np.eye(3), r=1.0, dt=1e-3)
+    with pytest.raises(ValueError, match="gain"):  # designed for Newmark, run with generalized-α
+        c = pf.lqr(PIPE, 22.0, [0.5], q=1.0, r=1.0, dt=1e-3, scheme="paper", weighting="nodal")
+        pf.Simulation(PIPE, 22.0, 0.1, control=c)
+
+
+# -- placement -------------------------------------------------------------------------
+
+
+def test_placement_by_the_papers_cost_returns_midspan():
+    """Paper claim (§4, Fig. 2): one actuator at 22 m/s, Q*/W = 1, the paper's scheme and
+    nodal weights, 10 elements, Δt = 1 ms, 0.9 s: the cost (15) is least at x/L = 0.5."""
+    law = pf.Control(q_over_w=1.0, weighting="nodal")
+    best = pf.place_actuators(PIPE, 22.0, 1, objective="cost", control=law, scheme="paper", dt=1e-3,
+                              duration=0.9, initial_tip_displacement=0.05)
+    assert best.actuators == (0.5,) and best.method == "exhaustive" and len(best.evaluated) == 10
+    assert best.value == pytest.approx(24.43, rel=1e-2)  # the paper-claim test's measured value
+
+
+def test_exhaustive_and_greedy_placement_agree_on_a_small_case():
+    law = pf.Control(q_over_w=6.0, weighting="nodal")
+    cands = (0.3, 0.5, 0.7, 0.9, 1.0)
+    kw = dict(objective="growth_rate", candidates=cands, control=law, scheme="paper")
+    ex = pf.place_actuators(PIPE, 22.0, 2, method="exhaustive", **kw)
+    gr = pf.place_actuators(PIPE, 22.0, 2, method="greedy", **kw)
+    assert len(ex.evaluated) == math.comb(5, 2) and gr.method == "greedy"
+    assert ex.actuators == gr.actuators and ex.value == gr.value
+    assert ex.value == min(ex.evaluated.values())
+    # two actuators do at least as well as the best single one
+    one = pf.place_actuators(PIPE, 22.0, 1, **kw)
+    assert ex.value <= one.value
+
+
+def test_h2_norm_equals_the_energy_of_a_simulated_base_pulse():
+    """‖G‖₂² = Σ_k y_k²/Δt for a unit pulse of a_g at t₁: simulated on the non-linear pipe
+    with a 1e-3 m/s² pulse (linear at that amplitude) against the Lyapunov solution."""
+    law = pf.Control([0.5], q_over_w=6.0, weighting="nodal")
+    h2 = pf.h2_norm(PIPE, 22.0, law, scheme="paper")
+    n = 3000
+    ag = np.zeros(n + 1)
+    ag[1] = 1e-3
+    r = pf.Simulation(PIPE, 22.0, n * 1e-3, scheme="paper", control=law, initial_tip_displacement=0.0,
+                      base_acceleration=ag, record=("tip",)).run()
+    sim_h2 = math.sqrt(np.sum((r.tip[:, 1] / 1e-3) ** 2) / 1e-3)
+    assert h2 == pytest.approx(sim_h2, rel=1e-6)
+    unstable = pf.Control([0.5], q_over_w=0.0, weighting="nodal")
+    assert pf.h2_norm(PIPE, 22.0, unstable, scheme="paper") == math.inf
+
+
+def test_placement_bad_input_names_the_argument():
+    with pytest.raises(ValueError, match="objective"):
+        pf.place_actuators(PIPE, 22.0, 1, objective="energy")
+    with pytest.raises(ValueError, match="n_actuators"):
+        pf.place_actuators(PIPE, 22.0, 11)
+    with pytest.raises(ValueError, match="method"):
+        pf.place_actuators(PIPE, 22.0, 1, method="random")
