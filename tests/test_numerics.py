@@ -104,6 +104,27 @@ def test_paper_scheme_warns_where_it_is_wrong():
     assert amp[0] > 1.5 * amp[1]
 
 
+def test_axial_stretch_against_the_inextensible_estimate():
+    """The largest axial strain is judged against the inextensible estimate. The
+    independent number: a pipe in the first clamped-free mode shape carries an axial force
+    of the order of its fluid's momentum flux times the slope squared, so its mean stretch
+    is ε ~ μf v² θ²/(EA) while its projection shortens by ~θ²/2·(1/3): the ratio
+    ~ 6 μf v² / EA ≈ 9e-3 at 22 m/s bounds the physical one from above (the slope is
+    largest at the tip only). A converged run stays below it at every mesh; the paper's
+    scheme at 22.5 m/s, 20 elements, lets the axial DOFs move on their own and exceeds the
+    bound several times (and warns through its axial energy)."""
+    p = pf.Pipe.lin_tsai_1997()
+    bound = 6 * p.fluid_density * np.pi * (p.outer_diameter / 2 - p.wall_thickness) ** 2 * 22.0**2 / (
+        p.youngs_modulus * np.pi * ((p.outer_diameter / 2) ** 2 - (p.outer_diameter / 2 - p.wall_thickness) ** 2))
+    ratios = [pf.simulate(pf.Pipe.lin_tsai_1997(n_elements=n), 22.0, 3.0, record=("tip",)).diagnostics.stretch_ratio
+              for n in (10, 20)]
+    assert all(0.0 < x < bound for x in ratios)
+    assert ratios[0] == pytest.approx(ratios[1], rel=0.05)  # a property of the pipe, not of the mesh
+    with pytest.warns(pf.NumericalWarning, match="axial strain energy"):
+        bad = pf.simulate(pf.Pipe.lin_tsai_1997(n_elements=20), 22.5, 10.0, scheme="paper", record=("tip",))
+    assert bad.diagnostics.stretch_ratio > 3 * bound
+
+
 def test_paper_runs_of_the_reproduction_are_quiet():
     """The paper's own 0.9 s runs (uncontrolled, controlled at mid-span, base-excited)
     are trustworthy and raise no warning."""
@@ -287,3 +308,21 @@ def test_closed_loop_of_the_reference_weighting():
     print(f"\n[reference closed loop] 10 el {ref.growth_rate:.4f} (nodal {nodal.growth_rate:.4f}); "
           f"40 el {cl.growth_rate:.4f} /s, simulated {fitted:.4f} /s")
     assert cl.growth_rate == pytest.approx(fitted, rel=0.03)
+
+
+def test_reference_weighting_adds_a_mesh_independent_damping():
+    """Why Q*/W = 1 settles differently at 10 elements: the control's contribution to the
+    physical growth rate (closed loop minus open loop) is the same within 1 % at 10, 20 and
+    40 elements, but the 10-element plant's own flutter growth rate is about 2 % below
+    the mesh-converged one (40 against 80 elements: within 0.1 %), and the closed-loop
+    rate, a small difference of the two, amplifies that to about 30 %."""
+    rates = {}
+    for n in (10, 20, 40, 80):
+        p = pf.Pipe.lin_tsai_1997(n_elements=n)
+        plant = float(np.max(np.real(pf.eigenvalues(p, 22.0))))
+        closed = pf.closed_loop(p, 22.0, control=pf.Control([0.5], q_over_w=1.0)).growth_rate
+        rates[n] = (plant, closed - plant)
+    print("\n[plant rate, control contribution]", rates)
+    assert rates[40][0] == pytest.approx(rates[80][0], rel=1e-3)
+    assert 0.01 < 1 - rates[10][0] / rates[40][0] < 0.05
+    assert _spread([abs(rates[n][1]) for n in (10, 20, 40)]) < 0.01

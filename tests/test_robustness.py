@@ -79,8 +79,24 @@ def _quiet_sim(*args, **kw):
 
 def test_memory_a_record_too_large_is_refused_before_allocation_naming_the_bytes():
     # 1e12 samples of every channel: ~9.2e14 bytes, far above the 4 GiB default
-    with pytest.raises(pf.InvalidParameterError, match=r"max_record_bytes.*9\.2\d*e14 bytes"):
+    with pytest.raises(pf.InvalidParameterError,
+                       match=r"`duration` = (1e\+?0?9|1000000000) .*dt = 0\.001 s and n_elements = 10 .*9\.2\d*e14 bytes.*max_record_bytes"):
         _quiet_sim(PAPER, 22.0, 1e9)
+
+
+def test_memory_a_reservation_the_system_refuses_is_a_memory_error():
+    # the limit raised past what the process may map (address space capped at 2 GiB in
+    # a child process): the fallible reservation fails and surfaces as MemoryError, not
+    # an abort
+    code = ("import resource; resource.setrlimit(resource.RLIMIT_AS, (2**31, 2**31))\n"
+            "import pipeflow as pf\n"
+            "try:\n"
+            "    pf.simulate(pf.Pipe.lin_tsai_1997(), 22.0, 1e4, progress=False, max_record_bytes=2**62)\n"
+            "except MemoryError as e:\n"
+            "    print('MemoryError:', e)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.startswith("MemoryError: could not reserve") and "`every`" in out.stdout
 
 
 @pytest.mark.parametrize(
@@ -99,7 +115,7 @@ def test_memory_a_sweep_keeps_its_good_cases_when_one_case_is_huge_or_overflows(
     out = pf.sweep(cases, pipe=PAPER)
     assert [type(r).__name__ for r in out] == ["SimulationResult", "FailedCase", "FailedCase", "SimulationResult"]
     assert out[1].error_type == out[2].error_type == "InvalidParameterError"
-    assert "max_record_bytes" in out[1].message and "`dt`" in out[2].message
+    assert "`duration`" in out[1].message and "max_record_bytes" in out[1].message and "`dt`" in out[2].message
 
 
 # ======================================================================================
@@ -325,7 +341,7 @@ def test_load_reads_back_what_save_wrote(saved):
         (lambda m, d: _with_meta(m, dict(d, success="yes")), "`success` = 'yes'"),
         (lambda m, d: _with_meta(m, dict(d, stats=dict(d["stats"], steps=True))), "`stats`"),
         (lambda m, d: _with_meta(m, {k: v for k, v in d.items() if k != "stats"}), r"missing \['stats'\]"),
-        (lambda m, d: _with_meta(m, dict(d, format=3)), "format 2"),
+        (lambda m, d: _with_meta(m, dict(d, format=2)), "format 3"),
         (lambda m, d: _with_meta(m, dict(d, inputs=dict(d["inputs"], dt=-1.0))), "inputs.*`dt`"),
         (lambda m, d: _with_meta(m, dict(d, inputs=dict(d["inputs"], pipe=5))), "inputs"),
         (lambda m, d: _with_meta(m, dict(d, inputs=dict(d["inputs"], base_acceleration={"shape": [21]}))),

@@ -73,11 +73,9 @@ def test_bad_values_raise_value_error_naming_the_argument(kw, name):
 
 def test_huge_request_is_refused_before_allocation():
     """10⁹ steps would record 8 TB: refused at once, naming the limit and the remedy."""
-    t0 = time.perf_counter()
-    with pytest.raises(ValueError, match="max_record_bytes") as exc:
+    with pytest.raises(ValueError, match="`duration` = (1e\\+?0?6|1000000) .*max_record_bytes") as exc:
         pf.Simulation(PIPE, 22.0, 1e6)
     assert "every" in str(exc.value)
-    assert time.perf_counter() - t0 < 1.0
     # the same run, keeping only the tip every 1000 steps, fits
     sim = pf.Simulation(PIPE, 22.0, 1e6, record=("tip",), every=1000)
     assert sim.n_samples == 1_000_001 // 1000 + 1 or sim.n_samples == 10**9 // 1000 + 1

@@ -25,7 +25,7 @@ _CHANNELS = ("displacement", "velocity", "acceleration", "bending_moment", "cont
 _ARRAYS = ("t", "cost_history") + _CHANNELS
 #: Settling means |w_tip| stays below this share of the initial disturbance.
 SETTLING_THRESHOLD = 0.02
-_FORMAT = 2
+_FORMAT = 3
 
 
 @dataclass(frozen=True)
@@ -77,6 +77,12 @@ class Diagnostics:
     ----------
     max_axial_strain : float
         Largest chord stretch |ε| of any element at any step.
+    max_mean_stretch : float
+        Largest mean chord stretch Σ_j |ε_j| l / L over the run.
+    max_inextensible_shortening : float
+        Largest shortening Σ_j l (1 − cos θ_j) / L of the chords' projection on the
+        undeformed axis: what an inextensible pipe shows at the same chord angles θ_j, the
+        inextensible estimate of axial motion. See :attr:`stretch_ratio`.
     axial_energy_ratio : float
         max_t E_axial / max_t (E_bending + E_kinetic); a NumericalWarning above
         :data:`AXIAL_ENERGY_LIMIT`.
@@ -97,12 +103,31 @@ class Diagnostics:
     """
 
     max_axial_strain: float
+    max_mean_stretch: float
+    max_inextensible_shortening: float
     axial_energy_ratio: float
     energy_residual: float
     high_frequency_share: float
     high_frequency_share_late: float
     passes_per_step: float
     unconverged_steps: int
+
+    @property
+    def stretch_ratio(self) -> float:
+        """The axial stretch against its inextensible estimate,
+        ``max_mean_stretch / max_inextensible_shortening`` (0 for a run that never bends).
+
+        A nearly inextensible pipe stretches by a small fraction of the shortening that its
+        bending implies: about 2.5e-3 on the limit cycles at 18–26 m/s and 10–40 elements
+        (bounded by the estimate 6 μf v²/EA ≈ 9e-3 at 22 m/s). The parasitic axial
+        oscillation of the paper's scheme at 22.5 m/s, 20 elements, reaches 0.045, and 55
+        where it diverges at 23 m/s. Reported, not a warning: at tiny amplitudes (a pipe
+        barely moved by a base excitation) the elastic stretch no longer scales with the
+        bending and the ratio says little; the axial energy ratio warns instead.
+        """
+        if self.max_inextensible_shortening > 0.0:
+            return self.max_mean_stretch / self.max_inextensible_shortening
+        return 0.0
 
     def problems(self) -> list[str]:
         """What makes the run untrustworthy, each with its remedy (empty if nothing)."""

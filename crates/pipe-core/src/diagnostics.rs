@@ -3,6 +3,9 @@
 //!
 //! ```text
 //! axial strain        ε_j = (T_j D_j − d_rigid)_u2 − (…)_u1) / l          max over j, t
+//! stretch ratio       max_t Σ_j |ε_j| l  /  max_t Σ_j l (1 − cos θ_j)
+//!                     (the pipe's stretch against the shortening of its projection that an
+//!                     inextensible pipe shows: the inextensible estimate of axial motion)
 //! energy split        E_ax = Σ ½ EA ε_j² l,  E_b = Σ ½ d_defᵀ k_p d_def − E_ax,  E_k = ½ ḊᵀMḊ
 //! axial energy ratio  max_t E_ax / max_t (E_b + E_k)
 //! energy balance      E(t) − E(0) − ∫ P dt,  P = Ḋᵀ(−C Ḋ − K_f D + K_f d_rigid) + Fᵀ θ̇_act − Ḋᵀ M r a_g
@@ -14,7 +17,8 @@
 //! ```
 //! A physical run of this model has E_ax ≪ E_b (the pipe is nearly inextensible: at
 //! 22 m/s the ratio is about 1e-3) and almost no energy above a quarter of the sampling
-//! rate (the flutter frequency is ~10 Hz against 250 Hz at Δt = 1 ms). The parasitic
+//! rate (the flutter frequency is ~10 Hz against 250 Hz at Δt = 1 ms); it stretches by a
+//! small fraction of the shortening that bending alone implies (the stretch ratio). The parasitic
 //! axial oscillation near the Nyquist frequency that average-acceleration Newmark leaves
 //! undamped shows in all three: the axial ratio, the high-frequency share and, once it
 //! grows, the energy balance.
@@ -26,6 +30,10 @@ use crate::stepper::Stepper;
 pub struct Diagnostics {
     /// max over elements and steps of |ε| (chord stretch).
     pub max_axial_strain: f64,
+    /// max_t of the mean stretch Σ|ε_j| l / L.
+    pub max_mean_stretch: f64,
+    /// max_t of the inextensible estimate Σ l(1 − cos θ_j) / L (see the module docs).
+    pub max_inextensible_shortening: f64,
     /// max_t E_ax / max_t (E_b + E_k).
     pub axial_energy_ratio: f64,
     /// max_t |E(t) − E(0) − W(t)| / max_t E(t) (W: work of fluid, control and base).
@@ -53,6 +61,8 @@ pub struct Accumulator {
     ax_max: f64,
     bk_max: f64,
     eps_max: f64,
+    stretch_max: f64,
+    short_max: f64,
     hl: [f64; 2],
     hh: [f64; 2],
     scale_theta: f64,
@@ -62,8 +72,8 @@ impl Accumulator {
     /// Starts at the state of `s` (t = 0) for a run of `n_steps` steps.
     pub fn new(s: &Stepper, n_steps: usize, base_acc0: f64) -> Self {
         let d = s.displacement().to_vec();
-        let (e_ax, e_b, eps, e_k) = s.energy_parts();
-        let e0 = e_ax + e_b + e_k;
+        let parts = s.energy_parts();
+        let e0 = parts.axial + parts.bending + parts.kinetic;
         Accumulator {
             prev2: d.clone(),
             prev: d,
@@ -74,9 +84,11 @@ impl Accumulator {
             p_prev: s.nonconservative_power(base_acc0),
             work: 0.0,
             res_max: 0.0,
-            ax_max: e_ax,
-            bk_max: e_b + e_k,
-            eps_max: eps,
+            ax_max: parts.axial,
+            bk_max: parts.bending + parts.kinetic,
+            eps_max: parts.max_strain,
+            stretch_max: parts.mean_stretch,
+            short_max: parts.mean_shortening,
             hl: [0.0; 2],
             hh: [0.0; 2],
             scale_theta: s.model().l,
@@ -86,16 +98,18 @@ impl Accumulator {
     /// Adds the state after a step (`base_acc` is a_g at its end).
     pub fn update(&mut self, s: &Stepper, base_acc: f64) {
         self.k += 1;
-        let (e_ax, e_b, eps, e_k) = s.energy_parts();
-        let e = e_ax + e_b + e_k;
+        let parts = s.energy_parts();
+        let e = parts.axial + parts.bending + parts.kinetic;
         let p = s.nonconservative_power(base_acc);
         self.work += 0.5 * (self.p_prev + p) * s.dt();
         self.p_prev = p;
         self.e_max = self.e_max.max(e);
         self.res_max = self.res_max.max((e - self.e0 - self.work).abs());
-        self.ax_max = self.ax_max.max(e_ax);
-        self.bk_max = self.bk_max.max(e_b + e_k);
-        self.eps_max = self.eps_max.max(eps);
+        self.ax_max = self.ax_max.max(parts.axial);
+        self.bk_max = self.bk_max.max(parts.bending + parts.kinetic);
+        self.eps_max = self.eps_max.max(parts.max_strain);
+        self.stretch_max = self.stretch_max.max(parts.mean_stretch);
+        self.short_max = self.short_max.max(parts.mean_shortening);
         let d = s.displacement();
         if self.k >= 2 {
             let (mut l2, mut h2) = (0.0, 0.0);
@@ -120,6 +134,8 @@ impl Accumulator {
         let share = |h: f64, l: f64| if h + l > 0.0 { h / (h + l) } else { 0.0 };
         Diagnostics {
             max_axial_strain: self.eps_max,
+            max_mean_stretch: self.stretch_max,
+            max_inextensible_shortening: self.short_max,
             axial_energy_ratio: if self.bk_max > 0.0 {
                 self.ax_max / self.bk_max
             } else {

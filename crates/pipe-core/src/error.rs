@@ -70,6 +70,17 @@ pub enum Error {
     /// The eigenvalue solver failed.
     #[error("eigenvalue decomposition failed: {0}")]
     Eigen(String),
+    /// Reserving memory failed (the request passed the size limit but the system could
+    /// not provide it).
+    #[error("could not reserve {bytes:.4e} bytes for {what}; {hint}")]
+    OutOfMemory {
+        /// Bytes requested.
+        bytes: f64,
+        /// What they were for.
+        what: &'static str,
+        /// How to ask for less.
+        hint: &'static str,
+    },
 }
 
 /// Shorthand result type.

@@ -559,13 +559,18 @@ impl Simulation {
         }
         let bytes = self.record_bytes();
         if bytes > self.limits.max_record_bytes as f64 {
+            let samples = self.record.n_samples(self.n_steps);
             return Err(Error::invalid(
-                "max_record_bytes",
-                self.limits.max_record_bytes,
+                "duration",
+                self.dt * self.n_steps as f64,
                 format!(
-                    "at least the {bytes:.4e} bytes this record needs ({} samples of {:?}); record fewer \
-                     channels, keep every k-th sample (`every`), shorten the run or raise the limit",
-                    self.record.n_samples(self.n_steps),
+                    "a run whose record fits in `max_record_bytes` = {:.4e} bytes: at dt = {} s and \
+                     n_elements = {} its {samples} samples of {:?} would take {bytes:.4e} bytes; shorten the \
+                     run, raise dt, record fewer channels (`record`), keep every k-th sample (`every`) or \
+                     raise `max_record_bytes`",
+                    self.limits.max_record_bytes as f64,
+                    crate::params::shown(self.dt),
+                    self.pipe.n_elements,
                     self.record.names()
                 ),
             ));
@@ -830,10 +835,11 @@ mod tests {
         assert!(matches!(
             e,
             Error::InvalidParameter {
-                name: "max_record_bytes",
+                name: "duration",
                 ..
             }
         ));
+        assert!(e.to_string().contains("n_elements") && e.to_string().contains("dt ="));
     }
 
     #[test]

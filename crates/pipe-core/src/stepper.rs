@@ -58,6 +58,25 @@ pub struct Stats {
     pub saturated: usize,
 }
 
+/// The energy split of the current state and its largest chord strains (see
+/// [`Stepper::energy_parts`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EnergyParts {
+    /// Axial strain energy Σ ½ EA ε_j² l [J].
+    pub axial: f64,
+    /// Bending strain energy (the deformational strain energy less the axial part) [J].
+    pub bending: f64,
+    /// Kinetic energy ½ ḊᵀMḊ [J].
+    pub kinetic: f64,
+    /// Largest chord stretch |ε_j| = |(d_def)_u2 − (d_def)_u1| / l of any element.
+    pub max_strain: f64,
+    /// Mean chord stretch Σ_j |ε_j| l / L.
+    pub mean_stretch: f64,
+    /// Mean shortening of the chords' projection on the undeformed axis that an
+    /// inextensible pipe would show, Σ_j l (1 − cos θ_j) / L.
+    pub mean_shortening: f64,
+}
+
 /// The state (D, Ḋ, D̈, t) of a pipe at one flow speed and its stepping workspace.
 #[derive(Debug, Clone)]
 pub struct Stepper {
@@ -660,12 +679,14 @@ impl Stepper {
     pub fn stats(&self) -> Stats {
         self.stats
     }
-    /// (E_ax, E_b, max |ε|, E_k): axial and bending strain energy, the largest axial
-    /// strain and the kinetic energy of the current state [J] (see [`crate::diagnostics`]).
-    pub fn energy_parts(&self) -> (f64, f64, f64, f64) {
+    /// Axial and bending strain energy, kinetic energy and the largest chord strains of the
+    /// current state (see [`crate::diagnostics`]).
+    pub fn energy_parts(&self) -> EnergyParts {
         let model = &self.model;
         let (l, ea) = (model.l, model.section.ea);
-        let (mut e_ax, mut e_s, mut eps_max, mut e_k) = (0.0, 0.0, 0.0_f64, 0.0);
+        let mut out = EnergyParts::default();
+        let mut e_s = 0.0;
+        let n = model.n_elements() as f64;
         for j in 0..model.n_elements() {
             let an = self.angles_d[j];
             let e = model.element(j);
@@ -673,13 +694,19 @@ impl Stepper {
             let kd = matvec(&e.kp, &dd);
             e_s += 0.5 * (0..6).map(|i| dd[i] * kd[i]).sum::<f64>();
             let eps = (dd[3] - dd[0]) / l;
-            eps_max = eps_max.max(eps.abs());
-            e_ax += 0.5 * ea * l * eps * eps;
+            out.max_strain = out.max_strain.max(eps.abs());
+            out.mean_stretch += eps.abs() / n;
+            // An inextensible pipe keeps each chord's length l, so its projection on the
+            // undeformed axis shortens by Σ l(1 − cos θ_j): the kinematic scale that the
+            // stretch of a nearly inextensible pipe must stay far below.
+            out.mean_shortening += (1.0 - an.cos) / n;
+            out.axial += 0.5 * ea * l * eps * eps;
             let vl = to_local(an.cos, an.sin, &model.gather(&self.v, j));
             let mv = matvec(&e.m, &vl);
-            e_k += 0.5 * (0..6).map(|i| vl[i] * mv[i]).sum::<f64>();
+            out.kinetic += 0.5 * (0..6).map(|i| vl[i] * mv[i]).sum::<f64>();
         }
-        (e_ax, e_s - e_ax, eps_max, e_k)
+        out.bending = e_s - out.axial;
+        out
     }
 
     /// Power of the non-conservative loads on the current state [W]: the fluid terms
@@ -805,7 +832,7 @@ impl Trajectory {
     /// `capacity` samples.
     ///
     /// The memory is reserved up front, fallibly: a record that does not fit in memory is
-    /// an error naming `max_record_bytes`, not an abort of the process.
+    /// [`Error::OutOfMemory`] (a Python `MemoryError`), not an abort of the process.
     pub fn new(stepper: &Stepper, record: &Record, capacity: usize) -> Result<Self> {
         let n_nodes = stepper.model().n_elements() + 1;
         let r = stepper.control_input().len();
@@ -815,13 +842,11 @@ impl Trajectory {
             capacity
                 .checked_mul(per)
                 .and_then(|n| v.try_reserve_exact(n).ok())
-                .ok_or_else(|| {
-                    Error::invalid(
-                        "max_record_bytes",
-                        format!("{bytes:e}"),
-                        "a record that fits in memory: reserving it failed; record fewer channels, keep \
-                         every k-th sample (`every`) or shorten the run",
-                    )
+                .ok_or(Error::OutOfMemory {
+                    bytes,
+                    what: "the record",
+                    hint: "record fewer channels (`record`), keep every k-th sample (`every`) or shorten \
+                           the run (`duration`)",
                 })?;
             Ok(v)
         };

@@ -254,6 +254,8 @@ pub fn outcome_dict<'py>(py: Python<'py>, o: Outcome) -> PyResult<Bound<'py, PyD
     let g = &o.diagnostics;
     let diag = PyDict::new(py);
     diag.set_item("max_axial_strain", g.max_axial_strain)?;
+    diag.set_item("max_mean_stretch", g.max_mean_stretch)?;
+    diag.set_item("max_inextensible_shortening", g.max_inextensible_shortening)?;
     diag.set_item("axial_energy_ratio", g.axial_energy_ratio)?;
     diag.set_item("energy_residual", g.energy_residual)?;
     diag.set_item("high_frequency_share", g.high_frequency_share)?;

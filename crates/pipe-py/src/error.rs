@@ -3,9 +3,9 @@
 //! Bad input (`InvalidParameter`, `DimensionMismatch`, `NoInstability`) → `ValueError`
 //! (`InvalidParameterError` for the first two); a diverging state → `DivergenceError`
 //! (a `RuntimeError`); a solver that fails → `SolverError` (a `RuntimeError`); a cancelled
-//! run → `KeyboardInterrupt`.
+//! run → `KeyboardInterrupt`; a reservation the system refuses → `MemoryError`.
 
-use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 pyo3::create_exception!(
@@ -53,6 +53,7 @@ impl From<CoreError> for PyErr {
             E::NoInstability { .. } => NoInstabilityError::new_err(msg),
             E::Divergence { .. } => DivergenceError::new_err(msg),
             E::Interrupted { .. } => PyKeyboardInterrupt::new_err(msg),
+            E::OutOfMemory { .. } => PyMemoryError::new_err(msg),
             E::NotConverged { .. } | E::Eigen(_) => SolverError::new_err(msg),
             _ => SolverError::new_err(msg),
         }
