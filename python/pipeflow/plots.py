@@ -83,12 +83,10 @@ def _labels(labels: Sequence[str] | None, kwargs: dict[str, Any], n: int) -> lis
     if labels is not None:
         if label is not None:
             raise TypeError("give either `labels` or `label`, not both.")
-        if isinstance(labels, str):
-            labels = [labels]
-        labels = list(labels)
-        if len(labels) != n:
-            raise ValueError(f"`labels` must have one entry per curve ({n}), got {len(labels)}.")
-        return labels
+        given: list[str | None] = [labels] if isinstance(labels, str) else list(labels)
+        if len(given) != n:
+            raise ValueError(f"`labels` must have one entry per curve ({n}), got {len(given)}.")
+        return given
     if label is not None:
         if n != 1:
             raise ValueError(f"`label` labels a single curve; use `labels` for {n} curves.")
@@ -96,9 +94,39 @@ def _labels(labels: Sequence[str] | None, kwargs: dict[str, Any], n: int) -> lis
     return [None] * n
 
 
-def _legend_if_labelled(ax: Axes, labels: Sequence[str | None]) -> None:
-    if any(lab is not None for lab in labels):
+def _legend_if_labelled(ax: Axes, labels: Sequence[str | None], legend: bool = True) -> None:
+    if legend and any(lab is not None for lab in labels):
         ax.legend()
+
+
+#: Length units a displacement axis can be drawn in: name -> metres per unit.
+LENGTH_UNITS = {"m": 1.0, "mm": 1e-3}
+
+
+def _length_scale(unit: str) -> float:
+    """1 / (metres per `unit`): the factor that turns metres into `unit`."""
+    if unit not in LENGTH_UNITS:
+        raise ValueError(f"`unit` = {unit!r} is invalid: expected one of {', '.join(LENGTH_UNITS)}.")
+    return 1.0 / LENGTH_UNITS[unit]
+
+
+def _per_line(option: Any, n: int, name: str) -> list[Any]:
+    """`option` (one value per line, or None) as a list of n values."""
+    if option is None:
+        return [None] * n
+    values = list(option)
+    if len(values) != n:
+        raise ValueError(f"`{name}` must have one entry per curve ({n}), got {len(values)}.")
+    return values
+
+
+def _line_kwargs(base: dict[str, Any], color: Any, style: Any) -> dict[str, Any]:
+    kw = dict(base)
+    if color is not None:
+        kw["color"] = color
+    if style is not None:
+        kw.update(style)
+    return kw
 
 
 def plot_tip_response(
@@ -106,6 +134,10 @@ def plot_tip_response(
     *,
     labels: Sequence[str] | None = None,
     ax: Axes | None = None,
+    colors: Sequence[Any] | None = None,
+    styles: Sequence[dict[str, Any] | None] | None = None,
+    unit: str = "m",
+    legend: bool = True,
     **kwargs: Any,
 ) -> Axes:
     """Plot the vertical tip displacement against time (Figs. 6, 8, 11).
@@ -122,6 +154,16 @@ def plot_tip_response(
         A single result can use ``label=...`` instead.
     ax : matplotlib.axes.Axes, optional
         Axes to draw on. The default creates a new figure.
+    colors : sequence, optional
+        One matplotlib colour per result (default: the colour cycle).
+    styles : sequence of dict or None, optional
+        Extra :meth:`~matplotlib.axes.Axes.plot` arguments per result (e.g.
+        ``{"linewidth": 2, "zorder": 1}``), on top of `kwargs`.
+    unit : {"m", "mm"}, default "m"
+        Length unit of the y axis (the data are in metres).
+    legend : bool, default True
+        Draw a legend inside the axes when lines are labelled. Pass False to
+        place the legend yourself (e.g. outside the axes).
     **kwargs
         Passed to :meth:`~matplotlib.axes.Axes.plot` for every line.
 
@@ -132,12 +174,16 @@ def plot_tip_response(
     """
     items = _as_list(results)
     labs = _labels(labels, kwargs, len(items))
+    cols = _per_line(colors, len(items), "colors")
+    sty = _per_line(styles, len(items), "styles")
+    scale = _length_scale(unit)
     ax = _axes(ax)
-    for res, lab in zip(items, labs, strict=True):
-        ax.plot(np.asarray(res.t), np.asarray(res.tip_displacement), label=lab, **kwargs)
+    for res, lab, col, st in zip(items, labs, cols, sty, strict=True):
+        ax.plot(np.asarray(res.t), scale * np.asarray(res.tip_displacement), label=lab,
+                **_line_kwargs(kwargs, col, st))
     ax.set_xlabel(_TIME_LABEL)
-    ax.set_ylabel("tip displacement w [m]")
-    _legend_if_labelled(ax, labs)
+    ax.set_ylabel(f"tip displacement w [{unit}]")
+    _legend_if_labelled(ax, labs, legend)
     return ax
 
 
@@ -147,6 +193,9 @@ def plot_control_input(
     labels: Sequence[str] | None = None,
     ax: Axes | None = None,
     actuator: int = 0,
+    colors: Sequence[Any] | None = None,
+    styles: Sequence[dict[str, Any] | None] | None = None,
+    legend: bool = True,
     **kwargs: Any,
 ) -> Axes:
     """Plot one actuator's control moment against time (Figs. 7, 9, 12).
@@ -163,6 +212,8 @@ def plot_control_input(
         Axes to draw on. The default creates a new figure.
     actuator : int, default 0
         Column of ``control_input`` to plot.
+    colors, styles, legend
+        As for :func:`plot_tip_response`.
     **kwargs
         Passed to :meth:`~matplotlib.axes.Axes.plot` for every line.
 
@@ -190,12 +241,14 @@ def plot_control_input(
                 f"(shape {u.shape}), got {actuator}."
             )
         columns.append(u[:, actuator])
+    cols = _per_line(colors, len(items), "colors")
+    sty = _per_line(styles, len(items), "styles")
     ax = _axes(ax)
-    for res, col, lab in zip(items, columns, labs, strict=True):
-        ax.plot(np.asarray(res.t), col, label=lab, **kwargs)
+    for res, column, lab, colour, st in zip(items, columns, labs, cols, sty, strict=True):
+        ax.plot(np.asarray(res.t), column, label=lab, **_line_kwargs(kwargs, colour, st))
     ax.set_xlabel(_TIME_LABEL)
     ax.set_ylabel("control moment F [N·m]")
-    _legend_if_labelled(ax, labs)
+    _legend_if_labelled(ax, labs, legend)
     return ax
 
 
@@ -205,6 +258,8 @@ def plot_cost_vs_location(
     *,
     ax: Axes | None = None,
     label: str | None = None,
+    log: bool = False,
+    legend: bool = True,
     **kwargs: Any,
 ) -> Axes:
     """Plot control cost against actuator location (Figs. 2, 3).
@@ -222,6 +277,11 @@ def plot_cost_vs_location(
         Axes to draw on. The default creates a new figure.
     label : str, optional
         Legend entry, e.g. ``"v = 22 m/s"``.
+    log : bool, default False
+        Logarithmic cost axis: equal ratios of J look equal, so a variation of
+        a few per cent stays visible next to a cost many times larger.
+    legend : bool, default True
+        Draw a legend inside the axes when the line is labelled.
     **kwargs
         Passed to :meth:`~matplotlib.axes.Axes.plot`. The default marker is
         ``"o"``.
@@ -234,9 +294,11 @@ def plot_cost_vs_location(
     kwargs.setdefault("marker", "o")
     ax = _axes(ax)
     ax.plot(np.asarray(locations), np.asarray(costs), label=label, **kwargs)
+    if log:
+        ax.set_yscale("log")
     ax.set_xlabel("actuator location x/L [-]")
-    ax.set_ylabel("control cost J (eq. 15)")
-    _legend_if_labelled(ax, [label])
+    ax.set_ylabel("control cost J, eq. (15) [-] (W = 1)")
+    _legend_if_labelled(ax, [label], legend)
     return ax
 
 
@@ -247,6 +309,9 @@ def plot_shapes(
     direction: Any = None,
     ax: Axes | None = None,
     ylabel: str = "transverse displacement w [m]",
+    colors: Sequence[Any] | None = None,
+    scale: float = 1.0,
+    legend: bool = True,
     **kwargs: Any,
 ) -> Axes:
     """Plot snapshots of the deflected pipe over one cycle (Figs. 4, 5).
@@ -271,6 +336,14 @@ def plot_shapes(
         Axes to draw on. The default creates a new figure.
     ylabel : str, default "transverse displacement w [m]"
         y-axis label, with unit.
+    colors : sequence, optional
+        One colour per snapshot, e.g. from a colormap over the time in the
+        cycle so that time order can be read (overrides ``color``).
+    scale : float, default 1.0
+        Factor applied to `shapes` for display (1e3 with a "[mm]" `ylabel`
+        draws metres as millimetres).
+    legend : bool, default True
+        With `direction`, draw the legend of the two line styles.
     **kwargs
         Passed to :meth:`~matplotlib.axes.Axes.plot` for every line. Do not
         pass ``linestyle`` together with `direction`.
@@ -293,10 +366,12 @@ def plot_shapes(
             f"`shapes` must have shape (k, {x.size}) to match `x` of shape {x.shape}, "
             f"got {shapes.shape}."
         )
+    cols = _per_line(colors, shapes.shape[0], "colors")
+    shapes = scale * shapes
     ax = _axes(ax)
     if direction is None:
-        for snapshot in shapes:
-            ax.plot(x, snapshot, **kwargs)
+        for snapshot, colour in zip(shapes, cols, strict=True):
+            ax.plot(x, snapshot, **_line_kwargs(kwargs, colour, None))
     else:
         direction = np.asarray(direction)
         if direction.shape != (shapes.shape[0],):
@@ -311,13 +386,14 @@ def plot_shapes(
         kwargs.pop("label", None)
         kwargs.setdefault("color", "k")
         seen: set[int] = set()
-        for snapshot, sign in zip(shapes, direction, strict=True):
+        for snapshot, sign, colour in zip(shapes, direction, cols, strict=True):
             sign = int(sign)
             style, name = ("-", "downward motion") if sign < 0 else (":", "upward motion")
             lab = None if sign in seen else name
             seen.add(sign)
-            ax.plot(x, snapshot, linestyle=style, label=lab, **kwargs)
-        ax.legend()
+            ax.plot(x, snapshot, linestyle=style, label=lab, **_line_kwargs(kwargs, colour, None))
+        if legend:
+            ax.legend()
     ax.set_xlabel("position along pipe x [m]")
     ax.set_ylabel(ylabel)
     return ax
@@ -329,6 +405,9 @@ def plot_spectrum(
     labels: Sequence[str] | None = None,
     ax: Axes | None = None,
     fmax: float | None = None,
+    colors: Sequence[Any] | None = None,
+    styles: Sequence[dict[str, Any] | None] | None = None,
+    legend: bool = True,
     **kwargs: Any,
 ) -> Axes:
     """Plot tip-response PSDs on a logarithmic scale (Fig. 13).
@@ -347,6 +426,8 @@ def plot_spectrum(
         Upper frequency limit [Hz]. Only bins with ``frequency <= fmax``
         are drawn, and the x-axis spans [0, fmax]. Fig. 13 shows the
         second-mode peak near 10 Hz.
+    colors, styles, legend
+        As for :func:`plot_tip_response`.
     **kwargs
         Passed to :meth:`~matplotlib.axes.Axes.semilogy` for every line.
 
@@ -357,23 +438,26 @@ def plot_spectrum(
     """
     items = _as_list(spectra)
     labs = _labels(labels, kwargs, len(items))
+    cols = _per_line(colors, len(items), "colors")
+    sty = _per_line(styles, len(items), "styles")
     ax = _axes(ax)
-    for spec, lab in zip(items, labs, strict=True):
+    for spec, lab, colour, st in zip(items, labs, cols, sty, strict=True):
         f = np.asarray(spec.frequency)
         p = np.asarray(spec.psd)
         if fmax is not None:
             keep = f <= fmax
             f, p = f[keep], p[keep]
-        ax.semilogy(f, p, label=lab, **kwargs)
+        ax.semilogy(f, p, label=lab, **_line_kwargs(kwargs, colour, st))
     if fmax is not None:
         ax.set_xlim(0.0, fmax)
     ax.set_xlabel("frequency f [Hz]")
     ax.set_ylabel("PSD of tip displacement [m²/Hz]")
-    _legend_if_labelled(ax, labs)
+    _legend_if_labelled(ax, labs, legend)
     return ax
 
 
-def plot_base_acceleration(t: Any, a: Any, *, ax: Axes | None = None, **kwargs: Any) -> Axes:
+def plot_base_acceleration(t: Any, a: Any, *, ax: Axes | None = None, legend: bool = True,
+                           **kwargs: Any) -> Axes:
     """Plot a base-acceleration record against time (Fig. 10).
 
     Parameters
@@ -397,7 +481,7 @@ def plot_base_acceleration(t: Any, a: Any, *, ax: Axes | None = None, **kwargs: 
     ax.plot(np.asarray(t), np.asarray(a), **kwargs)
     ax.set_xlabel(_TIME_LABEL)
     ax.set_ylabel("base acceleration [m/s²]")
-    _legend_if_labelled(ax, [kwargs.get("label")])
+    _legend_if_labelled(ax, [kwargs.get("label")], legend)
     return ax
 
 
@@ -459,13 +543,17 @@ def plot_bifurcation(
     *,
     ax: Axes | None = None,
     label: str | None = None,
+    squared: bool = False,
+    legend: bool = True,
     **kwargs: Any,
 ) -> Axes:
-    """Plot limit-cycle amplitude against flow speed.
+    """Plot limit-cycle amplitude (or its square) against flow speed.
 
     Past the critical flow speed the uncontrolled pipe settles on a limit
     cycle (Fig. 6, "Uncontrolled"). This plot shows the amplitude of that
-    cycle against the flow speed.
+    cycle against the flow speed. With ``squared=True`` it draws A²
+    against v: a supercritical Hopf bifurcation is then a straight line
+    through zero at the critical speed (A² ∝ v − v_cr).
 
     Parameters
     ----------
@@ -478,6 +566,10 @@ def plot_bifurcation(
         Axes to draw on. The default creates a new figure.
     label : str, optional
         Legend entry.
+    squared : bool, default False
+        Draw A² [m²] instead of A [m].
+    legend : bool, default True
+        Draw a legend inside the axes when the line is labelled.
     **kwargs
         Passed to :meth:`~matplotlib.axes.Axes.plot`. The default marker is
         ``"o"``.
@@ -489,10 +581,11 @@ def plot_bifurcation(
     """
     kwargs.setdefault("marker", "o")
     ax = _axes(ax)
-    ax.plot(np.asarray(flow_speeds), np.asarray(amplitudes), label=label, **kwargs)
+    a = np.asarray(amplitudes)
+    ax.plot(np.asarray(flow_speeds), a * a if squared else a, label=label, **kwargs)
     ax.set_xlabel("flow speed v [m/s]")
-    ax.set_ylabel("limit-cycle amplitude [m]")
-    _legend_if_labelled(ax, [label])
+    ax.set_ylabel("squared limit-cycle amplitude A² [m²]" if squared else "limit-cycle amplitude A [m]")
+    _legend_if_labelled(ax, [label], legend)
     return ax
 
 

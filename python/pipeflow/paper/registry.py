@@ -10,10 +10,13 @@ builds each figure from the shared runs.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
+from pipeflow.analysis import Bifurcation
 from pipeflow.linear import flutter
 from pipeflow.model import Pipe
 from pipeflow.paper import claims as _claims
@@ -22,25 +25,42 @@ from pipeflow.paper.claims import Claim
 from pipeflow.paper.figures import DRAW
 from pipeflow.paper.runs import Runs, ScenarioRuns, run_scenario, run_scenarios
 from pipeflow.paper.settings import (
+    BASE_SEED,
+    BASE_STD,
     COST_Q_OVER_W,
+    CYCLE_INSTANTS,
+    DT,
     DURATION,
+    FIG6_LOCATIONS,
+    FIG6_Q_OVER_W,
+    FIG8_WEIGHTS,
+    FIG11_WEIGHTS,
     FIGURE_DURATIONS,
     FLOW_SPEED,
+    FLOW_SPEED_STABLE,
     INITIAL_TIP,
     LIMIT_CYCLE_DURATION,
     LOCATIONS,
+    MID_SPAN,
     SPECTRUM_DURATION,
     cost_scenario,
     paper_pipe,
 )
+from pipeflow.spectral import peak_frequency, spectrum
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
 __all__ = [
+    "CAPTIONS",
     "FIGURES",
+    "SPECTRUM_NPERSEG",
     "FigureResult",
+    "bifurcation_data",
+    "bifurcation_figure",
+    "hermite_shapes",
+    "peak_envelope",
     "figure_2",
     "figure_3",
     "figure_4",
@@ -102,6 +122,148 @@ def cost_sweep(
     return _data.cost_curve(run_scenario(scenario, name="cost", duration=duration), duration=duration)
 
 
+#: Welch segment length of the spectra of Fig 13 [samples]; the FFT has the same length
+#: (no zero padding, which only interpolates the spectrum and draws ripples).
+SPECTRUM_NPERSEG = 2048
+#: Points drawn per element by the Hermite interpolation of Figs 4–5.
+_POINTS_PER_ELEMENT = 16
+
+#: One-line captions of the figures, every value filled in (the report's figure titles).
+CAPTIONS: dict[str, str] = {
+    "fig2": f"Fig 2: control cost J (eq. 15) against actuator location x/L at {FLOW_SPEED:g} m/s, "
+            f"Q*/W = {COST_Q_OVER_W:g}, Δt = {DT * 1e3:g} ms, {DURATION:g} s (log axis).",
+    "fig3": f"Fig 3: control cost J against actuator location at {FLOW_SPEED_STABLE:g} m/s (Q*/W = "
+            f"{COST_Q_OVER_W:g}, Δt = {DT * 1e3:g} ms, {DURATION:g} s), with the {FLOW_SPEED:g} m/s curve of Fig 2 "
+            "dashed for comparison (log axis).",
+    "fig4": f"Fig 4: w(x) at {CYCLE_INSTANTS} instants of the last limit cycle of a {LIMIT_CYCLE_DURATION:g} s "
+            f"uncontrolled run at {FLOW_SPEED:g} m/s, coloured by time (solid: moving down; dotted: up), "
+            "Hermite-interpolated between the nodes.",
+    "fig5": f"Fig 5: θ(x) at the same {CYCLE_INSTANTS} instants as Fig 4, coloured by time.",
+    "fig6": f"Fig 6: tip response for x/L = {', '.join(f'{x:g}' for x in FIG6_LOCATIONS)} at Q*/W = "
+            f"{FIG6_Q_OVER_W:g} (Δt = {DT * 1e3:g} ms), {FLOW_SPEED:g} m/s, and uncontrolled; beneath, the peak "
+            "|w| of each half cycle (log axis).",
+    "fig7": f"Fig 7: control moment for x/L = {', '.join(f'{x:g}' for x in FIG6_LOCATIONS)} at Q*/W = "
+            f"{FIG6_Q_OVER_W:g} (Δt = {DT * 1e3:g} ms), {FLOW_SPEED:g} m/s.",
+    "fig8": f"Fig 8: tip response for Q*/W = {', '.join(f'{q:g}' for q in FIG8_WEIGHTS)} (Δt = {DT * 1e3:g} ms) "
+            f"at x/L = {MID_SPAN:g}, {FLOW_SPEED:g} m/s, and uncontrolled; beneath, the peak |w| of each half cycle "
+            "(log axis), where the decay of Q*/W = 4, 5 and 6 can be told apart.",
+    "fig9": f"Fig 9: control moment for Q*/W = {', '.join(f'{q:g}' for q in FIG8_WEIGHTS)} (Δt = {DT * 1e3:g} ms) "
+            f"at x/L = {MID_SPAN:g}, {FLOW_SPEED:g} m/s.",
+    "fig10": f"Fig 10: the random base acceleration: white Gaussian, standard deviation {BASE_STD:g} m/s², "
+             f"seed {BASE_SEED}, one sample per {DT * 1e3:g} ms step, {DURATION:g} s.",
+    "fig11": f"Fig 11: tip response relative to the base [mm] from rest, uncontrolled and Q*/W = "
+             f"{', '.join(f'{q:g}' for q in FIG11_WEIGHTS)} (Δt = {DT * 1e3:g} ms) at x/L = {MID_SPAN:g}, "
+             f"{DURATION:g} s.",
+    "fig12": f"Fig 12: control moment under base excitation for Q*/W = {', '.join(f'{q:g}' for q in FIG11_WEIGHTS)} "
+             f"(Δt = {DT * 1e3:g} ms) at x/L = {MID_SPAN:g}, {DURATION:g} s.",
+    "fig13": f"Fig 13: Welch spectra of the base-excited tip response over {SPECTRUM_DURATION:g} s records "
+             f"({SPECTRUM_NPERSEG}-sample Hann segments, no zero padding: {1.0 / (SPECTRUM_NPERSEG * DT):.2g} Hz bins).",
+    "bifurcation": "Beyond the paper: squared limit-cycle amplitude A² against flow speed for both formulations, "
+                   "with least-squares lines; A² linear in v − v_cr is a supercritical Hopf bifurcation.",
+}
+
+
+def peak_envelope(t: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Time [s] and value of the largest |w| within each half cycle of `w` (between sign changes).
+
+    Parameters
+    ----------
+    t, w : ndarray (n,)
+        Times and a signal, e.g. the tip displacement [m].
+
+    Returns
+    -------
+    t_peak, peak : ndarray
+        One entry per stretch of constant sign (the last one may be incomplete).
+    """
+    t, w = np.asarray(t, dtype=float), np.asarray(w, dtype=float)
+    if w.size == 0:
+        return np.empty(0), np.empty(0)
+    negative = np.signbit(w)
+    bounds = np.r_[0, np.flatnonzero(negative[1:] != negative[:-1]) + 1, w.size]
+    idx = np.array([a + int(np.argmax(np.abs(w[a:b]))) for a, b in zip(bounds[:-1], bounds[1:], strict=True)])
+    return t[idx], np.abs(w[idx])
+
+
+def hermite_shapes(x: np.ndarray, w: np.ndarray, theta: np.ndarray,
+                   points_per_element: int = _POINTS_PER_ELEMENT) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The deflected shapes between the nodes, by the element's own cubic Hermite interpolation (A2).
+
+    w(s) = N1 w1 + N2 w1' + N3 w2 + N4 w2' on each element, with the nodal slope
+    w' = sin θ along the undeformed arc length s (exact at the nodes for an
+    inextensible pipe); θ(s) = arcsin w'(s) of that cubic, which equals the nodal
+    rotation at every node.
+
+    Parameters
+    ----------
+    x : ndarray (n_nodes,)
+        Node positions along the undeformed pipe [m].
+    w, theta : ndarray (k, n_nodes)
+        k snapshots of the nodal transverse displacement [m] and rotation [rad].
+    points_per_element : int
+        Points drawn per element.
+
+    Returns
+    -------
+    x_fine : ndarray (m,)
+    w_fine, theta_fine : ndarray (k, m)
+    """
+    x = np.asarray(x, dtype=float)
+    w, theta = np.atleast_2d(w), np.atleast_2d(theta)
+    slope = np.sin(theta)
+    xi = np.linspace(0.0, 1.0, points_per_element + 1)[:-1]
+    n1, n2, n3, n4 = 1 - 3 * xi**2 + 2 * xi**3, xi * (xi - 1) ** 2, 3 * xi**2 - 2 * xi**3, xi * (xi**2 - xi)
+    d1, d2, d3, d4 = -6 * xi + 6 * xi**2, (xi - 1) * (3 * xi - 1), 6 * xi - 6 * xi**2, 3 * xi**2 - 2 * xi
+    xs, ws, ds = [], [], []
+    for j in range(x.size - 1):
+        h = x[j + 1] - x[j]
+        xs.append(x[j] + h * xi)
+        ws.append(n1 * w[:, j, None] + h * n2 * slope[:, j, None] + n3 * w[:, j + 1, None]
+                  + h * n4 * slope[:, j + 1, None])
+        ds.append((d1 * w[:, j, None] + d3 * w[:, j + 1, None]) / h + d2 * slope[:, j, None]
+                  + d4 * slope[:, j + 1, None])
+    xs.append(x[-1:])
+    ws.append(w[:, -1:])
+    ds.append(slope[:, -1:])
+    return np.concatenate(xs), np.concatenate(ws, axis=1), np.arcsin(np.clip(np.concatenate(ds, axis=1), -1, 1))
+
+
+def _with_envelopes(data: dict[str, Any]) -> dict[str, Any]:
+    data["envelopes"] = {c: peak_envelope(r.t, r.tip_displacement) for c, r in data["runs"].items()}
+    return data
+
+
+def _cycle_data(runs: Runs, d: float) -> dict[str, Any]:
+    cycle = _data.one_cycle(runs["limit_cycle", d], runs.pipe, duration=d)
+    x_fine, w_fine, theta_fine = hermite_shapes(cycle["x"], cycle["w"], cycle["theta"])
+    return dict(cycle, x_fine=x_fine, w_fine=w_fine, theta_fine=theta_fine)
+
+
+def bifurcation_data(bif: Mapping[str, Bifurcation]) -> dict[str, Any]:
+    """What :func:`~pipeflow.paper.figures.draw_bifurcation` draws: per formulation the
+    amplitudes and the least-squares line A² = slope·(v − v_cr) + intercept from its onset
+    to the highest speed."""
+    curves = {}
+    for form, b in bif.items():
+        v = np.linspace(min(b.onset, float(np.min(b.flow_speed))), float(np.max(b.flow_speed)), 50)
+        curves[form] = dict(flow_speed=np.asarray(b.flow_speed), amplitude=np.asarray(b.amplitude), fit_speed=v,
+                            fit_amplitude_squared=b.slope * (v - b.critical_speed) + b.intercept, slope=b.slope,
+                            onset=b.onset, r_squared=b.r_squared)
+    first = next(iter(bif.values()))
+    return dict(curves=curves, critical_speed=first.critical_speed)
+
+
+def bifurcation_figure(bif: Mapping[str, Bifurcation], ax: Axes | None = None) -> FigureResult:
+    """The bifurcation diagram (beyond the paper) drawn from computed diagrams, one per formulation."""
+    data = bifurcation_data(bif)
+    ax = DRAW["bifurcation"](data, ax)
+    return FigureResult(_root_figure(ax), data, [])
+
+
+def _root_figure(ax: Axes) -> Figure:
+    return ax.get_figure(root=True)  # type: ignore[return-value]
+
+
 def _runs_data(runs: ScenarioRuns, *, controlled_only: bool = False) -> dict[str, Any]:
     keep = {c: r for c, r in runs.items() if c.controlled or not controlled_only}
     return dict(runs=_data.successes(keep), summary=_data.summary(keep), diverged=_data.failures(keep))
@@ -121,17 +283,17 @@ def _fig3(runs: Runs, d: float) -> tuple[dict[str, Any], list[Claim]]:
 
 
 def _fig4(runs: Runs, d: float) -> tuple[dict[str, Any], list[Claim]]:
-    cycle = _data.one_cycle(runs["limit_cycle", d], runs.pipe, duration=d)
+    cycle = _cycle_data(runs, d)
     return cycle, [_claims.claim_h(cycle)]
 
 
 def _fig5(runs: Runs, d: float) -> tuple[dict[str, Any], list[Claim]]:
-    return _data.one_cycle(runs["limit_cycle", d], runs.pipe, duration=d), []
+    return _cycle_data(runs, d), []
 
 
 def _fig6(runs: Runs, d: float) -> tuple[dict[str, Any], list[Claim]]:
     scenario = runs["locations", d]
-    return _runs_data(scenario), [_claims.claim_a6(scenario)]
+    return _with_envelopes(_runs_data(scenario)), [_claims.claim_a6(scenario)]
 
 
 def _fig7(runs: Runs, d: float) -> tuple[dict[str, Any], list[Claim]]:
@@ -140,7 +302,7 @@ def _fig7(runs: Runs, d: float) -> tuple[dict[str, Any], list[Claim]]:
 
 def _fig8(runs: Runs, d: float) -> tuple[dict[str, Any], list[Claim]]:
     scenario = runs["weights", d]
-    return _runs_data(scenario), [_claims.claim_c(scenario)]
+    return _with_envelopes(_runs_data(scenario)), [_claims.claim_c(scenario)]
 
 
 def _fig9(runs: Runs, d: float) -> tuple[dict[str, Any], list[Claim]]:
@@ -164,10 +326,12 @@ def _fig12(runs: Runs, d: float) -> tuple[dict[str, Any], list[Claim]]:
 
 def _fig13(runs: Runs, d: float) -> tuple[dict[str, Any], list[Claim]]:
     scenario = runs["base", d]
-    spectra, peaks = _data.spectra(scenario)
+    spectra = {c: spectrum(r, nperseg=SPECTRUM_NPERSEG, nfft=None) for c, r in _data.successes(scenario).items()}
+    peaks = {c: peak_frequency(s, fmin=1.0) for c, s in spectra.items()}
     lin = flutter(runs.pipe).frequency
     f = _claims.claim_f(scenario, spectra, peaks, flutter_frequency=lin, duration=d)
-    data = dict(_runs_data(scenario), spectra=spectra, peaks=peaks,
+    resolution = next(iter(spectra.values())).resolution if spectra else 1.0 / (SPECTRUM_NPERSEG * DT)
+    data = dict(_runs_data(scenario), spectra=spectra, peaks=peaks, resolution=resolution,
                 limit_cycle_frequency=f.numbers["limit_cycle_frequency_hz"], flutter_frequency=lin, duration=d)
     return data, [f, _claims.claim_g(scenario, duration=d, cid="g10")]
 
@@ -217,7 +381,7 @@ def figure_result(name: str, runs: Runs, *, duration: float | None = None, ax: A
     """Figure `name` drawn from computed `runs`, with its data and claims (see :func:`figure_data`)."""
     data, claims = figure_data(name, runs, duration=duration)
     ax = DRAW[name](data, ax)
-    return FigureResult(ax.figure, data, claims)
+    return FigureResult(_root_figure(ax), data, claims)
 
 
 def _figure(name: str, pipe: Pipe | None, duration: float, ax: Axes | None) -> FigureResult:
@@ -288,7 +452,8 @@ def figure_9(pipe: Pipe | None = None, *, duration: float = DURATION, ax: Axes |
 
 
 def figure_10(pipe: Pipe | None = None, *, duration: float = DURATION, ax: Axes | None = None) -> FigureResult:
-    """Fig 10: the random (white Gaussian) base acceleration record, std BASE_STD, seed BASE_SEED."""
+    """Fig 10: the random (white Gaussian) base acceleration record (standard deviation and seed:
+    :data:`~pipeflow.paper.settings.BASE_STD`, :data:`~pipeflow.paper.settings.BASE_SEED`)."""
     return _figure("fig10", pipe, duration, ax)
 
 
@@ -306,7 +471,7 @@ def figure_12(pipe: Pipe | None = None, *, duration: float = DURATION, ax: Axes 
 
 
 def figure_13(pipe: Pipe | None = None, *, duration: float = SPECTRUM_DURATION, ax: Axes | None = None) -> FigureResult:
-    """Fig 13: Welch spectra of the base-excited tip response over a `duration` s record.
+    """Fig 13: Welch spectra of the base-excited tip response over records of `duration` s.
 
     Claim (f): the uncontrolled spectrum peaks within one resolution bin of the run's
     own limit-cycle frequency (:func:`pipeflow.analysis.limit_cycle`, last 3 s) and
