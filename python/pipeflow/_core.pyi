@@ -6,6 +6,40 @@ from typing import Any, final
 import numpy as np
 import numpy.typing as npt
 
+__all__ = [
+    "DivergenceError",
+    "InvalidParameterError",
+    "NoInstabilityError",
+    "SolverError",
+    "closed_loop",
+    "critical_flow_speed",
+    "deflection_with_tip_w",
+    "dimensionless_critical_speed",
+    "dimensionless_eigenvalues",
+    "dimensionless_stability_boundaries",
+    "eigenvalues",
+    "global_matrices",
+    "modes",
+    "stability_boundaries",
+    "static_deflection",
+    "lin_tsai_1997",
+    "CoreControl",
+    "CorePipe",
+    "_rebuild",
+    "n_steps_for",
+    "run_simulations",
+    "Simulation",
+    "Stepper",
+    "__version__",
+    "FORMULATIONS",
+    "INERTIAS",
+    "LAWS",
+    "INTEGRATORS",
+    "RECORD_CHANNELS",
+    "WEIGHTINGS",
+    "CORRECTORS",
+]
+
 __version__: str
 FORMULATIONS: tuple[str, ...]
 INERTIAS: tuple[str, ...]
@@ -101,6 +135,10 @@ class Simulation:
     def record_bytes(self) -> float: ...
     def __reduce__(self) -> tuple[Any, ...]: ...
 
+def _rebuild(cls: type[Any], kwargs: dict[str, Any]) -> Any:
+    """Rebuilds a pyclass from its constructor's keyword arguments (pickling)."""
+    ...
+
 def lin_tsai_1997() -> dict[str, Any]: ...
 def n_steps_for(duration: float, dt: float) -> int: ...
 def run_simulations(
@@ -144,6 +182,7 @@ def closed_loop(
     control: CoreControl | None,
 ) -> tuple[npt.NDArray[np.complex128], float, npt.NDArray[np.complex128], npt.NDArray[np.bool_]]: ...
 
+@final
 class Stepper:
     def __new__(cls, simulation: Simulation) -> Stepper: ...
     def step(self, base_acceleration: float | None = None) -> None: ...

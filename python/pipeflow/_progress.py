@@ -1,6 +1,7 @@
 """Progress bars for long runs (sweeps, figure reproduction).
 
-This is a thin wrapper around :class:`tqdm.tqdm`. The bar is always
+This is a thin wrapper around :mod:`tqdm.auto`: a widget bar in Jupyter (when
+``ipywidgets`` is installed), a text bar in a terminal. The text bar is always
 written to standard error, so standard output stays clean for results.
 """
 
@@ -10,7 +11,7 @@ import sys
 from collections.abc import Iterable
 from typing import Any
 
-from tqdm import tqdm
+from tqdm.auto import tqdm
 
 __all__ = ["progress"]
 
@@ -20,8 +21,8 @@ def progress(
     total: int | None = None,
     desc: str | None = None,
     enabled: bool = True,
-) -> tqdm:
-    """Return a tqdm progress bar on standard error.
+) -> tqdm[Any]:
+    """Return a progress bar (:func:`tqdm.auto.tqdm`) on standard error.
 
     Parameters
     ----------
@@ -39,8 +40,9 @@ def progress(
 
     Returns
     -------
-    tqdm.tqdm
-        The progress bar. Iterate over it, or use it as a context manager.
+    tqdm.auto.tqdm
+        The progress bar: a notebook widget in Jupyter, a text bar
+        elsewhere. Iterate over it, or use it as a context manager.
 
     Examples
     --------
