@@ -53,7 +53,7 @@ pub fn modes<'py>(
     flow_speed: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
     let s = section(pipe, flow_speed)?;
-    let md = py_.detach(|| linear::modes(&s)).map_err(error::CoreError)?;
+    let md = interruptible_detached(py_, move || linear::modes(&s))?.map_err(error::CoreError)?;
     let n = pipe.inner.n_dof();
     let lam: Vec<Complex64> = md
         .lambda
@@ -81,7 +81,9 @@ pub fn eigenvalues<'py>(
     flow_speed: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
     let s = section(pipe, flow_speed)?;
-    let (lam, axial) = py(py_.detach(|| linear::eigenvalues(&s)))?;
+    let (lam, axial) = py(interruptible_detached(py_, move || {
+        linear::eigenvalues(&s)
+    })?)?;
     let lam: Vec<Complex64> = lam.iter().map(|z| Complex64::new(z.re, z.im)).collect();
     Ok((lam.into_pyarray(py_), axial.into_pyarray(py_))
         .into_pyobject(py_)?
@@ -116,6 +118,44 @@ fn interruptible<T: Send>(py_: Python<'_>, work: impl FnOnce() -> T + Send) -> P
     out.map_err(|_| {
         pyo3::exceptions::PyRuntimeError::new_err("the stability search stopped unexpectedly")
     })
+}
+
+/// Runs one long, indivisible computation (a dense eigen-solve, the closed-loop map) on
+/// a detached worker thread while this thread watches for Ctrl-C every ≤ 20 ms. On a
+/// signal it returns at once with the `KeyboardInterrupt`; the worker cannot be stopped
+/// inside a factorisation, so it finishes in the background and its result is dropped.
+fn interruptible_detached<T: Send + 'static>(
+    py_: Python<'_>,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<T> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::Builder::new()
+        .name("pipeflow-linear".into())
+        .spawn(move || {
+            let _ = tx.send(work());
+        })
+        .map_err(|e| {
+            pyo3::exceptions::PyRuntimeError::new_err(format!("could not start a worker: {e}"))
+        })?;
+    let rx = std::sync::Mutex::new(rx); // shared with the GIL-free wait below
+    let mut wait = std::time::Duration::from_micros(250);
+    loop {
+        let got = py_.detach(|| match rx.lock() {
+            Ok(r) => r.recv_timeout(wait),
+            Err(_) => Err(std::sync::mpsc::RecvTimeoutError::Disconnected),
+        });
+        match got {
+            Ok(out) => return Ok(out),
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(pyo3::exceptions::PyRuntimeError::new_err(
+                    "the linear analysis stopped unexpectedly",
+                ))
+            }
+        }
+        wait = (wait * 2).min(std::time::Duration::from_millis(20));
+        py_.check_signals()?;
+    }
 }
 
 fn boundary_tuple(b: linear::Boundary) -> (f64, bool, f64) {
@@ -237,7 +277,9 @@ pub fn static_deflection<'py>(
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let tip_force = crate::conversion::f64_arg("tip_force", tip_force)?;
     let p = pipe.inner.clone();
-    let d = py_.detach(|| pipe_core::statics::static_deflection(&p, tip_force));
+    let d = interruptible_detached(py_, move || {
+        pipe_core::statics::static_deflection(&p, tip_force)
+    })?;
     Ok(py(d)?.into_pyarray(py_))
 }
 
@@ -250,7 +292,9 @@ pub fn deflection_with_tip_w<'py>(
 ) -> PyResult<(f64, Bound<'py, PyArray1<f64>>)> {
     let tip_w = crate::conversion::f64_arg("tip_w", tip_w)?;
     let p = pipe.inner.clone();
-    let (f, d) = py(py_.detach(|| pipe_core::statics::deflection_with_tip_w(&p, tip_w)))?;
+    let (f, d) = py(interruptible_detached(py_, move || {
+        pipe_core::statics::deflection_with_tip_w(&p, tip_w)
+    })?)?;
     Ok((f, d.into_pyarray(py_)))
 }
 
@@ -289,8 +333,9 @@ pub fn closed_loop<'py>(
         ))?),
         None => None,
     };
-    let res =
-        py_.detach(|| pipe_core::closed_loop::analyse(&s, form, dt, integrator, spec.as_ref()));
+    let res = interruptible_detached(py_, move || {
+        pipe_core::closed_loop::analyse(&s, form, dt, integrator, spec.as_ref())
+    })?;
     let cl = py(res)?;
     Ok((
         complex_array(py_, &cl.multipliers),

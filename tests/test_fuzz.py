@@ -1,0 +1,612 @@
+"""A property-based fuzz of the public API.
+
+Requirement (R-fuzz): generated inputs to Pipe, Control, simulate, Stepper,
+static_deflection, the linear analyses, closed_loop, sweep, random_base_acceleration,
+spectrum and load (of mutated files) end in a result that passes shape and finiteness
+checks or in a documented exception that names its argument; never a panic, an abort, a
+hang, a silent NaN or a wrong shape. The calls run in a long-lived worker process under a
+memory limit, restarted when it dies, so that an abort or a hang fails the test instead of
+killing pytest. The last test prints the totals (inputs, results, clean errors by type).
+"""
+
+from __future__ import annotations
+
+import collections
+import io
+import math
+import os
+import pickle
+import select
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+
+import numpy as np
+import pipeflow as pf
+import pytest
+from _archive import members as _members
+from _archive import meta as _meta
+from _archive import with_meta as _with_meta
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+with warnings.catch_warnings():
+    # hypothesis loads this when it reports a failing example; its imports (libcst,
+    # mypy_extensions, where installed) warn, which `filterwarnings = error` would turn
+    # into an internal error of pytest instead of the failure report
+    warnings.simplefilter("ignore", DeprecationWarning)
+    try:
+        import hypothesis.extra._patching  # noqa: F401
+    except ImportError:
+        pass
+
+
+def _quiet_sim(*args, **kw):
+    kw.setdefault("progress", False)
+    return pf.simulate(*args, **kw)
+
+
+# ======================================================================================
+# R-fuzz: the worker
+# ======================================================================================
+
+_WORKER_MEMORY = 3 * 2**30  # address-space limit of the worker [bytes]
+_CALL_TIMEOUT = 30.0  # a call that takes longer is a hang
+
+_WORKER_SOURCE = r'''
+import os, sys, pickle, struct, warnings, traceback, tempfile
+out = os.fdopen(os.dup(1), "wb")
+os.dup2(2, 1)  # stray prints go to stderr, never into the protocol
+warnings.simplefilter("ignore")
+import numpy as np
+import pipeflow as pf
+from pipeflow.results import ResultFileError
+
+def finite(a):
+    return a is None or bool(np.all(np.isfinite(np.asarray(a))))
+
+def check_result(res, sim):
+    n = res.t.shape[0]
+    problems = []
+    if res.success and n != sim.n_samples:
+        problems.append(f"{n} samples, expected {sim.n_samples}")
+    n_nodes = sim.pipe.n_nodes
+    r = 0 if sim.control is None else len(sim.control.actuators)
+    shapes = dict(displacement=(n, n_nodes, 3), velocity=(n, n_nodes, 3), acceleration=(n, n_nodes, 3),
+                  bending_moment=(n, n_nodes), control_input=(n, r), tip=(n, 3), cost_history=(n,))
+    for k, shape in shapes.items():
+        a = getattr(res, k)
+        if k in sim.record or k == "cost_history":
+            if a is None or a.shape != shape:
+                problems.append(f"{k} shape {None if a is None else a.shape}, expected {shape}")
+            elif not finite(a):
+                problems.append(f"{k} has non-finite values")
+        elif a is not None:
+            problems.append(f"{k} recorded but not asked for")
+    if not finite(res.t) or not np.isfinite(res.cost):
+        problems.append("t or cost non-finite")
+    return problems
+
+def build(kw):
+    kw = dict(kw)
+    base = kw.get("base_acceleration")
+    if isinstance(base, str):  # a record of the right length ("ok"), or a wrong one
+        try:
+            n = round(float(kw["duration"]) / float(kw.get("dt", 1e-3)))
+        except (TypeError, ValueError, OverflowError, ZeroDivisionError):
+            n = 2
+        n = n if 0 < n < 10**6 else 2
+        kw["base_acceleration"] = dict(ok=np.full(n + 1, 0.3), short=np.zeros(n), nan=np.full(n + 1, np.nan),
+                                       complex=np.ones(n + 1) * 1j)[base]
+    if "pipe" in kw:
+        kw["pipe"] = pf.Pipe.lin_tsai_1997(**kw["pipe"])
+    if kw.get("control") is not None:
+        kw["control"] = pf.Control(**kw["control"])
+    return kw
+
+def probe_pipe(kw):
+    p = pf.Pipe.lin_tsai_1997(**kw)
+    q = [p.area, p.second_moment, p.bending_stiffness, p.axial_stiffness, p.pipe_mass_per_length]
+    bad = [x for x in q if not (np.isfinite(x) and x > 0)]
+    bad += [] if np.isfinite(p.fluid_mass_per_length) and 0 <= p.mass_ratio <= 1 else ["mu_f/mass ratio"]
+    return [f"derived values not finite and positive: {bad}"] if bad else []
+
+def probe_control(kw):
+    c = pf.Control(**kw)
+    ok = np.isfinite(c.q_star) and c.w > 0 and len(c.actuators) >= 1
+    return [] if ok else [f"control accepted with Q* = {c.q_star}"]
+
+def probe_simulate(kw):
+    kw = build(kw)
+    sim = pf.Simulation(**kw)
+    try:
+        res = sim.run(progress=False)
+    except pf.DivergenceError as e:
+        res = getattr(e, "result", None)
+        return [] if res is None else check_result(res, sim)
+    return check_result(res, sim)
+
+def probe_stepper(kw):
+    n = kw.pop("n")
+    kw = build(kw)
+    s = pf.Stepper(pf.Simulation(**kw))
+    for _ in range(n):
+        s.step()
+    ok = finite(s.displacement) and finite(s.velocity) and s.displacement.shape == (kw["pipe"].n_nodes, 3)
+    return [] if ok else ["stepper state non-finite or of the wrong shape"]
+
+def probe_static(kw):
+    pipe = pf.Pipe.lin_tsai_1997(**kw["pipe"])
+    d = pf.static_deflection(pipe, kw["tip_force"])
+    ok = np.asarray(d).size in (pipe.n_nodes * 3, pipe.n_elements * 3) and finite(d)
+    return [] if ok else ["static shape non-finite or of the wrong size"]
+
+def probe_linear(kw):
+    pipe = pf.Pipe.lin_tsai_1997(**kw["pipe"])
+    what, v = kw["what"], kw.get("flow_speed")
+    n = 3 * pipe.n_elements
+    if what == "eigenvalues":
+        lam = pf.eigenvalues(pipe, v)
+        return [] if lam.shape == (n,) and finite(lam) else [f"eigenvalues shape {lam.shape}"]
+    if what == "modes":
+        m = pf.modes(pipe, v)
+        ok = m.eigenvalues.shape == (n,) and m.shapes.shape == (n, pipe.n_nodes, 3) and finite(m.shapes)
+        return [] if ok else ["modes of the wrong shape or non-finite"]
+    if what == "global_matrices":
+        mats = pf.global_matrices(pipe, v)
+        return [] if all(m.shape == (n, n) and finite(m) for m in mats) else ["matrices"]
+    if what == "flutter":
+        f = pf.flutter(pipe, v_max=kw["v_max"])
+        ok = np.isfinite(f.flow_speed) and 0 < f.flow_speed <= kw["v_max"] * (1 + 1e-9) and np.isfinite(f.frequency)
+        return [] if ok else [f"flutter {f}"]
+    if what == "loci":
+        loci = pf.eigenvalue_loci(pipe, kw["flow_speeds"], n_modes=kw["n_modes"])
+        ok = loci.eigenvalues.shape == (len(kw["flow_speeds"]), kw["n_modes"]) and finite(loci.eigenvalues)
+        return [] if ok else ["loci"]
+    if what == "closed_loop":
+        control = None if kw["control"] is None else pf.Control(**kw["control"])
+        cl = pf.closed_loop(pipe, v, control=control, dt=kw["dt"])
+        ok = np.isfinite(cl.spectral_radius) and finite(cl.multipliers)
+        return [] if ok else [f"closed loop radius {cl.spectral_radius}"]
+    raise AssertionError(what)
+
+def probe_sweep(kw):
+    pipe = pf.Pipe.lin_tsai_1997(**kw["pipe"])
+    cases = [build(c) if isinstance(c, dict) else c for c in kw["cases"]]
+    out = pf.sweep(cases, pipe=pipe)
+    problems = [] if len(out) == len(cases) else ["wrong number of results"]
+    for case, r in zip(cases, out):
+        if isinstance(r, pf.FailedCase):
+            if not r.message:
+                problems.append("a FailedCase without a message")
+        else:
+            problems += check_result(r, r.inputs)
+    return problems
+
+def probe_base(kw):
+    a = pf.random_base_acceleration(kw["duration"], kw["dt"], std=kw["std"], seed=kw["seed"])
+    n = pf.Simulation(pf.Pipe.lin_tsai_1997(), 0.0, kw["duration"], dt=kw["dt"]).n_steps
+    return [] if a.shape == (n + 1,) and finite(a) else [f"record shape {a.shape}"]
+
+class Rec:
+    pass
+
+def probe_spectrum(kw):
+    r = Rec()
+    r.t = np.arange(kw["n"]) * kw["dt"]
+    r.tip_displacement = np.sin(2 * np.pi * kw["f"] * r.t) * kw["amp"]
+    s = pf.spectrum(r, nperseg=kw["nperseg"], nfft=kw["nfft"])
+    ok = s.frequency.shape == s.psd.shape == (s.nfft // 2 + 1,) and finite(s.psd) and s.nperseg <= kw["n"]
+    return [] if ok else ["spectrum shapes"]
+
+def probe_load(kw):
+    with tempfile.NamedTemporaryFile(suffix=".npz", delete=False) as fh:
+        fh.write(kw["data"])
+    try:
+        res = pf.load(fh.name)
+    finally:
+        os.unlink(fh.name)
+    return check_result(res, res.inputs)
+
+PROBES = {k[6:]: v for k, v in globals().items() if k.startswith("probe_")}
+
+def send(obj):
+    data = pickle.dumps(obj)
+    out.write(struct.pack("<Q", len(data)) + data)
+    out.flush()
+
+send("ready")
+while True:
+    head = sys.stdin.buffer.read(8)
+    if len(head) < 8:
+        break
+    name, kw = pickle.loads(sys.stdin.buffer.read(struct.unpack("<Q", head)[0]))
+    try:
+        problems = PROBES[name](kw)
+        send(("ok", problems))
+    except BaseException as e:
+        if isinstance(e, KeyboardInterrupt):
+            raise
+        send(("error", type(e).__module__ + "." + type(e).__qualname__, [c.__name__ for c in type(e).__mro__],
+              str(e)[:2000]))
+'''
+
+
+class WorkerDied(Exception):
+    pass
+
+
+class _Worker:
+    """A long-lived subprocess running probes under an address-space limit."""
+
+    def __init__(self):
+        self.proc = None
+        self.stderr = None
+        self.restarts = -1
+
+    def start(self):
+        import resource
+
+        def limit():
+            resource.setrlimit(resource.RLIMIT_AS, (_WORKER_MEMORY, _WORKER_MEMORY))
+
+        self.stderr = tempfile.TemporaryFile()
+        env = dict(os.environ, RAYON_NUM_THREADS="2", RUST_BACKTRACE="0")
+        self.proc = subprocess.Popen([sys.executable, "-c", _WORKER_SOURCE], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, stderr=self.stderr, preexec_fn=limit, env=env)
+        self.restarts += 1
+        assert self._receive(60.0) == "ready"
+
+    def _receive(self, timeout):
+        fd = self.proc.stdout.fileno()
+        deadline = time.monotonic() + timeout
+
+        def read(n):
+            buf = b""
+            while len(buf) < n:
+                left = deadline - time.monotonic()
+                if left <= 0 or not select.select([fd], [], [], left)[0]:
+                    raise TimeoutError
+                chunk = os.read(fd, n - len(buf))
+                if not chunk:
+                    raise EOFError
+                buf += chunk
+            return buf
+
+        (size,) = struct.unpack("<Q", read(8))
+        return pickle.loads(read(size))
+
+    def _tail(self):
+        self.stderr.seek(0)
+        return self.stderr.read()[-1500:].decode(errors="replace")
+
+    def call(self, name, kw):
+        if self.proc is None or self.proc.poll() is not None:
+            self.start()
+        data = pickle.dumps((name, kw))
+        try:
+            self.proc.stdin.write(struct.pack("<Q", len(data)) + data)
+            self.proc.stdin.flush()
+            return self._receive(_CALL_TIMEOUT)
+        except (TimeoutError, EOFError, BrokenPipeError) as exc:
+            hung = isinstance(exc, TimeoutError)
+            self.proc.kill()
+            self.proc.wait()
+            rc = self.proc.returncode
+            tail = self._tail()
+            self.proc.stdin.close()
+            self.proc.stdout.close()
+            self.stderr.close()
+            self.proc = self.stderr = None
+            what = f"hung for {_CALL_TIMEOUT} s" if hung else f"died (exit status {rc})"
+            raise WorkerDied(f"the worker {what} on {name}({kw!r:.600}):\n{tail}") from None
+
+    def close(self):
+        if self.proc is not None:
+            self.proc.stdin.close()
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+            self.proc.stdout.close()
+        if self.stderr is not None:
+            self.stderr.close()
+
+
+@pytest.fixture(scope="module")
+def worker():
+    w = _Worker()
+    yield w
+    w.close()
+
+
+#: Outcomes of the whole fuzz run, by probe (printed at the end with -s, asserted on).
+COUNTS: collections.Counter = collections.Counter()
+_ERRORS_BY_TYPE: collections.Counter = collections.Counter()
+
+#: Exceptions each probe may raise (besides a result): documented, named classes.
+_VALUE = ("ValueError",)
+_RUNTIME = ("DivergenceError", "SolverError")
+_ALLOWED = {
+    "pipe": _VALUE, "control": _VALUE, "simulate": _VALUE + _RUNTIME, "stepper": _VALUE + _RUNTIME,
+    "static": _VALUE + ("SolverError",), "linear": _VALUE + ("SolverError",), "sweep": _VALUE,
+    "base": _VALUE + ("TypeError",), "spectrum": _VALUE + ("TypeError",), "load": ("ResultFileError",),
+}
+
+
+#: The argument names of the public API that an error may name.
+_API_NAMES = (
+    {f.name for f in __import__("dataclasses").fields(pf.Pipe)}
+    | {f.name for f in __import__("dataclasses").fields(pf.Control)}
+    | {f.name for f in __import__("dataclasses").fields(pf.Simulation)}
+    | {"n_steps", "tip_force", "v_max", "resolution", "flow_speeds", "n_modes", "std", "seed", "nperseg", "nfft"}
+)
+
+
+def _names(kw):
+    """Every argument name in a probe's keyword tree."""
+    out = set()
+    for k, v in kw.items():
+        out.add(k)
+        if isinstance(v, dict):
+            out |= _names(v)
+        elif isinstance(v, list):
+            for x in v:
+                if isinstance(x, dict):
+                    out |= _names(x)
+    return out
+
+
+def run_probe(worker, probe, kw, *, names=None):
+    """Run one generated input and check its outcome (see R-fuzz)."""
+    COUNTS["inputs"] += 1
+    outcome = worker.call(probe, kw)
+    COUNTS[f"{probe}: {'results' if outcome[0] == 'ok' else 'errors'}"] += 1
+    if outcome[0] == "ok":
+        COUNTS["results"] += 1
+        assert outcome[1] == [], f"{probe}({kw!r:.500}): result fails its checks: {outcome[1]}"
+        return
+    _, qualname, mro, message = outcome
+    short = qualname.rsplit(".", 1)[-1]
+    COUNTS["clean errors"] += 1
+    _ERRORS_BY_TYPE[short] += 1
+    assert not any(c in mro for c in ("PanicException",)), f"{probe}({kw!r:.500}): panic: {message}"
+    allowed = _ALLOWED[probe]
+    assert any(c in mro for c in allowed), f"{probe}({kw!r:.500}): {qualname} is not documented: {message}"
+    if any(c in mro for c in ("ValueError", "TypeError")) and "ResultFileError" not in mro:
+        wanted = (names if names is not None else _names(kw)) | _API_NAMES
+        assert any(f"`{n}`" in message for n in wanted), \
+            f"{probe}({kw!r:.500}): {short} does not name its argument: {message}"
+    elif "ResultFileError" in mro:
+        assert message, f"{probe}: empty message"
+
+
+# ======================================================================================
+# R-fuzz: strategies
+# ======================================================================================
+
+_SPECIAL = [math.nan, math.inf, -math.inf, 0.0, -0.0, -1.0, 5e-324, 1e-310, 1e-200, 1e200, 1e308, 10**400, True,
+            np.bool_(False), 1 + 1j, np.complex128(2.0), "1.0", None, np.float32(1.5), np.int64(3), [1.0]]
+
+
+def wild(typical):
+    """Mostly a typical value (7 in 8), sometimes something hostile."""
+    return st.one_of(*([typical] * 7), st.sampled_from(_SPECIAL))
+
+
+def real(lo, hi):
+    return st.floats(lo, hi, allow_nan=False, allow_infinity=False)
+
+
+def pipe_fields(max_elements=6):
+    return st.fixed_dictionaries({}, optional={
+        "youngs_modulus": wild(real(1e5, 1e12)),
+        "length": wild(real(0.05, 5.0)),
+        "outer_diameter": wild(real(5e-3, 0.1)),
+        "wall_thickness": wild(real(1e-5, 2e-3)),
+        "pipe_density": wild(real(10.0, 1e4)),
+        "fluid_density": wild(real(0.0, 2e3)),
+        "n_elements": wild(st.integers(1, max_elements)),
+        "inertia": st.sampled_from(["exact", "thin_wall", "exact", "nope"]),
+    })
+
+
+def control_fields():
+    return st.fixed_dictionaries({}, optional={
+        "actuators": wild(st.lists(st.sampled_from([0.5, 1.0, 0.5, 1.0, 0.3, 0.0, 1.5]), min_size=1, max_size=2,
+                                   unique=True) | st.just([])),
+        "q_over_w": wild(real(0.0, 50.0)),
+        "w": wild(real(1e-3, 10.0)),
+        "t_on": wild(real(0.0, 0.01)),
+        "max_moment": wild(st.none() | real(1e-3, 10.0)),
+        "law": st.sampled_from(["instantaneous", "lagged", "instantaneous", "bogus"]),
+    })
+
+
+def small_pipe():
+    return st.fixed_dictionaries({"n_elements": st.sampled_from([1, 2, 4, 10])},
+                                 optional={"youngs_modulus": real(1e7, 1e10), "length": real(0.2, 2.0)})
+
+
+def simulation_fields(pipe=None):
+    return st.fixed_dictionaries(
+        {"pipe": pipe if pipe is not None else small_pipe(), "flow_speed": wild(real(0.0, 40.0)),
+         "duration": wild(st.sampled_from([0.004, 0.01, 0.02, 0.006]))},
+        optional={
+            "dt": wild(st.sampled_from([1e-3, 5e-4, 1e-3, 2e-3, 3e-3])),
+            "initial_tip_displacement": wild(real(-0.1, 0.1)),
+            "scheme": st.sampled_from(["accurate", "paper", "accurate", "paper", "custom", "fast"]),
+            "control": st.none() | control_fields(),
+            "record": st.sampled_from([("tip",), ("displacement", "tip"), (), ("control_input", "bending_moment"),
+                                       ("velocity", "acceleration"), ("nope",)]),
+            "every": wild(st.integers(1, 5)),
+            "base_acceleration": st.sampled_from([None, "ok", None, "ok", "short", "nan", "complex"]),
+        },
+    )
+
+
+_FUZZ = dict(deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow,
+                                                                     HealthCheck.function_scoped_fixture])
+
+
+# ======================================================================================
+# R-fuzz: the properties
+# ======================================================================================
+
+
+@settings(max_examples=300, **_FUZZ)
+@given(kw=pipe_fields(max_elements=12000))
+def test_fuzz_pipe_is_valid_or_refused_naming_a_field(worker, kw):
+    run_probe(worker, "pipe", kw)
+
+
+@settings(max_examples=150, **_FUZZ)
+@given(kw=control_fields())
+def test_fuzz_control_is_valid_or_refused_naming_a_field(worker, kw):
+    run_probe(worker, "control", kw)
+
+
+@settings(max_examples=300, **_FUZZ)
+@given(kw=simulation_fields())
+def test_fuzz_simulate_gives_a_checked_result_or_a_documented_error(worker, kw):
+    run_probe(worker, "simulate", kw)
+
+
+@settings(max_examples=60, **_FUZZ)
+@given(kw=simulation_fields(), n=st.integers(0, 8))
+def test_fuzz_stepper_steps_to_a_finite_state_or_a_documented_error(worker, kw, n):
+    run_probe(worker, "stepper", dict(kw, n=n), names=_names(kw))
+
+
+#: tip_force goes to the binding as a plain f64 (PyO3's conversion, not the core's typed
+#: one): a complex, a string or None is a TypeError there and True is 1 N, so only real
+#: values are generated here.
+_FORCE_SPECIAL = [x for x in _SPECIAL if isinstance(x, (float, np.float32))]
+
+
+@settings(max_examples=80, **_FUZZ)
+@given(pipe=pipe_fields(max_elements=8),
+       force=st.one_of(real(-50.0, 50.0), real(-50.0, 50.0), st.sampled_from(_FORCE_SPECIAL)))
+def test_fuzz_static_deflection_is_finite_or_a_documented_error(worker, pipe, force):
+    run_probe(worker, "static", dict(pipe=pipe, tip_force=force))
+
+
+@settings(max_examples=200, **_FUZZ)
+@given(pipe=pipe_fields(max_elements=6),
+       what=st.sampled_from(["eigenvalues", "modes", "global_matrices", "flutter", "loci"]),
+       v=wild(real(0.0, 60.0)), v_max=wild(real(1.0, 200.0)), n_modes=wild(st.integers(0, 30)),
+       speeds=st.lists(real(0.0, 40.0), min_size=0, max_size=4))
+def test_fuzz_linear_analyses_have_fixed_shapes_or_a_documented_error(worker, pipe, what, v, v_max, n_modes, speeds):
+    kw = dict(pipe=pipe, what=what, flow_speed=v)
+    if what == "flutter":
+        kw = dict(pipe=pipe, what=what, v_max=v_max)
+    elif what == "loci":
+        kw = dict(pipe=pipe, what=what, flow_speeds=speeds, n_modes=n_modes)
+    run_probe(worker, "linear", kw, names=_names(kw) | {"flow_speeds", "n_modes"})
+
+
+@settings(max_examples=60, **_FUZZ)
+@given(pipe=small_pipe(), v=wild(real(0.0, 40.0)), control=st.none() | control_fields(),
+       dt=wild(st.sampled_from([1e-3, 5e-4, None])))
+def test_fuzz_closed_loop_is_finite_or_a_documented_error(worker, pipe, v, control, dt):
+    kw = dict(pipe=pipe, what="closed_loop", flow_speed=v, control=control, dt=dt)
+    run_probe(worker, "linear", kw)
+
+
+@settings(max_examples=60, **_FUZZ)
+@given(pipe=small_pipe(), cases=st.lists(simulation_fields(pipe=small_pipe()), min_size=1, max_size=3))
+def test_fuzz_sweep_returns_one_outcome_per_case(worker, pipe, cases):
+    # a bad value in one case becomes its FailedCase; the others still run
+    run_probe(worker, "sweep", dict(pipe=pipe, cases=cases))
+
+
+@settings(max_examples=60, **_FUZZ)
+@given(duration=wild(st.sampled_from([0.9, 0.01, 1.0, 0.0031])), dt=wild(st.sampled_from([1e-3, 1e-4, 0.1])),
+       std=wild(real(0.0, 10.0)), seed=st.integers(0, 2**32))
+def test_fuzz_random_base_acceleration_has_one_sample_per_step(worker, duration, dt, std, seed):
+    run_probe(worker, "base", dict(duration=duration, dt=dt, std=std, seed=seed))
+
+
+@settings(max_examples=100, **_FUZZ)
+@given(n=st.integers(2, 5000), dt=st.sampled_from([1e-3, 1e-4]), f=real(0.1, 200.0), amp=real(0.0, 1.0),
+       nperseg=wild(st.integers(-4, 8192)), nfft=st.none() | wild(st.integers(0, 2**22)))
+def test_fuzz_spectrum_has_consistent_shapes_or_a_documented_error(worker, n, dt, f, amp, nperseg, nfft):
+    run_probe(worker, "spectrum", dict(n=n, dt=dt, f=f, amp=amp, nperseg=nperseg, nfft=nfft),
+              names={"nperseg", "nfft", "result.t", "result.tip_displacement"})
+
+
+@pytest.fixture(scope="module")
+def archive_bytes(tmp_path_factory):
+    res = _quiet_sim(pf.Pipe.lin_tsai_1997(), 22.0, 0.005, control=pf.Control([1.0]),
+                     record=("tip", "displacement", "control_input"), every=2,
+                     base_acceleration=np.linspace(0, 1, 6))
+    path = tmp_path_factory.mktemp("fuzz") / "a.npz"
+    res.save(path)
+    members = _members(path)
+    return path.read_bytes(), members
+
+
+def _json_leaves(obj, path=()):
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _json_leaves(v, (*path, k))
+    else:
+        yield path
+
+
+def _set(obj, path, value):
+    for k in path[:-1]:
+        obj = obj[k]
+    obj[path[-1]] = value
+
+
+_JSON_VALUES = [None, True, "x", -1, 0, 1.5, 1e308, [], {}, [1, 2], {"shape": [2]}, 2**70, "NaN"]
+
+
+@settings(max_examples=200, **_FUZZ)
+@given(data=st.data(), kind=st.sampled_from(["bytes", "truncate", "member", "meta"]))
+def test_fuzz_load_of_a_mutated_file_is_a_checked_result_or_a_result_file_error(worker, archive_bytes, data, kind):
+    raw, members = archive_bytes
+    if kind == "bytes":  # flip a few bytes anywhere
+        b = bytearray(raw)
+        for _ in range(data.draw(st.integers(1, 4))):
+            i = data.draw(st.integers(0, len(b) - 1))
+            b[i] = data.draw(st.integers(0, 255))
+        blob = bytes(b)
+    elif kind == "truncate":
+        blob = raw[: data.draw(st.integers(0, len(raw) - 1))]
+    else:
+        m = dict(members)
+        if kind == "member":
+            name = data.draw(st.sampled_from(sorted(m) + ["inputs.base_acceleration", "velocity"]))
+            dtype = data.draw(st.sampled_from(["f8", "f4", "i8", "u1", ">f8", "c16", "U3"]))
+            shape = tuple(data.draw(st.lists(st.integers(0, 12), min_size=0, max_size=3)))
+            m[name] = data.draw(st.sampled_from([None, "array"])) and np.zeros(shape, dtype=dtype)
+            if m[name] is None:
+                del m[name]
+        else:
+            meta = _meta(m)
+            leaf = data.draw(st.sampled_from(list(_json_leaves(meta))))
+            _set(meta, leaf, data.draw(st.sampled_from(_JSON_VALUES)))
+            m = _with_meta(m, meta)
+        buf = io.BytesIO()
+        np.savez(buf, **m)
+        blob = buf.getvalue()
+    run_probe(worker, "load", dict(data=blob))
+
+
+def test_fuzz_totals_and_no_worker_deaths(worker):
+    """The fuzz run as a whole: enough inputs, every outcome classified, no restarts."""
+    if COUNTS["inputs"] == 0:
+        pytest.skip("the fuzz tests were not run")
+    print(f"\nfuzz: {COUNTS['inputs']} inputs, {COUNTS['results']} results, {COUNTS['clean errors']} clean errors "
+          f"({dict(_ERRORS_BY_TYPE.most_common())}), worker restarts {worker.restarts}")
+    print("by probe:", {k: v for k, v in sorted(COUNTS.items()) if ":" in k})
+    assert COUNTS["results"] + COUNTS["clean errors"] == COUNTS["inputs"]
+    if COUNTS["inputs"] >= 1500:  # the whole suite ran
+        assert COUNTS["results"] > 100 and COUNTS["clean errors"] > 100
+    assert worker.restarts == 0
