@@ -12,11 +12,16 @@ from __future__ import annotations
 import math
 import operator
 from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from pipeflow import _core
 from pipeflow.model import Control, Pipe
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 __all__ = [
     "Modes",
@@ -39,11 +44,11 @@ __all__ = [
 ]
 
 
-def _simulation_default(name: str):
+def _simulation_default(name: str) -> Any:
     """The default of a numerical option, from its one home, :class:`pipeflow.Simulation`."""
     from pipeflow.simulation import SCHEMES, Simulation
 
-    defaults = {f.name: f.default for f in fields(Simulation)}
+    defaults: dict[str, Any] = {f.name: f.default for f in fields(Simulation)}
     value = defaults[name]
     return SCHEMES[defaults["scheme"]][name] if value is None else value
 
@@ -63,14 +68,28 @@ def _speed(flow_speed: float) -> float:
 
 
 def global_matrices(
-    pipe: Pipe, flow_speed: float, *, formulation: str | None = None, displacement=None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    pipe: Pipe, flow_speed: float, *, formulation: str | None = None, displacement: npt.ArrayLike | None = None
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """Global mass, damping and stiffness (M, C, K), eq. (2a).
 
-    Free DOFs (u, w, θ) of nodes 1 … n (root clamped), shape (3n, 3n) each, SI units. With
-    ``displacement`` (global (u, w, θ) as (n_nodes, 3) with the root row, or flat over the
-    free DOFs) the element matrices are rotated by the chord angles of that deformed
-    configuration (2b); otherwise the pipe is straight.
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe and its mesh.
+    flow_speed : float
+        Flow speed v [m/s] (enters C and K through the fluid terms (A6)).
+    formulation : {"paper", "consistent"} or None, optional
+        The fluid terms' formulation (see :class:`pipeflow.Simulation`); None: the
+        default scheme's.
+    displacement : array_like (n_nodes, 3) or (3n,), optional
+        A deformed configuration, global (u, w, θ) with the root row, or flat over the
+        free DOFs: the element matrices are then rotated by its chord angles (2b).
+        None: the straight pipe.
+
+    Returns
+    -------
+    M, C, K : ndarray (3n, 3n)
+        Over the free DOFs (u, w, θ) of nodes 1 … n (root clamped), SI units.
     """
     d = None
     if displacement is not None:
@@ -100,17 +119,17 @@ class Modes:
     """
 
     flow_speed: float
-    eigenvalues: np.ndarray
-    is_axial: np.ndarray
-    shapes: np.ndarray
+    eigenvalues: npt.NDArray[np.complex128]
+    is_axial: npt.NDArray[np.bool_]
+    shapes: npt.NDArray[np.complex128]
 
     @property
-    def frequency(self) -> np.ndarray:
+    def frequency(self) -> npt.NDArray[np.float64]:
         """Im λ / 2π [Hz]."""
         return self.eigenvalues.imag / (2 * math.pi)
 
     @property
-    def growth_rate(self) -> np.ndarray:
+    def growth_rate(self) -> npt.NDArray[np.float64]:
         """Re λ [1/s]."""
         return self.eigenvalues.real
 
@@ -121,7 +140,7 @@ class Modes:
         return Modes(self.flow_speed, self.eigenvalues[k], self.is_axial[k], self.shapes[k])
 
 
-def _one_per_mode(lam: np.ndarray) -> np.ndarray:
+def _one_per_mode(lam: npt.NDArray[np.complex128]) -> npt.NDArray[np.intp]:
     """Indices into the Im λ ≥ 0 half of a real spectrum keeping one root per mode.
 
     A complex root stands for its conjugate pair. Real roots come in pairs too (an
@@ -139,7 +158,20 @@ def _one_per_mode(lam: np.ndarray) -> np.ndarray:
 
 def modes(pipe: Pipe, flow_speed: float) -> Modes:
     """Eigenvalues, axial flags and mode shapes (w and θ along the pipe) at ``flow_speed``,
-    one per mode as :func:`eigenvalues`."""
+    one per mode as :func:`eigenvalues`.
+
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe and its mesh.
+    flow_speed : float
+        Flow speed v ≥ 0 [m/s].
+
+    Returns
+    -------
+    Modes
+        Eigenvalues λ [1/s], axial flags and shapes, sorted by frequency.
+    """
     lam, shapes, axial = _core.modes(pipe._core_pipe, _speed(flow_speed))
     m = lam.shape[0]
     full = np.zeros((m, pipe.n_nodes, 3), dtype=complex)
@@ -148,7 +180,7 @@ def modes(pipe: Pipe, flow_speed: float) -> Modes:
     return Modes(float(flow_speed), lam[keep], axial[keep], full[keep])
 
 
-def eigenvalues(pipe: Pipe, flow_speed: float) -> np.ndarray:
+def eigenvalues(pipe: Pipe, flow_speed: float) -> npt.NDArray[np.complex128]:
     """Complex eigenvalues λ [1/s], one per mode, sorted by frequency: 3n values (n
     elements) at every flow speed.
 
@@ -156,25 +188,75 @@ def eigenvalues(pipe: Pipe, flow_speed: float) -> np.ndarray:
     pair of real roots, given by the larger (which decides stability). The axial modes
     are identifiable with :func:`axial_flags` (or :func:`modes`, which also returns the
     mode shapes).
+
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe and its mesh.
+    flow_speed : float
+        Flow speed v ≥ 0 [m/s].
+
+    Returns
+    -------
+    ndarray, complex, (3n,)
+        λ of D = φ e^{λt}; Re λ > 0 is a growing mode.
     """
     lam, _ = _core.eigenvalues(pipe._core_pipe, _speed(flow_speed))
-    return lam[_one_per_mode(lam)]
+    out: npt.NDArray[np.complex128] = lam[_one_per_mode(lam)]
+    return out
 
 
-def axial_flags(pipe: Pipe, flow_speed: float) -> np.ndarray:
-    """For each entry of :func:`eigenvalues`, whether it is an (exactly neutral) axial mode."""
+def axial_flags(pipe: Pipe, flow_speed: float) -> npt.NDArray[np.bool_]:
+    """For each entry of :func:`eigenvalues`, whether it is an (exactly neutral) axial mode.
+
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe and its mesh.
+    flow_speed : float
+        Flow speed v ≥ 0 [m/s].
+
+    Returns
+    -------
+    ndarray of bool, (3n,)
+        True where the mode is axial.
+    """
     lam, axial = _core.eigenvalues(pipe._core_pipe, _speed(flow_speed))
-    return axial[_one_per_mode(lam)]
+    out: npt.NDArray[np.bool_] = axial[_one_per_mode(lam)]
+    return out
 
 
-def natural_frequencies(pipe: Pipe, flow_speed: float = 0.0) -> np.ndarray:
-    """All natural frequencies Im λ / 2π [Hz], ascending (bending and axial)."""
+def natural_frequencies(pipe: Pipe, flow_speed: float = 0.0) -> npt.NDArray[np.float64]:
+    """All natural frequencies Im λ / 2π [Hz], ascending (bending and axial).
+
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe and its mesh.
+    flow_speed : float, default 0
+        Flow speed v ≥ 0 [m/s].
+
+    Returns
+    -------
+    ndarray (3n,)
+        Frequencies [Hz].
+    """
     return np.sort(eigenvalues(pipe, flow_speed).imag / (2 * math.pi))
 
 
 @dataclass(frozen=True)
 class Flutter:
-    """The first loss of stability: critical speed [m/s], flutter frequency [Hz]."""
+    """The first loss of stability: critical speed [m/s], flutter frequency [Hz].
+
+    Attributes
+    ----------
+    flow_speed : float
+        Critical flow speed v_cr [m/s] (u_cr for the dimensionless form).
+    frequency : float
+        Frequency of the mode that loses stability [Hz] (ω̄/2π for the dimensionless form).
+    dimensionless_speed : float
+        u_cr = v_cr L √(μf/EI).
+    """
 
     flow_speed: float
     frequency: float
@@ -191,7 +273,7 @@ DEFAULT_RESOLUTION = 0.01
 _MAX_SCAN_STEPS = 1_000_000  # pipe_core::linear::MAX_SCAN_STEPS
 
 
-def _number(name: str, value) -> float:
+def _number(name: str, value: Any) -> float:
     """``float(value)``, or the error naming the argument (the core checks the range)."""
     try:
         return float(value)
@@ -199,7 +281,7 @@ def _number(name: str, value) -> float:
         raise _core.InvalidParameterError(f"`{name}` = {value!r} is invalid: expected a finite number > 0") from None
 
 
-def _n_scan(n_scan) -> int | None:
+def _n_scan(n_scan: Any) -> int | None:
     if n_scan is None:
         return None
     if isinstance(n_scan, float) and n_scan.is_integer():
@@ -288,21 +370,43 @@ def flutter(pipe: Pipe, *, v_max: float = 100.0, resolution: float = DEFAULT_RES
 def critical_flow_speed(pipe: Pipe, *, v_max: float = 100.0, resolution: float = DEFAULT_RESOLUTION) -> float:
     """Critical flow speed v_cr [m/s]: ``flutter(pipe, v_max=..., resolution=...).flow_speed``.
 
-    See :func:`flutter` for the search, its resolution and tolerances.
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe (its mesh sets the discretisation).
+    v_max : float, optional
+        Upper end of the search [m/s], finite and > 0.
+    resolution : float, optional
+        Δu, the smallest scan step in the dimensionless speed, > 0.
+
+    Returns
+    -------
+    float
+        v_cr [m/s]. See :func:`flutter` for the search, its resolution, tolerances and errors.
     """
     return flutter(pipe, v_max=v_max, resolution=resolution).flow_speed
 
 
 @dataclass(frozen=True)
 class StabilityBoundary:
-    """A speed where stability is ``"lost"`` or ``"regained"`` as v rises."""
+    """A speed where stability is ``"lost"`` or ``"regained"`` as v rises.
+
+    Attributes
+    ----------
+    flow_speed : float
+        The speed [m/s] (u for the dimensionless form).
+    kind : {"lost", "regained"}
+        What happens there as v rises.
+    frequency : float
+        Frequency of the crossing mode [Hz] (ω̄/2π for the dimensionless form).
+    """
 
     flow_speed: float
     kind: str
     frequency: float
 
 
-def _boundaries(out) -> list[StabilityBoundary]:
+def _boundaries(out: list[tuple[float, bool, float]]) -> list[StabilityBoundary]:
     return [StabilityBoundary(v, "lost" if lost else "regained", om / (2 * math.pi)) for v, lost, om in out]
 
 
@@ -370,6 +474,11 @@ def dimensionless_critical_speed(beta: float, *, u_max: float = 20.0, n_elements
         ``flow_speed`` and ``dimensionless_speed`` are u_cr; ``frequency`` is ω̄/(2π) in
         the dimensionless time. ``beta = 0`` with u fixed is Beck's follower-load column
         (u_cr² = 20.05).
+
+    Raises
+    ------
+    NoInstabilityError
+        (a ``ValueError``) if stability is not lost in (0, u_max].
     """
     u, _, om = _core.dimensionless_critical_speed(float(beta), n_elements, _number("u_max", u_max),
                                                   _number("resolution", resolution))
@@ -381,9 +490,27 @@ def dimensionless_stability_boundaries(beta: float, *, u_max: float = 20.0, n_el
                                        n_scan: int | None = None) -> list[StabilityBoundary]:
     """Every u in (0, u_max] where the dimensionless FE form loses or regains stability.
 
-    Parameters and search as in :func:`dimensionless_critical_speed` and
-    :func:`stability_boundaries`; returns :class:`StabilityBoundary` with ``flow_speed``
-    = u and ``frequency`` = ω̄/(2π) in the dimensionless time.
+    The search is that of :func:`dimensionless_critical_speed` and
+    :func:`stability_boundaries`.
+
+    Parameters
+    ----------
+    beta : float
+        Mass ratio β = μf/(μp + μf), 0 ≤ β < 1.
+    u_max : float, optional
+        Upper end of the search in u, finite and > 0.
+    n_elements : int, optional
+        Number of elements of the discretisation.
+    resolution : float, optional
+        Δu, the smallest scan step, > 0.
+    n_scan : int or None, optional
+        If given, at least this many scan steps over (0, u_max].
+
+    Returns
+    -------
+    list of StabilityBoundary
+        By increasing u: ``flow_speed`` = u, ``kind``, and ``frequency`` = ω̄/(2π) in the
+        dimensionless time.
     """
     out = _core.dimensionless_stability_boundaries(float(beta), n_elements, _number("u_max", u_max),
                                                    _number("resolution", resolution), _n_scan(n_scan))
@@ -394,20 +521,38 @@ def dimensionless_stability_boundaries(beta: float, *, u_max: float = 20.0, n_el
 class EigenvalueLoci:
     """Bending eigenvalues over a range of flow speeds, modes tracked by continuity.
 
-    ``eigenvalues[i, k]`` is mode k at ``flow_speed[i]`` (an Argand diagram's data).
+    Attributes
+    ----------
+    flow_speed : ndarray (m,)
+        The flow speeds [m/s].
+    eigenvalues : ndarray, complex, (m, n_modes)
+        ``eigenvalues[i, k]`` is mode k at ``flow_speed[i]`` (an Argand diagram's data).
     """
 
-    flow_speed: np.ndarray
-    eigenvalues: np.ndarray
+    flow_speed: npt.NDArray[np.float64]
+    eigenvalues: npt.NDArray[np.complex128]
 
-    def plot(self, ax=None, **kwargs):
-        """Argand diagram (see :func:`pipeflow.plots.plot_argand`)."""
+    def plot(self, ax: Axes | None = None, **kwargs: Any) -> Any:
+        """Argand diagram (see :func:`pipeflow.plots.plot_argand`).
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on (default: a new figure).
+        **kwargs
+            Passed to :func:`pipeflow.plots.plot_argand`.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+            What :func:`pipeflow.plots.plot_argand` returns.
+        """
         from pipeflow.plots import plot_argand
 
         return plot_argand(self, ax=ax, **kwargs)
 
 
-def eigenvalue_loci(pipe: Pipe, flow_speeds, *, n_modes: int = 4) -> EigenvalueLoci:
+def eigenvalue_loci(pipe: Pipe, flow_speeds: npt.ArrayLike, *, n_modes: int = 4) -> EigenvalueLoci:
     """Argand-diagram data: the lowest ``n_modes`` bending eigenvalues at each speed,
     matched from speed to speed by minimum total distance (Hungarian assignment).
 
@@ -419,6 +564,11 @@ def eigenvalue_loci(pipe: Pipe, flow_speeds, *, n_modes: int = 4) -> EigenvalueL
         Flow speeds [m/s], each finite and ≥ 0 (m ≥ 1).
     n_modes : int, default 4
         Modes tracked, 1 ≤ n_modes ≤ 2n (the bending modes of n elements).
+
+    Returns
+    -------
+    EigenvalueLoci
+        The eigenvalues, mode by mode, at each speed.
 
     Raises
     ------
@@ -445,7 +595,7 @@ def eigenvalue_loci(pipe: Pipe, flow_speeds, *, n_modes: int = 4) -> EigenvalueL
     if vs.ndim != 1 or vs.size < 1:
         raise _core.InvalidParameterError(f"`flow_speeds` has shape {vs.shape}: expected a non-empty 1-D array")
     out = np.empty((vs.size, n_modes), dtype=complex)
-    prev = None
+    prev: npt.NDArray[np.complex128] | None = None
     for i, v in enumerate(vs):
         lam = modes(pipe, v).bending.eigenvalues
         if prev is None:
@@ -487,9 +637,9 @@ class ClosedLoop:
         The time step of the map [s] (the law contains K̂⁻¹, so Δt matters).
     """
 
-    multipliers: np.ndarray
-    physical: np.ndarray
-    continuous: np.ndarray
+    multipliers: npt.NDArray[np.complex128]
+    physical: npt.NDArray[np.bool_]
+    continuous: npt.NDArray[np.complex128]
     dt: float
 
     @property
@@ -531,22 +681,43 @@ class ClosedLoop:
                 f"numerical_growth_rate={self.numerical_growth_rate:.4g} /s, dt={self.dt:g} s)")
 
 
-def closed_loop(pipe: Pipe, flow_speed: float, *, control=None, dt: float | None = None,
+def closed_loop(pipe: Pipe, flow_speed: float, *, control: Control | None = None, dt: float | None = None,
                 scheme: str | None = None, formulation: str | None = None, integrator: str | None = None,
                 beta: float | None = None, gamma: float | None = None, rho_inf: float | None = None) -> ClosedLoop:
     """Stability of a control setting, from the discrete-time map of one integrator step
     (3)–(9) with the control law (21) linearised about the straight state.
 
-    ``control`` is a :class:`pipeflow.Control` (its ``t_on`` and ``max_moment`` do not
-    enter a linear analysis) or None for the uncontrolled pipe. The numerical options
-    (``dt``, ``formulation``, ``integrator``, ``beta``, ``gamma``) default to those of
-    :class:`pipeflow.Simulation` (their one home).
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe and its mesh.
+    flow_speed : float
+        Flow speed v ≥ 0 [m/s].
+    control : Control or None, optional
+        The control setting (its ``t_on`` and ``max_moment`` do not enter a linear
+        analysis); None: the uncontrolled pipe.
+    dt : float, optional
+        Time step Δt [s] of the map.
+    scheme, formulation, integrator : str, optional
+        The numerics, as in :class:`pipeflow.Simulation`.
+    beta, gamma, rho_inf : float, optional
+        Newmark's β, γ and generalized-α's ρ∞, as in :class:`pipeflow.Simulation`.
+
+    Returns
+    -------
+    ClosedLoop
+        The multipliers, which are physical, and the continuous closed loop's eigenvalues.
+
+    Notes
+    -----
+    Every numerical option left None takes its default from :class:`pipeflow.Simulation`
+    (their one home), resolved and checked exactly as for a run.
     """
     from pipeflow.simulation import Simulation
 
     if control is not None and not isinstance(control, Control):
         raise _core.InvalidParameterError(f"`control` = {control!r} is invalid: expected a pipeflow.Control or None")
-    given = dict(dt=dt, scheme=scheme, formulation=formulation, integrator=integrator, beta=beta, gamma=gamma,
+    given: dict[str, Any] = dict(dt=dt, scheme=scheme, formulation=formulation, integrator=integrator, beta=beta, gamma=gamma,
                  rho_inf=rho_inf)
     # the numerics resolved (and checked) exactly as a run's: one home for their defaults
     sim = Simulation(pipe, 0.0, 1.0 if dt is None else dt, **{k: v for k, v in given.items() if v is not None})

@@ -10,6 +10,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
+import numpy as np
+import numpy.typing as npt
+
 from pipeflow import _core
 
 __all__ = ["Pipe", "Control"]
@@ -40,8 +43,21 @@ class Pipe:
         ``π r_m³ t`` (r_m the mean radius). With the paper's data the exact I gives a
         critical speed of about 21.6 m/s; the thin-wall I gives the paper's 21.2 m/s.
 
+    Raises
+    ------
+    pipeflow.InvalidParameterError
+        A value out of its range (a :class:`ValueError`, checked in the Rust core).
+
+    Notes
+    -----
     The flow speed is not a property of the pipe; it is an argument of each analysis.
-    Invalid values raise :class:`ValueError` (checked in the Rust core).
+
+    Examples
+    --------
+    >>> import pipeflow as pf
+    >>> pipe = pf.Pipe.lin_tsai_1997()
+    >>> round(pipe.mass_ratio, 3), pipe.n_nodes
+    (0.484, 11)
     """
 
     youngs_modulus: float
@@ -52,7 +68,7 @@ class Pipe:
     fluid_density: float
     n_elements: int = 10
     inertia: str = "exact"
-    _core_pipe: Any = field(init=False, repr=False, compare=False)
+    _core_pipe: _core.CorePipe = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         # the core converts (a real number, an integer; bools refused) and validates
@@ -67,6 +83,22 @@ class Pipe:
 
         E = 2.5217e8 Pa, L = 0.6858 m, D = 9.525e-3 m, t = 1.5875e-3 m,
         ρp = 852.59 kg/m³, ρf = 1000 kg/m³, 10 elements.
+
+        Parameters
+        ----------
+        **overrides
+            Fields of :class:`Pipe` to change, e.g. ``n_elements=20`` or
+            ``inertia="thin_wall"``.
+
+        Returns
+        -------
+        Pipe
+            The paper's pipe with the overrides applied.
+
+        Raises
+        ------
+        TypeError
+            An override that is not a field of :class:`Pipe`.
         """
         data = dict(_core.lin_tsai_1997())  # the §4 data are written once, in the Rust core
         unknown = set(overrides) - set(data)
@@ -76,14 +108,31 @@ class Pipe:
         return cls(**data)
 
     def replace(self, **changes: Any) -> Pipe:
-        """A copy with some fields changed (validated again)."""
+        """A copy with some fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Fields of :class:`Pipe` and their new values.
+
+        Returns
+        -------
+        Pipe
+            The changed copy.
+        """
         return replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
-        """The constructor arguments."""
+        """The constructor arguments.
+
+        Returns
+        -------
+        dict
+            Field name to value; ``Pipe(**d)`` rebuilds the pipe.
+        """
         return {f.name: getattr(self, f.name) for f in fields(self) if f.init}
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[Any, ...]:
         return (_pipe_from_dict, (self.to_dict(),))
 
     # derived values ------------------------------------------------------------------
@@ -128,14 +177,23 @@ class Pipe:
         return self.n_elements + 1
 
     @property
-    def node_positions(self):
+    def node_positions(self) -> npt.NDArray[np.float64]:
         """x of every node [m], root first."""
-        import numpy as np
-
         return np.linspace(0.0, self.length, self.n_nodes)
 
     def dimensionless_speed(self, flow_speed: float) -> float:
-        """u = v L √(μf/EI)."""
+        """The dimensionless flow speed u = v L √(μf/EI).
+
+        Parameters
+        ----------
+        flow_speed : float
+            Flow speed v [m/s].
+
+        Returns
+        -------
+        float
+            u, the speed of Païdoussis' dimensionless equations.
+        """
         return flow_speed * self.length * math.sqrt(self.fluid_mass_per_length / self.bending_stiffness)
 
 
@@ -196,10 +254,10 @@ class Control:
     law: str = "instantaneous"
     weighting: str = "reference"
 
-    _core_control: Any = field(init=False, repr=False, compare=False)
+    _core_control: _core.CoreControl = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        acts = self.actuators
+        acts: Any = self.actuators  # a bare number is accepted too
         if isinstance(acts, (int, float)) and not isinstance(acts, bool):
             acts = (acts,)
         # the core converts and validates (mesh-independent checks; the mesh is
@@ -210,7 +268,7 @@ class Control:
             object.__setattr__(self, name, value)
         object.__setattr__(self, "_core_control", core)
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[Any, ...]:
         return (_control_from_dict, (self.to_dict(),))
 
     @property
@@ -219,7 +277,13 @@ class Control:
         return self.q_over_w * self.w
 
     def to_dict(self) -> dict[str, Any]:
-        """The constructor arguments."""
+        """The constructor arguments.
+
+        Returns
+        -------
+        dict
+            Field name to value (actuators as a list); ``Control(**d)`` rebuilds it.
+        """
         return dict(
             actuators=list(self.actuators),
             q_over_w=self.q_over_w,
