@@ -22,9 +22,17 @@ import itertools
 import json
 import math
 from collections.abc import Sequence
-from typing import Any
+from concurrent.futures import Executor
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
+
+if TYPE_CHECKING:
+    import pandas
+    import xarray
+
+    from pipeflow.model import Pipe
 
 __all__ = [
     "to_xarray",
@@ -53,7 +61,7 @@ _CONTROL_OPTIONS = ("w", "t_on", "max_moment", "law")
 GRID_RECORD = ("tip", "bending_moment", "control_input")
 
 
-def _require(module: str):
+def _require(module: str) -> Any:
     try:
         return __import__(module)
     except ImportError as err:
@@ -82,13 +90,13 @@ def _dumps(obj: Any) -> str:
     return json.dumps(obj, default=_json_default)
 
 
-def _stats_dict(stats: Any) -> dict:
+def _stats_dict(stats: Any) -> dict[str, Any]:
     if dataclasses.is_dataclass(stats) and not isinstance(stats, type):
         return dataclasses.asdict(stats)
     return dict(stats)
 
 
-def _tip(result) -> np.ndarray | None:
+def _tip(result: Any) -> npt.NDArray[np.float64] | None:
     """(n, 3) = (u, w, θ) of the free end: ``result.tip``, or the last node's displacement."""
     tip = getattr(result, "tip", None)
     if tip is None and getattr(result, "displacement", None) is not None:
@@ -96,12 +104,12 @@ def _tip(result) -> np.ndarray | None:
     return None if tip is None else np.asarray(tip)
 
 
-def _actuators(result) -> tuple[float, ...]:
+def _actuators(result: Any) -> tuple[float, ...]:
     control = getattr(result.inputs, "control", None)
     return () if control is None else tuple(float(a) for a in control.actuators)
 
 
-def _control_input(result) -> np.ndarray | None:
+def _control_input(result: Any) -> npt.NDArray[np.float64] | None:
     """The control moments (n, r), or None when not recorded or without actuators."""
     f = getattr(result, "control_input", None)
     if f is None:
@@ -113,7 +121,7 @@ def _control_input(result) -> np.ndarray | None:
 # --------------------------------------------------------------------------------------
 # labelled data
 # --------------------------------------------------------------------------------------
-def to_xarray(result):
+def to_xarray(result: Any) -> xarray.Dataset:
     """The result as an :class:`xarray.Dataset`.
 
     Dimensions ``time`` [s] and ``x`` (node positions along the undeformed pipe [m],
@@ -137,7 +145,9 @@ def to_xarray(result):
     ImportError
         xarray is not installed (``pip install "pipeflow-dynamics[data]"``).
     """
-    xr = _require("xarray")
+    _require("xarray")
+    import xarray as xr
+
     t = np.asarray(result.t, dtype=float)
     coords: dict[str, Any] = {
         "time": ("time", t, {"units": "s", "long_name": "time t"}),
@@ -177,7 +187,7 @@ def _column(a: float) -> str:
     return f"control_input[x/L={a:g}]"
 
 
-def to_pandas(result):
+def to_pandas(result: Any) -> pandas.DataFrame:
     """The tip signals as a :class:`pandas.DataFrame` over time.
 
     Index ``t [s]``; columns ``tip_u``, ``tip_w`` [m], ``tip_theta`` [rad] (when the tip
@@ -189,7 +199,9 @@ def to_pandas(result):
     ImportError
         pandas is not installed (``pip install "pipeflow-dynamics[data]"``).
     """
-    pd = _require("pandas")
+    _require("pandas")
+    import pandas as pd
+
     cols: dict[str, np.ndarray] = {}
     tip = _tip(result)
     if tip is not None:
@@ -211,11 +223,11 @@ def to_pandas(result):
 _CHANNELS = ("displacement", "velocity", "acceleration", "bending_moment", "control_input", "tip")
 
 
-def _recorded(result) -> list[str]:
+def _recorded(result: Any) -> list[str]:
     return [c for c in _CHANNELS if getattr(result, c, None) is not None]
 
 
-def _control_line(result) -> str:
+def _control_line(result: Any) -> str:
     control = getattr(result.inputs, "control", None)
     if control is None:
         return "none"
@@ -223,12 +235,12 @@ def _control_line(result) -> str:
     return f"x/L = ({acts}), Q*/W = {control.q_over_w:g}, W = {control.w:g}"
 
 
-def _every(inputs) -> str:
+def _every(inputs: Any) -> str:
     every = getattr(inputs, "every", 1)
     return "" if every == 1 else f" (every {every} steps)"
 
 
-def _rows(result) -> list[tuple[str, str]]:
+def _rows(result: Any) -> list[tuple[str, str]]:
     inputs = result.inputs
     f = _control_input(result)
     tip = _tip(result)
@@ -251,14 +263,14 @@ def _rows(result) -> list[tuple[str, str]]:
     ]
 
 
-def summary_text(result) -> str:
+def summary_text(result: Any) -> str:
     """A few lines describing the run (the body of ``repr``), well under 2 KB."""
     rows = _rows(result)
     width = max(len(k) for k, _ in rows)
     return "\n".join(["SimulationResult"] + [f"  {k:<{width}} : {v}" for k, v in rows])
 
 
-def summary_html(result) -> str:
+def summary_html(result: Any) -> str:
     """The same as :func:`summary_text` as a small HTML table (``_repr_html_``)."""
     cells = "".join(
         f"<tr><th style='text-align:left'>{html.escape(k)}</th><td style='text-align:left'>{html.escape(v)}</td></tr>"
@@ -350,7 +362,7 @@ def limit_cycle_amplitude(t: Any, w_tip: Any, window: float | None = None) -> fl
     return float(np.max(np.abs(w[tail])))
 
 
-def metrics(result) -> dict[str, float]:
+def metrics(result: Any) -> dict[str, float]:
     """Scalar metrics of a run (a ``reduce=`` function for :func:`pipeflow.sweep`).
 
     Returns a dict of floats: ``cost`` (Σ J^k), ``peak_moment`` (max |F| over actuators
@@ -395,16 +407,16 @@ _METRICS = (
 
 
 def grid(
-    pipe,
+    pipe: Pipe,
     flow_speeds: Sequence[float],
     actuators: Sequence[float],
     q_over_w: Sequence[float],
     *,
     duration: float,
-    executor=None,
+    executor: Executor | None = None,
     progress: bool = False,
     **options: Any,
-):
+) -> xarray.Dataset:
     """Scalar metrics over flow speed × actuator position × Q*/W, as an :class:`xarray.Dataset`.
 
     Every combination runs as one case of :func:`pipeflow.sweep` with ``reduce=``
@@ -414,8 +426,9 @@ def grid(
     Parameters
     ----------
     pipe : Pipe
+        The pipe of every case.
     flow_speeds : sequence of float
-        v [m/s].
+        Flow speeds v [m/s].
     actuators : sequence of float
         Actuator positions x/L, each in (0, 1] and on a node.
     q_over_w : sequence of float
@@ -446,7 +459,9 @@ def grid(
     ImportError
         xarray is not installed (``pip install "pipeflow-dynamics[data]"``).
     """
-    xr = _require("xarray")
+    _require("xarray")
+    import xarray as xr
+
     import pipeflow as pf
 
     v = np.asarray(flow_speeds, dtype=float).reshape(-1)
