@@ -13,15 +13,21 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from pipeflow.errors import DivergenceError, SolverError
 from pipeflow.linear import critical_flow_speed
 from pipeflow.model import Pipe
 from pipeflow.simulation import Simulation
 from pipeflow.sweep import FailedCase, sweep
+
+if TYPE_CHECKING:
+    from concurrent.futures import Executor
+
+    from matplotlib.axes import Axes
 
 __all__ = [
     "LimitCycle",
@@ -34,7 +40,7 @@ __all__ = [
 ]
 
 
-def upward_crossings(t: np.ndarray, w: np.ndarray) -> np.ndarray:
+def upward_crossings(t: npt.ArrayLike, w: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """Times [s] where `w` crosses its mean upwards, linearly interpolated between samples.
 
     Parameters
@@ -49,19 +55,29 @@ def upward_crossings(t: np.ndarray, w: np.ndarray) -> np.ndarray:
     ndarray
         The crossing times, increasing (empty for fewer than 3 samples).
     """
-    t = np.asarray(t, dtype=float)
-    w = np.asarray(w, dtype=float)
-    if w.size < 3:
+    ts = np.asarray(t, dtype=float)
+    ws = np.asarray(w, dtype=float)
+    if ws.size < 3:
         return np.empty(0)
-    w = w - w.mean()
-    i = np.flatnonzero((w[:-1] < 0.0) & (w[1:] >= 0.0))
-    return t[i] - w[i] * (t[i + 1] - t[i]) / (w[i + 1] - w[i])
+    ws = ws - ws.mean()
+    i = np.flatnonzero((ws[:-1] < 0.0) & (ws[1:] >= 0.0))
+    out: npt.NDArray[np.float64] = ts[i] - ws[i] * (ts[i + 1] - ts[i]) / (ws[i + 1] - ws[i])
+    return out
 
 
 @dataclass(frozen=True)
 class LimitCycle:
-    """Amplitude [m] (max |tip w| over the window) and frequency [Hz] (from upward zero
-    crossings of the tip w, linearly interpolated) over the last ``window`` seconds."""
+    """A limit cycle, measured over the last ``window`` seconds of a run.
+
+    Attributes
+    ----------
+    amplitude : float
+        Max |tip w| over the window [m].
+    frequency : float
+        From the upward zero crossings of the tip w, linearly interpolated [Hz].
+    window : float
+        The final stretch measured [s].
+    """
 
     amplitude: float
     frequency: float
@@ -110,15 +126,30 @@ def limit_cycle(result: Any, *, window: float = 1.0) -> LimitCycle:
 class Bifurcation:
     """Limit-cycle amplitude and frequency against flow speed.
 
-    ``slope``, ``intercept`` and ``r_squared`` describe the least-squares line
-    amplitude² = slope·(v − v_cr) + intercept; a supercritical Hopf bifurcation has
-    amplitude² ≈ linear in v − v_cr near onset (intercept ≈ 0). ``onset`` is where
-    that line reaches zero.
+    A supercritical Hopf bifurcation has amplitude² ≈ linear in v − v_cr near onset
+    (intercept ≈ 0); ``onset`` is where the fitted line reaches zero.
+
+    Attributes
+    ----------
+    flow_speed : ndarray (m,)
+        The flow speeds [m/s].
+    amplitude : ndarray (m,)
+        Limit-cycle amplitude at each speed [m] (:func:`limit_cycle`).
+    frequency : ndarray (m,)
+        Limit-cycle frequency at each speed [Hz].
+    critical_speed : float
+        v_cr of the linear analysis [m/s].
+    formulation : str
+        The runs' formulation.
+    slope, intercept : float
+        The least-squares line amplitude² = slope·(v − v_cr) + intercept [m²/(m/s), m²].
+    r_squared : float
+        Coefficient of determination of that line.
     """
 
-    flow_speed: np.ndarray
-    amplitude: np.ndarray
-    frequency: np.ndarray
+    flow_speed: npt.NDArray[np.float64]
+    amplitude: npt.NDArray[np.float64]
+    frequency: npt.NDArray[np.float64]
     critical_speed: float
     formulation: str
     slope: float
@@ -130,8 +161,21 @@ class Bifurcation:
         """Flow speed where the fitted amplitude² vanishes [m/s]."""
         return self.critical_speed - self.intercept / self.slope
 
-    def plot(self, ax=None, **kwargs):
-        """Amplitude against flow speed (see :func:`pipeflow.plots.plot_bifurcation`)."""
+    def plot(self, ax: Axes | None = None, **kwargs: Any) -> Any:
+        """Amplitude against flow speed (see :func:`pipeflow.plots.plot_bifurcation`).
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on (default: a new figure).
+        **kwargs
+            Passed to :func:`pipeflow.plots.plot_bifurcation`.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+            What :func:`pipeflow.plots.plot_bifurcation` returns.
+        """
         from pipeflow.plots import plot_bifurcation
 
         return plot_bifurcation(self.flow_speed, self.amplitude, ax=ax, **kwargs)
@@ -146,14 +190,23 @@ def bifurcation_simulations(
 ) -> list[Simulation]:
     """The uncontrolled runs of a bifurcation diagram, one per flow speed (nothing is run).
 
-    Parameters are those of :func:`bifurcation`; `options` are further
-    :class:`pipeflow.Simulation` arguments (``dt``, ``scheme``, ``formulation``, …; their
-    defaults are the Simulation's, the accurate scheme: converged steps, so the amplitudes
-    do not depend on Δt).
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe.
+    flow_speeds : sequence of float
+        At least two flow speeds [m/s], all above the critical speed.
+    duration : float
+        Length of each run [s].
+    **options
+        Further :class:`pipeflow.Simulation` arguments (``dt``, ``scheme``,
+        ``formulation``, …; their defaults are the Simulation's, the accurate scheme:
+        converged steps, so the amplitudes do not depend on Δt).
 
     Returns
     -------
     list of pipeflow.Simulation
+        One spec per flow speed, in order.
 
     Raises
     ------
@@ -184,6 +237,7 @@ def bifurcation_diagram(results: Sequence[Any], *, window: float = 1.0) -> Bifur
     Returns
     -------
     Bifurcation
+        Amplitude and frequency against flow speed, with the fitted line.
 
     Raises
     ------
@@ -219,7 +273,7 @@ def bifurcation(
     *,
     duration: float = 10.0,
     window: float = 1.0,
-    executor: Any = None,
+    executor: Executor | None = None,
     **options: Any,
 ) -> Bifurcation:
     """Bifurcation diagram: uncontrolled limit cycles at each of `flow_speeds`.
@@ -227,6 +281,7 @@ def bifurcation(
     Parameters
     ----------
     pipe : Pipe
+        The pipe.
     flow_speeds : sequence of float
         At least two flow speeds [m/s], all above the critical speed.
     duration : float
@@ -243,6 +298,7 @@ def bifurcation(
     Returns
     -------
     Bifurcation
+        Amplitude and frequency against flow speed, with the fitted line.
     """
     sims = bifurcation_simulations(pipe, flow_speeds, duration=duration, **options)
     return bifurcation_diagram(sweep(sims, executor=executor), window=window)

@@ -300,14 +300,33 @@ class ConvergenceReport:
         raise KeyError(f"no metric {name!r}; the report has {[m.name for m in self.metrics]}")
 
     def ok(self, rtol: float) -> bool:
-        """Every run succeeded and every applicable metric has an estimated relative
-        error of the base run, and an interaction, within ``rtol``."""
+        """Whether every run succeeded and every applicable metric has an estimated
+        relative error of the base run, and an interaction, within ``rtol``.
+
+        Parameters
+        ----------
+        rtol : float
+            The relative tolerance, ≥ 0.
+
+        Returns
+        -------
+        bool
+            True when the mesh and the step are fine enough for every metric.
+        """
         if not (rtol >= 0):
             raise ValueError(f"`rtol` = {rtol!r} is invalid: expected a number >= 0")
         return not self.failures and all(m.ok(rtol) for m in self.metrics)
 
     def to_text(self) -> str:
-        """The report as a plain-text table."""
+        """The report as a plain-text table.
+
+        Returns
+        -------
+        str
+            The runs made, then one row per metric: its value in every run, the changes
+            with Δt/2 and with 2n, the observed order in Δt, the Richardson estimate, the
+            base run's (relative) error and the interaction; notes last.
+        """
         sim = self.simulation
         n = sim.pipe.n_elements
         lines = [
@@ -374,6 +393,16 @@ def _refined(sim: Simulation, dt_div: int, el_factor: int) -> Simulation:
     if el_factor != 1:
         changes["pipe"] = sim.pipe.replace(n_elements=sim.pipe.n_elements * el_factor)
     return sim.replace(**changes)
+
+
+def _user_metric(m: Callable[[SimulationResult], Any]) -> Callable[[SimulationResult, float], float | None]:
+    """A user's metric ``m(result)`` as the table's ``(result, window) -> float``."""
+
+    def metric(res: SimulationResult, _window: float) -> float | None:
+        return float(m(res))
+
+    metric.__name__ = getattr(m, "__name__", repr(m))
+    return metric
 
 
 def check_convergence(
@@ -445,7 +474,7 @@ def check_convergence(
     funcs: list[tuple[str, str, Callable[[SimulationResult, float], float | None]]] = []
     for m in metrics:
         if callable(m):
-            funcs.append((getattr(m, "__name__", repr(m)), "", lambda res, _w, m=m: float(m(res))))
+            funcs.append((getattr(m, "__name__", repr(m)), "", _user_metric(m)))
         elif m in METRICS:
             unit, fn = METRICS[m]
             funcs.append((m, unit, fn))
