@@ -96,9 +96,7 @@ def resolve_target(path: str | os.PathLike[str], name: str = "path") -> Path:
     """
     if not isinstance(path, (str, os.PathLike)):
         raise TypeError(f"`{name}` = {path!r} is invalid: expected a file path (str or os.PathLike)")
-    raw = os.fspath(path)
-    if isinstance(raw, bytes):
-        raw = os.fsdecode(raw)
+    raw = os.fsdecode(os.fspath(path))  # a bytes path too
     if raw == "":
         raise ValueError(f"`{name}` = '' is invalid: expected a file name")
     target = Path(os.path.realpath(raw))

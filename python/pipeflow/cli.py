@@ -38,7 +38,10 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, NoReturn
+
+if TYPE_CHECKING:
+    from pipeflow.model import Control, Pipe
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -55,7 +58,7 @@ class _UsageError(Exception):
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         raise _UsageError(message)
 
 
@@ -79,7 +82,7 @@ def _count(text: str) -> int:
     return value
 
 
-def _sim_default(name: str):
+def _sim_default(name: str) -> Any:
     """A simulation option's default, from its one home (:class:`pipeflow.Simulation`)."""
     from dataclasses import fields
 
@@ -201,7 +204,7 @@ def _read_pipe_file(path: Path) -> dict[str, Any]:
     return data
 
 
-def _pipe(args: argparse.Namespace):
+def _pipe(args: argparse.Namespace) -> Pipe:
     """The pipe of the pipe options: the paper's, then the file, then --n-elements / --inertia."""
     import pipeflow as pf
 
@@ -241,7 +244,7 @@ def _run_options(p: argparse.ArgumentParser, q_default: float | None) -> None:
                    help="simulated time [s] (default 0.9)")
 
 
-def _control(args: argparse.Namespace):
+def _control(args: argparse.Namespace) -> Control | None:
     import pipeflow as pf
 
     if args.q_over_w is None and args.actuator is None:
@@ -340,8 +343,9 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     axes[0].set_ylabel("w [m]")
     stamp = fig.suptitle("")
 
-    def draw(k: int):
+    def draw(k: int) -> list[Any]:
         for line, res in zip(lines, (free, ctrl), strict=True):
+            assert res.displacement is not None  # recorded above
             d = res.displacement[k]
             line.set_data(res.x + d[:, 0], d[:, 1])
         stamp.set_text(f"v = {args.flow_speed:g} m/s, t = {free.t[k]:.3f} s")
@@ -362,7 +366,7 @@ _COMMANDS = {"reproduce": _cmd_reproduce, "simulate": _cmd_simulate, "stability"
              "animate": _cmd_animate}
 
 
-def _error(message: str, status: int = 2) -> int:
+def _error(message: str | BaseException, status: int = 2) -> int:
     one_line = " ".join(str(message).split())
     print(f"{_PROG}: error: {one_line}", file=sys.stderr)
     return status

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -99,9 +99,10 @@ def cost_curve(runs: Mapping[Case, Any], *, duration: float) -> dict[str, Any]:
     failed = failures(runs)
     costs = [math.nan if c in failed else runs[c].cost for c in cases]
     return dict(locations=np.array([c.location for c in cases], dtype=float), cost=np.asarray(costs, dtype=float),
-                diverged={float(c.location): m for c, m in failed.items()},
+                diverged={float(cast(float, c.location)): m for c, m in failed.items()},  # a cost sweep: all placed
                 flow_speed=float(cases[0].flow_speed) if cases else math.nan,
-                q_over_w=float(cases[0].q_over_w) if cases else math.nan, dt=DT, duration=float(duration))
+                q_over_w=math.nan if not cases or cases[0].q_over_w is None else float(cases[0].q_over_w),
+                dt=DT, duration=float(duration))
 
 
 def zero_crossings(x: np.ndarray, values: np.ndarray) -> list[float]:

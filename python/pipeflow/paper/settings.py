@@ -40,7 +40,7 @@ References
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 
@@ -209,7 +209,7 @@ def paper_pipe(pipe: Pipe | None = None) -> Pipe:
 
 
 def simulation(pipe: Pipe, case: Case, duration: float, *, base_acceleration: np.ndarray | None = None,
-               **changes) -> Simulation:
+               **changes: Any) -> Simulation:
     """The :class:`~pipeflow.Simulation` of `case` with the paper's integration settings.
 
     Parameters
@@ -232,9 +232,11 @@ def simulation(pipe: Pipe, case: Case, duration: float, *, base_acceleration: np
         Δt = :data:`DT`, the paper's scheme (:data:`SCHEME`) and its nodal control weights
         (:data:`WEIGHTING`), unless changed.
     """
-    control = None if case.location is None else Control(actuators=(case.location,), q_over_w=case.q_over_w,
-                                                          weighting=WEIGHTING)
-    options = dict(dt=DT, initial_tip_displacement=case.initial_tip, scheme=SCHEME, control=control,
+    control = None
+    if case.location is not None:
+        # a controlled case without Q*/W is refused by Control (the core names the value)
+        control = Control(actuators=(case.location,), q_over_w=cast(float, case.q_over_w), weighting=WEIGHTING)
+    options: dict[str, Any] = dict(dt=DT, initial_tip_displacement=case.initial_tip, scheme=SCHEME, control=control,
                    base_acceleration=base_acceleration)
     options.update(changes)
     return Simulation(pipe, case.flow_speed, duration, **options)
