@@ -22,7 +22,7 @@ import pipeflow as pf
 import pytest
 from matplotlib.figure import Figure
 from pipeflow import paper
-from pipeflow.report import reproduce, select_figures
+from pipeflow.report import reproduce, run_sets, select_figures
 from pipeflow.spectral import peak_frequency
 
 #: claim id -> reason with its numbers, for claims pipeflow does not reproduce (strict xfail).
@@ -290,10 +290,14 @@ def test_full_reproduce_computes_every_run_once_in_one_sweep(full_report):
     assert len(sweeps) == 1 and not outside
     computed = [paper.runs.identity(s) for s in sweeps[0]]
     assert len(set(computed)) == len(computed)  # no simulation twice
-    pipe = pf.Pipe.lin_tsai_1997()
-    names = [*paper.FIGURES, "cost_22", "cost_18", *(f"bifurcation_{f}" for f in paper.BIFURCATION_FORMULATIONS)]
-    needed = {paper.runs.identity(sim) for name, d in paper.runs.requests_for(names)
-              for sim in paper.SCENARIOS[name][0](pipe, d).values()}
+    needed = set()
+    # the paper's pipe (figures, cost table, bifurcation) and the sensitivity sets (other inertia, other disturbances)
+    for rs in run_sets("exact", list(paper.FIGURES), extras=True).values():
+        for name, d in paper.runs.requests_for(rs.names):
+            scenario = paper.SCENARIOS[name][0](rs.pipe, d)
+            if rs.initial_tip is not None and name != "disturbances":
+                scenario = paper.runs.with_initial_tip(scenario, rs.initial_tip)
+            needed |= {paper.runs.identity(sim) for sim in scenario.values()}
     assert set(computed) == needed
 
 
@@ -327,8 +331,9 @@ def test_report_contents(report_dir):
         assert f"| {inertia} |" in md and f"{fl.flow_speed:.3f}" in md and f"{fl.frequency:.3f}" in md
     assert "cost at 22 m/s" in md and "cost at 18 m/s" in md
     assert "| 0.5 | 24.43 |" in md  # 22 m/s, x/L = 0.5, Q*/W = 1, Δt = 1 ms
-    for cid in ("a", "b", "c", "d", "e", "f", "g", "h"):
-        assert f"- ({cid}) **reproduced**" in md or f"- ({cid}) **NOT reproduced**" in md
+    for st in paper.claims.STATEMENTS:  # every statement of §4, numbered in the paper's order, with a verdict
+        assert f"- **({st.number})**" in md
+    assert md.count("  - **reproduced**") + md.count("  - **NOT reproduced**") >= len(paper.claims.STATEMENTS)
     assert "holds_up_to_initial_tip_m" in md
     for word in ("Initial disturbance", "standard deviation 1 m/s²", "seed", "Cost scale", "\"paper\" formulation",
                  "Δt with Q*/W", "Young's modulus"):

@@ -16,22 +16,26 @@ import html
 import math
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
 from pipeflow import paper
 from pipeflow._progress import progress as _progress
 from pipeflow.analysis import Bifurcation, bifurcation_diagram
-from pipeflow.linear import flutter, modes
-from pipeflow.model import Pipe
+from pipeflow.linear import closed_loop, flutter, modes
+from pipeflow.model import Control, Pipe
+from pipeflow.paper import claims as _claims
 from pipeflow.paper.data import cost_curve
 from pipeflow.paper.data import failures as _failures
+from pipeflow.paper.registry import CAPTIONS, SPECTRUM_NPERSEG, bifurcation_figure, figure_data
+from pipeflow.paper.runs import RunSet, run_scenario_sets
 
-__all__ = ["FORMATS", "ReportData", "StabilityRow", "render_html", "render_markdown", "reproduce", "select_figures"]
+__all__ = ["FORMATS", "SECTIONS", "ClosedLoopRow", "ReportData", "Section", "StabilityRow", "Variant",
+           "render_html", "render_markdown", "reproduce", "run_sets", "select_figures"]
 
 #: Flow speeds [m/s] of the bifurcation diagram (beyond the paper), all above v_cr.
 BIFURCATION_SPEEDS = paper.BIFURCATION_SPEEDS
@@ -44,6 +48,11 @@ FORMATS = ("png", "pdf", "svg")
 _INERTIAS = ("exact", "thin_wall")
 #: The scenarios of the cost table (Figs 2–3), run whichever figures are selected.
 _TABLE_SCENARIOS = ("cost_22", "cost_18")
+#: Initial tip displacements [m] of the sensitivity runs (the paper gives none; the figures use
+#: :data:`pipeflow.paper.INITIAL_TIP`): the smallest and largest of claim (d)'s scan.
+SENSITIVITY_TIPS = (paper.DISTURBANCES[0], paper.DISTURBANCES[-1])
+#: Figures whose runs start from the initial disturbance (Figs 10–13 start at rest).
+_DISTURBED = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9")
 
 
 def select_figures(only: Any = None) -> list[str]:
@@ -77,6 +86,27 @@ class StabilityRow(NamedTuple):
     critical_speed: float  #: [m/s]
     flutter_frequency: float  #: [Hz]
     bending_frequencies: list[float]  #: the three lowest at v = 0 [Hz]
+
+
+class Variant(NamedTuple):
+    """The claims again with one assumption changed (the report's headline states what changes)."""
+
+    name: str  #: e.g. "initial tip 20 mm" or "thin-wall I"
+    claims: dict[str, paper.Claim]  #: claim id -> verdict under the variant
+
+
+class ClosedLoopRow(NamedTuple):
+    """The linearised closed loop (:func:`pipeflow.closed_loop`) of one controlled run of Figs 6–9
+    under the paper's scheme: physical modes apart from numerical ones."""
+
+    location: float  #: x/L
+    q_over_w: float  #: Q*/W at Δt = 1 ms
+    growth_rate: float  #: of the physical modes [1/s] (< 0: decaying)
+    stable: bool
+    numerical_spectral_radius: float  #: max |μ| of the numerical multipliers per step
+    numerical_growth_rate: float  #: ln of it / Δt [1/s]
+    numerical_frequency: float  #: frequency of that least-damped numerical multiplier [Hz]
+    barely_damped: bool  #: ClosedLoop.numerical_modes_barely_damped
 
 
 @dataclass(frozen=True)
@@ -114,7 +144,13 @@ class ReportData:
     files : dict
         Figure name (and ``"bifurcation"``) -> file name written.
     titles : dict
-        Figure name -> one-line title.
+        Figure name -> one-line caption, every value filled in.
+    variants : list of Variant
+        The claims with the initial disturbance or the area moment of inertia changed.
+    closed_loop : list of ClosedLoopRow
+        Closed-loop modes of the controlled runs under the paper's scheme.
+    extras : dict
+        Whatever further sections (:data:`SECTIONS`) need, by section name.
     """
 
     version: str
@@ -134,6 +170,9 @@ class ReportData:
     assumptions: list[str] = field(default_factory=list)
     files: dict[str, str] = field(default_factory=dict)
     titles: dict[str, str] = field(default_factory=dict)
+    variants: list[Variant] = field(default_factory=list)
+    closed_loop: list[ClosedLoopRow] = field(default_factory=list)
+    extras: dict[str, Any] = field(default_factory=dict)
 
     @property
     def not_run(self) -> list[str]:
@@ -144,6 +183,31 @@ class ReportData:
     def n_reproduced(self) -> int:
         """Number of claims reproduced."""
         return sum(c.reproduced for _, c in self.claims)
+
+    @property
+    def ordered_claims(self) -> list[tuple[str, paper.Claim]]:
+        """(figure, claim) in the order of the paper's statements (:data:`pipeflow.paper.claims.STATEMENTS`)."""
+        def key(item: tuple[str, paper.Claim]) -> tuple[int, int]:
+            st = item[1].statement
+            return st.number, st.ids.index(item[1].id)
+
+        return sorted(self.claims, key=key)
+
+    @property
+    def statements(self) -> list[tuple[_claims.Statement, list[tuple[str, paper.Claim]]]]:
+        """Every statement of §4 with its checks in this run (empty: its figure was not run)."""
+        by_id = {c.id: (name, c) for name, c in self.claims}
+        return [(st, [by_id[i] for i in st.ids if i in by_id]) for st in _claims.STATEMENTS]
+
+    @property
+    def checked_statements(self) -> list[tuple[_claims.Statement, list[tuple[str, paper.Claim]]]]:
+        """The statements with at least one check in this run."""
+        return [(st, checks) for st, checks in self.statements if checks]
+
+    @property
+    def n_statements_reproduced(self) -> int:
+        """Statements of §4 whose every check is reproduced."""
+        return sum(all(c.reproduced for _, c in checks) for _, checks in self.checked_statements)
 
 
 def _stability_rows() -> list[StabilityRow]:
@@ -164,7 +228,8 @@ def _assumptions() -> list[str]:
         f"Base excitation (Figs 10–13): white Gaussian acceleration, standard deviation {paper.BASE_STD:g} m/s², "
         f"seed {paper.BASE_SEED} (numpy default_rng), one sample per step; the pipe starts straight and at rest "
         f"(the paper gives no level). Figs 10–12 use the paper's {paper.DURATION:g} s; the spectra of Fig 13 use a "
-        f"{paper.SPECTRUM_DURATION:g} s record (Welch, 2048-sample Hann segments, 16384-point FFT).",
+        f"{paper.SPECTRUM_DURATION:g} s record (Welch, {SPECTRUM_NPERSEG}-sample Hann segments overlapping by half, "
+        f"an FFT of the segment's own length: no zero padding).",
         "Cost scale: J of eq. (15) carries the units of Q* and W; the paper gives only Q*/W, so W = 1 "
         "(Q* = Q*/W). Absolute costs are therefore not comparable to the paper's axis, only their variation.",
         f"Fluid terms under large rotation: the \"{paper.FORMULATION}\" formulation ((A6) with its boundary terms, "
@@ -174,6 +239,12 @@ def _assumptions() -> list[str]:
         f"Figs 4–5: ten instants of the last full cycle of a {paper.LIMIT_CYCLE_DURATION:g} s uncontrolled run at "
         f"{paper.FLOW_SPEED:g} m/s; the direction is the sign of the tip velocity.",
         "Fig 8 adds Q*/W = 6 (discussed in the text) to the caption's 1, 2, 4, 5.",
+        f"Statement (6) (the limit cycle of the uncontrolled pipe of Fig 6) is judged on the "
+        f"{paper.LIMIT_CYCLE_DURATION:g} s uncontrolled run of Figs 4–5, from the same start: Fig 6's "
+        f"{paper.DURATION:g} s end before the amplitude settles.",
+        f"Sensitivity runs: the claims are recomputed with the other area moment of inertia and, for the figures "
+        f"that start from the disturbance, from initial tips of "
+        f"{' and '.join(f'{t * 1e3:g} mm' for t in SENSITIVITY_TIPS)}; the headline says which verdicts change.",
     ]
 
 
@@ -207,7 +278,7 @@ class _Bold(str):
     """Inline text set in bold."""
 
 
-_Spans = tuple  # of str / _Bold
+_Spans = tuple[str, ...]  # of str / _Bold
 
 
 @dataclass(frozen=True)
@@ -243,6 +314,10 @@ class _Links:
     items: tuple[tuple[str, str, str], ...]  # (name, src, title): embedded documents (PDF)
 
 
+#: A block of the report's document model.
+Block = _Heading | _Para | _Table | _Bullets | _Image | _Links
+
+
 def _fmt(v: Any) -> str:
     if isinstance(v, bool):
         return str(v)
@@ -257,14 +332,64 @@ def _cost_cell(c: float) -> str:
     return _fmt(c) if math.isfinite(c) else "diverged"
 
 
-def _document(data: ReportData) -> list[Any]:
-    """The report as blocks (headings, paragraphs, tables, lists, images)."""
-    pipe, dt_ms = data.pipe, paper.DT * 1e3
-    doc: list[Any] = [
+def _label(c: paper.Claim) -> str:
+    """``(N)``: the number of the paper's statement the claim checks."""
+    return f"({c.statement.number})"
+
+
+def _verdict(c: paper.Claim) -> str:
+    return "reproduced" if c.reproduced else "NOT reproduced"
+
+
+def _flipped(data: ReportData, variant: Variant) -> list[tuple[paper.Claim, paper.Claim]]:
+    """(claim of this run, claim under `variant`) for every verdict the variant changes, in the paper's order."""
+    main = {c.id: c for _, c in data.ordered_claims}
+    return [(m, variant.claims[i]) for i, m in main.items()
+            if i in variant.claims and variant.claims[i].reproduced != m.reproduced]
+
+
+def _changes(data: ReportData, variant: Variant) -> str:
+    """What changes under `variant`, in a few words (the reasons are in the sensitivity section)."""
+    flipped = _flipped(data, variant)
+    if not flipped:
+        return f"with {variant.name} no verdict changes"
+    groups: dict[str, list[str]] = {}
+    for m, v in flipped:
+        groups.setdefault(_verdict(v), []).append(_label(m))
+    return f"with {variant.name} " + " and ".join(f"{', '.join(ls)} become{'s' if len(ls) == 1 else ''} {verdict}"
+                                                  for verdict, ls in groups.items())
+
+
+def _headline(data: ReportData) -> list[Block]:
+    pipe = data.pipe
+    checked = data.checked_statements
+    scan = next((c for _, c in data.claims if c.id == "d"), None)
+    out: list[Block] = [
         _Heading(1, "Lin & Tsai (1997), §4 — reproduced with pipeflow"),
-        _Para((f"pipeflow {data.version}; area moment of inertia: ", _Bold(pipe.inertia),
-               f"; figures: {', '.join(data.figures)}; wall time {data.wall_time_s:.1f} s "
-               f"({data.n_simulations} distinct simulations, computed once each).",)),
+        _Para((_Bold(f"{data.n_statements_reproduced} of {len(checked)} statements of §4 reproduced"),
+               f" ({data.n_reproduced} of {len(data.claims)} checks), with the ", _Bold(pipe.inertia),
+               f" area moment of inertia and an initial tip displacement of {paper.INITIAL_TIP * 1e3:g} mm.")),
+    ]
+    sens = [f"the paper gives no initial disturbance: the {paper.INITIAL_TIP * 1e3:g} mm static tip displacement "
+            "is an assumption, chosen to reproduce the claims"]
+    if scan is not None:
+        sens.append(f"the peak moment of {_label(scan)} stays below {paper.PEAK_MOMENT_LIMIT:g} N·m only up to an "
+                    f"initial tip of {scan.numbers['holds_up_to_initial_tip_m'] * 1e3:.3g} mm")
+    sens += [_changes(data, v) for v in data.variants]
+    out.append(_Para(("Sensitivity (details in the section of that name): " + "; ".join(sens) + ".",)))
+    shown = [n for n in data.figures if n in data.files]
+    regenerated = ", ".join(data.files[n] for n in [*shown, *(["bifurcation"] if "bifurcation" in data.files else [])])
+    para = (f"Figures regenerated in this run: {regenerated or 'none'}."
+            + (f" Figures not run (not regenerated and their claims not checked; files of these names in this "
+               f"folder, if any, are from an earlier run): {', '.join(data.not_run)}." if data.not_run else ""))
+    out.append(_Para((para, f" pipeflow {data.version}; wall time {data.wall_time_s:.1f} s "
+                      f"({data.n_simulations} distinct simulations, each computed once).")))
+    return out
+
+
+def _pipe_section(data: ReportData) -> list[Block]:
+    pipe = data.pipe
+    return [
         _Heading(2, "Pipe data (paper §4)"),
         _Table(("quantity", "value"), (
             ("Young's modulus E", f"{pipe.youngs_modulus:.5g} Pa"),
@@ -278,11 +403,22 @@ def _document(data: ReportData) -> list[Any]:
             ("μp, μf", f"{pipe.pipe_mass_per_length:.5g}, {pipe.fluid_mass_per_length:.5g} kg/m"),
             ("mass ratio β", f"{pipe.mass_ratio:.4f}"),
         )),
+    ]
+
+
+def _stability_section(data: ReportData) -> list[Block]:
+    return [
         _Heading(2, "Critical flow speed (linear stability)"),
-        _Para(("The paper gives 21.2 m/s.",)),
+        _Para((f"The paper gives {_claims.CRITICAL_SPEED_PAPER:g} m/s.",)),
         _Table(("I", "I [m⁴]", "critical speed [m/s]", "flutter frequency [Hz]", "v = 0 bending frequencies [Hz]"),
                tuple((r.inertia, f"{r.second_moment:.5g}", f"{r.critical_speed:.3f}", f"{r.flutter_frequency:.3f}",
                       ", ".join(f"{b:.3f}" for b in r.bending_frequencies)) for r in data.stability)),
+    ]
+
+
+def _cost_section(data: ReportData) -> list[Block]:
+    dt_ms = paper.DT * 1e3
+    out: list[Block] = [
         _Heading(2, f"Control cost versus actuator location (Figs 2–3; Q*/W = {paper.COST_Q_OVER_W:g}, "
                     f"Δt = {dt_ms:g} ms, {paper.DURATION:g} s)"),
         _Table(("x/L", f"cost at {paper.FLOW_SPEED:g} m/s", f"cost at {paper.FLOW_SPEED_STABLE:g} m/s"),
@@ -291,54 +427,156 @@ def _document(data: ReportData) -> list[Any]:
     ]
     loc, c22, c18 = data.cost_locations, data.cost_22, data.cost_18
     if np.isfinite(c18).any() and np.isfinite(c22).any():
-        doc.append(_Para((f"Cheapest location: x/L = {loc[np.nanargmin(c22)]:.1f} at {paper.FLOW_SPEED:g} m/s, "
-                          f"x/L = {loc[np.nanargmin(c18)]:.1f} at {paper.FLOW_SPEED_STABLE:g} m/s (claim (a) is made "
-                          f"for {paper.FLOW_SPEED:g} m/s only).",)))
-    doc.append(_Heading(2, f"Claims of §4 ({data.n_reproduced} of {len(data.claims)} reproduced)"))
-    if data.claims:
-        doc.append(_Bullets(tuple(
-            ((f"({c.id}) ", _Bold("reproduced" if c.reproduced else "NOT reproduced"), f" — {c.text} [{name}]"),
-             (("; ".join(f"{k} = {_fmt(v)}" for k, v in c.numbers.items()),),))
-            for name, c in data.claims)))
-    if data.not_run:
-        doc.append(_Para((f"Figures not run (their claims are not checked): {', '.join(data.not_run)}.",)))
+        out.append(_Para((f"Cheapest location: x/L = {loc[np.nanargmin(c22)]:.1f} at {paper.FLOW_SPEED:g} m/s, "
+                          f"x/L = {loc[np.nanargmin(c18)]:.1f} at {paper.FLOW_SPEED_STABLE:g} m/s (the paper's "
+                          f"statement is made for {paper.FLOW_SPEED:g} m/s only).",)))
+    return out
+
+
+def _claims_section(data: ReportData) -> list[Block]:
+    out: list[Block] = [
+        _Heading(2, f"Statements of §4, in the paper's order ({data.n_statements_reproduced} of "
+                    f"{len(data.checked_statements)} reproduced)"),
+        _Para(("Each statement is numbered by its place in §4 and quoted from the paper; beneath it, each check: "
+               "its verdict, the sentence that explains it with its numbers, the criterion tested and the "
+               "figure it belongs to.",)),
+    ]
+    items: list[tuple[_Spans, tuple[_Spans, ...]]] = []
+    for st, checks in data.statements:
+        head: _Spans = (_Bold(f"({st.number})"), f" {st.figures}: “{st.quote}”")
+        if not checks:
+            items.append((head, (("not checked: its figure was not run.",),)))
+            continue
+        subs: list[_Spans] = []
+        for name, c in checks:
+            subs.append((_Bold(_verdict(c)), f" [{name}]: {c.why} Criterion: {c.text}"))
+            subs.append(("numbers: " + "; ".join(f"{k} = {_fmt(v)}" for k, v in c.numbers.items()),))
+        items.append((head, tuple(subs)))
+    out.append(_Bullets(tuple(items)))
+    return out
+
+
+def _sensitivity_section(data: ReportData) -> list[Block]:
+    if not data.variants:
+        return []
+    items: list[tuple[_Spans, tuple[_Spans, ...]]] = []
+    for variant in data.variants:
+        flipped = _flipped(data, variant)
+        n = sum(v.reproduced for v in variant.claims.values())
+        head: _Spans = (_Bold(f"With {variant.name}"), f": {n} of {len(variant.claims)} checks hold"
+                        + ("; no verdict changes." if not flipped else "; changed:"))
+        items.append((head, tuple((f"{_label(m)} ", _Bold(_verdict(v)), f": {v.why}") for m, v in flipped)))
+    return [_Heading(2, "Sensitivity to the initial disturbance and the area moment of inertia"),
+            _Para(("The same checks, rerun with one assumption changed; each changed verdict with its reason.",)),
+            _Bullets(tuple(items))]
+
+
+def _closed_loop_section(data: ReportData) -> list[Block]:
+    rows = data.closed_loop
+    if not rows:
+        return []
+    barely = [r for r in rows if r.barely_damped]
+    worst = max(rows, key=lambda r: r.numerical_spectral_radius)
+    physical = [r.growth_rate for r in rows if r.stable]
+    out: list[Block] = [
+        _Heading(2, "Closed-loop modes under the paper's scheme (linearised about the straight pipe)"),
+        _Table(("x/L", f"Q*/W (Δt = {paper.DT * 1e3:g} ms)", "physical growth rate [1/s]", "stable",
+                "numerical max |μ| per step", "numerical growth rate [1/s]", "at [Hz]", "barely damped"),
+               tuple((f"{r.location:g}", f"{r.q_over_w:g}", f"{r.growth_rate:.4g}", "yes" if r.stable else "no",
+                      f"{r.numerical_spectral_radius:.6f}", f"{r.numerical_growth_rate:.3g}",
+                      f"{r.numerical_frequency:.0f}", "yes" if r.barely_damped else "no") for r in rows)),
+    ]
+    if barely:
+        out.append(_Para((
+            f"Under the paper's scheme the numerical closed-loop modes are barely damped in {len(barely)} of the "
+            f"{len(rows)} controlled cases: their multipliers reach |μ| = {worst.numerical_spectral_radius:.5f} per "
+            f"{paper.DT * 1e3:g} ms step (a decay of only {-worst.numerical_growth_rate:.2g} /s, near "
+            f"{worst.numerical_frequency:.0f} Hz, close to the {0.5 / paper.DT:.0f} Hz Nyquist frequency), while the "
+            f"physical modes of the stable cases decay at {-max(physical):.3g} to {-min(physical):.3g} /s; "
+            "they show as a high-frequency, sign-flipping control moment once the vibration has decayed, and as "
+            "the noise floor of the half-cycle peaks in the lower panels of Figs 6 and 8. "
+            "The growth rates and stability above are those of the physical modes.",)))
+    else:
+        out.append(_Para(("No numerical closed-loop mode is barely damped (every |μ| ≤ 0.999 per step).",)))
+    return out
+
+
+def _failures_section(data: ReportData) -> list[Block]:
+    out: list[Block] = []
     if data.failures:
-        doc += [_Heading(2, "Failed figures"),
+        out += [_Heading(2, "Failed figures"),
                 _Bullets(tuple(((f"{k}: {v}",), ()) for k, v in data.failures.items()))]
-    doc.append(_Heading(2, "Diverged cases"))
+    out.append(_Heading(2, "Diverged cases"))
     if data.diverged:
-        doc.append(_Bullets(tuple(((f"{name}: {run}: {msg}",), ()) for name, rows in data.diverged.items()
+        out.append(_Bullets(tuple(((f"{name}: {run}: {msg}",), ()) for name, rows in data.diverged.items()
                                   for run, msg in rows)))
     else:
-        doc.append(_Para(("None.",)))
-    doc += _bifurcation_blocks(data)
-    doc += [_Heading(2, "Assumptions where the paper is silent"),
-            _Bullets(tuple(((a,), ()) for a in data.assumptions)),
-            _Heading(2, "Figures")]
-    shown = [n for n in data.figures if n in data.files]
+        out.append(_Para(("None.",)))
+    return out
+
+
+def _assumptions_section(data: ReportData) -> list[Block]:
+    return [_Heading(2, "Assumptions where the paper is silent"),
+            _Bullets(tuple(((a,), ()) for a in data.assumptions))]
+
+
+def _figures_section(data: ReportData) -> list[Block]:
+    out: list[Block] = [_Heading(2, "Figures")]
+    shown = [n for n in [*data.figures, "bifurcation"] if n in data.files]
     if data.fmt == "pdf":
         if shown:
-            doc.append(_Links(tuple((n, data.files[n], data.titles[n]) for n in shown)))
+            out.append(_Links(tuple((n, data.files[n], data.titles[n]) for n in shown)))
     else:
         for n in shown:
-            doc += [_Heading(3, n), _Para((data.titles[n],)), _Image(n, data.files[n])]
-    return doc
+            out += [_Heading(3, n), _Para((data.titles[n],)), _Image(n, data.files[n])]
+    return out
 
 
-def _bifurcation_blocks(data: ReportData) -> list[Any]:
+class Section(NamedTuple):
+    """One section of the report: a name and a function ReportData -> blocks."""
+
+    name: str
+    render: Callable[[ReportData], list[Block]]
+
+
+#: The report, section by section, in order. A new section is a function
+#: ``(ReportData) -> list of blocks`` (headings, paragraphs, tables, bullets, images) inserted
+#: here; what it needs beyond the paper's runs goes in ``ReportData.extras[name]``. The
+#: "beyond the paper" sections go before "assumptions".
+SECTIONS: list[Section] = [
+    Section("headline", _headline),
+    Section("pipe", _pipe_section),
+    Section("stability", _stability_section),
+    Section("cost", _cost_section),
+    Section("claims", _claims_section),
+    Section("sensitivity", _sensitivity_section),
+    Section("closed_loop", _closed_loop_section),
+    Section("failures", _failures_section),
+    Section("bifurcation", lambda data: _bifurcation_blocks(data)),
+    Section("assumptions", _assumptions_section),
+    Section("figures", _figures_section),
+]
+
+
+def _document(data: ReportData) -> list[Block]:
+    """The report as blocks (headings, paragraphs, tables, lists, images), section by section."""
+    return [block for section in SECTIONS for block in section.render(data)]
+
+
+def _bifurcation_blocks(data: ReportData) -> list[Block]:
     bif = data.bifurcation
     if not bif:
         return []
     first = next(iter(bif.values()))
     rows = tuple((f"{v:g}", *[s for b in bif.values() for s in (f"{b.amplitude[i]:.4f}", f"{b.frequency[i]:.2f}")])
                  for i, v in enumerate(first.flow_speed))
-    lines = []
+    lines: list[tuple[_Spans, tuple[_Spans, ...]]] = []
     for f, b in bif.items():
         hopf = b.r_squared > 0.99 and abs(b.onset - b.critical_speed) < 0.2
         verdict = "close to linear, a supercritical Hopf bifurcation" if hopf else "not linear"
         lines.append(((f"{f}: amplitude² = {b.slope:.4g}·(v − v_cr) + {b.intercept:.3g} m² "
                        f"(R² = {b.r_squared:.4f}), zero at {b.onset:.3f} m/s: {verdict}.",), ()))
-    out = [
+    out: list[Block] = [
         _Heading(2, "Beyond the paper: the post-critical bifurcation"),
         _Para((f"Uncontrolled limit cycles ({paper.BIFURCATION_DURATION:g} s runs, Δt = {paper.DT * 1e3:g} ms, "
                f"{paper.BIFURCATION_ITERATIONS} corrector passes per step, amplitude = max |tip w| over the last "
@@ -362,7 +600,7 @@ def _md_spans(spans: _Spans) -> str:
 
 
 def _md_row(cells: Sequence[str]) -> str:
-    return "| " + " | ".join(cells) + " |"
+    return "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"
 
 
 def _md_block(block: Any) -> str:
@@ -502,11 +740,11 @@ class _TerminationSignals:
     """While active (main thread only), SIGTERM and SIGHUP raise SystemExit(128 + signal)
     instead of killing the process, so that ``finally`` blocks remove temporary files."""
 
-    def __enter__(self):
+    def __enter__(self) -> _TerminationSignals:
         import signal
         import threading
 
-        self.saved = {}
+        self.saved: dict[int, Any] = {}
         if threading.current_thread() is not threading.main_thread():
             return self
         for name in ("SIGTERM", "SIGHUP"):
@@ -521,10 +759,10 @@ class _TerminationSignals:
         return self
 
     @staticmethod
-    def _raise(signum, frame):
+    def _raise(signum: int, frame: Any) -> None:
         raise SystemExit(128 + signum)
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> Literal[False]:
         import signal
 
         for sig, handler in self.saved.items():
@@ -604,20 +842,86 @@ def reproduce(
         shutil.rmtree(staging, ignore_errors=True)
 
 
+def run_sets(inertia: str, names: Sequence[str], *, extras: bool) -> dict[str, RunSet]:
+    """The run sets of one :func:`reproduce`, computed together in one sweep.
+
+    ``"main"``: the selected figures, the cost table and (with `extras`) the bifurcation
+    runs, for the pipe with `inertia`; the sensitivity sets: the same figures with the
+    other area moment of inertia (``"inertia"``), and the figures that start from the
+    initial disturbance from each of :data:`SENSITIVITY_TIPS` (``"tip_<mm>"``).
+    """
+    other = next(i for i in _INERTIAS if i != inertia)
+    bif = [f"bifurcation_{f}" for f in paper.BIFURCATION_FORMULATIONS] if extras else []
+    disturbed = tuple(n for n in names if n in _DISTURBED)
+    sets = {"main": RunSet(Pipe.lin_tsai_1997(inertia=inertia), (*names, *_TABLE_SCENARIOS, *bif)),
+            "inertia": RunSet(Pipe.lin_tsai_1997(inertia=other), tuple(names))}
+    if disturbed:
+        for tip in SENSITIVITY_TIPS:
+            sets[f"tip_{tip * 1e3:g}"] = RunSet(Pipe.lin_tsai_1997(inertia=inertia), disturbed, initial_tip=tip)
+    return sets
+
+
+def _claims_of(names: Sequence[str], runs: paper.Runs) -> dict[str, paper.Claim]:
+    """Claim id -> claim of the figures `names` from `runs` (nothing drawn; a figure that
+    cannot be built contributes nothing)."""
+    out: dict[str, paper.Claim] = {}
+    for name in names:
+        try:
+            _, claims = figure_data(name, runs)
+        except Exception:  # noqa: BLE001 -- a variant that fails leaves its claims out
+            continue
+        out.update({c.id: c for c in claims})
+    return out
+
+
+def _variants(sets: dict[str, RunSet], computed: dict[str, paper.Runs], names: Sequence[str],
+              main: dict[str, paper.Claim], speeds: dict[str, float], inertia: str) -> list[Variant]:
+    out = []
+    other = computed["inertia"].pipe.inertia
+    claims = _claims_of(names, computed["inertia"])
+    if "vcr" in main:
+        claims = {"vcr": _claims.claim_critical_speed(speeds, other), **claims}
+    out.append(Variant(f"the {other} I ({speeds[other]:.2f} m/s critical speed)", claims))
+    for key, rs in sets.items():
+        if rs.initial_tip is None:
+            continue
+        # the disturbed figures' scenarios from the variant; the runs from rest (and claim (d)'s own
+        # scan) as in the main set
+        merged = paper.Runs(rs.pipe, {**computed["main"].scenarios, **computed[key].scenarios}, 0)
+        changed = _claims_of(rs.names, merged)
+        out.append(Variant(f"an initial tip of {rs.initial_tip * 1e3:g} mm", {**main, **changed}))
+    return out
+
+
+def _closed_loop_rows(pipe: Pipe) -> list[ClosedLoopRow]:
+    """The linearised closed loops of the controlled runs of Figs 6–9 under the paper's scheme."""
+    cases = [(x, paper.FIG6_Q_OVER_W) for x in paper.FIG6_LOCATIONS if x != paper.MID_SPAN]
+    cases += [(paper.MID_SPAN, q) for q in paper.FIG8_WEIGHTS]
+    rows = []
+    for x, q in sorted(cases):
+        control = Control(actuators=(x,), q_over_w=q, weighting=paper.settings.WEIGHTING)
+        cl = closed_loop(pipe, paper.FLOW_SPEED, control=control, dt=paper.DT, scheme=paper.settings.SCHEME)
+        numerical = cl.multipliers[~cl.physical]
+        f_num = (float(abs(np.angle(numerical[np.argmax(np.abs(numerical))]))) / (2 * math.pi * cl.dt)
+                 if numerical.size else math.nan)
+        rows.append(ClosedLoopRow(x, q, cl.growth_rate, cl.stable, cl.numerical_spectral_radius,
+                                  cl.numerical_growth_rate, f_num, cl.numerical_modes_barely_damped))
+    return rows
+
+
 def _reproduce_into(out: Path, staging: Path, names: list[str], fmt: str, inertia: str, progress: bool,
                     extras: bool | None, only: Any) -> Path:
     """The body of :func:`reproduce`: every file is made in `staging`, then the figures
     are moved into `out` and the report is written last."""
-    import matplotlib.pyplot as plt
-
     from pipeflow import __version__
     from pipeflow._io import publish
 
-    pipe = Pipe.lin_tsai_1997(inertia=inertia)
     with_extras = extras if extras is not None else only is None
-    bif_scenarios = [f"bifurcation_{f}" for f in paper.BIFURCATION_FORMULATIONS] if with_extras else []
+    sets = run_sets(inertia, names, extras=with_extras)
     start = time.perf_counter()
-    runs = paper.run_scenarios(pipe, [*names, *_TABLE_SCENARIOS, *bif_scenarios], progress=progress)
+    computed, n_simulations = run_scenario_sets(sets, progress=progress)
+    runs = computed["main"]
+    pipe = runs.pipe
     results: dict[str, paper.FigureResult] = {}
     files: dict[str, str] = {}
     failures: dict[str, str] = {}
@@ -634,43 +938,43 @@ def _reproduce_into(out: Path, staging: Path, names: list[str], fmt: str, inerti
         _save(res.figure, staging / file, fmt)
         files[name] = file
     bif: dict[str, Bifurcation] = {}
-    if bif_scenarios:
+    if with_extras:
         try:
-            for form, scenario in zip(paper.BIFURCATION_FORMULATIONS, bif_scenarios, strict=True):
-                bif[form] = bifurcation_diagram(list(runs[scenario, paper.BIFURCATION_DURATION].values()))
+            for form in paper.BIFURCATION_FORMULATIONS:
+                scenario = runs[f"bifurcation_{form}", paper.BIFURCATION_DURATION]
+                bif[form] = bifurcation_diagram(list(scenario.values()))
         except (RuntimeError, ValueError) as exc:
             failures["bifurcation"] = f"{type(exc).__name__}: {exc}"
             bif = {}
     if bif:
-        fig, ax = plt.subplots()
-        for form, b in bif.items():
-            b.plot(ax=ax, label=f"{form} formulation", marker="o")
-        ax.axvline(next(iter(bif.values())).critical_speed, color="0.5", lw=0.8, ls="--")
-        ax.set_title("Limit-cycle amplitude above the critical speed (uncontrolled)")
-        ax.legend()
         file = f"bifurcation.{fmt}"
-        _save(fig, staging / file, fmt)
+        _save(bifurcation_figure(bif).figure, staging / file, fmt)
         files["bifurcation"] = file
     table = {s: cost_curve(runs[s, paper.DURATION], duration=paper.DURATION) for s in _TABLE_SCENARIOS}
     stability = _stability_rows()
+    speeds = {r.inertia: r.critical_speed for r in stability}
+    claims = [("§4", _claims.claim_critical_speed(speeds, inertia))]
+    claims += [(name, c) for name, r in results.items() for c in r.claims]
     data = ReportData(
         version=__version__,
         pipe=pipe,
         figures=names,
         fmt=fmt,
         wall_time_s=time.perf_counter() - start,
-        n_simulations=runs.n_simulations,
+        n_simulations=n_simulations,
         stability=stability,
         cost_locations=table["cost_22"]["locations"],
         cost_22=table["cost_22"]["cost"],
         cost_18=table["cost_18"]["cost"],
-        claims=[(name, c) for name, r in results.items() for c in r.claims],
+        claims=claims,
         failures=failures,
         diverged=_diverged(runs, names),
         bifurcation=bif,
         assumptions=_assumptions(),
         files=files,
-        titles={n: (paper.FIGURES[n].__doc__ or n).strip().splitlines()[0] for n in names},
+        titles={n: CAPTIONS[n] for n in [*names, "bifurcation"]},
+        variants=_variants(sets, computed, names, {c.id: c for _, c in claims}, speeds, inertia),
+        closed_loop=_closed_loop_rows(pipe),
     )
     (staging / "report.md").write_bytes(render_markdown(data).encode("utf-8"))
     (staging / "report.html").write_bytes(render_html(data).encode("utf-8"))

@@ -21,7 +21,7 @@ from pipeflow.linear import flutter
 from pipeflow.model import Pipe
 from pipeflow.paper import claims as _claims
 from pipeflow.paper import data as _data
-from pipeflow.paper.claims import Claim
+from pipeflow.paper.claims import Claim, peak_envelope
 from pipeflow.paper.figures import DRAW
 from pipeflow.paper.runs import Runs, ScenarioRuns, run_scenario, run_scenarios
 from pipeflow.paper.settings import (
@@ -163,28 +163,6 @@ CAPTIONS: dict[str, str] = {
 }
 
 
-def peak_envelope(t: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Time [s] and value of the largest |w| within each half cycle of `w` (between sign changes).
-
-    Parameters
-    ----------
-    t, w : ndarray (n,)
-        Times and a signal, e.g. the tip displacement [m].
-
-    Returns
-    -------
-    t_peak, peak : ndarray
-        One entry per stretch of constant sign (the last one may be incomplete).
-    """
-    t, w = np.asarray(t, dtype=float), np.asarray(w, dtype=float)
-    if w.size == 0:
-        return np.empty(0), np.empty(0)
-    negative = np.signbit(w)
-    bounds = np.r_[0, np.flatnonzero(negative[1:] != negative[:-1]) + 1, w.size]
-    idx = np.array([a + int(np.argmax(np.abs(w[a:b]))) for a, b in zip(bounds[:-1], bounds[1:], strict=True)])
-    return t[idx], np.abs(w[idx])
-
-
 def hermite_shapes(x: np.ndarray, w: np.ndarray, theta: np.ndarray,
                    points_per_element: int = _POINTS_PER_ELEMENT) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The deflected shapes between the nodes, by the element's own cubic Hermite interpolation (A2).
@@ -284,7 +262,7 @@ def _fig3(runs: Runs, d: float) -> tuple[dict[str, Any], list[Claim]]:
 
 def _fig4(runs: Runs, d: float) -> tuple[dict[str, Any], list[Claim]]:
     cycle = _cycle_data(runs, d)
-    return cycle, [_claims.claim_h(cycle)]
+    return cycle, [_claims.claim_h(cycle), _claims.claim_limit_cycle(runs["limit_cycle", d])]
 
 
 def _fig5(runs: Runs, d: float) -> tuple[dict[str, Any], list[Claim]]:
@@ -307,7 +285,8 @@ def _fig8(runs: Runs, d: float) -> tuple[dict[str, Any], list[Claim]]:
 
 def _fig9(runs: Runs, d: float) -> tuple[dict[str, Any], list[Claim]]:
     scenario = runs["weights", d]
-    claims = [_claims.claim_d(scenario, runs["disturbances", d]), _claims.claim_e(scenario)]
+    claims = [_claims.claim_more_control(scenario), _claims.claim_d(scenario, runs["disturbances", d]),
+              _claims.claim_e(scenario)]
     return _runs_data(scenario, controlled_only=True), claims
 
 

@@ -24,9 +24,10 @@ import numpy as np
 
 import pipeflow as pf
 from pipeflow.model import Pipe
-from pipeflow.paper.settings import FIGURE_DURATIONS, FIGURE_SCENARIOS, SCENARIOS, Case, paper_pipe
+from pipeflow.paper.settings import FIGURE_DURATIONS, FIGURE_SCENARIOS, INITIAL_TIP, SCENARIOS, Case, paper_pipe
 
-__all__ = ["Runs", "ScenarioRuns", "identity", "requests_for", "run_scenario", "run_scenarios"]
+__all__ = ["RunSet", "Runs", "ScenarioRuns", "identity", "requests_for", "run_scenario", "run_scenario_sets",
+           "run_scenarios", "with_initial_tip"]
 
 
 def _freeze(value: Any) -> Any:
@@ -51,7 +52,7 @@ def identity(simulation: Any) -> Any:
 
 
 @dataclass(frozen=True)
-class ScenarioRuns(Mapping):
+class ScenarioRuns(Mapping[Case, Any]):
     """The runs of one scenario: :class:`~pipeflow.paper.settings.Case` -> result.
 
     Attributes
@@ -186,6 +187,65 @@ def run_scenarios(
     built = {(name, d): SCENARIOS[name][0](pipe, d) for name, d in requests_for(names, durations)}
     computed, n = _compute(built, executor=executor, progress=progress)
     return Runs(pipe, computed, n)
+
+
+#: Scenarios whose cases carry their own initial disturbance (claim (d)'s scan): a changed
+#: disturbance leaves them as they are.
+_OWN_DISTURBANCE = ("disturbances",)
+
+
+def with_initial_tip(scenario: Mapping[Case, Any], initial_tip: float) -> dict[Case, Any]:
+    """`scenario` with every run that starts from the assumed :data:`INITIAL_TIP` started
+    from `initial_tip` [m] instead (keys and simulations alike); runs from rest stay."""
+    out: dict[Case, Any] = {}
+    for case, sim in scenario.items():
+        if case.initial_tip == INITIAL_TIP and sim.initial_tip_displacement == INITIAL_TIP:
+            out[case._replace(initial_tip=float(initial_tip))] = dataclasses.replace(
+                sim, initial_tip_displacement=float(initial_tip))
+        else:
+            out[case] = sim
+    return out
+
+
+@dataclass(frozen=True)
+class RunSet:
+    """One set of runs for :func:`run_scenario_sets`: the figures and scenarios `names` of
+    `pipe`, optionally from another initial tip displacement [m] than :data:`INITIAL_TIP`."""
+
+    pipe: Pipe
+    names: tuple[str, ...]
+    initial_tip: float | None = None
+    durations: Mapping[str, float] | None = None
+
+
+def run_scenario_sets(sets: Mapping[str, RunSet], *, executor: Executor | None = None,
+                      progress: bool = False) -> tuple[dict[str, Runs], int]:
+    """Several sets of runs (e.g. the paper's pipe and its variants) in one sweep, each
+    distinct simulation once across all of them.
+
+    Returns
+    -------
+    runs : dict
+        Set name -> :class:`Runs` (its ``n_simulations`` counts the set's distinct runs).
+    n_simulations : int
+        Distinct simulations computed for all sets together.
+    """
+    built: dict[tuple[str, str, float], Mapping[Case, Any]] = {}
+    for key, rs in sets.items():
+        for name, d in requests_for(rs.names, rs.durations):
+            scenario = SCENARIOS[name][0](rs.pipe, d)
+            if rs.initial_tip is not None and name not in _OWN_DISTURBANCE:
+                scenario = with_initial_tip(scenario, rs.initial_tip)
+            built[(key, name, d)] = scenario
+    flat = {(f"{key}\x00{name}", d): sc for (key, name, d), sc in built.items()}
+    computed, n = _compute(flat, executor=executor, progress=progress)
+    out = {}
+    for key, rs in sets.items():
+        mine = {(name, d): ScenarioRuns(name, d, sr.simulations, sr.results)
+                for (tag, d), sr in computed.items() for k, name in [tag.split("\x00", 1)] if k == key}
+        distinct = {identity(sim) for sr in mine.values() for sim in sr.simulations.values()}
+        out[key] = Runs(rs.pipe, mine, len(distinct))
+    return out, n
 
 
 def run_scenario(scenario: Mapping[Case, Any], *, name: str = "custom", duration: float = math.nan,
