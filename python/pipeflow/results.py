@@ -15,6 +15,11 @@ import numpy as np
 from pipeflow._io import atomic_write_bytes
 
 if TYPE_CHECKING:
+    import pandas
+    import xarray
+    from matplotlib.axes import Axes
+
+if TYPE_CHECKING:
     from pipeflow.simulation import Simulation
 
 __all__ = ["SimulationResult", "Stats", "Diagnostics", "load", "ResultFileError", "MAX_LOAD_BYTES",
@@ -130,7 +135,13 @@ class Diagnostics:
         return 0.0
 
     def problems(self) -> list[str]:
-        """What makes the run untrustworthy, each with its remedy (empty if nothing)."""
+        """What makes the run untrustworthy, each with its remedy.
+
+        Returns
+        -------
+        list of str
+            One sentence per problem; empty when nothing is wrong.
+        """
         out = []
         remedy = ("use the accurate scheme (scheme=\"accurate\": generalized-α with Newton iterations) or a "
                   "smaller dt")
@@ -208,15 +219,18 @@ class SimulationResult:
     def tip_displacement(self) -> np.ndarray:
         """Global transverse displacement w of the free end [m], (n,)."""
         if self.tip is not None:
-            return self.tip[:, 1]
+            w: np.ndarray = self.tip[:, 1]
+            return w
         if self.displacement is not None:
-            return self.displacement[:, -1, 1]
+            w = self.displacement[:, -1, 1]
+            return w
         raise ValueError("the tip displacement was not recorded: include \"tip\" in `record`")
 
     @property
     def base_acceleration(self) -> np.ndarray | None:
         """The base acceleration record a_g(t_k) [m/s²] of the inputs, if any."""
-        return self.inputs.base_acceleration
+        a: np.ndarray | None = self.inputs.base_acceleration
+        return a
 
     @property
     def dt(self) -> float:
@@ -241,20 +255,57 @@ class SimulationResult:
 
         return settling_time(self.t, self.tip_displacement, SETTLING_THRESHOLD)
 
-    def plot(self, ax=None, **kwargs):
-        """Tip response against time (see :func:`pipeflow.plots.plot_tip_response`)."""
+    def plot(self, ax: Axes | None = None, **kwargs: Any) -> Any:
+        """Tip response against time (see :func:`pipeflow.plots.plot_tip_response`).
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on (default: a new figure).
+        **kwargs
+            Passed to :func:`pipeflow.plots.plot_tip_response`.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+            What :func:`pipeflow.plots.plot_tip_response` returns.
+        """
         from pipeflow.plots import plot_tip_response
 
         return plot_tip_response(self, ax=ax, **kwargs)
 
-    def to_xarray(self):
-        """The result as an :class:`xarray.Dataset` (needs the ``data`` extra)."""
+    def to_xarray(self) -> xarray.Dataset:
+        """The result as an :class:`xarray.Dataset` (needs the ``data`` extra).
+
+        Returns
+        -------
+        xarray.Dataset
+            Dimensions ``time`` and ``x`` (and ``actuator``), units on every variable,
+            the inputs as JSON in the attributes.
+
+        Raises
+        ------
+        ImportError
+            xarray is not installed (``pip install "pipeflow-dynamics[data]"``).
+        """
         from pipeflow._data import to_xarray
 
         return to_xarray(self)
 
-    def to_pandas(self):
-        """The tip signals over time as a :class:`pandas.DataFrame` (needs the ``data`` extra)."""
+    def to_pandas(self) -> pandas.DataFrame:
+        """The tip signals over time as a :class:`pandas.DataFrame` (needs the ``data`` extra).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Indexed by time ``t [s]``: the tip's u, w, θ, the cost J^k and one column per
+            actuator moment.
+
+        Raises
+        ------
+        ImportError
+            pandas is not installed (``pip install "pipeflow-dynamics[data]"``).
+        """
         from pipeflow._data import to_pandas
 
         return to_pandas(self)
@@ -295,6 +346,11 @@ class SimulationResult:
         :mod:`pipeflow._io`): a symbolic link is followed and stays a link, an existing
         file keeps its permissions, and an error names `path`. :func:`load` reads it back.
 
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write (``.npz``).
+
         Returns
         -------
         pathlib.Path
@@ -328,7 +384,7 @@ class SimulationResult:
             pipeflow_version=__version__,
         )
         np.savez_compressed(buf, meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8), **arrays)
-        atomic_write_bytes(path, buf.getbuffer())
+        atomic_write_bytes(path, buf.getvalue())
         return path
 
 
@@ -441,8 +497,10 @@ class _Archive:
                              + (" (pickled objects are refused)" if dtype.hasobject else ""))
         return tuple(int(n) for n in shape), dtype
 
-    def shape(self, stem: str) -> tuple[int, ...] | None:
-        return self.headers[stem][0] if stem in self.headers else None
+    def shape(self, stem: str) -> tuple[int, ...]:
+        """The shape of member `stem` (which must be present)."""
+        shape: tuple[int, ...] = self.headers[stem][0]
+        return shape
 
     def read(self, stem: str) -> np.ndarray:
         _, dtype, info = self.headers[stem]
@@ -547,6 +605,11 @@ def load(path: str | Path, *, max_bytes: int = MAX_LOAD_BYTES) -> SimulationResu
     max_bytes : int, default 8 GiB
         The largest file, and the most memory its arrays may take, that is read.
 
+    Returns
+    -------
+    SimulationResult
+        The result as it was saved, its inputs validated again.
+
     Raises
     ------
     ResultFileError
@@ -596,12 +659,13 @@ def load(path: str | Path, *, max_bytes: int = MAX_LOAD_BYTES) -> SimulationResu
                 raise ar.error(f"array `{stem}` holds non-finite values")
             arrays[stem] = a
         t = arrays["t"]
+        assert t is not None  # checked present above
         if t[0] != 0.0 or (n > 1 and not np.all(np.diff(t) > 0.0)):
             raise ar.error("array `t` must start at 0 and increase")
     finally:
         ar.close()
     return SimulationResult(
-        **arrays,
+        **arrays,  # type: ignore[arg-type]  # t and cost_history are present (checked above)
         stats=Stats(**meta["stats"]),
         inputs=sim,
         cost=float(meta["cost"]),

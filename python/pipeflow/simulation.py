@@ -140,21 +140,34 @@ class Simulation:
         reproduces its claims for Figs 6–9. Ignored when ``initial_displacement`` is given.
     initial_displacement : array_like (n_nodes, 3) or None, default None
         A start shape (u, w, θ) of every node, root row (zeros) included, at rest.
-    formulation : {"paper", "consistent"}, default "paper"
+    scheme : {"accurate", "paper", "custom"}, default "accurate"
+        The numerics, the one home of the defaults of the six fields below.
+        ``"accurate"``: the consistent formulation, generalized-α (ρ∞ = 0.9) and a Newton
+        corrector of at most 4 passes per step, for anything beyond the paper.
+        ``"paper"``: Lin & Tsai's scheme, the paper formulation, Newmark (1/4, 1/2) and one
+        solve per step. ``"custom"``: set the fields freely (the unset ones are the paper
+        scheme's, with the fixed-point corrector). A field that contradicts the scheme, or
+        one the scheme does not use, raises ``ValueError``.
+    formulation : {"paper", "consistent"} or None, default from `scheme`
         ``"paper"``: (A6) with inflow/outflow and free-end terms, fictitious load (A7)
         with R_f lagged. ``"consistent"``: fluid matrices without boundary terms rotated
         with each element, fictitious load (A7) + k_f d_rigid (no spurious load on a
         rigidly rotated pipe).
-    integrator : {"newmark"}, default "newmark"
+    integrator : {"newmark", "generalized_alpha"} or None, default from `scheme`
         The time integrator.
-    beta, gamma : float, default 0.25, 0.5
+    beta, gamma : float or None, default from `scheme`
         Newmark parameters (5), (9): the paper's α = 0.25, δ = 0.5 (average
         acceleration). Not the mass ratio (:attr:`Pipe.mass_ratio`).
-    iterations : int, default 0
+    rho_inf : float or None, default from `scheme`
+        Spectral radius at infinity ρ∞ of the generalized-α integrator (Chung & Hulbert
+        1993; 0.9 in the accurate scheme).
+    iterations : int or None, default from `scheme`
         Maximum corrector passes per step (0: the paper's one solve per step); a pass
-        rebuilds the geometry, K̂, R_f and the control force from the latest D^{t+Δt};
-        they stop at ‖ΔD‖∞ ≤ 1e-10 L. Unconverged steps are counted in ``stats`` and
-        warned about.
+        rebuilds the geometry, K̂, R_f and the control force from the latest D^{t+Δt}.
+        Unconverged steps are counted in ``stats`` and warned about.
+    corrector : {"newton", "fixed_point"} or None, default from `scheme`
+        How a corrector pass updates D^{t+Δt}: Newton with the formulation's tangent,
+        or fixed-point substitution.
     control : Control or None, default None
         Instantaneous optimal control (21).
     base_acceleration : array_like (N + 1,) or None, default None
@@ -263,12 +276,12 @@ class Simulation:
     @property
     def n_steps(self) -> int:
         """Number of steps N = duration/dt."""
-        return self._core.n_steps
+        return int(self._core.n_steps)
 
     @property
     def n_samples(self) -> int:
         """Number of samples kept, t = 0 included (N // every + 1)."""
-        return self._core.n_samples
+        return int(self._core.n_samples)
 
     def run(self, *, progress: bool | None = None) -> SimulationResult:
         """Runs the simulation (see :func:`pipeflow.simulate`).
@@ -277,6 +290,11 @@ class Simulation:
         ----------
         progress : bool or None
             Progress bar on stderr (None: only for runs of ≥ 50 000 steps).
+
+        Returns
+        -------
+        SimulationResult
+            The response, with this simulation as ``inputs``.
 
         Raises
         ------
@@ -289,22 +307,50 @@ class Simulation:
         (out,) = run_all([self], progress=progress)
         if isinstance(out, BaseException):
             raise out
-        return out
+        result: SimulationResult = out
+        return result
 
     def stepper(self) -> Stepper:
-        """A :class:`pipeflow.Stepper` at t = 0 of this simulation."""
+        """A :class:`pipeflow.Stepper` at t = 0 of this simulation.
+
+        Returns
+        -------
+        Stepper
+            Steps this simulation one step (or ``run(n)`` steps) at a time.
+        """
         from pipeflow.simulate import Stepper
 
         return Stepper(self)
 
     def replace(self, **changes: Any) -> Simulation:
-        """A copy with some fields changed (validated again)."""
+        """A copy with some fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Fields of :class:`Simulation` and their new values.
+
+        Returns
+        -------
+        Simulation
+            The changed copy.
+        """
         return replace(self, **changes)
 
     # ------------------------------------------------------------------------------
     def to_dict(self, *, arrays: bool = True) -> dict[str, Any]:
-        """The constructor arguments as JSON-safe values (``pipe`` and ``control`` as
-        dicts; with ``arrays=False`` the arrays are left out and only their shapes kept)."""
+        """The constructor arguments as JSON-safe values.
+
+        Parameters
+        ----------
+        arrays : bool, default True
+            Whether to include the array fields as lists; False keeps only their shapes.
+
+        Returns
+        -------
+        dict
+            Field name to value, ``pipe`` and ``control`` as dicts.
+        """
         out: dict[str, Any] = {}
         for f in fields(self):
             if not f.init:
@@ -323,8 +369,25 @@ class Simulation:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any], **arrays: Any) -> Simulation:
-        """Inverse of :meth:`to_dict` (arrays left out by ``arrays=False`` are passed as
-        keywords)."""
+        """Inverse of :meth:`to_dict`.
+
+        Parameters
+        ----------
+        d : dict
+            What :meth:`to_dict` returned.
+        **arrays
+            The arrays that ``to_dict(arrays=False)`` left out, by field name.
+
+        Returns
+        -------
+        Simulation
+            The simulation, validated again.
+
+        Raises
+        ------
+        TypeError
+            A key of `d` is not a field of :class:`Simulation`.
+        """
         kw = dict(d)
         unknown = sorted(set(kw) - {f.name for f in fields(cls) if f.init})
         if unknown:
@@ -338,7 +401,13 @@ class Simulation:
         return cls(**kw)
 
     def to_json(self) -> str:
-        """:meth:`to_dict` (without arrays) as a JSON string, e.g. for file attributes."""
+        """:meth:`to_dict` (without arrays) as a JSON string, e.g. for file attributes.
+
+        Returns
+        -------
+        str
+            The JSON text.
+        """
         return json.dumps(self.to_dict(arrays=False))
 
     def __eq__(self, other: object) -> bool:
@@ -357,7 +426,7 @@ class Simulation:
 
     __hash__ = object.__hash__
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[Any, ...]:
         kw = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
         return (_simulation_from_kwargs, (kw,))
 
@@ -451,7 +520,7 @@ def run_all(
         if isinstance(raw, tuple):
             err, partial = raw
             if partial is not None:
-                err.result = _result(sim, partial, success=False)
+                err.result = _result(sim, partial, success=False)  # type: ignore[attr-defined]  # DivergenceError
             out.append(err)
             continue
         res = _result(sim, raw)
