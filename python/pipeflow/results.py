@@ -58,7 +58,13 @@ class Stats:
     saturated: int
 
     def to_dict(self) -> dict[str, int]:
-        """The counters as a dict."""
+        """The counters as a dict.
+
+        Returns
+        -------
+        dict of str to int
+            Counter name to value; ``Stats(**d)`` rebuilds it.
+        """
         return dict(steps=self.steps, solves=self.solves, iterations=self.iterations,
                     unconverged=self.unconverged, saturated=self.saturated)
 

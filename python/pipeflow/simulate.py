@@ -36,8 +36,9 @@ def simulate(pipe: Pipe, flow_speed: float, duration: float, *, progress: bool |
     Parameters
     ----------
     pipe : Pipe
+        The pipe and its mesh.
     flow_speed : float
-        v ≥ 0 [m/s].
+        Flow speed v ≥ 0 [m/s].
     duration : float
         Simulated time [s].
     progress : bool or None
@@ -74,7 +75,19 @@ def static_deflection(pipe: Pipe, tip_force: float) -> np.ndarray:
     """Large static deflection under a transverse dead tip force [N] at v = 0.
 
     Solves K(θ)D = P + R_f(θ) (Kohnke's fictitious loads, (A7)) by Newton's method with
-    load stepping. Returns (n_nodes, 3) of (u, w, θ) at every node, root included.
+    load stepping.
+
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe and its mesh.
+    tip_force : float
+        The transverse dead force at the free end [N].
+
+    Returns
+    -------
+    ndarray (n_nodes, 3)
+        (u, w, θ) of every node, root row (zeros) included [m, m, rad].
     """
     d = _core.static_deflection(pipe._core_pipe, tip_force)
     return np.vstack([np.zeros((1, 3)), d.reshape(-1, 3)])
@@ -87,6 +100,13 @@ class Stepper:
     The simulation's ``duration`` does not limit the stepper, except that its base
     acceleration record (if any) must cover the steps taken.
 
+    Parameters
+    ----------
+    simulation : Simulation
+        The run to step; the stepper starts at its t = 0 state.
+
+    Examples
+    --------
     >>> s = Stepper(Simulation(Pipe.lin_tsai_1997(), 22.0, 1.0))   # doctest: +SKIP
     >>> s.step(); s.t                                               # doctest: +SKIP
     0.001
@@ -99,13 +119,30 @@ class Stepper:
         self._s = _core.Stepper(simulation._core)
 
     def step(self, base_acceleration: float | None = None) -> None:
-        """Advances one step; ``base_acceleration`` is a_g at the end of the step [m/s²]
-        (None: the simulation's record, or 0 without one)."""
+        """Advances one step.
+
+        Parameters
+        ----------
+        base_acceleration : float or None, optional
+            a_g at the end of the step [m/s²] (None: the simulation's record, or 0
+            without one).
+        """
         self._s.step(base_acceleration)
 
     def run(self, n_steps: int) -> dict[str, Any]:
-        """Advances ``n_steps`` steps in Rust (Ctrl-C honoured); returns the samples
-        after each step as arrays (the simulation's recorded channels)."""
+        """Advances ``n_steps`` steps in Rust (Ctrl-C honoured).
+
+        Parameters
+        ----------
+        n_steps : int
+            Steps to take, ≥ 0.
+
+        Returns
+        -------
+        dict of str to ndarray
+            The samples after each step: ``t`` (k,), ``cost_history`` (k,) and the
+            simulation's recorded channels, time first.
+        """
         return self._s.run(n_steps)
 
     @property

@@ -222,7 +222,7 @@ def spectrum(
 
     See Also
     --------
-    peak_frequency : frequency of the largest PSD value.
+    peak_frequency : The frequency of the largest PSD value.
 
     Notes
     -----
