@@ -511,7 +511,7 @@ def _failures_section(data: ReportData) -> list[Block]:
         out.append(_Bullets(tuple(((f"{name}: {run}: {msg}",), ()) for name, rows in data.diverged.items()
                                   for run, msg in rows)))
     else:
-        out.append(_Para(("None.",)))
+        out.append(_Para(("No run diverged.",)))
     return out
 
 
