@@ -190,7 +190,7 @@ def test_bifurcation_figure_plots_squared_amplitude_with_fit_and_labelled_critic
     assert "A²" in ax.get_ylabel() and "[m²]" in ax.get_ylabel()
     labels = [t.get_text() for lg in _legends(res.figure) for t in lg.get_texts()]
     assert any("critical speed" in lab for lab in labels)
-    assert sum("fit" in lab for lab in labels) == len(paper.BIFURCATION_FORMULATIONS)
+    assert sum("its line" in lab for lab in labels) == len(paper.BIFURCATION_FORMULATIONS)
     for form, curve in res.data["curves"].items():
         marks = next(ln for ln in ax.lines if ln.get_label() == f"{form} formulation")
         np.testing.assert_allclose(marks.get_ydata(), np.asarray(curve["amplitude"]) ** 2)

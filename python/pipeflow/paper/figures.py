@@ -444,18 +444,19 @@ def draw_bifurcation(data: Mapping[str, Any], ax: Axes | None = None) -> Axes:
     from pipeflow.plots import plot_bifurcation
 
     ax = axes(ax)
+    markers = {"paper": dict(marker="o", markersize=7), "consistent": dict(marker="s", markersize=5,
+                                                                         markerfacecolor="none")}
     for form, c in data["curves"].items():
         colour = FORMULATION_COLOURS.get(form, _OTHER)
         plot_bifurcation(c["flow_speed"], c["amplitude"], ax=ax, squared=True, legend=False, color=colour,
-                         linestyle="none", label=f"{form} formulation")
+                         linestyle="none", label=f"{form} formulation", **markers.get(form, {}))
         ax.plot(c["fit_speed"], c["fit_amplitude_squared"], color=colour, linewidth=1.0, linestyle="--",
-                label=f"fit: A² = {c['slope']:.3g}·(v − {c['onset']:.2f}) (R² = {c['r_squared']:.3f})")
+                label=f"its line, onset {c['onset']:.2f} m/s (R² = {c['r_squared']:.3f})")
     vcr = data["critical_speed"]
-    ax.axvline(vcr, color="#AA3377", linewidth=0.9, linestyle=":",
-               label=f"linear critical speed v_cr = {vcr:.2f} m/s")
+    ax.axvline(vcr, color="#AA3377", linewidth=0.9, linestyle=":", label=f"linear critical speed {vcr:.2f} m/s")
     ax.set_ylim(bottom=0.0)
-    ax.set_title("Limit cycle above the critical speed (uncontrolled): A² linear in v, a supercritical Hopf")
-    _legend(ax)
+    ax.set_title("Uncontrolled limit cycle (supercritical Hopf)")
+    _legend(ax, "fits A² = a (v − v₀)")
     return ax
 
 
