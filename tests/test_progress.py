@@ -7,9 +7,8 @@ from pipeflow import _progress
 
 
 def test_progress_bar_is_tqdm_auto():
-    assert _progress.tqdm is tqdm.auto.tqdm
     with _progress.progress(total=3, enabled=False) as bar:
-        assert isinstance(bar, tqdm.auto.tqdm)
+        assert type(bar) is tqdm.auto.tqdm
         bar.update(3)
 
 

@@ -1,17 +1,21 @@
 """Progress bars for long runs (sweeps, figure reproduction).
 
 This is a thin wrapper around :mod:`tqdm.auto`: a widget bar in Jupyter (when
-``ipywidgets`` is installed), a text bar in a terminal. The text bar is always
-written to standard error, so standard output stays clean for results.
+``ipywidgets`` is installed; a text bar, without a warning, when it is not), a
+text bar in a terminal. The text bar is always written to standard error, so
+standard output stays clean for results. tqdm is imported at the first bar, not
+with pipeflow.
 """
 
 from __future__ import annotations
 
 import sys
+import warnings
 from collections.abc import Iterable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from tqdm.auto import tqdm
+if TYPE_CHECKING:
+    from tqdm.auto import tqdm
 
 __all__ = ["progress"]
 
@@ -49,4 +53,12 @@ def progress(
     >>> [x for x in progress(range(3), enabled=False)]
     [0, 1, 2]
     """
+    from tqdm import TqdmWarning
+
+    with warnings.catch_warnings():
+        # In Jupyter without ipywidgets tqdm.auto warns once and falls back to the text bar:
+        # the text bar is what we want there, so the warning is not passed on.
+        warnings.simplefilter("ignore", TqdmWarning)
+        from tqdm.auto import tqdm
+
     return tqdm(iterable, total=total, desc=desc, disable=not enabled, file=sys.stderr)
