@@ -456,3 +456,35 @@ def test_plot_argand_axes_and_zero_line():
     assert ax.get_ylabel() == "Im λ [1/s]"
     with pytest.raises(ValueError, match="eigenvalues"):
         plots.plot_argand(SimpleNamespace(flow_speed=np.zeros(3), eigenvalues=np.zeros((4, 2))))
+
+
+def test_plot_tip_response_in_millimetres_with_colours_styles_and_no_legend():
+    res = [_result(0.05), _result(0.01)]
+    ax = plots.plot_tip_response(res, labels=["a", "b"], colors=["0.5", "#0072B2"],
+                                 styles=[{"linewidth": 2.0}, None], unit="mm", legend=False)
+    assert ax.get_ylabel() == "tip displacement w [mm]" and ax.get_legend() is None
+    np.testing.assert_allclose(ax.lines[0].get_ydata(), 1e3 * res[0].tip_displacement)
+    assert ax.lines[0].get_linewidth() == 2.0 and ax.lines[1].get_color() == "#0072B2"
+    with pytest.raises(ValueError, match="unit"):
+        plots.plot_tip_response(res[0], unit="cm")
+    with pytest.raises(ValueError, match="colors"):
+        plots.plot_tip_response(res, colors=["k"])
+
+
+def test_plot_cost_vs_location_log_axis_and_dimensionless_unit():
+    ax = plots.plot_cost_vs_location([0.1, 0.5, 1.0], [5.0, 4.0, 120.0], log=True)
+    assert ax.get_yscale() == "log" and "[-]" in ax.get_ylabel()
+
+
+def test_plot_shapes_colours_each_snapshot_and_scales_for_display():
+    colours = ["#000000", "#111111", "#222222", "#333333", "#444444"]
+    ax = plots.plot_shapes(_X, _SHAPES, direction=[-1, -1, 1, 1, -1], colors=colours, scale=1e3,
+                           ylabel="w [mm]", legend=False)
+    assert [ln.get_color() for ln in ax.lines] == colours and ax.get_legend() is None
+    np.testing.assert_allclose(ax.lines[4].get_ydata(), 1e3 * _SHAPES[4])
+
+
+def test_plot_bifurcation_squared_amplitude():
+    ax = plots.plot_bifurcation([22.0, 23.0], [0.1, 0.2], squared=True)
+    np.testing.assert_allclose(ax.lines[0].get_ydata(), [0.01, 0.04])
+    assert "A² [m²]" in ax.get_ylabel()

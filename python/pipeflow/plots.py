@@ -12,7 +12,9 @@ Every function
 * returns the :class:`matplotlib.axes.Axes` it drew on;
 * passes extra keyword arguments to the matplotlib line call, so callers
   can restyle;
-* labels both axes with SI units.
+* labels both axes with SI units (lengths optionally in mm, ``unit="mm"``);
+* takes ``legend=False`` so that the caller can place the legend (for
+  example outside the axes), and per-line ``colors`` / ``styles``.
 
 matplotlib is imported inside the functions, so importing this module is
 cheap and does not select a backend.
