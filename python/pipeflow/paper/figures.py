@@ -105,7 +105,7 @@ LOCATION_COLOURS: dict[float, str] = {0.2: "#D55E00", 0.4: "#882255", MID_SPAN: 
 #: Flow speed [m/s] -> colour of the cost curves, Figs 2–3.
 FLOW_SPEED_COLOURS: dict[float, str] = {FLOW_SPEED: "#000000", FLOW_SPEED_STABLE: "#44AA99"}
 #: Formulation of the fluid terms -> colour, bifurcation diagram (both uncontrolled).
-FORMULATION_COLOURS: dict[str, str] = {"paper": UNCONTROLLED_COLOUR, "consistent": "#000000"}
+FORMULATION_COLOURS: dict[str, str] = {"paper": UNCONTROLLED_COLOUR, "consistent": "#332288"}
 #: Colour of anything not listed above.
 _OTHER = "#AA4499"
 #: Colormap of the time within the cycle, Figs 4–5 (viridis without its pale yellow end).
