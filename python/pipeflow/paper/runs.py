@@ -18,7 +18,7 @@ import math
 from collections.abc import Iterable, Iterator, Mapping
 from concurrent.futures import Executor
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -237,12 +237,10 @@ def run_scenario_sets(sets: Mapping[str, RunSet], *, executor: Executor | None =
             if rs.initial_tip is not None and name not in _OWN_DISTURBANCE:
                 scenario = with_initial_tip(scenario, rs.initial_tip)
             built[(key, name, d)] = scenario
-    flat = {(f"{key}\x00{name}", d): sc for (key, name, d), sc in built.items()}
-    computed, n = _compute(flat, executor=executor, progress=progress)
+    computed, n = _compute(built, executor=executor, progress=progress)
     out = {}
     for key, rs in sets.items():
-        mine = {(name, d): ScenarioRuns(name, d, sr.simulations, sr.results)
-                for (tag, d), sr in computed.items() for k, name in [tag.split("\x00", 1)] if k == key}
+        mine = {(name, d): sr for (k, name, d), sr in computed.items() if k == key}
         distinct = {identity(sim) for sr in mine.values() for sim in sr.simulations.values()}
         out[key] = Runs(rs.pipe, mine, len(distinct))
     return out, n
@@ -258,8 +256,11 @@ def run_scenario(scenario: Mapping[Case, Any], *, name: str = "custom", duration
     return next(iter(computed.values()))
 
 
-def _compute(built: Mapping[tuple[str, float], Mapping[Case, Any]], *, executor: Executor | None,
-             progress: bool) -> tuple[dict[tuple[str, float], ScenarioRuns], int]:
+_K = TypeVar("_K", tuple[str, float], tuple[str, str, float])
+
+
+def _compute(built: Mapping[_K, Mapping[Case, Any]], *, executor: Executor | None,
+             progress: bool) -> tuple[dict[_K, ScenarioRuns], int]:
     """One sweep over the distinct simulations of `built`; the results shared back."""
     unique: dict[Any, Any] = {}
     for scenario in built.values():
@@ -268,8 +269,9 @@ def _compute(built: Mapping[tuple[str, float], Mapping[Case, Any]], *, executor:
     # looked up at call time, so that a test can count the sweeps
     results = pf.sweep(list(unique.values()), executor=executor, progress=progress) if unique else []
     by_identity = dict(zip(unique, results, strict=True))
+    # a key ends with (scenario name, duration); run_scenario_sets puts its set's name before them
     scenarios = {
-        (name, d): ScenarioRuns(name, d, dict(sims), {c: by_identity[identity(s)] for c, s in sims.items()})
-        for (name, d), sims in built.items()
+        key: ScenarioRuns(key[-2], key[-1], dict(sims), {c: by_identity[identity(s)] for c, s in sims.items()})
+        for key, sims in built.items()
     }
     return scenarios, len(unique)
