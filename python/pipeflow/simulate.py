@@ -36,8 +36,9 @@ def simulate(pipe: Pipe, flow_speed: float, duration: float, *, progress: bool |
     Parameters
     ----------
     pipe : Pipe
+        The pipe and its mesh.
     flow_speed : float
-        v ≥ 0 [m/s].
+        Flow speed v ≥ 0 [m/s].
     duration : float
         Simulated time [s].
     progress : bool or None
@@ -74,7 +75,19 @@ def static_deflection(pipe: Pipe, tip_force: float) -> np.ndarray:
     """Large static deflection under a transverse dead tip force [N] at v = 0.
 
     Solves K(θ)D = P + R_f(θ) (Kohnke's fictitious loads, (A7)) by Newton's method with
-    load stepping. Returns (n_nodes, 3) of (u, w, θ) at every node, root included.
+    load stepping.
+
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe and its mesh.
+    tip_force : float
+        The transverse dead force at the free end [N].
+
+    Returns
+    -------
+    ndarray (n_nodes, 3)
+        (u, w, θ) of every node, root row (zeros) included [m, m, rad].
     """
     d = _core.static_deflection(pipe._core_pipe, tip_force)
     return np.vstack([np.zeros((1, 3)), d.reshape(-1, 3)])
@@ -89,6 +102,13 @@ class Stepper:
     (:meth:`copy`, :func:`copy.copy`) and pickled: a checkpoint that continues bit for
     bit.
 
+    Parameters
+    ----------
+    simulation : Simulation
+        The run to step; the stepper starts at its t = 0 state.
+
+    Examples
+    --------
     >>> s = Stepper(Simulation(Pipe.lin_tsai_1997(), 22.0, 1.0))   # doctest: +SKIP
     >>> s.step(); s.t                                               # doctest: +SKIP
     0.001
@@ -100,14 +120,14 @@ class Stepper:
         self.simulation = simulation
         self._s = _core.Stepper(simulation._core)
 
-    def step(self, base_acceleration: float | None = None, *, moment=None) -> None:
+    def step(self, base_acceleration: float | None = None, *, moment: Any = None) -> None:
         """Advances one step from t_k to t_{k+1}.
 
         Parameters
         ----------
-        base_acceleration : float or None
+        base_acceleration : float or None, optional
             a_g(t_{k+1}) [m/s²] (None: the simulation's record, or 0 without one).
-        moment : array_like (r,) or None
+        moment : array_like (r,) or None, optional
             The moments of this step [N·m], one per actuator of the simulation's
             :class:`pipeflow.Control` (required to apply any). With an explicit law
             (``"gain"`` or a callable) they are its command u_k, which goes through the
@@ -122,7 +142,7 @@ class Stepper:
         self._s.step(base_acceleration, moment)
 
     @property
-    def measurement(self) -> np.ndarray:
+    def measurement(self) -> npt.NDArray[np.float64]:
         """ỹ_k, what an explicit law's sensors deliver at the current time (empty without
         one): the sensed outputs (or state), delayed by ``delay`` steps, with noise."""
         return self._s.measurement
@@ -133,17 +153,34 @@ class Stepper:
         new._s = self._s.__copy__()
         return new
 
-    def __deepcopy__(self, memo) -> Stepper:
+    def __deepcopy__(self, memo: Any) -> Stepper:
         return self.__copy__()
 
     def copy(self) -> Stepper:
-        """An independent copy of the state (a branch point: stepping either copy leaves
-        the other unchanged, and both continue bit for bit as the original would)."""
+        """An independent copy of the state.
+
+        Returns
+        -------
+        Stepper
+            A branch point: stepping either copy leaves the other unchanged, and both
+            continue bit for bit as the original would.
+        """
         return self.__copy__()
 
     def run(self, n_steps: int) -> dict[str, Any]:
-        """Advances ``n_steps`` steps in Rust (Ctrl-C honoured); returns the samples
-        after each step as arrays (the simulation's recorded channels)."""
+        """Advances ``n_steps`` steps in Rust (Ctrl-C honoured).
+
+        Parameters
+        ----------
+        n_steps : int
+            Steps to take, ≥ 0.
+
+        Returns
+        -------
+        dict of str to ndarray
+            The samples after each step: ``t`` (k,), ``cost_history`` (k,) and the
+            simulation's recorded channels, time first.
+        """
         return self._s.run(n_steps)
 
     @property
