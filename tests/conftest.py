@@ -52,10 +52,12 @@ TIME_BUDGETS: dict[str, float] = {
     "tests/test_simulation.py": 10,
     "tests/test_data.py": 10,
     "tests/test_control.py": 10,
+    "tests/test_open_loop.py": 10,  # plant export, explicit laws, checkpoints
+    "tests/test_design.py": 15,  # LQR, placement (10 + 15 linear cases, 10 runs of 0.9 s), H2
     "tests/test_convergence.py": 10,
     "tests/test_plots_spectral.py": 10,
     "tests/test_statics.py": 5,
-    "tests/test_readme.py": 5,
+    "tests/test_readme.py": 10,  # the quick start and the controller example (three 0.9 s runs)
     "tests/test_api.py": 5,
     "tests/test_progress.py": 5,
     "tests/test_wheel.py": 600,  # -m wheel only (.ci/run): builds the release wheel, a fresh venv

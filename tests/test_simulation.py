@@ -184,7 +184,7 @@ def test_short_summaries():
 def test_enum_names_come_from_the_core():
     assert _core.FORMULATIONS == ("paper", "consistent")
     assert _core.INERTIAS == ("exact", "thin_wall")
-    assert _core.LAWS == ("instantaneous", "lagged")
+    assert _core.LAWS == ("instantaneous", "lagged", "gain", "external")  # "external": a Python callable
     assert set(pf.simulation.RECORD_CHANNELS) == {"displacement", "velocity", "acceleration", "bending_moment",
                                                   "control_input", "tip"}
 

@@ -26,8 +26,15 @@ __all__ = [
     "CoreControl",
     "CorePipe",
     "_rebuild",
+    "_stepper_from_snapshot",
     "n_steps_for",
     "run_simulations",
+    "run_external",
+    "output_matrix",
+    "actuator_matrix",
+    "base_inertia",
+    "discrete_plant",
+    "closed_loop_base",
     "Simulation",
     "Stepper",
     "__version__",
@@ -141,6 +148,9 @@ class Simulation:
     def record_bytes(self) -> float: ...
     def __reduce__(self) -> tuple[Any, ...]: ...
 
+def _stepper_from_snapshot(
+    simulation: Simulation, floats: npt.NDArray[np.float64], ints: npt.NDArray[np.uint64]
+) -> Stepper: ...
 def _rebuild(cls: type[Any], kwargs: dict[str, Any]) -> Any:
     """Rebuilds a pyclass from its constructor's keyword arguments (pickling)."""
     ...

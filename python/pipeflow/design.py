@@ -30,10 +30,12 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Sequence
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import scipy.linalg
 
 from pipeflow import _core
@@ -46,7 +48,8 @@ __all__ = ["dlqr", "lqr", "Placement", "place_actuators", "h2_norm", "EXHAUSTIVE
 EXHAUSTIVE_MAX = 256
 
 
-def dlqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def dlqr(A: npt.ArrayLike, B: npt.ArrayLike, Q: npt.ArrayLike,
+         R: npt.ArrayLike) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.complex128]]:
     """Discrete LQR: the gain K of u_k = −K x_k minimising Σ xᵀQx + uᵀRu subject to
     x_{k+1} = A x_k + B u_k.
 
@@ -59,13 +62,13 @@ def dlqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     poles : ndarray
         Eigenvalues of A − BK.
     """
-    A, B, Q, R = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (A, B, Q, R))
-    P = scipy.linalg.solve_discrete_are(A, B, Q, R)
-    K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
-    return K, P, np.linalg.eigvals(A - B @ K)
+    a, b, q, r = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (A, B, Q, R))
+    P = np.asarray(scipy.linalg.solve_discrete_are(a, b, q, r), dtype=float)
+    K = np.linalg.solve(r + b.T @ P @ b, b.T @ P @ a)
+    return K, P, np.linalg.eigvals(a - b @ K).astype(complex)
 
 
-def _weight(name: str, value, n: int) -> np.ndarray:
+def _weight(name: str, value: npt.ArrayLike, n: int) -> npt.NDArray[np.float64]:
     a = np.asarray(value, dtype=float)
     if a.ndim == 0:
         if not (np.isfinite(a) and a >= 0):
@@ -76,7 +79,8 @@ def _weight(name: str, value, n: int) -> np.ndarray:
     return a
 
 
-def lqr(pipe: Pipe, flow_speed: float, actuators, q, r, dt: float, *, scheme: str | None = None,
+def lqr(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: npt.ArrayLike, r: npt.ArrayLike,
+        dt: float, *, scheme: str | None = None,
         integrator: str | None = None, beta: float | None = None, gamma: float | None = None,
         rho_inf: float | None = None, **control: Any) -> Control:
     """A discrete LQR on the exported plant, as a gain :class:`pipeflow.Control`.
@@ -112,8 +116,8 @@ def lqr(pipe: Pipe, flow_speed: float, actuators, q, r, dt: float, *, scheme: st
     """
     from pipeflow.statespace import state_space
 
-    numerics = {k: v for k, v in dict(scheme=scheme, integrator=integrator, beta=beta, gamma=gamma,
-                                       rho_inf=rho_inf).items() if v is not None}
+    numerics: dict[str, Any] = {k: v for k, v in dict(scheme=scheme, integrator=integrator, beta=beta,
+                                                       gamma=gamma, rho_inf=rho_inf).items() if v is not None}
     plant = state_space(pipe, flow_speed, actuators).discretize(dt, **numerics)
     nz, nr = plant.Gamma.shape
     Q = _weight("q", q, nz)
@@ -198,7 +202,8 @@ OBJECTIVES = ("cost", "growth_rate", "h2")
 
 def place_actuators(pipe: Pipe, flow_speed: float, n_actuators: int, *, objective: str = "cost",
                     candidates: Sequence[float] | None = None, control: Control | None = None,
-                    method: str = "auto", duration: float = 0.9, executor=None, progress: bool = False,
+                    method: str = "auto", duration: float = 0.9, executor: Executor | None = None,
+                    progress: bool = False,
                     **options: Any) -> Placement:
     """The best ``n_actuators`` positions among node subsets.
 
@@ -255,7 +260,7 @@ def place_actuators(pipe: Pipe, flow_speed: float, n_actuators: int, *, objectiv
     if template.is_explicit:
         raise _core.InvalidParameterError("`control` is invalid: placement uses law (21) (instantaneous or lagged)")
 
-    def controls(subsets):
+    def controls(subsets: list[tuple[float, ...]]) -> list[Control]:
         return [Control(**{**template.to_dict(), "actuators": list(s)}) for s in subsets]
 
     def evaluate(subsets: list[tuple[float, ...]]) -> list[float]:

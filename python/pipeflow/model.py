@@ -380,7 +380,7 @@ class Control:
             weighting=self.weighting,
             gain=None if self.gain is None else np.array(self.gain).tolist(),
             sensors=list(self.sensors),
-            noise=list(self.noise),
+            noise=[self.noise] if isinstance(self.noise, (int, float)) else list(self.noise),
             delay=self.delay,
             seed=self.seed,
             lag=self.lag,

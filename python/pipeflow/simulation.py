@@ -520,10 +520,11 @@ def run_all(
         callback = (lambda done: bar.update(done - bar.n)) if show else None
         inner = [s for i, s in enumerate(sims) if i not in external]
         raws_inner = iter(_core.run_simulations([s._core for s in inner], callback) if inner else [])
-        raws = []
+        raws: list[dict[str, Any] | tuple[BaseException, dict[str, Any] | None]] = []
         for i, s in enumerate(sims):
-            if i in external:
-                raws.append(_core.run_external(s._core, s.control.law))
+            law = None if s.control is None else s.control.law
+            if i in external and callable(law):
+                raws.append(_core.run_external(s._core, law))
                 if show:
                     bar.update(s.n_steps)
             else:

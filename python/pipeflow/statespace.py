@@ -45,10 +45,12 @@ y_k = C_d z_k gives exactly the closed loop z_{k+1} = (Φ − Γ K C_d) z_k.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import scipy.linalg
 
 from pipeflow import _core
@@ -57,9 +59,9 @@ from pipeflow.model import Pipe
 __all__ = ["StateSpace", "DiscreteStateSpace", "state_space"]
 
 
-def _require_control():
+def _require_control() -> Any:
     try:
-        import control
+        import control  # type: ignore[import-untyped]
     except ImportError:  # pragma: no cover - depends on the environment
         raise ImportError(
             "to_control() needs python-control: pip install 'pipeflow-dynamics[control]'"
@@ -67,7 +69,7 @@ def _require_control():
     return control
 
 
-def _signals(names) -> list[str]:
+def _signals(names: Sequence[str]) -> list[str]:
     """Labels as python-control signal names (no '.': ``"F@0.5"`` → ``"F_at_0p5"``)."""
     return [n.replace("@", "_at_").replace(".", "p") for n in names]
 
@@ -114,7 +116,7 @@ class StateSpace:
     _keep: np.ndarray = field(repr=False)
     _c_dof: np.ndarray = field(repr=False)
 
-    def to_control(self, *, base: bool = False):
+    def to_control(self, *, base: bool = False) -> Any:
         """The plant as a python-control ``StateSpace`` (python-control is an optional
         dependency: ``pip install 'pipeflow-dynamics[control]'``). With ``base=True``
         the base acceleration is the last input (B and E side by side). Signal names
@@ -224,17 +226,17 @@ class DiscreteStateSpace:
         mu = np.linalg.eigvals(self.Phi)
         return mu[np.argsort(-np.abs(mu), kind="stable")]
 
-    def closed_loop(self, gain, *, sensing: str = "outputs") -> np.ndarray:
+    def closed_loop(self, gain: npt.ArrayLike, *, sensing: str = "outputs") -> npt.NDArray[np.float64]:
         """Φ − Γ K C (``sensing="outputs"``: u_k = −K y_k) or Φ − Γ K (``"state"``:
         u_k = −K z_k), the closed loop of ``Control(law="gain", gain=K)``."""
         k = np.atleast_2d(np.asarray(gain, dtype=float))
         if sensing == "outputs":
-            return self.Phi - self.Gamma @ k @ self.C
+            return np.asarray(self.Phi - self.Gamma @ k @ self.C, dtype=float)
         if sensing == "state":
-            return self.Phi - self.Gamma @ k
+            return np.asarray(self.Phi - self.Gamma @ k, dtype=float)
         raise _core.InvalidParameterError(f"`sensing` = {sensing!r} is invalid: expected 'outputs' or 'state'")
 
-    def to_control(self):
+    def to_control(self) -> Any:
         """The sampled plant as a python-control discrete ``StateSpace`` (inputs: the
         moments; the base input is ``E``)."""
         ct = _require_control()
@@ -252,7 +254,8 @@ def _positive(name: str, x: Any) -> float:
     return v
 
 
-def state_space(pipe: Pipe, flow_speed: float, actuators, outputs=("tip_w",), dofs: str = "bending") -> StateSpace:
+def state_space(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float],
+                outputs: str | Sequence[str] = ("tip_w",), dofs: str = "bending") -> StateSpace:
     """The linear plant of the straight pipe at ``flow_speed``, in first-order form.
 
     Parameters
@@ -284,9 +287,8 @@ def state_space(pipe: Pipe, flow_speed: float, actuators, outputs=("tip_w",), do
     """
     from pipeflow.linear import _speed, global_matrices
 
-    if isinstance(actuators, (int, float)) and not isinstance(actuators, bool):
-        actuators = (actuators,)
-    actuators = tuple(float(x) for x in actuators)
+    acts: Sequence[float] = (actuators,) if isinstance(actuators, (int, float)) else actuators
+    actuators = tuple(float(x) for x in acts)
     outputs = (outputs,) if isinstance(outputs, str) else tuple(outputs)
     v = _speed(flow_speed)
     if dofs not in ("bending", "all"):
