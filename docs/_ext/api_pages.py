@@ -31,6 +31,11 @@ TOPICS: dict[str, tuple[str, tuple[str, ...], str]] = {
         "Eigenvalues, modes, flutter and stability boundaries of the linearised pipe, and the "
         "closed-loop map of a control setting.",
     ),
+    "control": (
+        "Control design",
+        ("pipeflow.statespace", "pipeflow.design"),
+        "The linear plant in state-space form, discrete LQR and actuator placement.",
+    ),
     "sweeps": ("Sweeps and grids", ("pipeflow.sweep", "pipeflow._data"), "Many runs at once, in Rust or on an executor."),
     "convergence": ("Convergence", ("pipeflow.convergence",), "Is a mesh and a time step fine enough?"),
     "spectral": ("Base excitation and spectra", ("pipeflow.spectral",), "Random base acceleration and Welch spectra."),

@@ -53,6 +53,13 @@ def dlqr(A: npt.ArrayLike, B: npt.ArrayLike, Q: npt.ArrayLike,
     """Discrete LQR: the gain K of u_k = −K x_k minimising Σ xᵀQx + uᵀRu subject to
     x_{k+1} = A x_k + B u_k.
 
+    Parameters
+    ----------
+    A, B : array_like
+        (n, n) and (n, r).
+    Q, R : array_like
+        (n, n) ≥ 0 and (r, r) > 0.
+
     Returns
     -------
     K : ndarray (r, n)
@@ -88,6 +95,7 @@ def lqr(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
     Parameters
     ----------
     pipe : Pipe
+        The pipe.
     flow_speed : float
         v [m/s] of the linearised plant.
     actuators : sequence of float
@@ -100,7 +108,7 @@ def lqr(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
         Moment weight R (scalar: r·I) > 0.
     dt : float
         Δt [s]; the gain is for runs with this Δt and these numerics.
-    scheme, integrator, beta, gamma, rho_inf
+    scheme, integrator, beta, gamma, rho_inf : str, str, float, float, float, optional
         The integrator whose one-step map is the plant, as in :class:`pipeflow.Simulation`
         (the one home of their defaults): run the gain with the same numerics (the gain
         has one column per state the integrator carries, so a mismatch is refused).
@@ -146,10 +154,32 @@ def lqr(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
 def h2_norm(pipe: Pipe, flow_speed: float, control: Control, *, dt: float | None = None,
             output: str = "tip_w", **numerics: Any) -> float:
     """H2 norm from the base acceleration to ``output`` of the linearised closed loop
-    with law (21), from the integrator's one-step map z' = Φ_cl z + Γ_g a_g:
+    with law (21).
+
+    From the integrator's one-step map z' = Φ_cl z + Γ_g a_g:
     ‖G‖₂ = √(trace(C P Cᵀ)/Δt), P = Φ_cl P Φ_clᵀ + Γ_g Γ_gᵀ, which for a white a_g of
-    spectral density S₀ (per-step variance S₀/Δt) gives the output variance S₀‖G‖₂²
-    [output unit · s^{1/2} per m/s²]. ``inf`` when the closed loop is unstable.
+    spectral density S₀ (per-step variance S₀/Δt) gives the output variance S₀‖G‖₂².
+
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe.
+    flow_speed : float
+        v [m/s].
+    control : Control
+        Law (21)'s settings and actuators.
+    dt : float or None, optional
+        Δt [s] (None: :class:`pipeflow.Simulation`'s default).
+    output : str, optional
+        The output (as in :func:`pipeflow.state_space`), default the tip w.
+    **numerics
+        ``scheme``, ``integrator``, ``beta``, ``gamma``, ``rho_inf`` as in
+        :class:`pipeflow.Simulation`.
+
+    Returns
+    -------
+    float
+        ‖G‖₂ [output unit · s^½ per m/s²]; ``inf`` when the closed loop is unstable.
     """
     from pipeflow.linear import _speed
     from pipeflow.simulation import Simulation
@@ -210,6 +240,7 @@ def place_actuators(pipe: Pipe, flow_speed: float, n_actuators: int, *, objectiv
     Parameters
     ----------
     pipe : Pipe
+        The pipe (its mesh gives the candidate nodes).
     flow_speed : float
         v [m/s].
     n_actuators : int
@@ -231,7 +262,7 @@ def place_actuators(pipe: Pipe, flow_speed: float, n_actuators: int, *, objectiv
         :data:`EXHAUSTIVE_MAX` (256) subsets and greedy beyond.
     duration : float
         Run length [s] of the ``"cost"`` objective (the paper's 0.9 s).
-    executor, progress
+    executor, progress : concurrent.futures.Executor or None, bool
         As in :func:`pipeflow.sweep`, through which the ``"cost"`` runs go (in parallel).
     **options
         :class:`pipeflow.Simulation` options of the runs (``scheme``, ``dt``,
@@ -241,6 +272,7 @@ def place_actuators(pipe: Pipe, flow_speed: float, n_actuators: int, *, objectiv
     Returns
     -------
     Placement
+        The best subset, its value, the method and every evaluated subset.
     """
     from pipeflow.linear import closed_loop
     from pipeflow.simulation import Simulation

@@ -223,8 +223,10 @@ class Control:
         Switch-on time [s] (0: on from the start).
     max_moment : float or None
         Actuator saturation |F| ≤ max_moment [N·m]; clipped moments are counted in stats.
-    law : {"instantaneous", "lagged"}
+    law : {"instantaneous", "lagged", "gain"} or callable
         ``"lagged"`` uses the previous displacement, F^{t+Δt} = −W⁻¹Q*HᵀK̂⁻ᵀDᵗ.
+        ``"gain"`` (with ``gain``) and a callable ``law(t, y) -> moments`` are the
+        explicit laws (see Notes).
     weighting : {"reference", "nodal", "consistent"}
         How the state weight of (15) enters the law (and, for the explicit laws, only the
         reported cost).
@@ -246,19 +248,6 @@ class Control:
           paper's law at the paper's mesh (the nodal weight acts also through the
           mesh-scale part of K̂⁻¹H).
 
-    Explicit laws (bring your own controller)
-    -----------------------------------------
-    ``law="gain"`` with ``gain=K`` is a linear output or state feedback evaluated in
-    Rust at every step; ``law=callable`` calls ``callable(t, y) -> moments`` once per
-    step from Python (slower: one Python call per step). Both are explicit: the command
-    over the step from t_k to t_{k+1} is u_k = −K ỹ_k (or the callable's value at t_k,
-    ỹ_k), from the measurement ỹ_k = y_{k−d} + noise at t_k, while (21) stays implicit.
-    The actuator clips the command to ``max_moment`` and, with ``lag=τ``, follows it as
-    τ Ḟ + F = u (zero-order hold: F^{k+1} = e^{−Δt/τ} F^k + (1 − e^{−Δt/τ}) u_k). F^{k+1}
-    is the moment of the new time level in the load (12): Newmark solves
-    K̂ D^{k+1} = R̂ + H F^{k+1}; generalized-α applies (1 − α_f) H F^{k+1} + α_f H F^k.
-    F^{k+1} is the recorded ``control_input`` and enters the cost (15).
-
     gain : array_like (r, m) or None
         K of ``law="gain"``: one row per actuator, one column per measured value.
     sensors : sequence of str or "state", default ("tip_w",)
@@ -277,6 +266,19 @@ class Control:
         Seed of the noise (runs are reproducible bit for bit).
     lag : float or None, default None
         First-order actuator lag τ [s].
+
+    Notes
+    -----
+    Explicit laws (bring your own controller): ``law="gain"`` with ``gain=K`` is a linear
+    output or state feedback evaluated in Rust at every step; ``law=callable`` calls ``callable(t, y) -> moments`` once per
+    step from Python (slower: one Python call per step). Both are explicit: the command
+    over the step from t_k to t_{k+1} is u_k = −K ỹ_k (or the callable's value at t_k,
+    ỹ_k), from the measurement ỹ_k = y_{k−d} + noise at t_k, while (21) stays implicit.
+    The actuator clips the command to ``max_moment`` and, with ``lag=τ``, follows it as
+    τ Ḟ + F = u (zero-order hold: F^{k+1} = e^{−Δt/τ} F^k + (1 − e^{−Δt/τ}) u_k). F^{k+1}
+    is the moment of the new time level in the load (12): Newmark solves
+    K̂ D^{k+1} = R̂ + H F^{k+1}; generalized-α applies (1 − α_f) H F^{k+1} + α_f H F^k.
+    F^{k+1} is the recorded ``control_input`` and enters the cost (15).
     """
 
     actuators: Sequence[float] = (0.5,)

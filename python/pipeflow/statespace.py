@@ -117,10 +117,21 @@ class StateSpace:
     _c_dof: np.ndarray = field(repr=False)
 
     def to_control(self, *, base: bool = False) -> Any:
-        """The plant as a python-control ``StateSpace`` (python-control is an optional
-        dependency: ``pip install 'pipeflow-dynamics[control]'``). With ``base=True``
-        the base acceleration is the last input (B and E side by side). Signal names
-        have no '.' there: ``"F@0.5"`` becomes ``"F_at_0p5"``."""
+        """The plant as a python-control ``StateSpace``.
+
+        python-control is an optional dependency: ``pip install 'pipeflow-dynamics[control]'``.
+
+        Parameters
+        ----------
+        base : bool, optional
+            Whether the base acceleration is the last input (B and E side by side).
+
+        Returns
+        -------
+        control.StateSpace
+            The continuous plant; signal names have no '.' there (``"F@0.5"`` becomes
+            ``"F_at_0p5"``).
+        """
         ct = _require_control()
         b = np.hstack([self.B, self.E]) if base else self.B
         d = np.hstack([self.D, np.zeros((self.D.shape[0], 1))]) if base else self.D
@@ -148,6 +159,7 @@ class StateSpace:
         Returns
         -------
         DiscreteStateSpace
+            Φ, Γ, the output map over the sampled state and Γ_g.
         """
         if method == "zoh":
             if numerics:
@@ -227,8 +239,20 @@ class DiscreteStateSpace:
         return mu[np.argsort(-np.abs(mu), kind="stable")]
 
     def closed_loop(self, gain: npt.ArrayLike, *, sensing: str = "outputs") -> npt.NDArray[np.float64]:
-        """Φ − Γ K C (``sensing="outputs"``: u_k = −K y_k) or Φ − Γ K (``"state"``:
-        u_k = −K z_k), the closed loop of ``Control(law="gain", gain=K)``."""
+        """The closed loop of ``Control(law="gain", gain=K)``.
+
+        Parameters
+        ----------
+        gain : array_like (r, m)
+            K.
+        sensing : {"outputs", "state"}, optional
+            u_k = −K y_k with y_k = C z_k, or u_k = −K z_k.
+
+        Returns
+        -------
+        ndarray
+            Φ − Γ K C, or Φ − Γ K.
+        """
         k = np.atleast_2d(np.asarray(gain, dtype=float))
         if sensing == "outputs":
             return np.asarray(self.Phi - self.Gamma @ k @ self.C, dtype=float)
@@ -237,8 +261,13 @@ class DiscreteStateSpace:
         raise _core.InvalidParameterError(f"`sensing` = {sensing!r} is invalid: expected 'outputs' or 'state'")
 
     def to_control(self) -> Any:
-        """The sampled plant as a python-control discrete ``StateSpace`` (inputs: the
-        moments; the base input is ``E``)."""
+        """The sampled plant as a python-control discrete ``StateSpace``.
+
+        Returns
+        -------
+        control.StateSpace
+            With time step ``dt``; its inputs are the moments (the base input is ``E``).
+        """
         ct = _require_control()
         return ct.ss(self.Phi, self.Gamma, self.C, self.D, self.dt, states=_signals(self.states),
                      inputs=_signals(self.inputs), outputs=_signals(self.outputs))
@@ -261,6 +290,7 @@ def state_space(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float
     Parameters
     ----------
     pipe : Pipe
+        The pipe (its mesh sets the DOFs).
     flow_speed : float
         v ≥ 0 [m/s].
     actuators : sequence of float
