@@ -138,3 +138,89 @@ def test_placement_bad_input_names_the_argument():
         pf.place_actuators(PIPE, 22.0, 11)
     with pytest.raises(ValueError, match="method"):
         pf.place_actuators(PIPE, 22.0, 1, method="random")
+
+
+# -- LQG: the Kalman filter in the core ------------------------------------------------
+
+
+def test_dlqe_solves_the_scalar_filter_riccati_equation_in_closed_form():
+    # the dual of the scalar DARE: p = a²p − (apc)²/(c²p + r) + g²q
+    a, g, c, q, r = 1.1, 0.7, 2.0, 0.5, 0.2
+    c1 = r * (1 - a * a) - g * g * q * c * c
+    p = (-c1 + math.sqrt(c1 * c1 + 4 * c * c * g * g * q * r)) / (2 * c * c)
+    L, P, poles = pf.dlqe([[a]], [[g]], [[c]], [[q]], [[r]])
+    assert P[0, 0] == pytest.approx(p, rel=1e-12)
+    assert L[0, 0] == pytest.approx(a * p * c / (c * c * p + r), rel=1e-12)
+    assert abs(poles[0]) < 1
+
+
+@pytest.mark.parametrize("scheme", ["paper", "accurate"])
+def test_lqg_filter_matches_python_control(scheme):
+    ct = pytest.importorskip("control")
+    c = pf.lqg(PIPE, 22.0, [0.5], q=1.0, r=1.0, dt=1e-3, scheme=scheme, sensors=("tip_w", "moment@0"),
+               noise=(1e-4, 1e-2), process_noise=2.0, weighting="nodal")
+    d = pf.state_space(PIPE, 22.0, [0.5], outputs=("tip_w", "moment@0")).discretize(1e-3, scheme=scheme)
+    L_ct, _, _ = ct.dlqe(d.Phi, d.E, d.C, [[4.0]], np.diag([1e-8, 1e-4]))
+    assert np.abs(c.estimator - L_ct).max() <= 1e-8 * np.abs(L_ct).max()  # measured ~1e-16
+    assert c.gain.shape == (1, d.Phi.shape[0]) and c.estimator.shape == (d.Phi.shape[0], 2)
+
+
+def test_lqg_run_follows_the_linear_controller_and_filter():
+    """From a 1e-6 m start, without sensor noise in the run, the core's filter and gain give
+    the linear closed loop z' = Φz − ΓKx̂, x̂' = Φx̂ − ΓKx̂ + L C (z − x̂), x̂₀ = 0."""
+    design = pf.lqg(PIPE, 22.0, [0.5], q=1.0, r=1.0, dt=1e-3, scheme="paper", noise=1e-4, weighting="nodal")
+    quiet = pf.Control(**{**design.to_dict(), "noise": [0.0]})
+    d = pf.state_space(PIPE, 22.0, [0.5]).discretize(1e-3, scheme="paper")
+    K, L = design.gain, design.estimator
+    d0 = _core.deflection_with_tip_w(PIPE._core_pipe, 1e-6)[1]
+    start = np.vstack([np.zeros((1, 3)), d0.reshape(-1, 3)])
+    st = pf.Simulation(PIPE, 22.0, 0.3, scheme="paper", control=quiet, initial_displacement=start).stepper()
+    z = np.concatenate([st.displacement[1:].ravel()[BENDING], st.velocity[1:].ravel()[BENDING],
+                        st.acceleration[1:].ravel()[BENDING]])
+    xh = np.zeros_like(z)
+    worst = 0.0
+    for _ in range(300):
+        st.step()
+        u = -K @ xh
+        z, xh = d.Phi @ z + d.Gamma @ u, d.Phi @ xh + d.Gamma @ u + L @ (d.C @ z - d.C @ xh)
+        dk = st.displacement[1:].ravel()[BENDING]
+        worst = max(worst, np.linalg.norm(dk - z[:20]) / np.linalg.norm(z[:20]))
+    assert worst <= 1e-6  # measured ~1e-10
+
+
+def test_lqg_on_a_noisy_tip_sensor_stabilises_the_non_linear_pipe():
+    c = pf.lqg(PIPE, 22.0, [0.5], q=1.0, r=1.0, dt=1e-3, scheme="paper", noise=1e-4, weighting="nodal")
+    r = pf.Simulation(PIPE, 22.0, 2.0, scheme="paper", control=c).run()
+    assert np.abs(r.tip[r.t > 1.8, 1]).max() < 5e-4  # from 0.05 m; measured 7.7e-5 (noise 1e-4 m)
+
+
+def test_estimator_options_are_validated():
+    c = pf.lqg(PIPE, 22.0, [0.5], q=1.0, r=1.0, dt=1e-3, scheme="paper", noise=1e-4, weighting="nodal")
+    with pytest.raises(ValueError, match="delay"):
+        pf.Simulation(PIPE, 22.0, 0.1, scheme="paper", control=pf.Control(**{**c.to_dict(), "delay": 1}))
+    with pytest.raises(ValueError, match="estimator"):
+        pf.Simulation(PIPE, 22.0, 0.1, scheme="paper",
+                      control=pf.Control(**{**c.to_dict(), "estimator": np.zeros((60, 2))}))
+    with pytest.raises(ValueError, match="estimator"):
+        pf.Control([0.5], estimator=np.zeros((60, 1)))  # law (21)
+    with pytest.raises(ValueError, match="noise"):
+        pf.lqg(PIPE, 22.0, [0.5], q=1.0, r=1.0, dt=1e-3, noise=0.0)
+
+
+def test_branched_lqg_stepper_continues_bit_for_bit():
+    import copy
+    import pickle
+
+    c = pf.lqg(PIPE, 22.0, [0.5], q=1.0, r=1.0, dt=1e-3, scheme="paper", noise=1e-4, seed=9, weighting="nodal")
+    sim = pf.Simulation(PIPE, 22.0, 0.2, scheme="paper", control=c)
+    straight = sim.stepper()
+    for _ in range(150):
+        straight.step()
+    branched = sim.stepper()
+    for _ in range(70):
+        branched.step()
+    for s in (copy.copy(branched), pickle.loads(pickle.dumps(branched)), branched):
+        for _ in range(80):
+            s.step()
+        np.testing.assert_array_equal(s.displacement, straight.displacement)
+        np.testing.assert_array_equal(s.control_input, straight.control_input)

@@ -9,7 +9,7 @@ SI units throughout.
 from pipeflow._core import __version__
 from pipeflow._data import grid
 from pipeflow.convergence import ConvergenceReport, check_convergence
-from pipeflow.design import Placement, dlqr, h2_norm, lqr, place_actuators
+from pipeflow.design import Placement, dlqe, dlqr, h2_norm, lqg, lqr, place_actuators
 from pipeflow.errors import DivergenceError, InvalidParameterError, NoInstabilityError, NumericalWarning, SolverError
 from pipeflow.linear import (
     ClosedLoop,
@@ -84,7 +84,9 @@ __all__ = [
     "StateSpace",
     "DiscreteStateSpace",
     "dlqr",
+    "dlqe",
     "lqr",
+    "lqg",
     "h2_norm",
     "place_actuators",
     "Placement",

@@ -41,7 +41,7 @@ import scipy.linalg
 from pipeflow import _core
 from pipeflow.model import Control, Pipe
 
-__all__ = ["dlqr", "lqr", "Placement", "place_actuators", "h2_norm", "EXHAUSTIVE_MAX"]
+__all__ = ["dlqr", "dlqe", "lqr", "lqg", "Placement", "place_actuators", "h2_norm", "EXHAUSTIVE_MAX"]
 
 #: The largest number of subsets :func:`place_actuators` evaluates exhaustively; beyond
 #: it (``method="auto"``) the search is greedy.
@@ -73,6 +73,36 @@ def dlqr(A: npt.ArrayLike, B: npt.ArrayLike, Q: npt.ArrayLike,
     P = np.asarray(scipy.linalg.solve_discrete_are(a, b, q, r), dtype=float)
     K = np.linalg.solve(r + b.T @ P @ b, b.T @ P @ a)
     return K, P, np.linalg.eigvals(a - b @ K).astype(complex)
+
+
+def dlqe(A: npt.ArrayLike, G: npt.ArrayLike, C: npt.ArrayLike, QN: npt.ArrayLike,
+         RN: npt.ArrayLike) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.complex128]]:
+    """Steady-state discrete Kalman filter (predictor form), the dual of :func:`dlqr`.
+
+    For x_{k+1} = A x_k + B u_k + G w_k, y_k = C x_k + v_k with E[wwᵀ] = QN and
+    E[vvᵀ] = RN, the estimate x̂_{k+1} = A x̂_k + B u_k + L (y_k − C x̂_k) has the least
+    steady-state error covariance P for L = A P Cᵀ (C P Cᵀ + RN)⁻¹.
+
+    Parameters
+    ----------
+    A, G, C : array_like
+        (n, n), (n, p) and (m, n).
+    QN, RN : array_like
+        (p, p) ≥ 0 and (m, m) > 0.
+
+    Returns
+    -------
+    L : ndarray (n, m)
+        The filter gain.
+    P : ndarray (n, n)
+        The stabilising solution of the dual DARE.
+    poles : ndarray
+        Eigenvalues of A − L C.
+    """
+    a, g, c, qn, rn = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (A, G, C, QN, RN))
+    P = np.asarray(scipy.linalg.solve_discrete_are(a.T, c.T, g @ qn @ g.T, rn), dtype=float)
+    L = np.linalg.solve(c @ P @ c.T + rn, c @ P @ a.T).T
+    return L, P, np.linalg.eigvals(a - L @ c).astype(complex)
 
 
 def _weight(name: str, value: npt.ArrayLike, n: int) -> npt.NDArray[np.float64]:
@@ -143,7 +173,8 @@ def lqr(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
     except (np.linalg.LinAlgError, ValueError) as e:
         raise _core.SolverError(f"the discrete Riccati equation has no stabilising solution: {e}") from None
     acts = (actuators,) if isinstance(actuators, (int, float)) else tuple(actuators)
-    ctl = Control(acts, law="gain", gain=K, sensors="state", **control)
+    control.setdefault("sensors", "state")
+    ctl = Control(acts, law="gain", gain=K, **control)
     object.__setattr__(ctl, "lqr", (K, P, poles))
     return ctl
 
@@ -322,3 +353,68 @@ def place_actuators(pipe: Pipe, flow_speed: float, n_actuators: int, *, objectiv
             evaluated.update(zip(subsets, evaluate(subsets), strict=True))
             best = min(subsets, key=lambda s: evaluated[s])
     return Placement(best, evaluated[best], "exhaustive" if exhaustive else "greedy", evaluated)
+
+
+def lqg(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: npt.ArrayLike, r: npt.ArrayLike,
+        dt: float, *, sensors: str | Sequence[str] = ("tip_w",), noise: float | Sequence[float],
+        process_noise: float = 1.0, scheme: str | None = None, integrator: str | None = None,
+        beta: float | None = None, gamma: float | None = None, rho_inf: float | None = None,
+        **control: Any) -> Control:
+    """LQG: the LQR of :func:`lqr` on a steady-state Kalman estimate from noisy outputs.
+
+    The filter (:func:`dlqe`, predictor form) runs in the core at every step on the
+    integrator's map of the exported plant: x̂_{k+1} = Φ x̂_k + Γ F^{k+1} + L (ỹ_k − C x̂_k)
+    from x̂₀ = 0, with u_k = −K x̂_k. Its model of the disturbance is the base acceleration,
+    white with standard deviation ``process_noise`` per step (G = Γ_g), and of the
+    measurement noise the sensors' ``noise``.
+
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe.
+    flow_speed : float
+        v [m/s] of the linearised plant.
+    actuators : sequence of float
+        Actuator positions x/L.
+    q, r : float or ndarray
+        The LQR weights, as in :func:`lqr`.
+    dt : float
+        Δt [s].
+    sensors : sequence of str, optional
+        The measured outputs (as in :func:`pipeflow.state_space`), default the tip w.
+    noise : float or sequence of float
+        Measurement noise standard deviation(s) > 0 [output units]: the filter's R_N and
+        the sensors' noise in the runs.
+    process_noise : float, optional
+        Standard deviation of the base acceleration per step [m/s²] in the filter's model.
+    scheme, integrator, beta, gamma, rho_inf : str, str, float, float, float, optional
+        The integrator of the plant, as in :func:`lqr`.
+    **control
+        Further :class:`pipeflow.Control` fields.
+
+    Returns
+    -------
+    Control
+        ``law="gain"`` with ``gain=K`` (one column per state) and ``estimator=L``;
+        ``control.lqg`` holds (K, L, controller poles, estimator poles).
+    """
+    from pipeflow.statespace import state_space
+
+    numerics: dict[str, Any] = {k: v for k, v in dict(scheme=scheme, integrator=integrator, beta=beta,
+                                                       gamma=gamma, rho_inf=rho_inf).items() if v is not None}
+    sens = (sensors,) if isinstance(sensors, str) else tuple(sensors)
+    plant = state_space(pipe, flow_speed, actuators, outputs=sens).discretize(dt, **numerics)
+    sigma = np.broadcast_to(np.asarray(noise, dtype=float), (len(sens),))
+    if not np.all(np.isfinite(sigma) & (sigma > 0)):
+        raise _core.InvalidParameterError(f"`noise` = {noise!r} is invalid: expected standard deviations > 0")
+    if not (np.isfinite(process_noise) and process_noise > 0):
+        raise _core.InvalidParameterError(f"`process_noise` = {process_noise!r} is invalid: expected a value > 0")
+    ctl = lqr(pipe, flow_speed, actuators, q, r, dt, **numerics, sensors=sens, noise=tuple(sigma), **control)
+    K, _, k_poles = ctl.lqr  # type: ignore[attr-defined]
+    try:
+        L, _, l_poles = dlqe(plant.Phi, plant.E, plant.C, [[process_noise**2]], np.diag(sigma**2))
+    except (np.linalg.LinAlgError, ValueError) as e:
+        raise _core.SolverError(f"the Kalman filter's Riccati equation has no stabilising solution: {e}") from None
+    out = Control(**{**ctl.to_dict(), "gain": K, "estimator": L})
+    object.__setattr__(out, "lqg", (K, L, k_poles, l_poles))
+    return out

@@ -266,6 +266,11 @@ class Control:
         Seed of the noise (runs are reproducible bit for bit).
     lag : float or None, default None
         First-order actuator lag τ [s].
+    estimator : array_like (n_z, m) or None
+        The gain L of a steady-state Kalman filter (predictor form, python-control's
+        ``dlqe``) on the integrator's map of the exported plant, for ``law="gain"`` on
+        noisy outputs: x̂_{k+1} = Φ x̂_k + Γ F^{k+1} + L (ỹ_k − C x̂_k) from x̂₀ = 0, and
+        u_k = −K x̂_k (K then has one column per state). :func:`pipeflow.lqg` designs both.
 
     Notes
     -----
@@ -294,6 +299,7 @@ class Control:
     delay: int = 0
     seed: int = 0
     lag: float | None = None
+    estimator: Any = None
 
     _core_control: _core.CoreControl = field(init=False, repr=False, compare=False)
 
@@ -313,26 +319,19 @@ class Control:
         sensors = (self.sensors,) if isinstance(self.sensors, str) else tuple(self.sensors)
         noise = self.noise
         noise = (noise,) if isinstance(noise, (int, float, np.floating, np.integer)) else tuple(noise)
-        gain = self.gain
-        if gain is not None:
-            g = np.asarray(gain)
-            if np.iscomplexobj(g) or g.dtype == object:
-                raise _core.InvalidParameterError(f"`gain` = {gain!r:.80} is invalid: expected a real (r, m) array")
-            g = np.atleast_2d(np.require(g, dtype=float, requirements=("C_CONTIGUOUS", "ALIGNED"))).copy()
-            if g.ndim != 2:
-                raise _core.InvalidParameterError(f"`gain` has shape {g.shape}: expected a two-dimensional (r, m) array")
-            gain = g
+        gain, estimator = _matrix("gain", self.gain, "(r, m)"), _matrix("estimator", self.estimator, "(n_z, m)")
         # the core converts and validates (mesh-independent checks; the mesh is
         # checked with the run)
         core = _core.CoreControl(actuators=acts, q_over_w=self.q_over_w, w=self.w, t_on=self.t_on,
                                  max_moment=self.max_moment, law=law, weighting=self.weighting, gain=gain,
-                                 sensors=list(sensors), noise=noise, delay=self.delay, seed=self.seed, lag=self.lag)
+                                 sensors=list(sensors), noise=noise, delay=self.delay, seed=self.seed, lag=self.lag,
+                                 estimator=estimator)
         for name, value in core.fields().items():
             if name == "law" and callable(self.law):
                 continue
             if name == "noise":
                 value = tuple(value)
-            if name == "gain" and value is not None:
+            if name in ("gain", "estimator") and value is not None:
                 value.flags.writeable = False
             object.__setattr__(self, name, value)
         object.__setattr__(self, "_core_control", core)
@@ -341,14 +340,16 @@ class Control:
         if not isinstance(other, Control):
             return NotImplemented
         a, b = self.to_dict(), other.to_dict()
-        ga, gb = a.pop("gain"), b.pop("gain")
-        if (ga is None) != (gb is None) or (ga is not None and not np.array_equal(ga, gb)):
-            return False
+        for name in ("gain", "estimator"):
+            ga, gb = a.pop(name), b.pop(name)
+            if (ga is None) != (gb is None) or (ga is not None and not np.array_equal(ga, gb)):
+                return False
         return a == b
 
     def __hash__(self) -> int:
         d = self.to_dict()
         d.pop("gain")
+        d.pop("estimator")
         return hash(tuple((k, tuple(v) if isinstance(v, list) else v) for k, v in d.items()))
 
     @property
@@ -386,8 +387,22 @@ class Control:
             delay=self.delay,
             seed=self.seed,
             lag=self.lag,
+            estimator=None if self.estimator is None else np.array(self.estimator).tolist(),
         )
 
+
+
+def _matrix(name: str, value: Any, shape: str) -> npt.NDArray[np.float64] | None:
+    """A real two-dimensional float64 copy of an array-like (None stays None)."""
+    if value is None:
+        return None
+    g = np.asarray(value)
+    if np.iscomplexobj(g) or g.dtype == object:
+        raise _core.InvalidParameterError(f"`{name}` = {value!r:.80} is invalid: expected a real {shape} array")
+    g = np.atleast_2d(np.require(g, dtype=float, requirements=("C_CONTIGUOUS", "ALIGNED"))).copy()
+    if g.ndim != 2:
+        raise _core.InvalidParameterError(f"`{name}` has shape {g.shape}: expected a two-dimensional {shape} array")
+    return g
 
 
 def _control_from_dict(d: dict[str, Any]) -> Control:

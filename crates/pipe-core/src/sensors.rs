@@ -223,12 +223,17 @@ pub struct Feedback {
     pub delay: usize,
     /// Seed of the noise.
     pub seed: u64,
+    /// The gain L (n_z × m) of a steady-state Kalman filter in predictor form, if any:
+    /// x̂_{k+1} = Φ x̂_k + Γ F^{k+1} + L (ỹ_k − C x̂_k) on the exported plant
+    /// (`closed_loop::discrete_plant`), with the gain law u_k = −K x̂_k (K: r × n_z).
+    pub estimator: Option<Gain>,
 }
 
 impl Default for Feedback {
     fn default() -> Self {
         Feedback {
             gain: None,
+            estimator: None,
             sensing: Sensing::Outputs(vec![Output {
                 quantity: Quantity::W,
                 x: 1.0,
@@ -279,13 +284,45 @@ impl Feedback {
             }
         }
         let m = self.n_measured(n_elements, r, carries_f);
+        // the gain acts on the estimate when there is an estimator
+        let n_z = 6 * n_elements + if carries_f { r + 1 } else { 0 };
+        if let Some(l) = &self.estimator {
+            if self.sensing == Sensing::State {
+                return Err(Error::invalid(
+                    "estimator",
+                    "an array",
+                    "None with sensors=\"state\" (an estimator reconstructs the state from outputs)",
+                ));
+            }
+            if self.delay != 0 {
+                return Err(Error::invalid(
+                    "delay",
+                    self.delay,
+                    "0 with an estimator (the filter is designed for undelayed measurements)",
+                ));
+            }
+            if !has_gain {
+                return Err(Error::invalid("estimator", "an array", "None unless law=\"gain\""));
+            }
+            if (l.rows, l.cols) != (n_z, m) || l.values.len() != n_z * m {
+                return Err(Error::invalid(
+                    "estimator",
+                    format!("an array of shape ({}, {})", l.rows, l.cols),
+                    format!("shape (n_z, m) = ({n_z}, {m}): one row per state of the integrator's map, one column per output"),
+                ));
+            }
+            if let Some(x) = l.values.iter().find(|x| !x.is_finite()) {
+                return Err(Error::invalid("estimator", x, "finite values"));
+            }
+        }
+        let m = if self.estimator.is_some() { n_z } else { m };
         match (&self.gain, has_gain) {
             (Some(k), true) => {
                 if (k.rows, k.cols) != (r, m) || k.values.len() != r * m {
                     return Err(Error::invalid(
                         "gain",
                         format!("an array of shape ({}, {})", k.rows, k.cols),
-                        format!("shape (r, m) = ({r}, {m}): one row per actuator, one column per measured value"),
+                        format!("shape (r, m) = ({r}, {m}): one row per actuator, one column per measured value (per state with an estimator)"),
                     ));
                 }
                 if let Some(x) = k.values.iter().find(|x| !x.is_finite()) {
@@ -300,6 +337,7 @@ impl Feedback {
             }
             (None, false) => {}
         }
+        let m = self.n_measured(n_elements, r, carries_f);
         if !(self.noise.is_empty() || self.noise.len() == 1 || self.noise.len() == m) {
             return Err(Error::invalid(
                 "noise",
@@ -338,6 +376,79 @@ impl SplitMix64 {
     pub fn normal(&mut self) -> f64 {
         let (u1, u2) = (self.uniform(), self.uniform());
         (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+}
+
+/// A running steady-state Kalman filter (predictor form) on the exported plant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimator {
+    /// States n_z and outputs m.
+    pub n_z: usize,
+    m: usize,
+    r: usize,
+    phi: Vec<f64>,
+    gamma: Vec<f64>,
+    c: Vec<f64>,
+    l: Vec<f64>,
+    /// x̂_k, the estimate of the current level from the measurements before it.
+    pub xhat: Vec<f64>,
+    next: Vec<f64>,
+}
+
+impl Estimator {
+    /// A filter on the plant (Φ, Γ) (row-major n_z × n_z, n_z × r) with outputs C (m × n_z)
+    /// and gain L (n_z × m), from x̂₀ = 0.
+    pub fn new(phi: Vec<f64>, gamma: Vec<f64>, c: Vec<f64>, l: &Gain) -> Self {
+        let n_z = l.rows;
+        let m = l.cols;
+        let r = gamma.len() / n_z;
+        Estimator {
+            n_z,
+            m,
+            r,
+            phi,
+            gamma,
+            c,
+            l: l.values.clone(),
+            xhat: vec![0.0; n_z],
+            next: vec![0.0; n_z],
+        }
+    }
+    /// x̂_{k+1} = Φ x̂_k + Γ F + L (ỹ − C x̂_k) into the scratch (committed by [`Estimator::commit`]).
+    pub fn predict(&mut self, y: &[f64], f: &[f64]) {
+        let (n, m, r) = (self.n_z, self.m, self.r);
+        let mut innov = [0.0; 64];
+        let mut innov_v;
+        let e: &mut [f64] = if m <= 64 {
+            &mut innov[..m]
+        } else {
+            innov_v = vec![0.0; m];
+            &mut innov_v
+        };
+        for i in 0..m {
+            let mut acc = y[i];
+            for j in 0..n {
+                acc -= self.c[i * n + j] * self.xhat[j];
+            }
+            e[i] = acc;
+        }
+        for i in 0..n {
+            let mut acc = 0.0;
+            for j in 0..n {
+                acc += self.phi[i * n + j] * self.xhat[j];
+            }
+            for j in 0..r {
+                acc += self.gamma[i * r + j] * f[j];
+            }
+            for j in 0..m {
+                acc += self.l[i * m + j] * e[j];
+            }
+            self.next[i] = acc;
+        }
+    }
+    /// Makes the prediction the current estimate.
+    pub fn commit(&mut self) {
+        std::mem::swap(&mut self.xhat, &mut self.next);
     }
 }
 

@@ -218,6 +218,7 @@ impl Control {
             let fb = &self.feedback;
             let extra = [
                 ("gain", fb.gain.is_some()),
+                ("estimator", fb.estimator.is_some()),
                 ("lag", self.lag.is_some()),
                 ("noise", fb.noise.iter().any(|x| *x != 0.0)),
                 ("delay", fb.delay != 0),

@@ -26,7 +26,7 @@
 use crate::assembly::{Angle, Model};
 use crate::banded::BandLu;
 use crate::control::{ControlLaw, ControlSpec, Controller};
-use crate::sensors::{Sensing, SensorState};
+use crate::sensors::{Estimator, Sensing, SensorState};
 use crate::element::{matvec, Mat6, Vec6};
 use crate::error::{Error, Result};
 use crate::newmark::NewmarkCoeffs;
@@ -118,6 +118,8 @@ pub struct Stepper {
     f_cmd: Vec<f64>,
     /// e^{−Δt/τ} of the actuator lag (0 without lag).
     lag_a: f64,
+    /// The Kalman filter of an explicit gain law, if any.
+    estimator: Option<Estimator>,
 }
 
 /// A checkpoint of a [`Stepper`]'s mutable state (see [`Stepper::snapshot`]).
@@ -165,6 +167,31 @@ impl Stepper {
                     .n_measured(s.model.n_elements(), cn.spec.r(), carries_f);
                 s.sensor = Some(SensorState::new(&cn.spec.feedback, m));
                 s.lag_a = cn.spec.lag.map_or(0.0, |tau| (-sim.dt / tau).exp());
+                if let (Some(l), Sensing::Outputs(outs)) =
+                    (&cn.spec.feedback.estimator, &cn.spec.feedback.sensing)
+                {
+                    let plant = crate::closed_loop::discrete_plant(
+                        &s.model.section,
+                        s.model.formulation,
+                        sim.dt,
+                        sim.integrator,
+                        &cn.spec.nodes,
+                    )?;
+                    let n_z = plant.phi.nrows();
+                    let r = cn.spec.r();
+                    let rows = crate::sensors::output_rows(&s.model, outs)?;
+                    let n_dof = s.model.n_dof();
+                    let m = outs.len();
+                    let mut c = vec![0.0; m * n_z];
+                    for i in 0..m {
+                        for (jj, &g) in plant.bending.iter().enumerate() {
+                            c[i * n_z + jj] = rows[i * n_dof + g];
+                        }
+                    }
+                    let phi = (0..n_z * n_z).map(|k| plant.phi[(k / n_z, k % n_z)]).collect();
+                    let gamma = (0..n_z * r).map(|k| plant.gamma[(k / r, k % r)]).collect();
+                    s.estimator = Some(Estimator::new(phi, gamma, c, l));
+                }
                 s.sample_sensor();
             }
         }
@@ -246,6 +273,7 @@ impl Stepper {
             cmd: vec![0.0; r],
             f_cmd: vec![0.0; r],
             lag_a: 0.0,
+            estimator: None,
             model,
         };
         s.initial_acceleration(base_acc0)?;
@@ -532,11 +560,16 @@ impl Stepper {
             }
             None => match (&cn.spec.feedback.gain, &self.sensor) {
                 (Some(k), Some(sn)) if cn.spec.law == ControlLaw::Gain => {
-                    let m = sn.m;
+                    // u_k = −K ỹ_k, or −K x̂_k with an estimator
+                    let x: &[f64] = match &self.estimator {
+                        Some(e) => &e.xhat,
+                        None => &sn.measured,
+                    };
+                    let m = x.len();
                     for i in 0..r {
                         let mut acc = 0.0;
                         for j in 0..m {
-                            acc += k.values[i * m + j] * sn.measured[j];
+                            acc += k.values[i * m + j] * x[j];
                         }
                         self.cmd[i] = -acc;
                     }
@@ -573,10 +606,16 @@ impl Stepper {
         } else {
             self.f_cmd.copy_from_slice(&self.cmd);
         }
+        if let (Some(e), Some(sn)) = (self.estimator.as_mut(), self.sensor.as_ref()) {
+            e.predict(&sn.measured, &self.f_cmd);
+        }
         let f = std::mem::take(&mut self.f_cmd);
         let res = self.step_inner(base_acc, Some(&f));
         self.f_cmd = f;
         res?;
+        if let Some(e) = self.estimator.as_mut() {
+            e.commit();
+        }
         self.sample_sensor();
         Ok(())
     }
@@ -640,6 +679,9 @@ impl Stepper {
             floats.extend(sn.floats());
             ints.extend([sn.count, sn.rng.0]);
         }
+        if let Some(e) = &self.estimator {
+            floats.extend_from_slice(&e.xhat);
+        }
         Snapshot { floats, ints }
     }
 
@@ -648,7 +690,8 @@ impl Stepper {
         let n = self.d.len();
         let r = self.force.len();
         let ns = self.sensor.as_ref().map_or(0, |s| s.n_floats());
-        let nf = 2 + 3 * n + r + ns;
+        let ne = self.estimator.as_ref().map_or(0, |e| e.n_z);
+        let nf = 2 + 3 * n + r + ns + ne;
         let ni = 5 + if self.sensor.is_some() { 2 } else { 0 };
         if snap.floats.len() != nf || snap.ints.len() != ni {
             return Err(Error::DimensionMismatch {
@@ -676,7 +719,10 @@ impl Stepper {
             cn.saturated = self.stats.saturated;
         }
         if let Some(sn) = self.sensor.as_mut() {
-            sn.restore(&f[2 + 3 * n + r..], i[5], i[6])?;
+            sn.restore(&f[2 + 3 * n + r..2 + 3 * n + r + ns], i[5], i[6])?;
+        }
+        if let Some(e) = self.estimator.as_mut() {
+            e.xhat.copy_from_slice(&f[2 + 3 * n + r + ns..]);
         }
         self.model.chord_angles(&self.d, &mut self.angles_d);
         Ok(())

@@ -127,7 +127,7 @@ pub struct CoreControl {
 impl CoreControl {
     #[new]
     #[pyo3(signature = (*, actuators, q_over_w, w, t_on, max_moment, law, weighting, gain, sensors, noise,
-        delay, seed, lag))]
+        delay, seed, lag, estimator))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         actuators: &Bound<'_, PyAny>,
@@ -143,27 +143,10 @@ impl CoreControl {
         delay: &Bound<'_, PyAny>,
         seed: &Bound<'_, PyAny>,
         lag: &Bound<'_, PyAny>,
+        estimator: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let gain = match &gain {
-            None => None,
-            Some(g) => {
-                let a: numpy::PyReadonlyArray2<'_, f64> = g.extract().map_err(|_| {
-                    py::<()>(Err(pipe_core::Error::invalid(
-                        "gain",
-                        g.repr().map(|r| r.to_string()).unwrap_or_default(),
-                        "a two-dimensional float64 array (r, m)",
-                    )))
-                    .unwrap_err()
-                })?;
-                let arr = a.as_array();
-                let shape = arr.shape().to_vec();
-                Some(Gain {
-                    rows: shape[0],
-                    cols: shape[1],
-                    values: arr.iter().copied().collect(),
-                })
-            }
-        };
+        let gain = matrix_arg("gain", gain.as_ref(), "(r, m)")?;
+        let estimator = matrix_arg("estimator", estimator.as_ref(), "(n_z, m)")?;
         let sensing = if sensors.len() == 1 && sensors[0] == "state" {
             Sensing::State
         } else {
@@ -176,6 +159,7 @@ impl CoreControl {
         };
         let feedback = Feedback {
             gain,
+            estimator,
             sensing,
             noise: f64_vec_arg("noise", noise)?,
             delay: usize_arg("delay", delay)?,
@@ -210,12 +194,14 @@ impl CoreControl {
         d.set_item("law", c.law.name())?;
         d.set_item("weighting", c.weighting.name())?;
         let fb = &c.feedback;
-        match &fb.gain {
-            Some(g) => d.set_item(
-                "gain",
-                crate::conversion::mat(py_, g.values.clone(), g.rows, g.cols)?,
-            )?,
-            None => d.set_item("gain", py_.None())?,
+        for (name, g) in [("gain", &fb.gain), ("estimator", &fb.estimator)] {
+            match g {
+                Some(g) => d.set_item(
+                    name,
+                    crate::conversion::mat(py_, g.values.clone(), g.rows, g.cols)?,
+                )?,
+                None => d.set_item(name, py_.None())?,
+            }
         }
         let sensors: Vec<String> = match &fb.sensing {
             Sensing::State => vec!["state".into()],
@@ -228,4 +214,28 @@ impl CoreControl {
         d.set_item("lag", c.lag)?;
         Ok(d)
     }
+}
+
+/// An optional two-dimensional float64 array as a [`Gain`].
+fn matrix_arg(
+    name: &'static str,
+    obj: Option<&Bound<'_, PyAny>>,
+    shape: &str,
+) -> PyResult<Option<Gain>> {
+    let Some(g) = obj else { return Ok(None) };
+    let a: numpy::PyReadonlyArray2<'_, f64> = g.extract().map_err(|_| {
+        py::<()>(Err(pipe_core::Error::invalid(
+            name,
+            g.repr().map(|r| r.to_string()).unwrap_or_default(),
+            format!("a two-dimensional float64 array {shape}"),
+        )))
+        .unwrap_err()
+    })?;
+    let arr = a.as_array();
+    let s = arr.shape().to_vec();
+    Ok(Some(Gain {
+        rows: s[0],
+        cols: s[1],
+        values: arr.iter().copied().collect(),
+    }))
 }
