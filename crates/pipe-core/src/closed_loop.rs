@@ -131,7 +131,15 @@ pub fn closed_loop_with_base(
     integrator: Integrator,
     control: &ControlSpec,
 ) -> Result<DiscretePlant> {
-    let map = build_map(section, formulation, dt, integrator, Some(control), &[], true)?;
+    let map = build_map(
+        section,
+        formulation,
+        dt,
+        integrator,
+        Some(control),
+        &[],
+        true,
+    )?;
     let dim = map.phi.nrows();
     let s = &map.scale;
     let phi = Mat::<f64>::from_fn(dim, dim, |i, j| map.phi[(i, j)] * s[j] / s[i]);
@@ -323,7 +331,7 @@ fn build_map(
             }
         }
         if with_base {
-            rhat = rhat - &mr * faer::Scale(wl * ag_new + af * ag_prev);
+            rhat -= &mr * faer::Scale(wl * ag_new + af * ag_prev);
         }
         let d0 = lu.solve(&rhat);
         let f = if control.is_none() {
@@ -451,5 +459,43 @@ mod tests {
         let re = lam.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
         let rate = s22.spectral_radius.ln() / 1e-3;
         assert!((rate / re - 1.0).abs() < 1e-2, "{rate} vs {re}");
+    }
+
+    /// The exported plant is the same map: its non-zero multipliers are those of
+    /// [`analyse`] without control (Newmark and generalized-α), and its moment column is
+    /// the response of one step to a unit moment (Γ = Φ-free part).
+    #[test]
+    fn discrete_plant_has_the_open_loop_multipliers() {
+        let p = Pipe::lin_tsai_1997();
+        let sec = p.section(22.0);
+        for integ in [
+            Integrator::Newmark(crate::newmark::NewmarkParams::default()),
+            Integrator::parse("generalized_alpha", 0.0, 0.0, 0.9).unwrap(),
+        ] {
+            let plant = discrete_plant(&sec, Formulation::Paper, 1e-3, integ, &[5]).unwrap();
+            let cl = analyse(&sec, Formulation::Paper, 1e-3, integ, None).unwrap();
+            // eigenvalues of the similar map on (D, Δt Ḋ, Δt² D̈, …), whose entries are O(1)
+            let nb = plant.bending.len();
+            let dim = plant.phi.nrows();
+            let sc = |i: usize| match i / nb {
+                1 => 1e-3,
+                2 => 1e-6,
+                _ => 1.0,
+            };
+            let phi_s = Mat::<f64>::from_fn(dim, dim, |i, j| plant.phi[(i, j)] * sc(i) / sc(j));
+            let mu = phi_s.eigenvalues().unwrap();
+            let big: Vec<c64> = mu.into_iter().filter(|z| z.norm() > 1e-7).collect();
+            let reference: Vec<&c64> = cl.multipliers.iter().filter(|z| z.norm() > 1e-7).collect();
+            assert_eq!(big.len(), reference.len());
+            for z in reference {
+                let d = big
+                    .iter()
+                    .map(|w| (w - z).norm())
+                    .fold(f64::INFINITY, f64::min);
+                assert!(d <= 1e-9 * z.norm(), "{z:?}: {d:e}");
+            }
+            assert_eq!(plant.gamma.ncols(), 1);
+            assert_eq!(plant.carries_f, integ.alphas().1 != 0.0);
+        }
     }
 }

@@ -69,7 +69,9 @@ impl Output {
                 (q, x.trim().parse::<f64>().map_err(|_| bad())?)
             }
         };
-        if !(x.is_finite() && (0.0..=1.0).contains(&x)) || (quantity != Quantity::Moment && x == 0.0) {
+        if !(x.is_finite() && (0.0..=1.0).contains(&x))
+            || (quantity != Quantity::Moment && x == 0.0)
+        {
             return Err(bad());
         }
         Ok(Output { quantity, x })
@@ -261,23 +263,45 @@ impl Feedback {
     /// ≥ 0, the delay ≤ [`MAX_DELAY`].
     pub fn check_values(&self) -> Result<()> {
         if matches!(&self.sensing, Sensing::Outputs(o) if o.is_empty()) {
-            return Err(Error::invalid("sensors", "[]", "at least one output, or \"state\""));
+            return Err(Error::invalid(
+                "sensors",
+                "[]",
+                "at least one output, or \"state\"",
+            ));
         }
         if let Some(x) = self.noise.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
-            return Err(Error::invalid("noise", x, "finite standard deviations >= 0"));
+            return Err(Error::invalid(
+                "noise",
+                x,
+                "finite standard deviations >= 0",
+            ));
         }
         if self.delay > MAX_DELAY {
-            return Err(Error::invalid("delay", self.delay, format!("an integer in [0, {MAX_DELAY}] steps")));
+            return Err(Error::invalid(
+                "delay",
+                self.delay,
+                format!("an integer in [0, {MAX_DELAY}] steps"),
+            ));
         }
         Ok(())
     }
 
     /// Checks the feedback on a mesh: outputs on nodes, the gain r × m and finite, the
     /// noise finite ≥ 0 with 1 or m values, the delay ≤ [`MAX_DELAY`].
-    pub fn check(&self, n_elements: usize, r: usize, carries_f: bool, has_gain: bool) -> Result<()> {
+    pub fn check(
+        &self,
+        n_elements: usize,
+        r: usize,
+        carries_f: bool,
+        has_gain: bool,
+    ) -> Result<()> {
         if let Sensing::Outputs(o) = &self.sensing {
             if o.is_empty() {
-                return Err(Error::invalid("sensors", "[]", "at least one output, or \"state\""));
+                return Err(Error::invalid(
+                    "sensors",
+                    "[]",
+                    "at least one output, or \"state\"",
+                ));
             }
             for x in o {
                 x.check(n_elements)?;
@@ -302,7 +326,11 @@ impl Feedback {
                 ));
             }
             if !has_gain {
-                return Err(Error::invalid("estimator", "an array", "None unless law=\"gain\""));
+                return Err(Error::invalid(
+                    "estimator",
+                    "an array",
+                    "None unless law=\"gain\"",
+                ));
             }
             if (l.rows, l.cols) != (n_z, m) || l.values.len() != n_z * m {
                 return Err(Error::invalid(
@@ -330,10 +358,18 @@ impl Feedback {
                 }
             }
             (None, true) => {
-                return Err(Error::invalid("gain", "None", format!("an (r, m) = ({r}, {m}) array with law=\"gain\"")))
+                return Err(Error::invalid(
+                    "gain",
+                    "None",
+                    format!("an (r, m) = ({r}, {m}) array with law=\"gain\""),
+                ))
             }
             (Some(_), false) => {
-                return Err(Error::invalid("gain", "an array", "None unless law=\"gain\""))
+                return Err(Error::invalid(
+                    "gain",
+                    "an array",
+                    "None unless law=\"gain\"",
+                ))
             }
             (None, false) => {}
         }
@@ -346,10 +382,18 @@ impl Feedback {
             ));
         }
         if let Some(x) = self.noise.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
-            return Err(Error::invalid("noise", x, "finite standard deviations >= 0"));
+            return Err(Error::invalid(
+                "noise",
+                x,
+                "finite standard deviations >= 0",
+            ));
         }
         if self.delay > MAX_DELAY {
-            return Err(Error::invalid("delay", self.delay, format!("an integer in [0, {MAX_DELAY}] steps")));
+            return Err(Error::invalid(
+                "delay",
+                self.delay,
+                format!("an integer in [0, {MAX_DELAY}] steps"),
+            ));
         }
         Ok(())
     }
@@ -511,7 +555,8 @@ impl SensorState {
         self.count += 1;
         if self.count > self.delay as u64 {
             let s = ((self.count - 1 - self.delay as u64) % slots as u64) as usize;
-            self.measured.copy_from_slice(&self.ring[s * self.m..(s + 1) * self.m]);
+            self.measured
+                .copy_from_slice(&self.ring[s * self.m..(s + 1) * self.m]);
         } else {
             self.measured.fill(0.0);
         }
@@ -585,17 +630,27 @@ mod tests {
             d[3 * k - 1] = 3.0 * x * x;
         }
         for x in [0.0, 0.13, 0.5, 0.77, 1.0] {
-            let o = Output { quantity: Quantity::Moment, x };
+            let o = Output {
+                quantity: Quantity::Moment,
+                x,
+            };
             let c = output_rows(&model, &[o]).unwrap();
             let y: f64 = c.iter().zip(&d).map(|(a, b)| a * b).sum();
             let exact = model.section.ei * 6.0 * x * p.length;
-            assert!((y - exact).abs() <= 1e-9 * exact.abs().max(model.section.ei), "{x}: {y} vs {exact}");
+            assert!(
+                (y - exact).abs() <= 1e-9 * exact.abs().max(model.section.ei),
+                "{x}: {y} vs {exact}"
+            );
         }
     }
 
     #[test]
     fn delayed_noisy_samples() {
-        let fb = Feedback { delay: 2, noise: vec![0.0], ..Default::default() };
+        let fb = Feedback {
+            delay: 2,
+            noise: vec![0.0],
+            ..Default::default()
+        };
         let mut s = SensorState::new(&fb, 1);
         let mut seen = vec![];
         for k in 0..5 {
@@ -605,7 +660,11 @@ mod tests {
         }
         assert_eq!(seen, vec![0.0, 0.0, 1.0, 2.0, 3.0]);
         // unit normal noise: mean ≈ 0 and variance ≈ 1 over 20 000 samples
-        let fb = Feedback { noise: vec![1.0], seed: 7, ..Default::default() };
+        let fb = Feedback {
+            noise: vec![1.0],
+            seed: 7,
+            ..Default::default()
+        };
         let mut s = SensorState::new(&fb, 1);
         let (mut m1, mut m2) = (0.0, 0.0);
         let n = 20_000;
@@ -615,6 +674,9 @@ mod tests {
             m2 += s.measured[0] * s.measured[0];
         }
         let (mean, var) = (m1 / n as f64, m2 / n as f64 - (m1 / n as f64).powi(2));
-        assert!(mean.abs() < 0.03 && (var - 1.0).abs() < 0.04, "{mean} {var}");
+        assert!(
+            mean.abs() < 0.03 && (var - 1.0).abs() < 0.04,
+            "{mean} {var}"
+        );
     }
 }

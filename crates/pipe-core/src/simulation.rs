@@ -203,7 +203,11 @@ impl Control {
         )?;
         if let Some(tau) = self.lag {
             if !(tau.is_finite() && tau > 0.0) {
-                return Err(Error::invalid("lag", tau, "a finite time constant > 0 s, or None"));
+                return Err(Error::invalid(
+                    "lag",
+                    tau,
+                    "a finite time constant > 0 s, or None",
+                ));
             }
         }
         self.feedback.check_values()?;
@@ -686,7 +690,7 @@ impl Simulation {
     pub fn run_commanded(
         &self,
         monitor: &Monitor,
-        mut command: Option<&mut dyn FnMut(f64, &[f64], &mut [f64]) -> Result<()>>,
+        mut command: Option<&mut Command<'_>>,
     ) -> std::result::Result<Outcome, Failure> {
         let mut s = Stepper::new(self).map_err(Failure::early)?;
         let mut u = vec![0.0; s.control_input().len()];
@@ -745,6 +749,9 @@ impl Simulation {
         })
     }
 }
+
+/// An external controller: `command(t_k, ỹ_k, u)` writes the commanded moments u_k.
+pub type Command<'a> = dyn FnMut(f64, &[f64], &mut [f64]) -> Result<()> + 'a;
 
 /// Progress and cancellation of runs on other threads.
 #[derive(Debug, Default)]

@@ -26,10 +26,10 @@
 use crate::assembly::{Angle, Model};
 use crate::banded::BandLu;
 use crate::control::{ControlLaw, ControlSpec, Controller};
-use crate::sensors::{Estimator, Sensing, SensorState};
 use crate::element::{matvec, Mat6, Vec6};
 use crate::error::{Error, Result};
 use crate::newmark::NewmarkCoeffs;
+use crate::sensors::{Estimator, Sensing, SensorState};
 use crate::simulation::{Corrector, Integrator, Record, Simulation};
 use crate::transform::{congruence, to_global, to_local};
 
@@ -188,7 +188,9 @@ impl Stepper {
                             c[i * n_z + jj] = rows[i * n_dof + g];
                         }
                     }
-                    let phi = (0..n_z * n_z).map(|k| plant.phi[(k / n_z, k % n_z)]).collect();
+                    let phi = (0..n_z * n_z)
+                        .map(|k| plant.phi[(k / n_z, k % n_z)])
+                        .collect();
                     let gamma = (0..n_z * r).map(|k| plant.gamma[(k / r, k % r)]).collect();
                     s.estimator = Some(Estimator::new(phi, gamma, c, l));
                 }
@@ -574,13 +576,11 @@ impl Stepper {
                         self.cmd[i] = -acc;
                     }
                 }
-                _ => {
-                    return Err(Error::invalid(
-                        "moment",
-                        "None",
-                        "the commanded moments (one per actuator) at every step with law=\"external\"",
-                    ))
-                }
+                _ => return Err(Error::invalid(
+                    "moment",
+                    "None",
+                    "the commanded moments (one per actuator) at every step with law=\"external\"",
+                )),
             },
         }
         if !active {
@@ -1231,6 +1231,62 @@ mod tests {
             (50.0..200.0).contains(&ratio),
             "drift ratio 1 mm / 0.1 mm = {ratio} (expected ≈ 100)"
         );
+    }
+
+    /// A gain law with noisy, delayed sensors and a lag, checkpointed after 40 steps and
+    /// restored into a fresh stepper of the same simulation, continues bit for bit.
+    #[test]
+    fn snapshot_restores_bit_for_bit() {
+        use crate::control::{ControlLaw, Weighting};
+        use crate::sensors::{Feedback, Gain, Output, Sensing};
+        let mut s = sim(22.0, Start::StaticTip(0.05));
+        s.control = Some(crate::simulation::Control {
+            actuators: vec![0.5],
+            q_over_w: 1.0,
+            w: 1.0,
+            t_on: 0.0,
+            max_moment: Some(0.005),
+            law: ControlLaw::Gain,
+            weighting: Weighting::Nodal,
+            feedback: Feedback {
+                gain: Some(Gain {
+                    rows: 1,
+                    cols: 2,
+                    values: vec![0.3, 0.01],
+                }),
+                sensing: Sensing::Outputs(vec![
+                    Output::parse("tip_w").unwrap(),
+                    Output::parse("moment@0").unwrap(),
+                ]),
+                noise: vec![1e-5, 1e-3],
+                delay: 2,
+                seed: 4,
+                estimator: None,
+            },
+            lag: Some(3e-3),
+        });
+        let mut a = Stepper::new(&s).unwrap();
+        for _ in 0..40 {
+            a.step(0.0).unwrap();
+        }
+        let snap = a.snapshot();
+        let mut b = Stepper::new(&s).unwrap();
+        b.restore(&snap).unwrap();
+        for _ in 0..60 {
+            a.step(0.0).unwrap();
+            b.step(0.0).unwrap();
+        }
+        assert_eq!(a.displacement(), b.displacement());
+        assert_eq!(a.control_input(), b.control_input());
+        assert_eq!(a.measurement(), b.measurement());
+        assert_eq!(a.stats(), b.stats());
+        assert!(a.stats().saturated > 0);
+        // a snapshot of another shape is refused
+        let short = Snapshot {
+            floats: vec![0.0; 3],
+            ints: vec![],
+        };
+        assert!(b.restore(&short).is_err());
     }
 
     #[test]

@@ -382,6 +382,14 @@ fn nodes_of(pipe: &CorePipe, actuators: &[f64]) -> PyResult<Vec<usize>> {
     Ok(spec.nodes)
 }
 
+/// (Φ, Γ, Γ_g, carries_f) as NumPy arrays.
+type Plant<'py> = (
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    bool,
+);
+
 /// The integrator's exact one-step map with explicit moments at `actuators` (x/L) and the
 /// base input: (Φ, Γ, Γ_g, carries_f) over (D, Ḋ, D̈[, F, a_g]) of the bending DOFs.
 #[pyfunction]
@@ -398,15 +406,15 @@ pub fn discrete_plant<'py>(
     gamma: f64,
     rho_inf: f64,
     actuators: Vec<f64>,
-) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>, bool)> {
+) -> PyResult<Plant<'py>> {
     let s = section(pipe, flow_speed)?;
     let form = py(Formulation::parse(formulation))?;
     let integrator = py(Integrator::parse(integrator, beta, gamma, rho_inf))?;
     py(integrator.coeffs(dt))?;
     let nodes = nodes_of(pipe, &actuators)?;
-    let p = py(py_.detach(|| {
-        pipe_core::closed_loop::discrete_plant(&s, form, dt, integrator, &nodes)
-    }))?;
+    let p = py(
+        py_.detach(|| pipe_core::closed_loop::discrete_plant(&s, form, dt, integrator, &nodes))
+    )?;
     Ok((
         faer_to_numpy(py_, &p.phi)?,
         faer_to_numpy(py_, &p.gamma)?,

@@ -286,7 +286,10 @@ pub fn run_external<'py>(
             }),
             Err(e) => {
                 raised = Some(e);
-                Err(pipe_core::Error::Interrupted { step: k - 1, time: t })
+                Err(pipe_core::Error::Interrupted {
+                    step: k - 1,
+                    time: t,
+                })
             }
         }
     };

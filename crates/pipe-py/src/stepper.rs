@@ -135,7 +135,10 @@ impl Stepper {
                 snap.ints.into_pyarray(py_).into_any(),
             ],
         )?;
-        PyTuple::new(py_, [module.getattr("_stepper_from_snapshot")?, args.into_any()])
+        PyTuple::new(
+            py_,
+            [module.getattr("_stepper_from_snapshot")?, args.into_any()],
+        )
     }
 
     /// Advance `n_steps` steps without the GIL (Ctrl-C checked every 64 steps); returns
