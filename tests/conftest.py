@@ -53,7 +53,7 @@ TIME_BUDGETS: dict[str, float] = {
     "tests/test_data.py": 10,
     "tests/test_control.py": 10,
     "tests/test_open_loop.py": 10,  # plant export, explicit laws, checkpoints
-    "tests/test_design.py": 15,  # LQR, placement (10 + 15 linear cases, 10 runs of 0.9 s), H2
+    "tests/test_design.py": 25,  # LQR, LQG, placement (10 + 15 linear cases, 10 runs of 0.9 s), H2, the comparison at 22 m/s
     "tests/test_convergence.py": 10,
     "tests/test_plots_spectral.py": 10,
     "tests/test_statics.py": 5,

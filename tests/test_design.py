@@ -11,9 +11,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
-
 import pipeflow as pf
+import pytest
 from pipeflow import _core
 
 PIPE = pf.Pipe.lin_tsai_1997()
@@ -224,3 +223,22 @@ def test_branched_lqg_stepper_continues_bit_for_bit():
             s.step()
         np.testing.assert_array_equal(s.displacement, straight.displacement)
         np.testing.assert_array_equal(s.control_input, straight.control_input)
+
+
+@pytest.mark.filterwarnings("ignore::pipeflow.NumericalWarning")  # a poor pair (x/L = 0.1, 1.0) trips a diagnostic
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # … or leaves corrector steps unconverged
+def test_controller_comparison_matches_peak_and_placement_at_22():
+    from pipeflow.paper import controllers
+
+    comp = controllers.compare_controllers(PIPE, (22.0,))
+    rows = {r.controller: r for r in comp.rows}
+    assert set(rows) == set(controllers.CONTROLLERS)
+    # the LQR at the paper law's peak moment
+    assert rows["LQR"].peak_moment == pytest.approx(rows["paper (21)"].peak_moment, rel=2 * controllers.PEAK_RTOL)
+    # the pair is place_actuators' exhaustive answer by the same cost (15)
+    best = pf.place_actuators(PIPE, 22.0, 2, objective="cost", method="exhaustive",
+                              control=pf.Control(q_over_w=controllers.CONTROLLER_Q_OVER_W), dt=1e-3,
+                              initial_tip_displacement=0.05)
+    assert rows["two actuators"].actuators == best.actuators
+    assert rows["two actuators"].cost == pytest.approx(best.value, rel=1e-12)
+    assert all(r.tip_rms > 0 and np.isfinite(r.settling_time) for r in comp.rows)

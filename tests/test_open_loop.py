@@ -12,9 +12,8 @@ import copy
 import pickle
 
 import numpy as np
-import pytest
-
 import pipeflow as pf
+import pytest
 from pipeflow import _core
 
 PIPE = pf.Pipe.lin_tsai_1997()

@@ -285,9 +285,16 @@ def report_dir(full_report):
 
 def test_full_reproduce_computes_every_run_once_in_one_sweep(full_report):
     """Every distinct simulation of all figures, claims, the cost table and the bifurcation
-    diagram is computed exactly once, in a single sweep, and none outside it."""
+    diagram is computed exactly once, in a single sweep. The only runs outside it are the
+    controller comparison's (beyond the paper), whose search for the LQR with the paper law's
+    peak moment is sequential: each at one of its flow speeds, and none a paper run."""
+    from pipeflow.paper import controllers
+
     _, sweeps, outside = full_report
-    assert len(sweeps) == 1 and not outside
+    assert len(sweeps) == 1
+    assert outside and all(isinstance(s, pf.Simulation) and s.flow_speed in controllers.CONTROLLER_SPEEDS
+                           and s.control is not None and s.duration == paper.DURATION for s in outside)
+    assert not {paper.runs.identity(s) for s in outside} & {paper.runs.identity(s) for s in sweeps[0]}
     computed = [paper.runs.identity(s) for s in sweeps[0]]
     assert len(set(computed)) == len(computed)  # no simulation twice
     needed = set()
@@ -355,3 +362,19 @@ def test_select_figures_rejects_unknown():
         select_figures("fig2,fig99")
     with pytest.raises(ValueError, match="fmt"):
         reproduce("unused", only="fig2", fmt="jpg")
+
+
+def test_report_compares_the_papers_law_with_lqr_and_two_actuators(report_dir):
+    from pipeflow.paper import controllers
+
+    md = (report_dir / "report.md").read_text(encoding="utf-8")
+    head = "## Beyond the paper: the paper's law, LQR and two actuators"
+    assert head in md
+    section = md.split(head, 1)[1].split("\n## ", 1)[0]
+    rows = [line.split(" | ") for line in section.splitlines() if line[:4] in ("| 18", "| 22", "| 24")]
+    assert len(rows) == 3 * len(controllers.CONTROLLERS)
+    by = {(r[0].strip("| "), r[1]): r for r in rows}
+    # at 22 m/s the LQR is tuned to the paper law's peak moment (to 1e-3), at the same actuator
+    p, q = float(by["22", "paper (21)"][4]), float(by["22", "LQR"][4])
+    assert by["22", "LQR"][2] == "0.5" and q == pytest.approx(p, rel=2e-3)
+    assert (report_dir / "controllers.png").exists()

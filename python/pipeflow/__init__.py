@@ -34,8 +34,8 @@ from pipeflow.model import Control, Pipe
 from pipeflow.results import Diagnostics, SimulationResult, Stats, load
 from pipeflow.simulate import Stepper, simulate, static_deflection
 from pipeflow.simulation import Simulation
-from pipeflow.statespace import DiscreteStateSpace, StateSpace, state_space
 from pipeflow.spectral import Spectrum, random_base_acceleration, spectrum
+from pipeflow.statespace import DiscreteStateSpace, StateSpace, state_space
 from pipeflow.sweep import FailedCase, sweep
 
 __all__ = [

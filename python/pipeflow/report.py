@@ -553,6 +553,7 @@ SECTIONS: list[Section] = [
     Section("closed_loop", _closed_loop_section),
     Section("failures", _failures_section),
     Section("bifurcation", lambda data: _bifurcation_blocks(data)),
+    Section("controllers", lambda data: _controllers_blocks(data)),
     Section("assumptions", _assumptions_section),
     Section("figures", _figures_section),
 ]
@@ -561,6 +562,39 @@ SECTIONS: list[Section] = [
 def _document(data: ReportData) -> list[Block]:
     """The report as blocks (headings, paragraphs, tables, lists, images), section by section."""
     return [block for section in SECTIONS for block in section.render(data)]
+
+
+def _controllers_blocks(data: ReportData) -> list[Block]:
+    from pipeflow.paper import controllers as ctl
+
+    comp = data.extras.get("controllers")
+    if comp is None:
+        return []
+
+    def num(x: float, fmt: str) -> str:
+        return "—" if not math.isfinite(x) else format(x, fmt)
+
+    rows = tuple((f"{r.flow_speed:g}", r.controller, ", ".join(f"{x:g}" for x in r.actuators), num(r.cost, ".3f"),
+                  num(r.peak_moment, ".4f"), num(r.settling_time, ".3f"), num(1e3 * r.tip_rms, ".4f"))
+                 for r in comp.rows)
+    notes = [((f"{v:g} m/s: {n} (R = {comp.lqr_r[v]:.3g}).",), ()) for v, n in comp.notes.items()]
+    out: list[Block] = [
+        _Heading(2, "Beyond the paper: the paper's law, LQR and two actuators"),
+        _Para((f"The paper's law (21) at x/L = {paper.MID_SPAN:g} with Q*/W = {ctl.CONTROLLER_Q_OVER_W:g}; a discrete "
+               f"LQR on the integrator's map of the exported plant (Q = I on the displacements) at the same actuator "
+               f"with R set so that its peak moment equals the paper law's; and law (21) at the pair of nodes with the "
+               f"least cost (15), every pair run. The accurate default numerics, Δt = {paper.DT * 1e3:g} ms, "
+               f"{paper.DURATION:g} s from the {paper.INITIAL_TIP:g} m disturbance; the cost (15) with the same weights "
+               f"for all; settling: |tip w| within 2 % of the disturbance (— : not within the run); tip RMS under the "
+               f"paper's random base excitation (std {paper.BASE_STD:g} m/s², seed {paper.BASE_SEED}) over "
+               f"{ctl.RMS_DURATION:g} s from rest.",)),
+        _Table(("v [m/s]", "controller", "x/L", "cost (15)", "peak |F| [N·m]", "settling [s]", "tip RMS [mm]"), rows),
+    ]
+    if notes:
+        out.append(_Bullets(tuple(notes)))
+    if "controllers" in data.files:
+        out.append(_Image("controllers", data.files["controllers"]))
+    return out
 
 
 def _bifurcation_blocks(data: ReportData) -> list[Block]:
@@ -801,7 +835,9 @@ def reproduce(
         Show progress bars on standard error.
     extras : bool, optional
         Also compute what goes beyond the paper (the bifurcation diagram of the limit
-        cycle for both formulations). Default: only when all figures are run.
+        cycle for both formulations, and the paper's law against LQR and the best
+        two-actuator placement, :mod:`pipeflow.paper.controllers`). Default: only when
+        all figures are run.
 
     Returns
     -------
@@ -950,6 +986,18 @@ def _reproduce_into(out: Path, staging: Path, names: list[str], fmt: str, inerti
         file = f"bifurcation.{fmt}"
         _save(bifurcation_figure(bif).figure, staging / file, fmt)
         files["bifurcation"] = file
+    extras_data: dict[str, Any] = {}
+    if with_extras:
+        from pipeflow.paper.controllers import compare_controllers, draw_controllers
+
+        try:
+            extras_data["controllers"] = compare_controllers(pipe, progress=progress)
+        except (RuntimeError, ValueError) as exc:
+            failures["controllers"] = f"{type(exc).__name__}: {exc}"
+        else:
+            file = f"controllers.{fmt}"
+            _save(draw_controllers(extras_data["controllers"]), staging / file, fmt)
+            files["controllers"] = file
     table = {s: cost_curve(runs[s, paper.DURATION], duration=paper.DURATION) for s in _TABLE_SCENARIOS}
     stability = _stability_rows()
     speeds = {r.inertia: r.critical_speed for r in stability}
@@ -975,6 +1023,7 @@ def _reproduce_into(out: Path, staging: Path, names: list[str], fmt: str, inerti
         titles={n: CAPTIONS[n] for n in [*names, "bifurcation"]},
         variants=_variants(sets, computed, names, {c.id: c for _, c in claims}, speeds, inertia),
         closed_loop=_closed_loop_rows(pipe),
+        extras=extras_data,
     )
     (staging / "report.md").write_bytes(render_markdown(data).encode("utf-8"))
     (staging / "report.html").write_bytes(render_html(data).encode("utf-8"))
