@@ -272,3 +272,24 @@ def test_branched_stepper_continues_bit_for_bit(scheme):
         np.testing.assert_array_equal(s.control_input, straight.control_input)
         np.testing.assert_array_equal(s.measurement, straight.measurement)
         assert s.stats == straight.stats and s.t == straight.t
+
+
+def _zero_law(t, y):
+    return [0.0]
+
+
+def test_results_of_explicit_laws_save_and_load(tmp_path):
+    gain = pf.Control([0.5], law="gain", gain=[[0.3, 0.01]], sensors=("tip_w", "tip_theta"), noise=1e-5,
+                      weighting="nodal")
+    r = pf.simulate(PIPE, 22.0, 0.05, scheme="paper", control=gain)
+    r.save(tmp_path / "gain.npz")
+    back = pf.load(tmp_path / "gain.npz")
+    assert back.inputs.control == gain
+    np.testing.assert_array_equal(back.inputs.run().displacement, r.displacement)
+    # a Python controller is saved by name; the loaded result says so when rerun
+    r = pf.simulate(PIPE, 22.0, 0.05, scheme="paper", control=pf.Control([0.5], law=_zero_law, weighting="nodal"))
+    r.save(tmp_path / "callable.npz")
+    back = pf.load(tmp_path / "callable.npz")
+    np.testing.assert_array_equal(back.displacement, r.displacement)
+    with pytest.raises(RuntimeError, match="_zero_law"):
+        back.inputs.run()

@@ -308,6 +308,10 @@ class Control:
         if isinstance(acts, (int, float)) and not isinstance(acts, bool):
             acts = (acts,)
         law = self.law
+        if isinstance(law, str) and law.startswith(_SAVED_PREFIX):
+            # a Python controller named in a saved result: it cannot be rebuilt from the file
+            law = UnsavedController(law[len(_SAVED_PREFIX):])
+            object.__setattr__(self, "law", law)
         if callable(law):
             law = "external"
         elif not isinstance(law, str):
@@ -390,6 +394,40 @@ class Control:
             estimator=None if self.estimator is None else np.array(self.estimator).tolist(),
         )
 
+
+
+#: How a saved result names a Python controller (``law=callable``) in its JSON inputs.
+_SAVED_PREFIX = "callable:"
+
+
+def law_name(law: Any) -> str:
+    """The JSON form of a law: its name, or ``"callable:<module>.<qualname>"`` for a Python
+    controller (which a file cannot hold)."""
+    if isinstance(law, UnsavedController):
+        return _SAVED_PREFIX + law.name
+    if callable(law):
+        return _SAVED_PREFIX + f"{getattr(law, '__module__', '?')}.{getattr(law, '__qualname__', type(law).__name__)}"
+    return str(law)
+
+
+class UnsavedController:
+    """Stands for a Python controller of a loaded result: calling it raises, naming it."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def __call__(self, t: float, y: Any) -> Any:
+        raise RuntimeError(f"the Python controller {self.name!r} of this loaded result was not saved with it; "
+                           "pass it again as Control(law=...) to rerun")
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, UnsavedController) and other.name == self.name
+
+    def __hash__(self) -> int:
+        return hash(self.name)
+
+    def __repr__(self) -> str:
+        return f"UnsavedController({self.name!r})"
 
 
 def _matrix(name: str, value: Any, shape: str) -> npt.NDArray[np.float64] | None:

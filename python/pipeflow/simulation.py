@@ -361,7 +361,11 @@ class Simulation:
             if f.name == "pipe":
                 v = v.to_dict()
             elif f.name == "control":
-                v = None if v is None else v.to_dict()
+                if v is not None:
+                    from pipeflow.model import law_name
+
+                    v = v.to_dict()
+                    v["law"] = law_name(v["law"])  # a Python controller by name (JSON holds no code)
             elif f.name in _ARRAY_FIELDS and v is not None:
                 v = v.tolist() if arrays else {"shape": list(v.shape)}
             elif f.name == "record":
