@@ -293,3 +293,20 @@ def test_results_of_explicit_laws_save_and_load(tmp_path):
     np.testing.assert_array_equal(back.displacement, r.displacement)
     with pytest.raises(RuntimeError, match="_zero_law"):
         back.inputs.run()
+
+
+def test_stepper_run_with_a_callable_law_equals_its_steps():
+    K = np.array([[0.3]])
+    sim = pf.Simulation(PIPE, 22.0, 0.05, scheme="paper", record=("tip", "control_input"),
+                        control=pf.Control([0.5], law=lambda t, y: -K @ y, weighting="nodal"))
+    ref = pf.Simulation(PIPE, 22.0, 0.05, scheme="paper", record=("tip", "control_input"),
+                        control=pf.Control([0.5], law="gain", gain=K, weighting="nodal")).stepper().run(50)
+    got = sim.stepper().run(50)
+    assert got["tip"].shape == ref["tip"].shape == (50, 3)
+    np.testing.assert_array_equal(got["tip"], ref["tip"])
+    np.testing.assert_array_equal(got["control_input"], ref["control_input"])
+
+
+def test_closed_loop_of_an_explicit_law_points_to_the_exported_plant():
+    with pytest.raises(ValueError, match="state_space"):
+        pf.closed_loop(PIPE, 22.0, control=pf.Control([0.5], law="gain", gain=[[0.3]]))

@@ -181,8 +181,25 @@ class Stepper:
         dict of str to ndarray
             The samples after each step: ``t`` (k,), ``cost_history`` (k,) and the
             simulation's recorded channels, time first.
+
+        Notes
+        -----
+        With a Python controller (``Control(law=callable)``) the steps are taken here, one
+        :meth:`step` (and one call of the controller) each.
         """
-        return self._s.run(n_steps)
+        control = self.simulation.control
+        if control is None or not callable(control.law):
+            return self._s.run(n_steps)
+        if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 0:
+            raise _core.InvalidParameterError(f"`n_steps` = {n_steps!r} is invalid: expected an integer >= 0")
+        samples = []
+        for _ in range(int(n_steps)):
+            self.step()
+            samples.append(self._s.sample())
+        if not samples:
+            return self._s.run(0)
+        return {k: None if samples[0][k] is None else np.concatenate([np.atleast_1d(s[k]) for s in samples])
+                for k in samples[0]}
 
     @property
     def t(self) -> float:
