@@ -2,7 +2,7 @@
 
 One page per topic: every name in ``pipeflow.__all__`` goes to the page of the module that
 defines it (``TOPICS`` gives the pages their titles and order; a module not listed gets a page
-of its own, titled by its name), and every module in ``conf.API_MODULES`` gets a page of its
+of its own, titled by the first sentence of its docstring), and every module in ``conf.API_MODULES`` gets a page of its
 public names (its ``__all__``). Nothing is listed by hand, so a new public object or module is
 documented, and its docstring validated by numpydoc, as soon as it is exported.
 """
@@ -38,6 +38,13 @@ TOPICS: dict[str, tuple[str, tuple[str, ...], str]] = {
 }
 
 
+def _untitled(modname: str) -> tuple[str, tuple[str, ...], str]:
+    """A module not in TOPICS: titled by the first line of its docstring (or its name)."""
+    doc = (importlib.import_module(modname).__doc__ or "").strip()
+    first = doc.split("\n\n", 1)[0].replace("\n", " ").strip().rstrip(".")
+    return (first or modname, (modname,), f"Defined in ``{modname}``.")
+
+
 def _directive(obj: Any) -> str:
     if inspect.isclass(obj):
         return "autoexception" if issubclass(obj, BaseException) else "autoclass"
@@ -67,7 +74,7 @@ def write_pages(app: Sphinx) -> None:
         names = by_page.get(page)
         if not names:
             continue
-        title, _, intro = TOPICS.get(page, (page, (), ""))
+        title, _, intro = TOPICS.get(page) or _untitled(page)
         lines = [_title(title), intro, "", ".. currentmodule:: pipeflow", ""]
         for name in names:
             obj = getattr(pipeflow, name)
