@@ -54,6 +54,8 @@ TIME_BUDGETS: dict[str, float] = {
     "tests/test_control.py": 10,
     "tests/test_convergence.py": 10,
     "tests/test_plots_spectral.py": 10,
+    "tests/test_figures.py": 15,  # every figure of the reproduction drawn and inspected
+    "tests/test_report.py": 20,  # the report of one reproduction sweep, md and html
     "tests/test_statics.py": 5,
     "tests/test_readme.py": 5,
     "tests/test_api.py": 5,
