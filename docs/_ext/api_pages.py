@@ -45,6 +45,17 @@ def _untitled(modname: str) -> tuple[str, tuple[str, ...], str]:
     return (first or modname, (modname,), f"Defined in ``{modname}``.")
 
 
+def _module_all(modname: str) -> list[str]:
+    """The classes and functions a module exports (its ``__all__``), defined there."""
+    module = importlib.import_module(modname)
+    return [
+        n
+        for n in getattr(module, "__all__", [])
+        if (inspect.isclass(getattr(module, n)) or inspect.isfunction(getattr(module, n)))
+        and getattr(getattr(module, n), "__module__", None) == modname
+    ]
+
+
 def _directive(obj: Any) -> str:
     if inspect.isclass(obj):
         return "autoexception" if issubclass(obj, BaseException) else "autoclass"
@@ -79,6 +90,15 @@ def write_pages(app: Sphinx) -> None:
         for name in names:
             obj = getattr(pipeflow, name)
             lines += [f".. {_directive(obj)}:: pipeflow.{name}", ""]
+        # the rest of each module's own __all__ (classes and functions), under the module's path
+        for modname in TOPICS.get(page, (None, (page,), None))[1]:
+            if any(part.startswith("_") for part in modname.split(".")):
+                continue  # a private module: only what pipeflow re-exports is public
+            extra = [n for n in _module_all(modname) if n not in pipeflow.__all__]
+            if extra:
+                lines += [_title(f"Also in ``{modname}``", "-"), f".. currentmodule:: {modname}", ""]
+                module = importlib.import_module(modname)
+                lines += [f".. {_directive(getattr(module, n))}:: {modname}.{n}\n" for n in extra]
         _write(out / f"{page.replace('.', '_')}.rst", "\n".join(lines))
         pages.append(page.replace(".", "_"))
 

@@ -123,13 +123,20 @@ METRICS: dict[str, tuple[str, Callable[[SimulationResult, float], float | None]]
 
 @dataclass(frozen=True)
 class RunFailure:
-    """A run of the check that produced no result."""
+    """A run of the check that produced no result.
 
-    #: Which run (a key of :data:`RUNS`).
+    Attributes
+    ----------
+    run : str
+        Which run (a key of :data:`RUNS`).
+    error_type : str
+        Name of the exception (``"DivergenceError"``, ``"InvalidParameterError"``, …).
+    message : str
+        Its message.
+    """
+
     run: str
-    #: Name of the exception (``"DivergenceError"``, ``"InvalidParameterError"``, …).
     error_type: str
-    #: Its message.
     message: str
 
 
@@ -196,8 +203,19 @@ class MetricConvergence:
         return not self.note.startswith("n/a")
 
     def ok(self, rtol: float) -> bool:
-        """The estimated relative error of the base run and the interaction are within
-        ``rtol`` (an inapplicable metric is ok; a missing value is not)."""
+        """Whether the estimated relative error of the base run and the interaction are
+        within ``rtol``.
+
+        Parameters
+        ----------
+        rtol : float
+            The relative tolerance.
+
+        Returns
+        -------
+        bool
+            True also for an inapplicable metric; False when a value is missing.
+        """
         if not self.applicable:
             return True
         if self.relative_error is None or self.interaction is None:

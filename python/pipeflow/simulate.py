@@ -20,8 +20,25 @@ __all__ = ["simulate", "Stepper", "static_deflection", "n_steps_for", "initial_s
 
 
 def n_steps_for(duration: float, dt: float) -> int:
-    """N = round(duration/dt), the one step-count rule: an error unless duration/dt is
-    within 1e-9·N of an integer, with 0 < dt ≤ duration (checked in the Rust core)."""
+    """N = round(duration/dt), the one step-count rule (checked in the Rust core).
+
+    Parameters
+    ----------
+    duration : float
+        Simulated time [s].
+    dt : float
+        Time step [s], 0 < dt ≤ duration.
+
+    Returns
+    -------
+    int
+        The number of steps N.
+
+    Raises
+    ------
+    pipeflow.InvalidParameterError
+        duration/dt is not within 1e-9·N of an integer, or dt is out of range.
+    """
     return _core.n_steps_for(duration, dt)
 
 
@@ -65,9 +82,25 @@ def simulate(pipe: Pipe, flow_speed: float, duration: float, *, progress: bool |
 
 
 def initial_state(pipe: Pipe, initial_tip_displacement: float) -> tuple[float, np.ndarray]:
-    """The start shape of a run: the non-linear static shape at v = 0 under the
-    transverse tip dead force that gives tip w = ``initial_tip_displacement`` (found to
-    1e-12 L), at rest. Returns (force [N], D⁰ of nodes 1 … n, flat)."""
+    """The start shape of a run, at rest.
+
+    The non-linear static shape at v = 0 under the transverse tip dead force that gives
+    tip w = ``initial_tip_displacement`` (found to 1e-12 L).
+
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe and its mesh.
+    initial_tip_displacement : float
+        The tip w of the shape [m], |w| < L.
+
+    Returns
+    -------
+    force : float
+        The tip force [N].
+    displacement : ndarray (3n,)
+        D⁰ over the free DOFs (u, w, θ) of nodes 1 … n, flat.
+    """
     return _core.deflection_with_tip_w(pipe._core_pipe, initial_tip_displacement)
 
 

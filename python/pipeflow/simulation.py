@@ -501,10 +501,24 @@ def run_all(
     """Runs simulations in Rust on every core (rayon; ``RAYON_NUM_THREADS`` limits the
     threads) without the GIL, with one progress bar and Ctrl-C handling.
 
-    Returns, in order, a :class:`SimulationResult` or the exception of each run (not
-    raised); a :class:`pipeflow.DivergenceError` carries the partial result as
-    ``err.result``. ``on_result(i, result)``, if given, replaces each result by what it
-    returns (for :func:`pipeflow.sweep`'s ``reduce``).
+    Parameters
+    ----------
+    simulations : sequence of Simulation
+        The runs.
+    progress : bool or None, optional
+        Progress bar on stderr (None: when the runs have ≥ 50 000 steps in all).
+    desc : str, optional
+        Text of the progress bar.
+    on_result : callable, optional
+        ``on_result(i, result)`` replaces each result by what it returns (for
+        :func:`pipeflow.sweep`'s ``reduce``).
+
+    Returns
+    -------
+    list
+        In order, a :class:`SimulationResult` (or what ``on_result`` made of it) or the
+        exception of each run (not raised); a :class:`pipeflow.DivergenceError` carries
+        the partial result as ``err.result``.
     """
     sims = list(simulations)
     total = sum(s.n_steps for s in sims)
