@@ -104,7 +104,9 @@ def write_pages(app: Sphinx) -> None:
 
     for modname in app.config.api_modules:
         module = importlib.import_module(modname)
-        lines = [_title(f"``{modname}``"), f".. automodule:: {modname}", "   :no-members:", "",
+        title = _untitled(modname)[0]
+        title = f"``{modname}``" if title == modname else f"{title} (``{modname}``)"
+        lines = [_title(title), f".. automodule:: {modname}", "   :no-members:", "",
                  f".. currentmodule:: {modname}", ""]
         for name in getattr(module, "__all__", []):
             obj = getattr(module, name)
@@ -115,9 +117,10 @@ def write_pages(app: Sphinx) -> None:
 
     index = [
         _title("API reference"),
-        "Everything below is importable as ``import pipeflow as pf``; ``pf.X`` is the public path of "
-        "each object, whichever module defines it. The plotting functions and the analysis helpers "
-        "live in their own modules. The compiled core ``pipeflow._core`` is private.",
+        "The topic pages document what ``import pipeflow as pf`` exports, as ``pf.X`` whichever "
+        "module defines it, and then the rest of each module's own exports under the module's path. "
+        "The plotting functions and the analysis helpers have pages of their own "
+        "(``pipeflow.plots``, ``pipeflow.analysis``). The compiled core ``pipeflow._core`` is private.",
         "",
         ".. toctree::",
         "   :maxdepth: 1",
