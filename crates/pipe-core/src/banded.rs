@@ -1,10 +1,23 @@
-//! Banded LU factorisation with partial pivoting (the scheme of LAPACK `dgbtrf`/`dgbtrs`).
+//! Banded LU factorisation, without row interchanges where that is safe and with partial
+//! pivoting otherwise (the scheme of LAPACK `dgbtrf`/`dgbtrs`).
 //!
 //! The effective stiffness K̂ of (3) couples only the six DOFs of each element, so with
 //! the DOFs numbered node by node its half-bandwidth is 5. Factorising it in band
 //! storage costs O(n) per step instead of the O(n³) of a dense LU; dense work stays
 //! with faer. Row `i` is stored over columns `i - kl ..= i + kl + ku` (the extra `kl`
 //! super-diagonals take the fill-in of row interchanges).
+//!
+//! K̂ is not diagonally dominant in raw units (its θ rows are ~1/l² smaller than its u and
+//! w rows), but its elimination rarely needs an interchange for stability. [`BandLu::factor`]
+//! therefore first eliminates without interchanges, accepting each pivot when
+//! |a_kk| ≥ [`PIVOT_THRESHOLD`] · max_{i≥k} |a_ik| over its (updated) column, the threshold
+//! partial-pivoting test of sparse solvers (growth per step ≤ 1/threshold); at the first
+//! pivot that fails it restores the matrix and runs the pivoted LU. Without interchanges
+//! there is no fill: the rows of U keep the half-bandwidth `ku` and both eliminations and
+//! substitutions run on width-5 kernels instead of width-10.
+
+/// Smallest accepted |pivot| / |column maximum| of the elimination without interchanges.
+pub const PIVOT_THRESHOLD: f64 = 1e-3;
 
 /// A square band matrix and, after [`BandLu::factor`], its LU factors.
 #[derive(Debug, Clone)]
@@ -17,6 +30,12 @@ pub struct BandLu {
     ipiv: Vec<usize>,
     /// Last column of each row of U (set by `factor`).
     uext: Vec<usize>,
+    /// The matrix before an elimination without interchanges (restored if it fails).
+    backup: Vec<f64>,
+    /// Whether the last `factor` needed row interchanges.
+    pivoted: bool,
+    /// Whether the fill columns (beyond `ku`) may hold non-zeros (a pivoted LU wrote them).
+    fill_dirty: bool,
 }
 
 impl BandLu {
@@ -31,15 +50,45 @@ impl BandLu {
             ab: vec![0.0; n * width],
             ipiv: vec![0; n],
             uext: vec![0; n],
+            backup: Vec::new(),
+            pivoted: false,
+            fill_dirty: false,
         }
+    }
+    /// Whether the last [`BandLu::factor`] fell back to row interchanges.
+    pub fn pivoted(&self) -> bool {
+        self.pivoted
     }
     /// Dimension.
     pub fn n(&self) -> usize {
         self.n
     }
-    /// Sets every entry to zero (before a new assembly).
+    /// Sets every entry to zero (before a new assembly). Only the band `kl + ku + 1` wide
+    /// is written unless a pivoted factorisation has filled the columns beyond it.
     pub fn clear(&mut self) {
-        self.ab.fill(0.0);
+        if self.fill_dirty {
+            self.ab.fill(0.0);
+            self.fill_dirty = false;
+        } else {
+            let used = self.kl + self.ku + 1;
+            for row in self.ab.chunks_exact_mut(self.width) {
+                row[..used].fill(0.0);
+            }
+        }
+    }
+    /// Adds the element block `g[p][q]` (p, q ≥ `skip`) at rows and columns
+    /// `first + p − skip`, `first + q − skip`: one contiguous run of the band per row.
+    #[inline]
+    pub fn add_element(&mut self, first: usize, skip: usize, g: &[[f64; 6]; 6]) {
+        let m = 6 - skip;
+        debug_assert!(m <= self.kl + 1 && m <= self.ku + 1 && first + m <= self.n);
+        for (p, gp) in g[skip..].iter().enumerate() {
+            let row = first + p;
+            let start = row * self.width + first + self.kl - row;
+            for (x, v) in self.ab[start..start + m].iter_mut().zip(&gp[skip..]) {
+                *x += v;
+            }
+        }
     }
     #[inline]
     fn idx(&self, i: usize, j: usize) -> usize {
@@ -77,11 +126,86 @@ impl BandLu {
     /// each row of U remembers its extent for [`BandLu::solve`].
     pub fn factor(&mut self) -> bool {
         if self.kl == 5 && self.ku == 5 {
-            // K̂'s shape: the interior columns run with compile-time trip counts
+            // K̂'s shape: first without interchanges, the interior columns with
+            // compile-time trip counts
+            self.backup.clear();
+            self.backup.extend_from_slice(&self.ab);
+            if self.factor_unpivoted::<5, 5, 16>() {
+                self.pivoted = false;
+                return true;
+            }
+            self.ab.copy_from_slice(&self.backup);
+            self.pivoted = true;
+            self.fill_dirty = true;
             self.factor_impl::<5, 5, 16>()
         } else {
+            self.pivoted = true;
+            self.fill_dirty = true;
             self.factor_impl::<0, 0, 0>()
         }
+    }
+
+    /// LU without interchanges; `false` (the factors then unusable) at the first pivot
+    /// below [`PIVOT_THRESHOLD`] of its column maximum, or zero, or not finite.
+    #[inline(always)]
+    fn factor_unpivoted<const KL: usize, const KU: usize, const W: usize>(&mut self) -> bool {
+        let n = self.n;
+        let ab = &mut self.ab[..];
+        let accept = |pivot: f64, colmax: f64| pivot.abs() >= PIVOT_THRESHOLD * colmax && pivot != 0.0;
+        let interior = n.saturating_sub(KL.max(KU));
+        for k in 0..interior {
+            let blk = &mut ab[k * W..(k + KL + 1) * W];
+            let (rowk, rest) = blk.split_at_mut(W);
+            let pivot = rowk[KL];
+            let mut colmax = pivot.abs();
+            for d in 1..=KL {
+                colmax = colmax.max(rest[(d - 1) * W + KL - d].abs());
+            }
+            // (a NaN pivot or column fails the test too)
+            if !accept(pivot, colmax) || !colmax.is_finite() {
+                return false;
+            }
+            let inv = 1.0 / pivot;
+            let urow: [f64; KU] = rowk[KL + 1..KL + 1 + KU].try_into().unwrap();
+            for (i, row) in rest.chunks_exact_mut(W).enumerate() {
+                let d = i + 1;
+                let lik = row[KL - d] * inv;
+                row[KL - d] = lik;
+                let dst: &mut [f64] = &mut row[KL - d + 1..KL - d + 1 + KU];
+                for m in 0..KU {
+                    dst[m] -= lik * urow[m];
+                }
+            }
+            self.ipiv[k] = k;
+            self.uext[k] = k + KU;
+        }
+        for k in interior..n {
+            let last_row = (k + KL).min(n - 1);
+            let hi = (k + KU).min(n - 1);
+            let pivot = ab[k * W + KL];
+            let mut colmax = pivot.abs();
+            for i in k + 1..=last_row {
+                colmax = colmax.max(ab[i * W + (k + KL - i)].abs());
+            }
+            if !accept(pivot, colmax) || !colmax.is_finite() {
+                return false;
+            }
+            let inv = 1.0 / pivot;
+            let len = hi - k;
+            for i in k + 1..=last_row {
+                let (head, tail) = ab.split_at_mut(i * W);
+                let pivot_row = &head[k * W + KL + 1..k * W + KL + 1 + len];
+                let row = &mut tail[KL + k - i..KL + k - i + 1 + len];
+                let lik = row[0] * inv;
+                row[0] = lik;
+                for (x, u) in row[1..].iter_mut().zip(pivot_row) {
+                    *x -= lik * u;
+                }
+            }
+            self.ipiv[k] = k;
+            self.uext[k] = hi;
+        }
+        true
     }
 
     /// `KL`, `KU`, `W` = kl, ku, width known at compile time (W > 0), or W = 0 (generic).
@@ -197,6 +321,53 @@ impl BandLu {
 
     /// Solves A x = b in place (after [`BandLu::factor`]).
     pub fn solve(&self, b: &mut [f64]) {
+        if !self.pivoted && self.kl == 5 && self.ku == 5 {
+            self.solve_unpivoted::<5, 5, 16>(b);
+        } else {
+            self.solve_pivoted(b);
+        }
+    }
+
+    /// The substitutions of a factorisation without interchanges: both triangles have
+    /// half-bandwidth 5, the interior rows run on fixed-width kernels.
+    #[inline(always)]
+    fn solve_unpivoted<const KL: usize, const KU: usize, const W: usize>(&self, b: &mut [f64]) {
+        let n = self.n;
+        let ab = &self.ab[..];
+        let b = &mut b[..n];
+        let interior = n.saturating_sub(KL.max(KU));
+        for k in 0..interior {
+            let bk = b[k];
+            let dst: &mut [f64; KL] = (&mut b[k + 1..k + 1 + KL]).try_into().unwrap();
+            for d in 1..=KL {
+                dst[d - 1] -= ab[(k + d) * W + KL - d] * bk;
+            }
+        }
+        for k in interior..n {
+            let bk = b[k];
+            for i in k + 1..n {
+                b[i] -= ab[i * W + (k + KL - i)] * bk;
+            }
+        }
+        for k in (interior..n).rev() {
+            let mut s = b[k];
+            for j in k + 1..n {
+                s -= ab[k * W + KL + j - k] * b[j];
+            }
+            b[k] = s / ab[k * W + KL];
+        }
+        for k in (0..interior).rev() {
+            let row: &[f64; KU] = ab[k * W + KL + 1..k * W + KL + 1 + KU].try_into().unwrap();
+            let x: &[f64; KU] = b[k + 1..k + 1 + KU].try_into().unwrap();
+            let mut s = b[k];
+            for m in 0..KU {
+                s -= row[m] * x[m];
+            }
+            b[k] = s / ab[k * W + KL];
+        }
+    }
+
+    fn solve_pivoted(&self, b: &mut [f64]) {
         let (n, kl, w) = (self.n, self.kl, self.width);
         let ab = &self.ab[..];
         let b = &mut b[..n];
@@ -260,6 +431,54 @@ mod tests {
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
         ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    /// A band matrix with a strong diagonal (no interchange needed) or a weak one.
+    fn random_band(n: usize, diag: f64, seed: u64) -> (BandLu, Vec<Vec<f64>>) {
+        let (kl, ku) = (5, 5);
+        let mut seed = seed;
+        let mut a = BandLu::new(n, kl, ku);
+        let mut dense = vec![vec![0.0; n]; n];
+        for i in 0..n {
+            for j in i.saturating_sub(kl)..=(i + ku).min(n - 1) {
+                let v = lcg(&mut seed) + if i == j { diag } else { 0.0 };
+                a.add(i, j, v);
+                dense[i][j] = v;
+            }
+        }
+        (a, dense)
+    }
+
+    #[test]
+    fn interchanges_only_where_a_pivot_is_too_small() {
+        for &n in &[1usize, 3, 6, 11, 30, 200] {
+            // diagonally dominant: eliminated without interchanges, exact residuals
+            let (a, dense) = random_band(n, 12.0, 7 + n as u64);
+            let mut lu = a.clone();
+            assert!(lu.factor() && !lu.pivoted(), "n = {n}");
+            let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+            let (mut x, mut xt) = (b.clone(), b.clone());
+            lu.solve(&mut x);
+            lu.solve_transpose(&mut xt);
+            for i in 0..n {
+                let r: f64 = (0..n).map(|j| dense[i][j] * x[j]).sum::<f64>() - b[i];
+                let rt: f64 = (0..n).map(|j| dense[j][i] * xt[j]).sum::<f64>() - b[i];
+                assert!(r.abs() < 1e-13 && rt.abs() < 1e-13, "n={n} i={i} r={r} rt={rt}");
+            }
+        }
+        // a zero leading pivot with a non-zero column below: the fallback must pivot
+        let mut a = BandLu::new(4, 5, 5);
+        for (i, j, v) in [(0, 1, 1.0), (1, 0, 1.0), (1, 1, 1.0), (2, 2, 2.0), (3, 3, 3.0), (2, 3, 1.0)] {
+            a.add(i, j, v);
+        }
+        assert!(a.factor() && a.pivoted());
+        let mut x = vec![1.0, 2.0, 3.0, 4.0];
+        a.solve(&mut x);
+        // [0 1 0 0; 1 1 0 0; 0 0 2 1; 0 0 0 3] x = (1, 2, 3, 4)
+        let want = [1.0, 1.0, (3.0 - 4.0 / 3.0) / 2.0, 4.0 / 3.0];
+        for i in 0..4 {
+            assert!((x[i] - want[i]).abs() < 1e-15, "{x:?}");
+        }
     }
 
     #[test]

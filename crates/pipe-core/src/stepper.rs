@@ -791,12 +791,10 @@ fn perp_t(z: &Vec6) -> Vec6 {
 }
 
 fn add_band(lu: &mut BandLu, j: usize, g: &Mat6) {
-    for p in 0..6 {
-        let Some(gp) = Model::dof(j, p) else { continue };
-        for q in 0..6 {
-            let Some(gq) = Model::dof(j, q) else { continue };
-            lu.add(gp, gq, g[p][q]);
-        }
+    // element j's DOFs are 3j − 3 … 3j + 2; the clamped root's three are dropped
+    match j {
+        0 => lu.add_element(0, 3, g),
+        _ => lu.add_element(3 * j - 3, 0, g),
     }
 }
 
