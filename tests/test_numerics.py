@@ -326,3 +326,12 @@ def test_reference_weighting_adds_a_mesh_independent_damping():
     assert rates[40][0] == pytest.approx(rates[80][0], rel=1e-3)
     assert 0.01 < 1 - rates[10][0] / rates[40][0] < 0.05
     assert _spread([abs(rates[n][1]) for n in (10, 20, 40)]) < 0.01
+
+
+def test_a_warning_suggests_the_accurate_scheme_only_to_runs_not_on_it():
+    bad = pf.results.Diagnostics(max_axial_strain=1e-2, max_mean_stretch=1e-2, max_inextensible_shortening=1e-2,
+                                 axial_energy_ratio=0.5, energy_residual=0.0, high_frequency_share=0.5,
+                                 high_frequency_share_late=0.5, passes_per_step=1.0, unconverged_steps=0)
+    assert all('scheme="accurate"' in p for p in bad.problems("paper"))
+    on_it = bad.problems("accurate")
+    assert len(on_it) == 2 and all("smaller dt" in p and 'scheme="accurate"' not in p for p in on_it)

@@ -140,8 +140,14 @@ class Diagnostics:
             return self.max_mean_stretch / self.max_inextensible_shortening
         return 0.0
 
-    def problems(self) -> list[str]:
+    def problems(self, scheme: str | None = None) -> list[str]:
         """What makes the run untrustworthy, each with its remedy.
+
+        Parameters
+        ----------
+        scheme : str, optional
+            The run's ``scheme``; the remedy suggests the accurate scheme only to a run
+            that is not on it.
 
         Returns
         -------
@@ -149,8 +155,11 @@ class Diagnostics:
             One sentence per problem; empty when nothing is wrong.
         """
         out = []
-        remedy = ("use the accurate scheme (scheme=\"accurate\": generalized-α with Newton iterations) or a "
-                  "smaller dt")
+        if scheme == "accurate":
+            remedy = "use a smaller dt (the run is already on the accurate scheme)"
+        else:
+            remedy = ("use the accurate scheme (scheme=\"accurate\": generalized-α with Newton iterations) or a "
+                      "smaller dt")
         if self.axial_energy_ratio > AXIAL_ENERGY_LIMIT:
             out.append(f"axial strain energy is {self.axial_energy_ratio:.3g} of the bending and kinetic energy "
                        f"(limit {AXIAL_ENERGY_LIMIT:g}; physically ~1e-3): a parasitic axial oscillation; {remedy}")

@@ -468,7 +468,7 @@ def _result(sim: Simulation, raw: dict[str, Any], success: bool | None = None) -
             RuntimeWarning,
             stacklevel=4,
         )
-    problems = [p for p in diag.problems() if "did not converge" not in p]
+    problems = [p for p in diag.problems(sim.scheme) if "did not converge" not in p]
     if problems and success is None:
         warnings.warn(f"{sim!r}: " + "; ".join(problems), NumericalWarning, stacklevel=4)
     ok = stats.steps == sim.n_steps and not diag.problems() if success is None else success
