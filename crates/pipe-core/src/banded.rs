@@ -130,7 +130,7 @@ impl BandLu {
             // compile-time trip counts
             self.backup.clear();
             self.backup.extend_from_slice(&self.ab);
-            if self.factor_unpivoted::<5, 5, 16>() {
+            if self.factor_unpivoted::<5, 5, 16, 96>() {
                 self.pivoted = false;
                 return true;
             }
@@ -148,32 +148,34 @@ impl BandLu {
     /// LU without interchanges; `false` (the factors then unusable) at the first pivot
     /// below [`PIVOT_THRESHOLD`] of its column maximum, or zero, or not finite.
     #[inline(always)]
-    fn factor_unpivoted<const KL: usize, const KU: usize, const W: usize>(&mut self) -> bool {
+    fn factor_unpivoted<const KL: usize, const KU: usize, const W: usize, const B: usize>(
+        &mut self,
+    ) -> bool {
+        debug_assert_eq!(B, (KL + 1) * W);
         let n = self.n;
         let ab = &mut self.ab[..];
         let accept = |pivot: f64, colmax: f64| pivot.abs() >= PIVOT_THRESHOLD * colmax && pivot != 0.0;
         let interior = n.saturating_sub(KL.max(KU));
         for k in 0..interior {
-            let blk = &mut ab[k * W..(k + KL + 1) * W];
-            let (rowk, rest) = blk.split_at_mut(W);
-            let pivot = rowk[KL];
+            // rows k … k+KL as one fixed-size block: constant offsets, no bounds checks
+            let blk: &mut [f64; B] = (&mut ab[k * W..k * W + B]).try_into().unwrap();
+            let pivot = blk[KL];
             let mut colmax = pivot.abs();
             for d in 1..=KL {
-                colmax = colmax.max(rest[(d - 1) * W + KL - d].abs());
+                colmax = colmax.max(blk[d * W + KL - d].abs());
             }
             // (a NaN pivot or column fails the test too)
             if !accept(pivot, colmax) || !colmax.is_finite() {
                 return false;
             }
             let inv = 1.0 / pivot;
-            let urow: [f64; KU] = rowk[KL + 1..KL + 1 + KU].try_into().unwrap();
-            for (i, row) in rest.chunks_exact_mut(W).enumerate() {
-                let d = i + 1;
-                let lik = row[KL - d] * inv;
-                row[KL - d] = lik;
-                let dst: &mut [f64] = &mut row[KL - d + 1..KL - d + 1 + KU];
+            let mut urow = [0.0; KU];
+            urow.copy_from_slice(&blk[KL + 1..KL + 1 + KU]);
+            for d in 1..=KL {
+                let lik = blk[d * W + KL - d] * inv;
+                blk[d * W + KL - d] = lik;
                 for m in 0..KU {
-                    dst[m] -= lik * urow[m];
+                    blk[d * W + KL - d + 1 + m] -= lik * urow[m];
                 }
             }
             self.ipiv[k] = k;
@@ -322,7 +324,7 @@ impl BandLu {
     /// Solves A x = b in place (after [`BandLu::factor`]).
     pub fn solve(&self, b: &mut [f64]) {
         if !self.pivoted && self.kl == 5 && self.ku == 5 {
-            self.solve_unpivoted::<5, 5, 16>(b);
+            self.solve_unpivoted::<5, 5, 16, 96>(b);
         } else {
             self.solve_pivoted(b);
         }
@@ -331,16 +333,20 @@ impl BandLu {
     /// The substitutions of a factorisation without interchanges: both triangles have
     /// half-bandwidth 5, the interior rows run on fixed-width kernels.
     #[inline(always)]
-    fn solve_unpivoted<const KL: usize, const KU: usize, const W: usize>(&self, b: &mut [f64]) {
+    fn solve_unpivoted<const KL: usize, const KU: usize, const W: usize, const B: usize>(
+        &self,
+        b: &mut [f64],
+    ) {
         let n = self.n;
         let ab = &self.ab[..];
         let b = &mut b[..n];
         let interior = n.saturating_sub(KL.max(KU));
         for k in 0..interior {
             let bk = b[k];
+            let blk: &[f64; B] = ab[k * W..k * W + B].try_into().unwrap();
             let dst: &mut [f64; KL] = (&mut b[k + 1..k + 1 + KL]).try_into().unwrap();
             for d in 1..=KL {
-                dst[d - 1] -= ab[(k + d) * W + KL - d] * bk;
+                dst[d - 1] -= blk[d * W + KL - d] * bk;
             }
         }
         for k in interior..n {
