@@ -128,3 +128,15 @@ def test_large_static_load_fails_cleanly():
     pipe = pf.Pipe.lin_tsai_1997()
     with pytest.raises((ValueError, RuntimeError)):
         pf.static_deflection(pipe, float("inf"))
+
+
+def test_import_loads_no_heavy_optional_modules():
+    """`import pipeflow` stays light (~0.1 s): SciPy, matplotlib, tqdm and pandas are
+    imported by the functions that use them, not with the package."""
+    import subprocess
+    import sys
+
+    code = ("import sys, pipeflow\n"
+            "print(sorted({m.split('.')[0] for m in sys.modules} & {'scipy', 'matplotlib', 'tqdm', 'pandas', 'xarray'}))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    assert out.stdout.strip() == "[]", out.stdout

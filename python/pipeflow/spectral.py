@@ -37,7 +37,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import signal
 
 __all__ = ["MAX_NFFT", "Spectrum", "peak_frequency", "random_base_acceleration", "spectrum"]
 
@@ -275,6 +274,8 @@ def spectrum(
                              f"length), got {nfft}.")
 
     fs = 1.0 / dt
+    from scipy import signal  # imported here: scipy.signal costs ~0.6 s at `import pipeflow`
+
     frequency, psd = signal.welch(
         w,
         fs=fs,
