@@ -68,9 +68,6 @@ numpydoc_validation_exclude = {
     r"\.__init__$",  # documented on the class (numpydoc convention)
     r"\.__new__$",
     r"\.__post_init__$",
-    # pipeflow.plots is being reworked under issue 15 item 4 (figures); its parameters
-    # `colors`, `styles` and `legend` are not documented yet. Drop this line once they are.
-    r"^pipeflow\.plots\.",
 }
 
 # -- myst-nb: execute the tutorial at build time --------------------------------------

@@ -214,8 +214,13 @@ def plot_control_input(
         Axes to draw on. The default creates a new figure.
     actuator : int, default 0
         Column of ``control_input`` to plot.
-    colors, styles, legend
-        As for :func:`plot_tip_response`.
+    colors : sequence, optional
+        One matplotlib colour per line (default: the colour cycle).
+    styles : sequence of dict or None, optional
+        Extra plot arguments per line, on top of `kwargs`.
+    legend : bool, default True
+        Draw a legend inside the axes when lines are labelled. Pass False to
+        place the legend yourself (e.g. outside the axes).
     **kwargs
         Passed to :meth:`~matplotlib.axes.Axes.plot` for every line.
 
@@ -428,8 +433,13 @@ def plot_spectrum(
         Upper frequency limit [Hz]. Only bins with ``frequency <= fmax``
         are drawn, and the x-axis spans [0, fmax]. Fig. 13 shows the
         second-mode peak near 10 Hz.
-    colors, styles, legend
-        As for :func:`plot_tip_response`.
+    colors : sequence, optional
+        One matplotlib colour per line (default: the colour cycle).
+    styles : sequence of dict or None, optional
+        Extra plot arguments per line, on top of `kwargs`.
+    legend : bool, default True
+        Draw a legend inside the axes when lines are labelled. Pass False to
+        place the legend yourself (e.g. outside the axes).
     **kwargs
         Passed to :meth:`~matplotlib.axes.Axes.semilogy` for every line.
 
@@ -471,6 +481,8 @@ def plot_base_acceleration(t: Any, a: Any, *, ax: Axes | None = None, legend: bo
         :func:`pipeflow.spectral.random_base_acceleration`.
     ax : matplotlib.axes.Axes, optional
         Axes to draw on. The default creates a new figure.
+    legend : bool, default True
+        Draw a legend when the line is labelled (``label=``).
     **kwargs
         Passed to :meth:`~matplotlib.axes.Axes.plot`.
 
