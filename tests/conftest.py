@@ -56,6 +56,8 @@ TIME_BUDGETS: dict[str, float] = {
     "tests/test_design.py": 25,  # LQR, LQG, placement (10 + 15 linear cases, 10 runs of 0.9 s), H2, the comparison at 22 m/s
     "tests/test_convergence.py": 10,
     "tests/test_plots_spectral.py": 10,
+    "tests/test_figures.py": 15,  # every figure of the reproduction drawn and inspected
+    "tests/test_report.py": 20,  # the report of one reproduction sweep, md and html
     "tests/test_statics.py": 5,
     "tests/test_readme.py": 10,  # the quick start and the controller example (three 0.9 s runs)
     "tests/test_api.py": 5,

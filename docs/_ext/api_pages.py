@@ -2,7 +2,7 @@
 
 One page per topic: every name in ``pipeflow.__all__`` goes to the page of the module that
 defines it (``TOPICS`` gives the pages their titles and order; a module not listed gets a page
-of its own, titled by its name), and every module in ``conf.API_MODULES`` gets a page of its
+of its own, titled by the first sentence of its docstring), and every module in ``conf.API_MODULES`` gets a page of its
 public names (its ``__all__``). Nothing is listed by hand, so a new public object or module is
 documented, and its docstring validated by numpydoc, as soon as it is exported.
 """
@@ -43,6 +43,24 @@ TOPICS: dict[str, tuple[str, tuple[str, ...], str]] = {
 }
 
 
+def _untitled(modname: str) -> tuple[str, tuple[str, ...], str]:
+    """A module not in TOPICS: titled by the first line of its docstring (or its name)."""
+    doc = (importlib.import_module(modname).__doc__ or "").strip()
+    first = doc.split("\n\n", 1)[0].replace("\n", " ").strip().rstrip(".")
+    return (first or modname, (modname,), f"Defined in ``{modname}``.")
+
+
+def _module_all(modname: str) -> list[str]:
+    """The classes and functions a module exports (its ``__all__``), defined there."""
+    module = importlib.import_module(modname)
+    return [
+        n
+        for n in getattr(module, "__all__", [])
+        if (inspect.isclass(getattr(module, n)) or inspect.isfunction(getattr(module, n)))
+        and getattr(getattr(module, n), "__module__", None) == modname
+    ]
+
+
 def _directive(obj: Any) -> str:
     if inspect.isclass(obj):
         return "autoexception" if issubclass(obj, BaseException) else "autoclass"
@@ -72,17 +90,28 @@ def write_pages(app: Sphinx) -> None:
         names = by_page.get(page)
         if not names:
             continue
-        title, _, intro = TOPICS.get(page, (page, (), ""))
+        title, _, intro = TOPICS.get(page) or _untitled(page)
         lines = [_title(title), intro, "", ".. currentmodule:: pipeflow", ""]
         for name in names:
             obj = getattr(pipeflow, name)
             lines += [f".. {_directive(obj)}:: pipeflow.{name}", ""]
+        # the rest of each module's own __all__ (classes and functions), under the module's path
+        for modname in TOPICS.get(page, (None, (page,), None))[1]:
+            if any(part.startswith("_") for part in modname.split(".")):
+                continue  # a private module: only what pipeflow re-exports is public
+            extra = [n for n in _module_all(modname) if n not in pipeflow.__all__]
+            if extra:
+                lines += [_title(f"Also in ``{modname}``", "-"), f".. currentmodule:: {modname}", ""]
+                module = importlib.import_module(modname)
+                lines += [f".. {_directive(getattr(module, n))}:: {modname}.{n}\n" for n in extra]
         _write(out / f"{page.replace('.', '_')}.rst", "\n".join(lines))
         pages.append(page.replace(".", "_"))
 
     for modname in app.config.api_modules:
         module = importlib.import_module(modname)
-        lines = [_title(f"``{modname}``"), f".. automodule:: {modname}", "   :no-members:", "",
+        title = _untitled(modname)[0]
+        title = f"``{modname}``" if title == modname else f"{title} (``{modname}``)"
+        lines = [_title(title), f".. automodule:: {modname}", "   :no-members:", "",
                  f".. currentmodule:: {modname}", ""]
         for name in getattr(module, "__all__", []):
             obj = getattr(module, name)
@@ -93,9 +122,10 @@ def write_pages(app: Sphinx) -> None:
 
     index = [
         _title("API reference"),
-        "Everything below is importable as ``import pipeflow as pf``; ``pf.X`` is the public path of "
-        "each object, whichever module defines it. The plotting functions and the analysis helpers "
-        "live in their own modules. The compiled core ``pipeflow._core`` is private.",
+        "The topic pages document what ``import pipeflow as pf`` exports, as ``pf.X`` whichever "
+        "module defines it, and then the rest of each module's own exports under the module's path. "
+        "The plotting functions and the analysis helpers have pages of their own "
+        "(``pipeflow.plots``, ``pipeflow.analysis``). The compiled core ``pipeflow._core`` is private.",
         "",
         ".. toctree::",
         "   :maxdepth: 1",
