@@ -36,7 +36,6 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
 
 from pipeflow import _core
 from pipeflow.model import Control, Pipe
@@ -69,6 +68,8 @@ def dlqr(A: npt.ArrayLike, B: npt.ArrayLike, Q: npt.ArrayLike,
     poles : ndarray
         Eigenvalues of A − BK.
     """
+    import scipy.linalg  # imported here: `import pipeflow` loads no SciPy
+
     a, b, q, r = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (A, B, Q, R))
     P = np.asarray(scipy.linalg.solve_discrete_are(a, b, q, r), dtype=float)
     K = np.linalg.solve(r + b.T @ P @ b, b.T @ P @ a)
@@ -99,6 +100,8 @@ def dlqe(A: npt.ArrayLike, G: npt.ArrayLike, C: npt.ArrayLike, QN: npt.ArrayLike
     poles : ndarray
         Eigenvalues of A − L C.
     """
+    import scipy.linalg
+
     a, g, c, qn, rn = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (A, G, C, QN, RN))
     P = np.asarray(scipy.linalg.solve_discrete_are(a.T, c.T, g @ qn @ g.T, rn), dtype=float)
     L = np.linalg.solve(c @ P @ c.T + rn, c @ P @ a.T).T
@@ -233,6 +236,8 @@ def h2_norm(pipe: Pipe, flow_speed: float, control: Control, *, dt: float | None
     s = np.ones(phi.shape[0])
     s[nb:2 * nb], s[2 * nb:3 * nb] = sim.dt, sim.dt**2
     phi_s, g_s = phi * s[:, None] / s[None, :], gam_g * s[:, None]
+    import scipy.linalg
+
     P = scipy.linalg.solve_discrete_lyapunov(phi_s, g_s @ g_s.T)
     return float(np.sqrt(np.trace(c @ P @ c.T) / sim.dt))
 

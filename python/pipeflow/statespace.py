@@ -51,7 +51,6 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
 
 from pipeflow import _core
 from pipeflow.model import Pipe
@@ -169,6 +168,8 @@ class StateSpace:
             big[:nx, :nx] = self.A
             big[:nx, nx:nx + r] = self.B
             big[:nx, nx + r:] = self.E
+            import scipy.linalg  # imported here: `import pipeflow` loads no SciPy
+
             ex = scipy.linalg.expm(big * _positive("dt", dt))
             return DiscreteStateSpace(ex[:nx, :nx], ex[:nx, nx:nx + r], self.C.copy(), self.D.copy(),
                                       ex[:nx, nx + r:], float(dt), self.states, self.inputs, self.outputs, "zoh")
