@@ -47,7 +47,7 @@ RMS_DURATION = 2.0
 #: Relative tolerance of the LQR's peak moment against the paper law's.
 PEAK_RTOL = 1e-3
 #: The range of log₁₀ R searched for the LQR's peak moment.
-LOG_R_RANGE = (-2.0, 8.0)
+LOG_R_RANGE = (0.0, 6.0)
 #: The names of the controllers, in the order of the report.
 CONTROLLERS = ("paper (21)", "LQR", "two actuators")
 
@@ -163,7 +163,7 @@ def compare_controllers(pipe: Pipe, speeds: tuple[float, ...] = CONTROLLER_SPEED
         elif e_lo < 0:
             log_r, notes[v] = lo, "no LQR in the range of R reaches the paper law's peak"
         else:
-            log_r = brentq(excess, lo, hi, xtol=PEAK_RTOL, rtol=1e-12)
+            log_r = brentq(excess, lo, hi, xtol=2 * PEAK_RTOL, rtol=1e-12)
         lqr_r[v] = 10.0**log_r
         best_lqr = lqr_law(log_r)
         lqr_run = run(best_lqr)
