@@ -142,11 +142,9 @@ def test_gain_run_follows_the_discrete_closed_loop_of_the_exported_plant():
         z = phi_cl @ z
         dk = res.displacement[k, 1:].ravel()[BENDING]
         worst = max(worst, np.linalg.norm(dk - z[:20]) / np.linalg.norm(z[:20]))
-        u = -K @ (d.C @ z if k < 900 else d.C @ z)
     assert worst <= 1e-6  # measured 2.3e-10
     # the recorded moment is F^{k+1} = −K y_k
     assert res.control_input[-1, 0] == pytest.approx(-(K @ res.tip[-2, 1:3])[0], rel=1e-12)
-    del u
 
 
 @pytest.mark.parametrize("scheme", ["paper", "accurate"])
