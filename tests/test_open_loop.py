@@ -56,7 +56,8 @@ def test_plant_inputs_outputs_and_labels():
     n = 20
     assert ss.B.shape == (2 * n, 2) and ss.C.shape == (4, 2 * n) and ss.E.shape == (2 * n, 1)
     assert ss.outputs == ("tip_w", "tip_theta", "w@0.5", "moment@0.25")
-    assert ss.output_units == ("m", "rad", "m", "N·m")
+    assert ss.output_units == ("m", "rad", "m", "N·m") and ss.input_units == ("N·m", "N·m")
+    assert ss.state_units[:2] == ("m", "rad") and ss.state_units[n:n + 2] == ("m/s", "rad/s")
     assert ss.states[:2] == ("w1", "theta1") and ss.states[n] == "w1_dot"
     # B = [0; M⁻¹H], E = [0; −r]: M·(lower half) is H, resp. −M r
     m, _, _ = pf.global_matrices(PIPE, 22.0)

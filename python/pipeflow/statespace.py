@@ -93,7 +93,8 @@ class StateSpace:
     states, inputs, outputs : tuple of str
         Labels: ``"w3"``, ``"theta3"`` (node 3), ``"w3_dot"``, …; ``"F@0.5"``; the output
         names.
-    state_units, output_units : tuple of str
+    state_units, input_units, output_units : tuple of str
+        SI units of each (``"N·m"`` for the moments; E's a_g is in m/s²).
     pipe, flow_speed, actuators, dofs
         What the plant was built from.
     """
@@ -107,6 +108,7 @@ class StateSpace:
     inputs: tuple[str, ...]
     outputs: tuple[str, ...]
     state_units: tuple[str, ...]
+    input_units: tuple[str, ...]
     output_units: tuple[str, ...]
     pipe: Pipe
     flow_speed: float
@@ -354,6 +356,7 @@ def state_space(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float
         inputs=tuple(f"F@{x:g}" for x in actuators),
         outputs=tuple(names),
         state_units=tuple([*s_units, *(f"{u}/s" for u in s_units)]),
+        input_units=tuple("N·m" for _ in actuators),
         output_units=tuple(units),
         pipe=pipe, flow_speed=v, actuators=actuators, dofs=dofs, _keep=keep, _c_dof=c_dof,
     )
