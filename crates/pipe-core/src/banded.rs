@@ -15,6 +15,12 @@
 //! pivot that fails it restores the matrix and runs the pivoted LU. Without interchanges
 //! there is no fill: the rows of U keep the half-bandwidth `ku` and both eliminations and
 //! substitutions run on width-5 kernels instead of width-10.
+//!
+//! With a DOF scaling s ([`BandLu::with_scaling`]; the stepper scales each rotation by
+//! 1/l, i.e. solves for l·θ, in metres like u and w) the factors are those of S A S and the
+//! solves return x = S (S A S)⁻¹ S b = A⁻¹ b: in raw units K̂'s θ rows are ~1/l² smaller
+//! than its w rows and the pivot test would fail on fine meshes (always at 1000 elements);
+//! scaled, every row is ~EI/l³ and the elimination stays without interchanges.
 
 /// Smallest accepted |pivot| / |column maximum| of the elimination without interchanges.
 pub const PIVOT_THRESHOLD: f64 = 1e-3;
@@ -30,12 +36,23 @@ pub struct BandLu {
     ipiv: Vec<usize>,
     /// Last column of each row of U (set by `factor`).
     uext: Vec<usize>,
-    /// The matrix before an elimination without interchanges (restored if it fails).
-    backup: Vec<f64>,
+    /// The band (sub-diagonals, diagonal, super-diagonals; the fill columns are zero) before
+    /// an elimination, restored if it fails: fixed-size row copies, no bulk `memcpy`.
+    backup: Vec<[f64; 11]>,
     /// Whether the last `factor` needed row interchanges.
     pivoted: bool,
     /// Whether the fill columns (beyond `ku`) may hold non-zeros (a pivoted LU wrote them).
     fill_dirty: bool,
+    /// DOF scaling s (empty: none); see the module docs.
+    scale: Vec<f64>,
+    /// s_i s_j over each row's band (columns i − 5 … i + 5), for the one-pass scaling.
+    scale_band: Vec<[f64; 11]>,
+    /// Whether the current factors are of the scaled matrix S A S.
+    scaled: bool,
+    /// The elimination that worked last time, tried first: 0 unscaled without
+    /// interchanges, 1 scaled without interchanges, 2 pivoted (K̂ changes little from one
+    /// step to the next, so a failed attempt is not repeated every step).
+    preferred: u8,
 }
 
 impl BandLu {
@@ -53,6 +70,39 @@ impl BandLu {
             backup: Vec::new(),
             pivoted: false,
             fill_dirty: false,
+            scale: Vec::new(),
+            scale_band: Vec::new(),
+            scaled: false,
+            preferred: 0,
+        }
+    }
+    /// The same matrix, factorised and solved with the DOF scaling `s` (length n, finite,
+    /// non-zero): see the module docs. Results are unchanged up to rounding.
+    pub fn with_scaling(mut self, s: Vec<f64>) -> Self {
+        assert_eq!(s.len(), self.n, "one scale per DOF");
+        assert!(self.kl == 5 && self.ku == 5, "the scaling is for K̂'s band shape");
+        self.scale_band = (0..self.n)
+            .map(|i| {
+                std::array::from_fn(|o| match (i + o).checked_sub(5) {
+                    Some(j) if j < self.n => s[i] * s[j],
+                    _ => 1.0, // outside the matrix: the entry is zero
+                })
+            })
+            .collect();
+        self.scale = s;
+        self
+    }
+    fn scale_matrix(&mut self) {
+        for (row, m) in self.ab.chunks_exact_mut(16).zip(&self.scale_band) {
+            let row: &mut [f64; 16] = row.try_into().unwrap();
+            for o in 0..11 {
+                row[o] *= m[o];
+            }
+        }
+    }
+    fn scale_vector(&self, b: &mut [f64]) {
+        for (x, s) in b.iter_mut().zip(&self.scale) {
+            *x *= s;
         }
     }
     /// Whether the last [`BandLu::factor`] fell back to row interchanges.
@@ -125,24 +175,46 @@ impl BandLu {
     /// interchanges can have filled in so far (beyond it both rows hold exact zeros), and
     /// each row of U remembers its extent for [`BandLu::solve`].
     pub fn factor(&mut self) -> bool {
-        if self.kl == 5 && self.ku == 5 {
-            // K̂'s shape: first without interchanges, the interior columns with
-            // compile-time trip counts
-            self.backup.clear();
-            self.backup.extend_from_slice(&self.ab);
-            if self.factor_unpivoted::<5, 5, 16, 96>() {
-                self.pivoted = false;
-                return true;
-            }
-            self.ab.copy_from_slice(&self.backup);
+        if self.kl != 5 || self.ku != 5 {
             self.pivoted = true;
             self.fill_dirty = true;
-            self.factor_impl::<5, 5, 16>()
-        } else {
-            self.pivoted = true;
-            self.fill_dirty = true;
-            self.factor_impl::<0, 0, 0>()
+            self.scaled = false;
+            return self.factor_impl::<0, 0, 0>();
         }
+        // K̂'s shape: without interchanges where the pivots allow (unscaled, then with the
+        // DOF scaling), the interior columns with compile-time trip counts; pivoted last
+        self.backup.clear();
+        self.backup
+            .extend(self.ab.chunks_exact(16).map(|r| -> [f64; 11] { r[..11].try_into().unwrap() }));
+        let first = self.preferred;
+        for mode in std::iter::once(first).chain((0..3).filter(|&m| m != first)) {
+            if mode == 1 && self.scale.is_empty() {
+                continue;
+            }
+            if mode != first {
+                // (a pivoted attempt is always last: the fill columns are still zero here)
+                for (r, saved) in self.ab.chunks_exact_mut(16).zip(&self.backup) {
+                    r[..11].copy_from_slice(saved);
+                }
+            }
+            self.scaled = mode == 1;
+            if self.scaled {
+                self.scale_matrix();
+            }
+            let ok = if mode == 2 {
+                self.pivoted = true;
+                self.fill_dirty = true;
+                self.factor_impl::<5, 5, 16>()
+            } else {
+                self.pivoted = false;
+                self.factor_unpivoted::<5, 5, 16, 96>()
+            };
+            if ok || mode == 2 {
+                self.preferred = mode;
+                return ok;
+            }
+        }
+        unreachable!("the pivoted elimination ends the loop")
     }
 
     /// LU without interchanges; `false` (the factors then unusable) at the first pivot
@@ -323,10 +395,17 @@ impl BandLu {
 
     /// Solves A x = b in place (after [`BandLu::factor`]).
     pub fn solve(&self, b: &mut [f64]) {
+        let scaled = self.scaled;
+        if scaled {
+            self.scale_vector(b);
+        }
         if !self.pivoted && self.kl == 5 && self.ku == 5 {
             self.solve_unpivoted::<5, 5, 16, 96>(b);
         } else {
             self.solve_pivoted(b);
+        }
+        if scaled {
+            self.scale_vector(b);
         }
     }
 
@@ -402,6 +481,17 @@ impl BandLu {
 
     /// Solves Aᵀ x = b in place (after [`BandLu::factor`]).
     pub fn solve_transpose(&self, b: &mut [f64]) {
+        let scaled = self.scaled;
+        if scaled {
+            self.scale_vector(b);
+        }
+        self.solve_transpose_unscaled(b);
+        if scaled {
+            self.scale_vector(b);
+        }
+    }
+
+    fn solve_transpose_unscaled(&self, b: &mut [f64]) {
         let (n, kl, ku, w) = (self.n, self.kl, self.ku, self.width);
         let ab = &self.ab;
         // Uᵀ y = b
@@ -485,6 +575,46 @@ mod tests {
         for i in 0..4 {
             assert!((x[i] - want[i]).abs() < 1e-15, "{x:?}");
         }
+    }
+
+    #[test]
+    fn scaled_rotations_keep_fine_meshes_without_interchanges() {
+        use crate::simulation::Simulation;
+        use crate::stepper::Stepper;
+        let mut p = crate::Pipe::lin_tsai_1997();
+        p.n_elements = 1000;
+        let st = Stepper::new(&Simulation::paper(p, 22.0, 1)).unwrap();
+        let n = st.band_workspace().n();
+        let geom = vec![0.0; n];
+        let mut raw = st.band_workspace();
+        st.effective_stiffness(&geom, &mut raw);
+        let l = 0.6858 / 1000.0;
+        let s: Vec<f64> = (0..n).map(|i| if i % 3 == 2 { 1.0 / l } else { 1.0 }).collect();
+        let mut scaled = BandLu::new(n, 5, 5).with_scaling(s);
+        st.effective_stiffness(&geom, &mut scaled);
+        let (a, mut lu_raw, mut lu_s) = (raw.clone(), raw, scaled);
+        assert!(lu_raw.factor() && lu_raw.pivoted(), "raw units need interchanges at 1000 elements");
+        assert!(lu_s.factor() && !lu_s.pivoted(), "scaled, they do not");
+        let b: Vec<f64> = (0..n).map(|i| ((i * 7) as f64).cos()).collect();
+        let (mut x, mut xt) = (b.clone(), b.clone());
+        lu_s.solve(&mut x);
+        lu_s.solve_transpose(&mut xt);
+        let mut ax = vec![0.0; n];
+        a.matvec(&x, &mut ax);
+        // normwise backward error |Ax − b| / (‖A‖ ‖x‖ + ‖b‖) at the level of rounding
+        let anorm = (0..n)
+            .map(|i| (i.saturating_sub(5)..=(i + 5).min(n - 1)).map(|j| a.get(i, j).abs()).sum::<f64>())
+            .fold(0.0_f64, f64::max);
+        let inf = |v: &[f64]| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        let err = ax.iter().zip(&b).fold(0.0_f64, |m, (p, q)| m.max((p - q).abs()));
+        let backward = err / (anorm * inf(&x) + inf(&b));
+        assert!(backward < 1e-14, "backward error {backward}");
+        // and the transpose solve (K̂ is not symmetric with flow)
+        let atx: Vec<f64> = (0..n)
+            .map(|j| (j.saturating_sub(5)..=(j + 5).min(n - 1)).map(|i| a.get(i, j) * xt[i]).sum())
+            .collect();
+        let err_t = atx.iter().zip(&b).fold(0.0_f64, |m, (p, q)| m.max((p - q).abs()));
+        assert!(err_t / (anorm * inf(&xt) + inf(&b)) < 1e-14, "transpose backward error {err_t}");
     }
 
     #[test]

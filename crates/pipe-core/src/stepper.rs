@@ -207,7 +207,9 @@ impl Stepper {
             d_try: vec![0.0; n],
             angles: vec![Angle::default(); ne],
             angles_d: vec![Angle::default(); ne],
-            lu: BandLu::new(n, 5, 5),
+            // rotations solved as l·θ (see `banded`): no row interchanges at any mesh
+            lu: BandLu::new(n, 5, 5)
+                .with_scaling((0..n).map(|i| if i % 3 == 2 { 1.0 / model.l } else { 1.0 }).collect()),
             controller: control.map(|c| Controller::new(c, n)),
             force: vec![0.0; r],
             force_try: vec![0.0; r],
