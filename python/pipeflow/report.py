@@ -575,7 +575,7 @@ def _controllers_blocks(data: ReportData) -> list[Block]:
         return "—" if not math.isfinite(x) else format(x, fmt)
 
     rows = tuple((f"{r.flow_speed:g}", r.controller, ", ".join(f"{x:g}" for x in r.actuators), num(r.cost, ".3f"),
-                  num(r.peak_moment, ".4f"), num(r.settling_time, ".3f"), num(1e3 * r.tip_rms, ".4f"))
+                  num(r.peak_moment, ".5f"), num(r.settling_time, ".3f"), num(1e3 * r.tip_rms, ".4f"))
                  for r in comp.rows)
     notes = [((f"{v:g} m/s: {n} (R = {comp.lqr_r[v]:.3g}).",), ()) for v, n in comp.notes.items()]
     out: list[Block] = [
