@@ -39,9 +39,42 @@ class Pipe:
         Area moment of inertia: the exact annulus ``π(D⁴ − Dᵢ⁴)/64`` or the thin-wall
         ``π r_m³ t`` (r_m the mean radius). With the paper's data the exact I gives a
         critical speed of about 21.6 m/s; the thin-wall I gives the paper's 21.2 m/s.
+    orientation : {"horizontal", "hanging", "standing"}
+        Direction of gravity. ``"horizontal"`` (the default, the paper's pipe): gravity
+        acts out of the plane of motion and has no effect. ``"hanging"``/``"standing"``:
+        the weight (μp + μf) g acts along the pipe, adding −[T(x) w′]′ with the axial
+        force T(x) = ±g ((μp + μf)(L − x) + M_tip) (tension hanging, compression
+        standing) to the linear model, γ = ±(μp + μf) g L³/EI (Païdoussis' sign); in the
+        non-linear model it is a dead load on the rotating elements.
+    gravity : float
+        g [m/s²], ≥ 0 (9.81); used only when the pipe is vertical.
+    internal_damping : float
+        Kelvin–Voigt coefficient E* [Pa·s], ≥ 0: stress E ε + E* ε̇ on the bending and
+        axial strain rates in each element's frame, the term E* I ∂⁴ẇ/∂x⁴ (element
+        damping (E*/E) k_p); α = (E*/E) √(EI/((μp+μf) L⁴)). Modal damping ratio of an
+        undamped mode of angular frequency ω: ζ = (E*/E) ω/2.
+    external_damping : float
+        Viscous damping c [N·s/m²] per unit length, ≥ 0: the force −c ẇ (isotropic in
+        the plane in the non-linear model).
+    tip_mass : float
+        M_tip [kg] at the free end, ≥ 0 (on both displacements of the tip node).
+    tip_rotary_inertia : float
+        J_tip [kg·m²] at the free end, ≥ 0.
+    springs : sequence of (x_over_L, k_w, k_theta)
+        Support springs at mesh nodes (x/L a multiple of 1/n_elements, 0 < x/L ≤ 1): a
+        translational stiffness k_w [N/m] (anchoring the node isotropically in the plane,
+        so at θ = 0 it acts on w) and a rotational one k_θ [N·m/rad]. At most 16.
 
     The flow speed is not a property of the pipe; it is an argument of each analysis.
-    Invalid values raise :class:`ValueError` (checked in the Rust core).
+    The defaults of the options beyond the paper leave every result of the paper's pipe
+    unchanged. Invalid values raise :class:`ValueError` (checked in the Rust core).
+
+    Examples
+    --------
+    >>> import pipeflow as pf
+    >>> hanging = pf.Pipe.lin_tsai_1997(orientation="hanging", tip_mass=0.01)
+    >>> round(hanging.gamma, 3)
+    2.532
     """
 
     youngs_modulus: float
@@ -52,6 +85,13 @@ class Pipe:
     fluid_density: float
     n_elements: int = 10
     inertia: str = "exact"
+    orientation: str = "horizontal"
+    gravity: float = 9.81
+    internal_damping: float = 0.0
+    external_damping: float = 0.0
+    tip_mass: float = 0.0
+    tip_rotary_inertia: float = 0.0
+    springs: tuple = ()
     _core_pipe: Any = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -74,6 +114,58 @@ class Pipe:
             raise TypeError(f"unknown Pipe field(s): {sorted(unknown)}")
         data.update(overrides)
         return cls(**data)
+
+    @classmethod
+    def dimensionless(cls, beta: float, gamma: float = 0.0, alpha: float = 0.0, tip_mass_ratio: float = 0.0,
+                      tip_inertia_ratio: float = 0.0, n_elements: int = 20) -> Pipe:
+        r"""A pipe in the field's own variables (Païdoussis 1998, §3.3): L = 1 m,
+        EI = 1 N·m², μp + μf = 1 kg/m, so that the flow speed v [m/s] is u/√β, time is
+        the dimensionless τ = t √(EI/((μp+μf)L⁴)) and angular frequencies are ω̄.
+
+        Parameters
+        ----------
+        beta : float
+            Mass ratio β = μf/(μp + μf), 0 < β < 1.
+        gamma : float, optional
+            Gravity parameter γ = (μp+μf) g L³/EI: > 0 hanging, < 0 standing, 0 horizontal.
+        alpha : float, optional
+            Kelvin–Voigt parameter α = (E*/E) √(EI/((μp+μf)L⁴)) ≥ 0.
+        tip_mass_ratio : float, optional
+            r = M_tip/((μp+μf) L) ≥ 0.
+        tip_inertia_ratio : float, optional
+            j = J_tip/((μp+μf) L³) ≥ 0.
+        n_elements : int, optional
+            Number of finite elements.
+
+        Returns
+        -------
+        Pipe
+            A pipe of D = 0.02 m, t = 0.002 m with E = 1/I, ρp = (1 − β)/A,
+            ρf = β/(π Dᵢ²/4) (the section only sets EA, which enters the axial modes).
+            ``pipe.gamma``, ``pipe.alpha`` and ``pipe.mass_ratio`` give back γ, α and β.
+
+        Examples
+        --------
+        >>> import pipeflow as pf
+        >>> p = pf.Pipe.dimensionless(0.2, gamma=10.0)
+        >>> round(p.bending_stiffness, 12), p.orientation, round(p.gamma, 12)
+        (1.0, 'hanging', 10.0)
+        """
+        b = _core_real("beta", beta)
+        if not 0.0 < b < 1.0:
+            raise _core.InvalidParameterError(f"`beta` = {beta!r} is invalid: expected a mass ratio 0 < beta < 1")
+        g = _core_real("gamma", gamma)
+        a = _core_real("alpha", alpha)
+        d, t = 0.02, 0.002
+        area = math.pi * t * (d - t)
+        di = d - 2 * t
+        inertia = math.pi * t * (d - t) * (d * d + di * di) / 16.0
+        e = 1.0 / inertia
+        return cls(youngs_modulus=e, length=1.0, outer_diameter=d, wall_thickness=t,
+                   pipe_density=(1.0 - b) / area, fluid_density=b / (math.pi * di * di / 4.0),
+                   n_elements=n_elements, orientation="horizontal" if g == 0 else ("hanging" if g > 0 else "standing"),
+                   gravity=abs(g), internal_damping=a * e, tip_mass=tip_mass_ratio,
+                   tip_rotary_inertia=tip_inertia_ratio)
 
     def replace(self, **changes: Any) -> Pipe:
         """A copy with some fields changed (validated again)."""
@@ -134,9 +226,29 @@ class Pipe:
 
         return np.linspace(0.0, self.length, self.n_nodes)
 
+    @property
+    def gamma(self) -> float:
+        """γ = (μp+μf) g L³/EI, > 0 hanging, < 0 standing, 0 horizontal."""
+        return self._core_pipe.gamma
+
+    @property
+    def alpha(self) -> float:
+        """α = (E*/E) √(EI/((μp+μf) L⁴)), the dimensionless Kelvin–Voigt damping."""
+        return self._core_pipe.alpha
+
     def dimensionless_speed(self, flow_speed: float) -> float:
         """u = v L √(μf/EI)."""
         return flow_speed * self.length * math.sqrt(self.fluid_mass_per_length / self.bending_stiffness)
+
+
+def _core_real(name: str, value: Any) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise _core.InvalidParameterError(f"`{name}` = {value!r} is invalid: expected a finite real number") from None
+    if isinstance(value, bool) or not math.isfinite(x):
+        raise _core.InvalidParameterError(f"`{name}` = {value!r} is invalid: expected a finite real number")
+    return x
 
 
 def _pipe_from_dict(d: dict[str, Any]) -> Pipe:

@@ -100,18 +100,32 @@ pub struct Model {
     pub formulation: Formulation,
     /// Element length l [m].
     pub l: f64,
-    interior: ElementLocal,
-    last: ElementLocal,
+    /// The distinct element matrices: [interior, last] for a uniform pipe, one per
+    /// element with intermediate springs or unsteady flow (see [`Model::kind`]).
+    locals: Vec<ElementLocal>,
+    per_element: bool,
 }
 
 impl Model {
-    /// Builds the element matrices (A5)–(A6).
+    /// Builds the element matrices (A5)–(A6), with the terms of [`crate::params::Extras`]:
+    /// c += (E*/E) k_p + (c_e/μ) m, the tip mass and rotary inertia on the tip node's
+    /// (u, w) and θ, node springs on the (u, w) and θ of their node (isotropic, so the
+    /// same in every rotated frame) and the fluid-acceleration stiffness
+    /// μf v̇ ∫(L − x) NᵀN_xx. Gravity enters the linear matrices
+    /// ([`Model::linear_matrices`]) and the dead load ([`Model::rigid_load`]).
     pub fn new(section: Section, formulation: Formulation) -> Self {
         let l = section.element_length();
+        let x = &section.extras;
         let m = element::mass(l, section.mass);
         let kp = element::pipe_stiffness(l, section.ea, section.ei);
         let boundary = formulation == Formulation::Paper;
-        let c = element::fluid_damping(l, section.mu_f_v, boundary);
+        let mut c = element::fluid_damping(l, section.mu_f_v, boundary);
+        if x.kv_ratio != 0.0 {
+            c = axpy(&c, x.kv_ratio, &kp);
+        }
+        if x.external_damping != 0.0 {
+            c = axpy(&c, x.external_damping / section.mass, &m);
+        }
         let kf = element::fluid_stiffness(l, section.mu_f_v2, boundary);
         let k = axpy(&kp, 1.0, &kf);
         let kf_rigid = if boundary { None } else { Some(kf) };
@@ -122,18 +136,95 @@ impl Model {
             kp,
             kf_rigid,
         };
-        let mut last = interior.clone();
+        let n = section.n_elements;
+        let per_element = x.mu_f_vdot != 0.0
+            || x.springs.as_slice().iter().any(|&(node, _, _)| node != n);
+        let mut locals = vec![interior; if per_element { n } else { 2 }];
+        if per_element && x.mu_f_vdot != 0.0 {
+            for (j, e) in locals.iter_mut().enumerate() {
+                let s0 = x.mu_f_vdot * (section.length - j as f64 * l);
+                let kv = element::flow_acceleration_stiffness(l, s0, -x.mu_f_vdot * l);
+                e.k = axpy(&e.k, 1.0, &kv);
+                if let Some(kr) = &mut e.kf_rigid {
+                    *kr = axpy(kr, 1.0, &kv);
+                }
+            }
+        }
+        let last = locals.len() - 1;
         if boundary {
-            last.c = axpy(&c, 1.0, &element::free_end_damping(l, section.mu_f_v));
-            last.k = axpy(&k, 1.0, &element::free_end_stiffness(l, section.mu_f_v2));
+            let e = &mut locals[last];
+            e.c = axpy(&e.c, 1.0, &element::free_end_damping(l, section.mu_f_v));
+            e.k = axpy(&e.k, 1.0, &element::free_end_stiffness(l, section.mu_f_v2));
+        }
+        let tip = &mut locals[last];
+        tip.m[3][3] += x.tip_mass;
+        tip.m[4][4] += x.tip_mass;
+        tip.m[5][5] += x.tip_rotary_inertia;
+        for &(node, k_w, k_theta) in x.springs.as_slice() {
+            let e = &mut locals[if per_element { node - 1 } else { last }];
+            e.k[3][3] += k_w;
+            e.k[4][4] += k_w;
+            e.k[5][5] += k_theta;
         }
         Model {
             section,
             formulation,
             l,
-            interior,
-            last,
+            locals,
+            per_element,
         }
+    }
+
+    /// Index of element j's matrices among the distinct ones ([`Model::n_kinds`]).
+    #[inline]
+    pub fn kind(&self, j: usize) -> usize {
+        if self.per_element {
+            j
+        } else {
+            usize::from(j + 1 == self.section.n_elements)
+        }
+    }
+    /// Number of distinct element matrices.
+    pub fn n_kinds(&self) -> usize {
+        self.locals.len()
+    }
+    /// The distinct element matrices, by kind.
+    pub fn kinds(&self) -> &[ElementLocal] {
+        &self.locals
+    }
+
+    /// The rigid field r whose inertia load −M r is the base excitation and the weight:
+    /// (−g_x, a_w, 0) at both nodes of an element (global), so that −M r carries the
+    /// dead weight M g_x along the axis (pipe, fluid and tip mass; consistent with the
+    /// rotated element mass) and −M a_w the transverse base acceleration a_w [m/s²].
+    #[inline]
+    pub fn rigid_load(&self, a_w: f64) -> Vec6 {
+        let g = -self.section.extras.gravity_axial;
+        [g, a_w, 0.0, g, a_w, 0.0]
+    }
+
+    /// The geometric stiffness of the weight in the straight pipe,
+    /// K_g = Σ ∫ T(x) N_xᵀN_x dx with T(x) = g_x (μ (L − x) + M_tip) (dense, global).
+    pub fn gravity_stiffness(&self) -> Mat<f64> {
+        let n = self.n_dof();
+        let mut kg = Mat::<f64>::zeros(n, n);
+        let s = &self.section;
+        let g = s.extras.gravity_axial;
+        if g == 0.0 {
+            return kg;
+        }
+        for j in 0..self.n_elements() {
+            let t0 = g * (s.mass * (s.length - j as f64 * self.l) + s.extras.tip_mass);
+            let loc = element::geometric_stiffness(self.l, t0, -g * s.mass * self.l);
+            for p in 0..6 {
+                let Some(gp) = Model::dof(j, p) else { continue };
+                for q in 0..6 {
+                    let Some(gq) = Model::dof(j, q) else { continue };
+                    kg[(gp, gq)] += loc[p][q];
+                }
+            }
+        }
+        kg
     }
 
     /// Number of elements.
@@ -147,11 +238,7 @@ impl Model {
     /// Local matrices of element j.
     #[inline]
     pub fn element(&self, j: usize) -> &ElementLocal {
-        if j + 1 == self.section.n_elements {
-            &self.last
-        } else {
-            &self.interior
-        }
+        &self.locals[self.kind(j)]
     }
 
     /// The six global DOFs of element j (zeros for the clamped root).
@@ -267,9 +354,14 @@ impl Model {
         Ok(self.assemble_dense(&angles))
     }
 
-    /// Linear (straight-pipe) matrices.
+    /// Linear (straight-pipe) matrices, with the geometric stiffness of the weight
+    /// ([`Model::gravity_stiffness`]) in K.
     pub fn linear_matrices(&self) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
-        self.assemble_dense(&vec![Angle::new(0.0); self.n_elements()])
+        let (m, c, mut k) = self.assemble_dense(&vec![Angle::new(0.0); self.n_elements()]);
+        if self.section.extras.gravity_axial != 0.0 {
+            k += self.gravity_stiffness();
+        }
+        (m, c, k)
     }
 
     /// Deformational part of element j's displacements in its own frame,

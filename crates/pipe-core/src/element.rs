@@ -162,6 +162,41 @@ pub fn slope_gram(l: f64) -> Mat6 {
     })
 }
 
+/// Geometric stiffness of an axial force varying linearly along the element,
+/// $\int_0^l (t_0 + t_1\xi)\,N_x^TN_x\,dx$ [N/m] with T(ξ) = t₀ + t₁ξ the tension [N]
+/// (the FE form of $-[T(x)w']'$; exact: the integrand has degree 5).
+pub fn geometric_stiffness(l: f64, t0: f64, t1: f64) -> Mat6 {
+    let mut out = ZERO6;
+    for (gx, gw) in GAUSS_X.iter().zip(GAUSS_W) {
+        let xi = 0.5 * (gx + 1.0);
+        let (_, nx, _) = hermite(l, xi);
+        let w = 0.5 * gw * l * (t0 + t1 * xi);
+        for i in 0..6 {
+            for j in 0..6 {
+                out[i][j] += w * nx[i] * nx[j];
+            }
+        }
+    }
+    out
+}
+
+/// Stiffness of the fluid-acceleration term $\mu_f\dot v (L - x) w''$:
+/// $\int_0^l (s_0 + s_1\xi)\,N^TN_{xx}\,dx$ with s₀ + s₁ξ = μf v̇ (L − x) [N/m].
+pub fn flow_acceleration_stiffness(l: f64, s0: f64, s1: f64) -> Mat6 {
+    let mut out = ZERO6;
+    for (gx, gw) in GAUSS_X.iter().zip(GAUSS_W) {
+        let xi = 0.5 * (gx + 1.0);
+        let (n, _, nxx) = hermite(l, xi);
+        let w = 0.5 * gw * l * (s0 + s1 * xi);
+        for i in 0..6 {
+            for j in 0..6 {
+                out[i][j] += w * n[i] * nxx[j];
+            }
+        }
+    }
+    out
+}
+
 /// Pipe stiffness (A5): bending $EI\int N_{xx}^TN_{xx}$ plus axial $EA\int U_x^TU_x$.
 pub fn pipe_stiffness(l: f64, ea: f64, ei: f64) -> Mat6 {
     let b = integrate(l, |xi| {

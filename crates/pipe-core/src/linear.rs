@@ -351,10 +351,12 @@ pub struct Scan {
     pub steps: usize,
 }
 
-/// Bending block of the family, reduced once: q̈ + s Y₁ q̇ + (X₀ + s² X₂) q = 0.
+/// Bending block of the family, reduced once: q̈ + (Y₀ + s Y₁) q̇ + (X₀ + s² X₂) q = 0
+/// (Y₀ the internal and external damping, X₀ the pipe with its weight and springs).
 struct Pencil {
     x0: Mat<f64>,
     x2: Mat<f64>,
+    y0: Option<Mat<f64>>,
     y1: Mat<f64>,
 }
 
@@ -367,13 +369,14 @@ impl Pencil {
             mu_f_v2: 0.0,
             ..family.base
         };
-        let (m, _, k0) = Model::new(rest, Formulation::Paper).linear_matrices();
-        // the fluid terms alone (EI = EA = 0): exact, no difference of large numbers
+        let (m, c0, k0) = Model::new(rest, Formulation::Paper).linear_matrices();
+        // the fluid terms alone (EI = EA = 0, no extras): exact, no difference of large numbers
         let flow = Section {
             ei: 0.0,
             ea: 0.0,
             mu_f_v: family.mu_f_v,
             mu_f_v2: family.mu_f_v2,
+            extras: crate::params::Extras::default(),
             ..family.base
         };
         let (_, c1, k2) = Model::new(flow, Formulation::Paper).linear_matrices();
@@ -381,6 +384,8 @@ impl Pencil {
         Ok(Pencil {
             x0: sandwich(&l, &pick(&k0, &keep)),
             x2: sandwich(&l, &pick(&k2, &keep)),
+            y0: (rest.extras.kv_ratio != 0.0 || rest.extras.external_damping != 0.0)
+                .then(|| sandwich(&l, &pick(&c0, &keep))),
             y1: sandwich(&l, &pick(&c1, &keep)),
         })
     }
@@ -391,7 +396,9 @@ impl Pencil {
         let x = Mat::<f64>::from_fn(self.x0.nrows(), self.x0.ncols(), |i, j| {
             self.x0[(i, j)] + s2 * self.x2[(i, j)]
         });
-        let y = Mat::<f64>::from_fn(self.y1.nrows(), self.y1.ncols(), |i, j| s * self.y1[(i, j)]);
+        let y = Mat::<f64>::from_fn(self.y1.nrows(), self.y1.ncols(), |i, j| {
+            s * self.y1[(i, j)] + self.y0.as_ref().map_or(0.0, |y0| y0[(i, j)])
+        });
         let a = scaled_state_matrix(&x, &y);
         check_finite_matrix(&a)?;
         a.eigenvalues().map_err(|e| Error::Eigen(format!("{e:?}")))

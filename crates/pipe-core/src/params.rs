@@ -46,9 +46,100 @@ impl Inertia {
     }
 }
 
+/// Orientation of the pipe with respect to gravity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Orientation {
+    /// Gravity acts out of the plane of motion: no effect (the paper's pipe).
+    #[default]
+    Horizontal,
+    /// The free end hangs below the clamp: the weight puts the pipe in tension.
+    Hanging,
+    /// The free end stands above the clamp: the weight compresses the pipe.
+    Standing,
+}
+
+impl Orientation {
+    /// Accepted names, in the order the Python layer lists them.
+    pub const NAMES: [&'static str; 3] = ["horizontal", "hanging", "standing"];
+    /// Parses `"horizontal"`, `"hanging"` or `"standing"`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "horizontal" => Ok(Orientation::Horizontal),
+            "hanging" => Ok(Orientation::Hanging),
+            "standing" => Ok(Orientation::Standing),
+            _ => Err(Error::invalid(
+                "orientation",
+                format!("{s:?}"),
+                "\"horizontal\", \"hanging\" or \"standing\"",
+            )),
+        }
+    }
+    /// The name accepted by [`Orientation::parse`].
+    pub fn name(self) -> &'static str {
+        match self {
+            Orientation::Horizontal => "horizontal",
+            Orientation::Hanging => "hanging",
+            Orientation::Standing => "standing",
+        }
+    }
+    /// Sign of the gravity component along the undeformed pipe axis (root → tip):
+    /// +1 hanging, −1 standing, 0 horizontal.
+    pub fn sign(self) -> f64 {
+        match self {
+            Orientation::Horizontal => 0.0,
+            Orientation::Hanging => 1.0,
+            Orientation::Standing => -1.0,
+        }
+    }
+}
+
+/// Most intermediate springs a pipe may carry.
+pub const MAX_SPRINGS: usize = 16;
+
+/// A support spring at a mesh node: translational stiffness `k_w` [N/m] and
+/// rotational stiffness `k_theta` [N·m/rad], at x = `x_over_l` · L.
+///
+/// The translational spring anchors the node to its rest position isotropically in the
+/// plane of motion (it acts on u and w alike, so it is the same spring in every rotated
+/// element frame); at θ = 0 only its w part couples to bending.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Spring {
+    /// Position x/L, 0 < x/L ≤ 1, on a mesh node.
+    pub x_over_l: f64,
+    /// Translational stiffness k_w [N/m], ≥ 0.
+    pub k_w: f64,
+    /// Rotational stiffness k_θ [N·m/rad], ≥ 0.
+    pub k_theta: f64,
+}
+
+/// The springs of a section, by node (a fixed-size list, so that [`Section`] stays `Copy`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct NodeSprings {
+    /// (node k = 1 … n, k_w, k_θ) of the first `len` entries.
+    pub items: [(usize, f64, f64); MAX_SPRINGS],
+    /// Number of springs.
+    pub len: usize,
+}
+
+impl NodeSprings {
+    /// The springs in use.
+    pub fn as_slice(&self) -> &[(usize, f64, f64)] {
+        &self.items[..self.len]
+    }
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
 /// A uniform cantilever pipe conveying fluid, clamped at x = 0, discharging at x = L.
 ///
 /// The flow speed is not a property of the pipe: it is an argument of each analysis.
+///
+/// Beyond the paper (defaults leave every paper result unchanged): gravity along the
+/// pipe for a vertical pipe, Kelvin–Voigt internal and viscous external damping, a tip
+/// mass with rotary inertia, and support springs at nodes (see [`Extras`] for the terms
+/// they add to the equations).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Pipe {
     /// Young's modulus E [Pa], > 0.
@@ -67,6 +158,20 @@ pub struct Pipe {
     pub n_elements: usize,
     /// Area moment of inertia model.
     pub inertia: Inertia,
+    /// Orientation with respect to gravity.
+    pub orientation: Orientation,
+    /// Gravitational acceleration g [m/s²], finite, ≥ 0 (used only when not horizontal).
+    pub gravity: f64,
+    /// Kelvin–Voigt coefficient E* [Pa·s], ≥ 0: stress E ε + E* ε̇ on bending and axial strain.
+    pub internal_damping: f64,
+    /// External viscous damping c [N·s/m²] per unit length, ≥ 0.
+    pub external_damping: f64,
+    /// Tip mass M_tip [kg], ≥ 0.
+    pub tip_mass: f64,
+    /// Tip rotary inertia J_tip [kg·m²], ≥ 0.
+    pub tip_rotary_inertia: f64,
+    /// Support springs at mesh nodes (at most [`MAX_SPRINGS`]).
+    pub springs: Vec<Spring>,
 }
 
 impl Pipe {
@@ -82,6 +187,13 @@ impl Pipe {
             fluid_density: 1000.0,
             n_elements: 10,
             inertia: Inertia::Exact,
+            orientation: Orientation::Horizontal,
+            gravity: 9.81,
+            internal_damping: 0.0,
+            external_damping: 0.0,
+            tip_mass: 0.0,
+            tip_rotary_inertia: 0.0,
+            springs: Vec::new(),
         }
     }
 
@@ -110,7 +222,89 @@ impl Pipe {
                 format!("an integer in [1, {MAX_ELEMENTS}]"),
             ));
         }
-        self.check_derived()
+        self.check_derived()?;
+        self.check_additions()
+    }
+
+    /// Checks gravity, damping, tip mass and springs.
+    fn check_additions(&self) -> Result<()> {
+        if !(self.gravity.is_finite() && self.gravity >= 0.0) {
+            return Err(Error::invalid(
+                "gravity",
+                shown(self.gravity),
+                "a finite acceleration >= 0 m/s² (the orientation gives its direction)",
+            ));
+        }
+        check_non_negative("internal_damping", self.internal_damping)?;
+        check_non_negative("external_damping", self.external_damping)?;
+        check_non_negative("tip_mass", self.tip_mass)?;
+        check_non_negative("tip_rotary_inertia", self.tip_rotary_inertia)?;
+        let mass = self.mu_p() + self.mu_f();
+        for (name, value, q) in [
+            ("internal_damping", self.internal_damping, self.internal_damping / self.youngs_modulus),
+            ("external_damping", self.external_damping, self.external_damping / mass),
+            ("tip_mass", self.tip_mass, self.tip_mass / mass),
+            ("gravity", self.gravity, self.gravity * mass * self.length),
+        ] {
+            if !q.is_finite() {
+                return Err(Error::invalid(
+                    name,
+                    shown(value),
+                    "a value that keeps the derived damping, mass and weight of the pipe finite",
+                ));
+            }
+        }
+        if self.springs.len() > MAX_SPRINGS {
+            return Err(Error::invalid(
+                "springs",
+                format!("{} springs", self.springs.len()),
+                format!("at most {MAX_SPRINGS} springs"),
+            ));
+        }
+        for s in &self.springs {
+            self.spring_node(s)?;
+            check_non_negative("springs k_w", s.k_w)?;
+            check_non_negative("springs k_theta", s.k_theta)?;
+        }
+        Ok(())
+    }
+
+    /// The mesh node k (1 … n) of a spring, or an error naming its position.
+    fn spring_node(&self, s: &Spring) -> Result<usize> {
+        let n = self.n_elements as f64;
+        let k = (s.x_over_l * n).round();
+        if !(s.x_over_l.is_finite()
+            && s.x_over_l > 0.0
+            && s.x_over_l <= 1.0 + 1e-12
+            && (s.x_over_l * n - k).abs() <= 1e-9 * n)
+        {
+            return Err(Error::invalid(
+                "springs x_over_L",
+                shown(s.x_over_l),
+                format!(
+                    "a position 0 < x/L <= 1 on a mesh node, a multiple of 1/n_elements = {}",
+                    shown(1.0 / n)
+                ),
+            ));
+        }
+        Ok(k as usize)
+    }
+
+    /// Gravity component along the undeformed axis, root → tip [m/s²] (+ hanging).
+    pub fn gravity_axial(&self) -> f64 {
+        self.orientation.sign() * self.gravity
+    }
+
+    /// Dimensionless gravity parameter γ = (μp+μf) g L³/EI, signed as in Païdoussis
+    /// (γ > 0 hanging, γ < 0 standing, 0 horizontal).
+    pub fn gamma(&self) -> f64 {
+        (self.mu_p() + self.mu_f()) * self.gravity_axial() * self.length.powi(3) / self.ei()
+    }
+
+    /// Dimensionless Kelvin–Voigt parameter α = (E*/E) √(EI/((μp+μf) L⁴)).
+    pub fn alpha(&self) -> f64 {
+        self.internal_damping / self.youngs_modulus
+            * (self.ei() / ((self.mu_p() + self.mu_f()) * self.length.powi(4))).sqrt()
     }
 
     /// Checks the derived section and element values (A, I, EI, EA, μp, μf, and the
@@ -299,6 +493,13 @@ impl Pipe {
     /// Section data for the assembly at flow speed `v`.
     pub fn section(&self, flow_speed: f64) -> Section {
         let mu_f = self.mu_f();
+        let mut springs = NodeSprings::default();
+        for s in &self.springs {
+            if let (Ok(k), true) = (self.spring_node(s), springs.len < MAX_SPRINGS) {
+                springs.items[springs.len] = (k, s.k_w, s.k_theta);
+                springs.len += 1;
+            }
+        }
         Section {
             n_elements: self.n_elements,
             length: self.length,
@@ -307,6 +508,15 @@ impl Pipe {
             mass: self.mu_p() + mu_f,
             mu_f_v: mu_f * flow_speed,
             mu_f_v2: mu_f * flow_speed * flow_speed,
+            extras: Extras {
+                gravity_axial: self.gravity_axial(),
+                kv_ratio: self.internal_damping / self.youngs_modulus,
+                external_damping: self.external_damping,
+                tip_mass: self.tip_mass,
+                tip_rotary_inertia: self.tip_rotary_inertia,
+                springs,
+                mu_f_vdot: 0.0,
+            },
         }
     }
 }
@@ -331,6 +541,48 @@ pub struct Section {
     pub mu_f_v: f64,
     /// μf v² [N].
     pub mu_f_v2: f64,
+    /// Gravity, damping, tip mass, springs and unsteady flow (all zero: the paper's pipe).
+    pub extras: Extras,
+}
+
+/// The terms beyond the paper, with the equation of motion they give to the linear
+/// model (w transverse, x from the clamp, μ = μp + μf, T(x) the axial force):
+/// ```text
+/// μ ẅ + c ẇ + EI (w'''' + (E*/E) ẇ'''') + μf v² w'' + 2 μf v ẇ' + μf v̇ (L − x) w''
+///   − [T(x) w']' = 0,      T(x) = g_x (μ (L − x) + M_tip)
+/// ```
+/// with g_x the gravity component along the axis (+g hanging, −g standing): for the
+/// hanging pipe without tip mass −[T w']' = −μ g [(L − x) w']' (Païdoussis 1998, §3.3,
+/// §3.5). FE forms: K_g = Σ ∫ T(x) N_xᵀN_x dx (linear model only: in the non-linear
+/// model the weight is a dead load, the static start stretches the pipe and the
+/// co-rotated axial force carries it), C_kv = (E*/E) k_p per element in its own frame
+/// (bending and axial strain rates, not rigid motion), C_e = (c/μ) m (isotropic viscous
+/// drag on the absolute velocity), K_v̇ = μf v̇ Σ ∫ (L − x) NᵀN_xx dx, and M_tip (on u
+/// and w) and J_tip (on θ) at the tip node, which carry the end conditions
+/// EI w''(L) = −J_tip ẅ'(L), EI w'''(L) = M_tip ẅ(L) of the continuum problem.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Extras {
+    /// g_x [m/s²]: gravity along the undeformed axis, root → tip (+ hanging).
+    pub gravity_axial: f64,
+    /// E*/E [s].
+    pub kv_ratio: f64,
+    /// External damping c [N·s/m²].
+    pub external_damping: f64,
+    /// M_tip [kg].
+    pub tip_mass: f64,
+    /// J_tip [kg·m²].
+    pub tip_rotary_inertia: f64,
+    /// Node springs.
+    pub springs: NodeSprings,
+    /// μf v̇ [N/m] (unsteady flow; 0 for a steady one).
+    pub mu_f_vdot: f64,
+}
+
+impl Extras {
+    /// Whether any term beyond the paper is present.
+    pub fn any(&self) -> bool {
+        *self != Extras::default()
+    }
 }
 
 impl Section {
@@ -358,6 +610,7 @@ impl Section {
             mass: 1.0,
             mu_f_v: u * beta.sqrt(),
             mu_f_v2: u * u,
+            extras: Extras::default(),
         })
     }
     /// Element length [m].

@@ -74,7 +74,8 @@ pub struct Stepper {
     hist: Vec<f64>,
     /// a_g at the current level (for the generalized-α history).
     ag: f64,
-    khat_local: [Mat6; 2],
+    /// K̂ of each distinct element ([`Model::kind`]).
+    khat_local: Vec<Mat6>,
     t: f64,
     d: Vec<f64>,
     v: Vec<f64>,
@@ -149,8 +150,7 @@ impl Stepper {
         let (wm, wl) = (1.0 - alpha_m, 1.0 - alpha_f);
         let [a0, a1, ..] = coeffs.a;
         // K̂ = (1−α_m) a0 m + (1−α_f)(a1 c + k): Newmark's (3) when α_m = α_f = 0
-        let kh = |j: usize| {
-            let e = model.element(j);
+        let kh = |e: &crate::assembly::ElementLocal| {
             let mut out = e.k;
             for p in 0..6 {
                 for q in 0..6 {
@@ -160,7 +160,7 @@ impl Stepper {
             out
         };
         let ne = model.n_elements();
-        let khat_local = [kh(0), kh(ne - 1)];
+        let khat_local: Vec<Mat6> = model.kinds().iter().map(kh).collect();
         let r = control.as_ref().map_or(0, |c| c.r());
         let mut s = Stepper {
             coeffs,
@@ -214,7 +214,7 @@ impl Stepper {
             add_band(&mut self.lu, j, &mg);
             let dl = to_local(an.cos, an.sin, &model.gather(&self.d, j));
             let vl = to_local(an.cos, an.sin, &model.gather(&self.v, j));
-            let rl = to_local(an.cos, an.sin, &rigid_translation(base_acc0));
+            let rl = to_local(an.cos, an.sin, &model.rigid_load(base_acc0));
             let f = model.fictitious_load_local(j, an);
             let (kd, cv, mr) = (matvec(&e.k, &dl), matvec(&e.c, &vl), matvec(&e.m, &rl));
             let loc: Vec6 = std::array::from_fn(|i| f[i] - kd[i] - cv[i] - mr[i]);
@@ -241,7 +241,7 @@ impl Stepper {
         lu.clear();
         for j in 0..ne {
             let an = model.chord_angle(geom, j);
-            let kh = congruence(an.cos, an.sin, &self.khat_local[usize::from(j + 1 == ne)]);
+            let kh = congruence(an.cos, an.sin, &self.khat_local[model.kind(j)]);
             add_band(lu, j, &kh);
         }
     }
@@ -272,11 +272,11 @@ impl Stepper {
         let rhs = &mut self.d_try;
         rhs.fill(0.0);
         let ne = model.n_elements();
-        let rg = rigid_translation(base_acc);
+        let rg = model.rigid_load(base_acc);
         for j in 0..ne {
             let an = angles[j];
             let e = model.element(j);
-            let kh = congruence(an.cos, an.sin, &self.khat_local[usize::from(j + 1 == ne)]);
+            let kh = congruence(an.cos, an.sin, &self.khat_local[model.kind(j)]);
             add_band(&mut self.lu, j, &kh);
             let (dj, vj, aj) = (
                 model.gather(&self.d, j),
@@ -313,7 +313,7 @@ impl Stepper {
         let h = &mut self.hist;
         h.fill(0.0);
         let (am, af) = (self.alpha_m, self.alpha_f);
-        let rg = rigid_translation(self.ag);
+        let rg = model.rigid_load(self.ag);
         for j in 0..model.n_elements() {
             let an = self.angles_d[j];
             let e = model.element(j);
@@ -353,14 +353,14 @@ impl Stepper {
         let res = &mut self.d_try;
         res.fill(0.0);
         let ne = model.n_elements();
-        let rg = rigid_translation(base_acc);
+        let rg = model.rigid_load(base_acc);
         let (wm, wl) = (self.wm, self.wl);
         let l = model.l;
         for j in 0..ne {
             let an = self.angles[j];
             let e = model.element(j);
             let (cs, sn) = (an.cos, an.sin);
-            let kh = &self.khat_local[usize::from(j + 1 == ne)];
+            let kh = &self.khat_local[model.kind(j)];
             let de = model.gather(&self.d_new, j);
             let (x, y) = history_xy(
                 c,
@@ -687,7 +687,7 @@ impl Stepper {
     /// and the base excitation −M r a_g.
     pub fn nonconservative_power(&self, base_acc: f64) -> f64 {
         let model = &self.model;
-        let rg = rigid_translation(base_acc);
+        let rg = model.rigid_load(base_acc);
         let mut p = 0.0;
         for j in 0..model.n_elements() {
             let an = self.angles_d[j];
@@ -725,12 +725,6 @@ impl Stepper {
     pub fn energy(&self) -> f64 {
         self.model.kinetic_energy(&self.d, &self.v) + self.model.strain_energy(&self.d)
     }
-}
-
-/// Rigid transverse translation of both nodes of an element, scaled by `a` (global).
-#[inline]
-fn rigid_translation(a: f64) -> Vec6 {
-    [0.0, a, 0.0, 0.0, a, 0.0]
 }
 
 /// (1−α_m)(a0 d + a2 v + a3 a) − (1−α_f) r a_g and (1−α_f)(a1 d + a4 v + a5 a): the history

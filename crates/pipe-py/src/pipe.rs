@@ -9,6 +9,7 @@ use crate::error::py;
 use crate::simulation::reduce_with;
 use pipe_core::control::{ControlLaw, Weighting};
 use pipe_core::simulation::Control;
+use pipe_core::params::{Orientation, Spring};
 use pipe_core::{Inertia, Pipe};
 
 /// Validated pipe properties (SI). Built by `pipeflow.Pipe`.
@@ -21,7 +22,7 @@ pub struct CorePipe {
 #[pymethods]
 impl CorePipe {
     #[new]
-    #[pyo3(signature = (*, youngs_modulus, length, outer_diameter, wall_thickness, pipe_density, fluid_density, n_elements, inertia))]
+    #[pyo3(signature = (*, youngs_modulus, length, outer_diameter, wall_thickness, pipe_density, fluid_density, n_elements, inertia, orientation, gravity, internal_damping, external_damping, tip_mass, tip_rotary_inertia, springs))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         youngs_modulus: &Bound<'_, PyAny>,
@@ -32,6 +33,13 @@ impl CorePipe {
         fluid_density: &Bound<'_, PyAny>,
         n_elements: &Bound<'_, PyAny>,
         inertia: &str,
+        orientation: &str,
+        gravity: &Bound<'_, PyAny>,
+        internal_damping: &Bound<'_, PyAny>,
+        external_damping: &Bound<'_, PyAny>,
+        tip_mass: &Bound<'_, PyAny>,
+        tip_rotary_inertia: &Bound<'_, PyAny>,
+        springs: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
         let n = usize_arg("n_elements", n_elements).map_err(|_| {
             py::<()>(Err(pipe_core::Error::invalid(
@@ -50,6 +58,13 @@ impl CorePipe {
             fluid_density: f64_arg("fluid_density", fluid_density)?,
             n_elements: n,
             inertia: py(Inertia::parse(inertia))?,
+            orientation: py(Orientation::parse(orientation))?,
+            gravity: f64_arg("gravity", gravity)?,
+            internal_damping: f64_arg("internal_damping", internal_damping)?,
+            external_damping: f64_arg("external_damping", external_damping)?,
+            tip_mass: f64_arg("tip_mass", tip_mass)?,
+            tip_rotary_inertia: f64_arg("tip_rotary_inertia", tip_rotary_inertia)?,
+            springs: springs_arg(springs)?,
         };
         py(inner.validate())?;
         Ok(CorePipe { inner })
@@ -90,6 +105,14 @@ impl CorePipe {
         self.inner.mass_ratio()
     }
     #[getter]
+    fn gamma(&self) -> f64 {
+        self.inner.gamma()
+    }
+    #[getter]
+    fn alpha(&self) -> f64 {
+        self.inner.alpha()
+    }
+    #[getter]
     fn n_dof(&self) -> usize {
         self.inner.n_dof()
     }
@@ -105,7 +128,45 @@ fn pipe_fields<'py>(py_: Python<'py>, p: &Pipe) -> PyResult<Bound<'py, PyDict>> 
     d.set_item("fluid_density", p.fluid_density)?;
     d.set_item("n_elements", p.n_elements)?;
     d.set_item("inertia", p.inertia.name())?;
+    d.set_item("orientation", p.orientation.name())?;
+    d.set_item("gravity", p.gravity)?;
+    d.set_item("internal_damping", p.internal_damping)?;
+    d.set_item("external_damping", p.external_damping)?;
+    d.set_item("tip_mass", p.tip_mass)?;
+    d.set_item("tip_rotary_inertia", p.tip_rotary_inertia)?;
+    let springs: Vec<(f64, f64, f64)> = p
+        .springs
+        .iter()
+        .map(|s| (s.x_over_l, s.k_w, s.k_theta))
+        .collect();
+    d.set_item("springs", pyo3::types::PyTuple::new(py_, springs)?)?;
     Ok(d)
+}
+
+/// `springs`: a sequence of (x/L, k_w, k_θ) triples of real numbers.
+fn springs_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Spring>> {
+    let bad = || {
+        pyo3::exceptions::PyTypeError::new_err(format!(
+            "`springs` = {} is invalid: expected a sequence of (x_over_L, k_w, k_theta) triples of real numbers",
+            obj.repr().map(|r| r.to_string()).unwrap_or_default()
+        ))
+    };
+    if obj.is_instance_of::<pyo3::types::PyString>() {
+        return Err(bad());
+    }
+    let mut out = Vec::new();
+    for item in obj.try_iter().map_err(|_| bad())? {
+        let v = f64_vec_arg("springs", &item?).map_err(|_| bad())?;
+        let [x_over_l, k_w, k_theta] = v[..] else {
+            return Err(bad());
+        };
+        out.push(Spring {
+            x_over_l,
+            k_w,
+            k_theta,
+        });
+    }
+    Ok(out)
 }
 
 /// The data of Lin & Tsai (1997) §4 (the one place they are written: `Pipe::lin_tsai_1997`).
