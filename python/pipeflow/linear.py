@@ -347,19 +347,33 @@ def stability_boundaries(pipe: Pipe, *, v_max: float = 100.0, resolution: float 
     return _boundaries(out)
 
 
-def dimensionless_critical_speed(beta: float, *, u_max: float = 20.0, n_elements: int = 20,
+def _dimensionless_scales(pipe: Pipe, n_elements) -> tuple[float, float]:
+    """(u per m/s, dimensionless time per s) of a pipe, refusing a second mesh."""
+    if n_elements is not None:
+        raise _core.InvalidParameterError(
+            f"`n_elements` = {n_elements!r} is invalid: expected None when a Pipe is given (its mesh is used)")
+    mu = pipe.pipe_mass_per_length + pipe.fluid_mass_per_length
+    return pipe.dimensionless_speed(1.0), pipe.length ** 2 * math.sqrt(mu / pipe.bending_stiffness)
+
+
+def dimensionless_critical_speed(beta: float | Pipe, *, u_max: float = 20.0, n_elements: int | None = None,
                                  resolution: float = DEFAULT_RESOLUTION) -> Flutter:
     r"""First loss of stability of the dimensionless FE form
-    η'''' + u²η'' + 2u√β η̇' + η̈ = 0 (EI = L = μp + μf = 1), in (0, u_max].
+    η'''' + u²η'' + 2u√β η̇' + η̈ = 0 (EI = L = μp + μf = 1), in (0, u_max], or of any
+    pipe (with gravity, damping, a tip mass, springs: see :class:`Pipe`) in u.
 
     Parameters
     ----------
-    beta : float
-        Mass ratio β = μf/(μp + μf), 0 ≤ β < 1.
+    beta : float or Pipe
+        Mass ratio β = μf/(μp + μf), 0 ≤ β < 1; or a :class:`Pipe`, for example
+        ``Pipe.dimensionless(beta, gamma=..., alpha=..., tip_mass_ratio=...)``, whose
+        critical speed is reported in u = vL√(μf/EI) (its mesh is used: ``n_elements``
+        must then be None) and whose frequency in the dimensionless time
+        τ = t √(EI/((μp+μf)L⁴)).
     u_max : float, optional
         Upper end of the search in u, finite and > 0.
     n_elements : int, optional
-        Number of elements of the discretisation.
+        Number of elements of the discretisation (20 when None and ``beta`` is a number).
     resolution : float, optional
         Δu, the smallest scan step, > 0 (see :func:`flutter` for the search, its
         resolution and tolerances).
@@ -369,22 +383,42 @@ def dimensionless_critical_speed(beta: float, *, u_max: float = 20.0, n_elements
     Flutter
         ``flow_speed`` and ``dimensionless_speed`` are u_cr; ``frequency`` is ω̄/(2π) in
         the dimensionless time. ``beta = 0`` with u fixed is Beck's follower-load column
-        (u_cr² = 20.05).
+        (u_cr² = 20.05). A pipe unstable at rest (a standing pipe beyond Greenhill's
+        γ = −7.837) reports 0.
+
+    Examples
+    --------
+    >>> import pipeflow as pf
+    >>> f = pf.dimensionless_critical_speed(pf.Pipe.dimensionless(0.2, gamma=10.0, n_elements=20))
+    >>> round(f.flow_speed, 2)
+    6.34
     """
+    if isinstance(beta, Pipe):
+        per_v, t0 = _dimensionless_scales(beta, n_elements)
+        fl = flutter(beta, v_max=_number("u_max", u_max) / per_v, resolution=resolution)
+        return Flutter(fl.dimensionless_speed, fl.frequency * t0, fl.dimensionless_speed)
+    n_elements = 20 if n_elements is None else n_elements
     u, _, om = _core.dimensionless_critical_speed(float(beta), n_elements, _number("u_max", u_max),
                                                   _number("resolution", resolution))
     return Flutter(u, om / (2 * math.pi), u)
 
 
-def dimensionless_stability_boundaries(beta: float, *, u_max: float = 20.0, n_elements: int = 20,
+def dimensionless_stability_boundaries(beta: float | Pipe, *, u_max: float = 20.0, n_elements: int | None = None,
                                        resolution: float = DEFAULT_RESOLUTION,
                                        n_scan: int | None = None) -> list[StabilityBoundary]:
-    """Every u in (0, u_max] where the dimensionless FE form loses or regains stability.
+    """Every u in (0, u_max] where the dimensionless FE form (or a given pipe, in u)
+    loses or regains stability.
 
     Parameters and search as in :func:`dimensionless_critical_speed` and
     :func:`stability_boundaries`; returns :class:`StabilityBoundary` with ``flow_speed``
-    = u and ``frequency`` = ω̄/(2π) in the dimensionless time.
+    = u and ``frequency`` = ω̄/(2π) in the dimensionless time. A pipe buckled at rest
+    (γ < −7.837) has its first boundary ``"regained"``, where the flow restabilises it.
     """
+    if isinstance(beta, Pipe):
+        per_v, t0 = _dimensionless_scales(beta, n_elements)
+        out = stability_boundaries(beta, v_max=_number("u_max", u_max) / per_v, resolution=resolution, n_scan=n_scan)
+        return [StabilityBoundary(b.flow_speed * per_v, b.kind, b.frequency * t0) for b in out]
+    n_elements = 20 if n_elements is None else n_elements
     out = _core.dimensionless_stability_boundaries(float(beta), n_elements, _number("u_max", u_max),
                                                    _number("resolution", resolution), _n_scan(n_scan))
     return _boundaries(out)
