@@ -53,7 +53,8 @@
 
 use crate::assembly::Model;
 use crate::banded::BandLu;
-use crate::element::{Mat6, Vec6};
+use crate::element::{matvec, Mat6, Vec6};
+use crate::transform::{to_global, to_local};
 use crate::error::{check_finite, Error, Result};
 use crate::params::Pipe;
 
@@ -239,15 +240,29 @@ impl Workspace {
     }
 
     /// Element states and the internal force at `d`, and the scaled tangent S J S in
-    /// `jac` with row and column `fixed` replaced by the identity.
+    /// `jac` with row and column `fixed` replaced by the identity. With gravity and
+    /// springs ([`crate::params::Extras`]) the force is r − F_g + k_s D (the weight a dead
+    /// load, see [`weight`]) and the tangent includes their derivatives.
     fn assemble(&mut self, model: &Model, d: &[f64], fixed: Option<usize>) {
         self.r.fill(0.0);
         self.jac.clear();
+        let gravity = model.section.extras.gravity_axial != 0.0;
         for j in 0..model.n_elements() {
             let st = ElementState::new(model, d, j);
             self.states[j] = st;
-            model.scatter_add(&mut self.r, j, &st.force());
-            let t = st.tangent(model);
+            let mut f = st.force();
+            let mut t = st.tangent(model);
+            if gravity {
+                let (fg, dfg) = weight(model, j, st.c, st.s);
+                let h: Vec6 = std::array::from_fn(|i| -st.g_b().1[i] / st.rho);
+                for p in 0..6 {
+                    f[p] -= fg[p];
+                    for q in 0..6 {
+                        t[p][q] -= dfg[p] * h[q];
+                    }
+                }
+            }
+            model.scatter_add(&mut self.r, j, &f);
             for p in 0..6 {
                 let Some(gp) = Model::dof(j, p) else { continue };
                 if Some(gp) == fixed {
@@ -262,18 +277,62 @@ impl Workspace {
                 }
             }
         }
+        for &(node, k_w, k_theta) in model.section.extras.springs.as_slice() {
+            let b = 3 * node - 3;
+            for (i, k) in [(b, k_w), (b + 1, k_w), (b + 2, k_theta)] {
+                self.r[i] += k * d[i];
+                if Some(i) != fixed {
+                    self.jac.add(i, i, self.scale[i] * k * self.scale[i]);
+                }
+            }
+        }
         if let Some(t) = fixed {
             self.jac.add(t, t, 1.0);
         }
     }
 }
 
+/// The weight of element j in global co-ordinates, F_g = Tᵀ m T r_g with
+/// r_g = (g_x, 0, 0, g_x, 0, 0) (the consistent dead load of the rotated element, its
+/// share of the tip mass included: the load −M r of [`Model::rigid_load`] at a_w = 0),
+/// and its derivative in the chord angle, dF_g/dθ = perp_t(F_g) + Tᵀ m perp(T r_g).
+fn weight(model: &Model, j: usize, c: f64, s: f64) -> (Vec6, Vec6) {
+    let m = &model.element(j).m;
+    let r = model.rigid_load(0.0).map(|x| -x);
+    let tr = to_local(c, s, &r);
+    let f = to_global(c, s, &matvec(m, &tr));
+    let perp = |y: &Vec6| [y[1], -y[0], 0.0, y[4], -y[3], 0.0];
+    let d2 = to_global(c, s, &matvec(m, &perp(&tr)));
+    let df: Vec6 = std::array::from_fn(|i| {
+        let pt = [-f[1], f[0], 0.0, -f[4], f[3], 0.0];
+        pt[i] + d2[i]
+    });
+    (f, df)
+}
+
 /// `out` = J x, element by element in natural form (no assembled entry of size 12EI/l³
 /// multiplies a nodal value of size L), with the element states of the last assembly.
 fn apply_tangent(model: &Model, states: &[ElementState], x: &[f64], out: &mut [f64]) {
     out.fill(0.0);
+    let gravity = model.section.extras.gravity_axial != 0.0;
     for (j, st) in states.iter().enumerate() {
-        model.scatter_add(out, j, &st.apply(model, &model.gather(x, j)));
+        let xe = model.gather(x, j);
+        let mut y = st.apply(model, &xe);
+        if gravity {
+            let (_, dfg) = weight(model, j, st.c, st.s);
+            let b = st.g_b().1;
+            let dth: f64 = (0..6).map(|q| -b[q] / st.rho * xe[q]).sum();
+            for p in 0..6 {
+                y[p] -= dfg[p] * dth;
+            }
+        }
+        model.scatter_add(out, j, &y);
+    }
+    for &(node, k_w, k_theta) in model.section.extras.springs.as_slice() {
+        let b = 3 * node - 3;
+        for (i, k) in [(b, k_w), (b + 1, k_w), (b + 2, k_theta)] {
+            out[i] += k * x[i];
+        }
     }
 }
 
@@ -520,7 +579,13 @@ fn interpolate(coarse: &Model, d: &[f64], fine: &Model) -> Vec<f64> {
 fn solve(pipe: &Pipe, load: Load) -> Result<StaticSolution> {
     let mut stats = StaticStats::default();
     let mut prev: Option<(Model, Vec<f64>)> = None;
-    for ne in mesh_levels(pipe.n_elements) {
+    // springs sit on nodes of the requested mesh only: no nested iteration with them
+    let levels = if pipe.springs.is_empty() {
+        mesh_levels(pipe.n_elements)
+    } else {
+        vec![pipe.n_elements]
+    };
+    for ne in levels {
         let mut p = pipe.clone();
         p.n_elements = ne;
         let model = Model::new(p.section(0.0), crate::assembly::Formulation::Paper);
@@ -546,6 +611,12 @@ fn solve(pipe: &Pipe, load: Load) -> Result<StaticSolution> {
     let (model, d) = prev.expect("at least one mesh level");
     let tip_force = match load {
         Load::Force(p) => p,
+        Load::TipW(_) if model.section.extras.gravity_axial != 0.0 || !pipe.springs.is_empty() => {
+            // with the weight and springs on the free nodes, the tip's own residual
+            let mut ws = Workspace::new(&model);
+            ws.assemble(&model, &d, None);
+            ws.r[d.len() - 2]
+        }
         Load::TipW(_) => {
             // The reaction: by equilibrium of the free nodes, the w force that element 0
             // exerts on the root. (The tip element's shear would do as well in exact
@@ -579,7 +650,7 @@ pub fn linear_tip_shape(pipe: &Pipe, tip_w: f64) -> Vec<f64> {
 pub fn static_deflection(pipe: &Pipe, tip_force: f64) -> Result<Vec<f64>> {
     pipe.validate()?;
     check_finite("tip_force", tip_force)?;
-    if tip_force == 0.0 {
+    if tip_force == 0.0 && pipe.gravity_axial() == 0.0 {
         return Ok(vec![0.0; pipe.n_dof()]);
     }
     Ok(solve(pipe, Load::Force(tip_force))?.displacement)
@@ -598,7 +669,7 @@ pub fn solve_tip_w(pipe: &Pipe, tip_w: f64) -> Result<StaticSolution> {
             format!("|w| < L = {len} m"),
         ));
     }
-    if tip_w == 0.0 {
+    if tip_w == 0.0 && pipe.gravity_axial() == 0.0 {
         return Ok(StaticSolution {
             tip_force: 0.0,
             displacement: vec![0.0; pipe.n_dof()],

@@ -1,0 +1,96 @@
+"""Gravity, dissipation, tip mass and springs in the non-linear model (statics and
+time stepping) against closed forms and the continuum Galerkin solution."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import galerkin
+import pipeflow as pf
+from pipeflow import _core
+
+
+@pytest.mark.parametrize("orientation", ["hanging", "standing"])
+def test_the_static_start_of_a_vertical_pipe_carries_its_weight_as_axial_stretch(orientation):
+    # a straight bar under its weight and a tip weight: u(x) = g/EA [μ(Lx − x²/2) + M x]
+    m_tip = 0.01
+    p = pf.Pipe.lin_tsai_1997(orientation=orientation, n_elements=40, tip_mass=m_tip)
+    d = pf.static_deflection(p, 0.0)
+    x = p.node_positions[1:]
+    mu = p.pipe_mass_per_length + p.fluid_mass_per_length
+    g = p.gravity if orientation == "hanging" else -p.gravity
+    u = g / p.axial_stiffness * (mu * (p.length * x - x * x / 2) + m_tip * x)
+    assert np.abs(d[1:, 0] - u).max() <= 1e-12 * np.abs(u).max()
+    assert np.abs(d[1:, 1:]).max() == 0.0
+
+
+@pytest.mark.parametrize("gamma", [5.0, -5.0])
+def test_the_nonlinear_tip_stiffness_of_a_heavy_cantilever_matches_the_galerkin_solution(gamma):
+    # small tip deflection held by a tip force: P/w = 1/(φ(1)ᵀ K⁻¹ φ(1)), K = Λ⁴ + γ G (EI = L = 1)
+    _, _, k = galerkin.matrices(0.0, 0.3, gamma=gamma, n_modes=60, n_quad=800)
+    _, _, (phi1, _) = galerkin._basis(60, 800)
+    stiffness = 1.0 / (phi1 @ np.linalg.solve(k, phi1))
+    p = pf.Pipe.dimensionless(0.3, gamma=gamma, n_elements=40)
+    force, _ = _core.deflection_with_tip_w(p._core_pipe, 1e-5)
+    assert abs(force / 1e-5 - stiffness) <= 1e-3 * stiffness, (force / 1e-5, stiffness)
+    # the weight stiffens a hanging pipe and softens a standing one (EI = L = 1: 3 without weight)
+    assert (stiffness > 3.0) == (gamma > 0)
+
+
+def _log_decrement_damping(w: np.ndarray) -> np.ndarray:
+    """ζ from successive maxima of a free decay (parabolic peak values)."""
+    i = np.where((w[1:-1] > w[:-2]) & (w[1:-1] >= w[2:]))[0] + 1
+    a, b, c = w[i - 1], w[i], w[i + 1]
+    peak = b - (a - c) ** 2 / (8 * (a - 2 * b + c))
+    d = np.log(peak[:-1] / peak[1:])
+    return d / np.sqrt(4 * math.pi ** 2 + d ** 2)
+
+
+@pytest.mark.parametrize("mode", [0, 1, 2])
+def test_damped_free_decay_of_the_nonlinear_model_matches_the_kelvin_voigt_modal_damping(mode):
+    # ζ_k = (E*/E) ω_k/2, ω_k = λ_k² √(EI/(μL⁴)) (clamped–free roots); ζ₁ = 0.005 chosen
+    p0 = pf.Pipe.lin_tsai_1997(n_elements=20)
+    mu = p0.pipe_mass_per_length + p0.fluid_mass_per_length
+    omega = galerkin.beam_roots(3) ** 2 * math.sqrt(p0.bending_stiffness / mu) / p0.length ** 2
+    eta = 2 * 0.005 / omega[0]
+    p = p0.replace(internal_damping=eta * p0.youngs_modulus)
+    shape = pf.modes(p0, 0.0).bending.shapes[mode].real
+    shape = shape / np.abs(shape[:, 1]).max() * 1e-4 * p.length
+    period = 2 * math.pi / omega[mode]
+    dt = period / 2000
+    res = pf.Simulation(p, 0.0, 9000 * dt, dt=dt, initial_displacement=shape, record=["tip"]).run()
+    zeta = _log_decrement_damping(np.asarray(res.tip)[:, 1])
+    assert zeta.size >= 3
+    np.testing.assert_allclose(zeta, eta * omega[mode] / 2, rtol=1e-2)
+
+
+def test_tip_mass_lowers_the_frequency_of_the_nonlinear_free_vibration_as_the_tip_mass_equation():
+    r = 0.5
+    p = pf.Pipe.lin_tsai_1997(n_elements=20)
+    mu = p.pipe_mass_per_length + p.fluid_mass_per_length
+    p = p.replace(tip_mass=r * mu * p.length)
+    omega = galerkin.tip_mass_roots(r, 0.0, 1)[0] * math.sqrt(p.bending_stiffness / mu) / p.length ** 2
+    shape = pf.modes(p, 0.0).bending.shapes[0].real
+    shape = shape / np.abs(shape[:, 1]).max() * 1e-4 * p.length
+    dt = 2 * math.pi / omega / 1000
+    res = pf.Simulation(p, 0.0, 3000 * dt, dt=dt, initial_displacement=shape, record=["tip"]).run()
+    w = np.asarray(res.tip)[:, 1]
+    up = np.where((w[:-1] < 0) & (w[1:] >= 0))[0]
+    tc = res.t[up] - w[up] * dt / (w[up + 1] - w[up])
+    period = np.diff(tc).mean()
+    assert abs(2 * math.pi / period - omega) <= 1e-3 * omega
+
+
+@pytest.mark.parametrize("pipe_kw", [
+    dict(orientation="hanging", tip_mass=0.005),
+    dict(orientation="standing", internal_damping=2e4, external_damping=0.01),
+    dict(springs=[(0.5, 50.0, 0.1)], tip_rotary_inertia=1e-6),
+])
+def test_energy_balance_of_the_nonlinear_model_closes_with_weight_dissipation_and_springs(pipe_kw):
+    p = pf.Pipe.lin_tsai_1997(**pipe_kw)
+    res = pf.Simulation(p, 10.0, 0.3, dt=1e-3).run()
+    assert res.success
+    assert res.diagnostics.energy_residual < 1e-3
