@@ -94,3 +94,59 @@ def test_energy_balance_of_the_nonlinear_model_closes_with_weight_dissipation_an
     res = pf.Simulation(p, 10.0, 0.3, dt=1e-3).run()
     assert res.success
     assert res.diagnostics.energy_residual < 1e-3
+
+
+# ---------------------------------------------------------------------------------------
+# unsteady flow
+# ---------------------------------------------------------------------------------------
+def test_a_slow_ramp_through_the_critical_speed_grows_as_the_integral_of_the_growth_rate():
+    # v(t) = 21.45 + 0.5 t m/s through v_cr ≈ 21.63 m/s: the tip amplitude decays until v
+    # passes v_cr, then grows as exp ∫ Re λ(v(t)) dt of the flutter mode (quasi-steady
+    # eigenvalues of the linear model; the adiabatic error of this ramp is about 1 %)
+    from scipy.integrate import quad
+
+    p = pf.Pipe.lin_tsai_1997()
+    fl = pf.flutter(p)
+    v0, rate, duration, dt = 21.45, 0.5, 2.0, 5e-4
+
+    def growth(v: float) -> float:
+        lam = pf.modes(p, v).bending.eigenvalues
+        return lam[np.argmin(np.abs(lam.imag - 2 * math.pi * fl.frequency))].real
+
+    res = pf.Simulation(p, lambda t: v0 + rate * t, duration, dt=dt, initial_tip_displacement=1e-4,
+                        record=["tip"]).run()
+    w = np.abs(np.asarray(res.tip)[:, 1])
+    i = np.where((w[1:-1] > w[:-2]) & (w[1:-1] >= w[2:]))[0] + 1
+    a, b, c = w[i - 1], w[i], w[i + 1]
+    peak = b - (a - c) ** 2 / (8 * (a - 2 * b + c))
+    t_peak = res.t[i] + dt * (a - c) / (2 * (a - 2 * b + c))
+    t_cr = (fl.flow_speed - v0) / rate
+    period = 1.0 / fl.frequency
+    # decay before, growth after v passes v_cr (to within one flutter period)
+    assert abs(t_peak[np.argmin(peak)] - t_cr) <= period
+    assert np.all(np.diff(np.log(peak[t_peak > t_cr + period])) > 0)
+    # the growth after v_cr: ln(A(t_b)/A(t_a)) against ∫ Re λ(v(t)) dt
+    ia, ib = np.argmin(np.abs(t_peak - (t_cr + 0.1))), len(peak) - 1
+    measured = math.log(peak[ib] / peak[ia])
+    predicted = quad(lambda s: growth(v0 + rate * s), t_peak[ia], t_peak[ib], limit=50)[0]
+    assert predicted > 4.0
+    assert abs(measured - predicted) <= 0.03 * predicted, (measured, predicted)
+
+
+def test_a_sampled_steady_flow_gives_the_constant_speed_run_bit_for_bit():
+    p = pf.Pipe.lin_tsai_1997()
+    a = pf.Simulation(p, 22.0, 0.2).run()
+    b = pf.Simulation(p, np.full(201, 22.0), 0.2).run()
+    assert np.array_equal(a.displacement, b.displacement)
+
+
+@pytest.mark.parametrize(("flow", "pattern"), [
+    (np.full(50, 22.0), r"`flow_speed` has length 50, expected 201"),
+    (lambda t: -1.0, r"`flow_speed` = -1 is invalid"),
+    (lambda t: math.nan, r"`flow_speed` = NaN"),
+    (np.full((201, 2), 1.0), r"`flow_speed` has shape"),
+    (lambda t: 1 / 0, r"`flow_speed` is invalid: calling it raised"),
+])
+def test_invalid_unsteady_flow_speeds_raise_value_errors(flow, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        pf.Simulation(pf.Pipe.lin_tsai_1997(), flow, 0.2)

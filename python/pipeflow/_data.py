@@ -239,7 +239,8 @@ def _rows(result) -> list[tuple[str, str]]:
         amp = (f"max {float(np.max(np.abs(tip[:, 1]))):.4g} m, "
                f"last window {limit_cycle_amplitude(result.t, tip[:, 1]):.4g} m")
     return [
-        ("flow speed", f"{inputs.flow_speed:g} m/s"),
+        ("flow speed", f"{inputs.flow_speed:g} m/s" if np.isscalar(inputs.flow_speed)
+         else f"{inputs.flow_speed[0]:g} … {inputs.flow_speed[-1]:g} m/s (unsteady)"),
         ("duration", f"{inputs.duration:g} s (dt = {result.dt:g} s, {result.n_steps} steps)"),
         ("elements", f"{inputs.pipe.n_elements}"),
         ("control", _control_line(result)),

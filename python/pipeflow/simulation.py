@@ -99,6 +99,13 @@ def _resolve_numerics(sim: Simulation) -> None:
             )
 
 
+def _speed_text(v) -> str:
+    """``v=22 m/s``, or the range of an unsteady flow."""
+    if isinstance(v, np.ndarray):
+        return f"v={v[0]:g}…{v[-1]:g} m/s (unsteady)"
+    return f"v={v:g} m/s"
+
+
 def _float_array(name: str, value: Any, shape: tuple[int, ...] | None = None) -> np.ndarray | None:
     """A contiguous, aligned float64 copy of an array-like (None stays None); complex
     input is refused rather than silently losing its imaginary part."""
@@ -127,8 +134,16 @@ class Simulation:
     ----------
     pipe : Pipe
         The pipe (paper §4 data by :meth:`Pipe.lin_tsai_1997`).
-    flow_speed : float
-        Flow speed v ≥ 0 [m/s].
+    flow_speed : float, array_like (N + 1,) or callable
+        Flow speed v ≥ 0 [m/s]: a constant, the samples v(t_k) at t_k = k Δt,
+        k = 0 … N, or a function v(t) of the time [s] (sampled at the t_k when the
+        simulation is made; the samples are kept). An unsteady flow adds the
+        fluid-acceleration term μf v̇ (L − x) w'' to the equations (FE form
+        μf v̇ ∫(L − x) NᵀN_xx dx, and C, K follow v(t)); step k → k+1 uses v_{k+1} and
+        v̇_{k+1} (the equation of motion is enforced at t_{k+1}, as the base
+        acceleration), with v̇_k from the samples by second-order finite differences
+        (central inside, one-sided at the ends: ``numpy.gradient(v, dt, edge_order=2)``).
+        The control law (21) uses the K̂ of each step, so it follows v(t).
     duration : float
         Simulated time [s]; N = duration/dt must be an integer (to 1e-9 N).
     dt : float, default 1e-3
@@ -219,6 +234,18 @@ class Simulation:
             ) from None
         object.__setattr__(self, "record", rec)
         n_steps = _core.n_steps_for(self.duration, self.dt)
+        v = self.flow_speed
+        if callable(v):
+            times = float(self.dt) * np.arange(n_steps + 1)
+            try:
+                v = [v(float(t)) for t in times]
+            except Exception as e:  # the user's function failed: say where
+                raise _core.InvalidParameterError(f"`flow_speed` is invalid: calling it raised {e!r}") from e
+        if not np.isscalar(v):
+            v = _float_array("flow_speed", v)
+            if v.ndim != 1:
+                raise _core.InvalidParameterError(f"`flow_speed` has shape {v.shape}: expected ({n_steps + 1},)")
+        object.__setattr__(self, "flow_speed", v)
         object.__setattr__(self, "duration", float(self.duration))
         object.__setattr__(self, "dt", float(self.dt))
         d0 = _float_array("initial_displacement", self.initial_displacement, (self.pipe.n_nodes, 3))
@@ -231,7 +258,7 @@ class Simulation:
         core = _core.Simulation(**self._core_kwargs(n_steps))
         object.__setattr__(self, "_core", core)
         for name in ("flow_speed", "initial_tip_displacement", "beta", "gamma", "rho_inf"):
-            if getattr(self, name) is not None:
+            if getattr(self, name) is not None and not isinstance(getattr(self, name), np.ndarray):
                 object.__setattr__(self, name, float(getattr(self, name)))
         for name in ("iterations", "every", "max_record_bytes"):
             object.__setattr__(self, name, int(getattr(self, name)))
@@ -314,7 +341,7 @@ class Simulation:
                 v = v.to_dict()
             elif f.name == "control":
                 v = None if v is None else v.to_dict()
-            elif f.name in _ARRAY_FIELDS and v is not None:
+            elif (f.name in _ARRAY_FIELDS or f.name == "flow_speed") and isinstance(v, np.ndarray):
                 v = v.tolist() if arrays else {"shape": list(v.shape)}
             elif f.name == "record":
                 v = list(v)
@@ -332,7 +359,7 @@ class Simulation:
         kw["pipe"] = Pipe(**kw["pipe"])
         if kw.get("control") is not None:
             kw["control"] = Control(**kw["control"])
-        for name in _ARRAY_FIELDS:
+        for name in (*_ARRAY_FIELDS, "flow_speed"):
             if isinstance(kw.get(name), dict):
                 kw[name] = arrays.get(name)
         return cls(**kw)
@@ -348,7 +375,7 @@ class Simulation:
             if not f.init:
                 continue
             a, b = getattr(self, f.name), getattr(other, f.name)
-            if f.name in _ARRAY_FIELDS:
+            if f.name in _ARRAY_FIELDS or isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
                 if (a is None) != (b is None) or (a is not None and not np.array_equal(a, b)):
                     return False
             elif a != b:
@@ -362,7 +389,7 @@ class Simulation:
         return (_simulation_from_kwargs, (kw,))
 
     def __repr__(self) -> str:
-        parts = [f"v={self.flow_speed:g} m/s", f"duration={self.duration:g} s", f"dt={self.dt:g} s",
+        parts = [_speed_text(self.flow_speed), f"duration={self.duration:g} s", f"dt={self.dt:g} s",
                  f"n_elements={self.pipe.n_elements}", f"formulation={self.formulation!r}"]
         if self.iterations:
             parts.append(f"iterations={self.iterations}")
@@ -441,7 +468,7 @@ def run_all(
     total = sum(s.n_steps for s in sims)
     show = total >= PROGRESS_THRESHOLD if progress is None else bool(progress)
     if desc is None:
-        desc = f"simulate v={sims[0].flow_speed:g} m/s" if len(sims) == 1 else f"{len(sims)} simulations"
+        desc = f"simulate {_speed_text(sims[0].flow_speed)}" if len(sims) == 1 else f"{len(sims)} simulations"
     bar = _progress(total=total, desc=desc, enabled=show)
     with bar:
         callback = (lambda done: bar.update(done - bar.n)) if show else None

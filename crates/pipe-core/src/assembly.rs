@@ -447,6 +447,50 @@ mod tests {
         s
     }
 
+    /// The fluid-acceleration stiffness K_v̇ applied to the nodal values of w = x³ (exact
+    /// in the Hermite cubics) is the consistent load ∫ N_i (L − x) μf v̇ w'' dx, computed
+    /// here with Simpson's rule on the textbook Hermite functions.
+    #[test]
+    fn flow_acceleration_stiffness_is_the_weighted_curvature_load() {
+        let mut sec = Pipe::lin_tsai_1997().section(0.0);
+        let n = sec.n_elements;
+        let (len, l) = (sec.length, sec.element_length());
+        let plain = Model::new(sec, Formulation::Paper).linear_matrices().2;
+        sec.extras.mu_f_vdot = 2.5;
+        let model = Model::new(sec, Formulation::Paper);
+        let k = model.linear_matrices().2;
+        let mut d = vec![0.0; 3 * n];
+        for node in 1..=n {
+            let x = node as f64 * l;
+            d[3 * node - 2] = x * x * x;
+            d[3 * node - 1] = 3.0 * x * x;
+        }
+        let herm = |xi: f64| {
+            let (x2, x3) = (xi * xi, xi * xi * xi);
+            [1.0 - 3.0 * x2 + 2.0 * x3, l * (x3 - 2.0 * x2 + xi), 3.0 * x2 - 2.0 * x3, l * (x3 - x2)]
+        };
+        let mut expect = vec![0.0; 3 * n];
+        let m = 2000;
+        for j in 0..n {
+            for s in 0..=m {
+                let xi = s as f64 / m as f64;
+                let wgt = if s == 0 || s == m { 1.0 } else if s % 2 == 1 { 4.0 } else { 2.0 };
+                let x = (j as f64 + xi) * l;
+                let f = 2.5 * (len - x) * 6.0 * x * wgt * l / (3.0 * m as f64);
+                let h = herm(xi);
+                for (a, dof) in [(0usize, 1usize), (1, 2), (2, 4), (3, 5)] {
+                    if let Some(g) = Model::dof(j, dof) {
+                        expect[g] += h[a] * f;
+                    }
+                }
+            }
+        }
+        for i in 0..3 * n {
+            let got: f64 = (0..3 * n).map(|q| (k[(i, q)] - plain[(i, q)]) * d[q]).sum();
+            assert!((got - expect[i]).abs() <= 1e-9 * 2.5 * len * len, "{i}: {got} vs {}", expect[i]);
+        }
+    }
+
     /// Assembled fluid terms equal C_f = 2μf v∫NᵀN_x, K_f = μf v²∫NᵀN_xx over the whole
     /// pipe (the consistent formulation assembles those integrals directly).
     #[test]

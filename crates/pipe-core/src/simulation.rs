@@ -48,6 +48,11 @@ pub const MAX_STEPS: usize = 1 << 53;
 pub enum FlowSpeed {
     /// A steady flow speed v [m/s], v ≥ 0.
     Constant(f64),
+    /// An unsteady flow speed sampled at the step levels, v_k = v(k Δt) [m/s] ≥ 0,
+    /// k = 0 … N (N + 1 samples). Step k → k+1 uses v_{k+1} and v̇_{k+1} (the equation of
+    /// motion (1) is enforced at t_{k+1}, as the base acceleration); v̇_k is obtained from
+    /// the samples by second-order finite differences ([`FlowSpeed::at`]).
+    Sampled(Vec<f64>),
 }
 
 impl FlowSpeed {
@@ -55,7 +60,34 @@ impl FlowSpeed {
     pub fn initial(&self) -> f64 {
         match self {
             FlowSpeed::Constant(v) => *v,
+            FlowSpeed::Sampled(v) => v[0],
         }
+    }
+    /// (v_k, v̇_k) at level k for a step Δt = `dt`: v̇ = 0 for a constant speed; for
+    /// samples the central difference (v_{k+1} − v_{k−1})/(2Δt) inside and the
+    /// one-sided second-order differences (∓3v_k ± 4v_{k±1} ∓ v_{k±2})/(2Δt) at the ends
+    /// (as `numpy.gradient(v, dt, edge_order=2)`; first order with only two samples).
+    pub fn at(&self, k: usize, dt: f64) -> (f64, f64) {
+        match self {
+            FlowSpeed::Constant(v) => (*v, 0.0),
+            FlowSpeed::Sampled(v) => {
+                let n = v.len();
+                let vdot = if n < 3 {
+                    (v[n - 1] - v[0]) / dt
+                } else if k == 0 {
+                    (-3.0 * v[0] + 4.0 * v[1] - v[2]) / (2.0 * dt)
+                } else if k == n - 1 {
+                    (3.0 * v[n - 1] - 4.0 * v[n - 2] + v[n - 3]) / (2.0 * dt)
+                } else {
+                    (v[k + 1] - v[k - 1]) / (2.0 * dt)
+                };
+                (v[k], vdot)
+            }
+        }
+    }
+    /// Whether the speed changes in time.
+    pub fn is_unsteady(&self) -> bool {
+        matches!(self, FlowSpeed::Sampled(_))
     }
 }
 
@@ -500,6 +532,18 @@ impl Simulation {
         self.pipe.validate()?;
         match &self.flow_speed {
             FlowSpeed::Constant(v) => check_flow_speed(*v)?,
+            FlowSpeed::Sampled(v) => {
+                if v.len() != self.n_steps + 1 {
+                    return Err(Error::DimensionMismatch {
+                        name: "flow_speed",
+                        expected: self.n_steps + 1,
+                        found: v.len(),
+                    });
+                }
+                for &x in v {
+                    check_flow_speed(x)?;
+                }
+            }
         }
         if !(self.dt.is_finite() && self.dt > 0.0) {
             return Err(Error::invalid("dt", self.dt, "a finite time step > 0 s"));
@@ -589,12 +633,12 @@ impl Simulation {
         }
     }
 
-    /// The model at the flow speed of t = 0.
+    /// The model at the flow speed of t = 0 (with μf v̇(0) for an unsteady flow).
     pub fn model(&self) -> Model {
-        Model::new(
-            self.pipe.section(self.flow_speed.initial()),
-            self.formulation,
-        )
+        let (v, vdot) = self.flow_speed.at(0, self.dt);
+        let mut section = self.pipe.section(v);
+        section.extras.mu_f_vdot = self.pipe.mu_f() * vdot;
+        Model::new(section, self.formulation)
     }
 
     /// a_g at the end of step `k` (1-based) [m/s²].

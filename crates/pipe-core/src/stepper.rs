@@ -92,6 +92,8 @@ pub struct Stepper {
     force_try: Vec<f64>,
     stats: Stats,
     initial_tip_force: f64,
+    /// An unsteady flow: the speed samples, Δt and μf (the model is rebuilt each step).
+    flow: Option<(crate::simulation::FlowSpeed, f64)>,
 }
 
 impl Stepper {
@@ -121,6 +123,9 @@ impl Stepper {
         )?;
         s.corrector = sim.corrector;
         s.initial_tip_force = force;
+        if sim.flow_speed.is_unsteady() {
+            s.flow = Some((sim.flow_speed.clone(), sim.pipe.mu_f()));
+        }
         Ok(s)
     }
 
@@ -194,6 +199,7 @@ impl Stepper {
             force_try: vec![0.0; r],
             stats: Stats::default(),
             initial_tip_force: 0.0,
+            flow: None,
             model,
         };
         s.initial_acceleration(base_acc0)?;
@@ -426,6 +432,32 @@ impl Stepper {
         Ok(())
     }
 
+    /// Rebuilds the model and K̂'s element matrices for the fluid products μf v, μf v²
+    /// and μf v̇ of an unsteady flow (at the new level t_{k+1} of the step to come).
+    fn set_flow(&mut self, mu_f_v: f64, mu_f_v2: f64, mu_f_vdot: f64) {
+        let mut section = self.model.section;
+        section.mu_f_v = mu_f_v;
+        section.mu_f_v2 = mu_f_v2;
+        section.extras.mu_f_vdot = mu_f_vdot;
+        self.model = Model::new(section, self.model.formulation);
+        let [a0, a1, ..] = self.coeffs.a;
+        let (wm, wl) = (self.wm, self.wl);
+        self.khat_local = self
+            .model
+            .kinds()
+            .iter()
+            .map(|e| {
+                let mut out = e.k;
+                for p in 0..6 {
+                    for q in 0..6 {
+                        out[p][q] = wl * out[p][q] + ((wm * a0) * e.m[p][q] + (wl * a1) * e.c[p][q]);
+                    }
+                }
+                out
+            })
+            .collect();
+    }
+
     /// ‖a − b‖∞ with the rotations scaled by the element length, and ‖a‖∞ likewise.
     fn scaled_change(&self, a: &[f64], b: &[f64]) -> (f64, f64) {
         let l = self.model.l;
@@ -475,6 +507,10 @@ impl Stepper {
         }
         if !self.hist.is_empty() {
             self.generalized_alpha_history();
+        }
+        if let Some((flow, mu_f)) = &self.flow {
+            let (v, vdot) = flow.at(step, dt);
+            self.set_flow(*mu_f * v, *mu_f * v * v, *mu_f * vdot);
         }
         self.solve_pass(false, base_acc, step, time)?;
         self.apply_control(active, applied);

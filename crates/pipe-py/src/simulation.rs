@@ -67,7 +67,11 @@ impl Simulation {
         };
         let inner = core::Simulation {
             pipe: pipe.inner.clone(),
-            flow_speed: FlowSpeed::Constant(f64_arg("flow_speed", flow_speed)?),
+            flow_speed: if flow_speed.is_instance_of::<numpy::PyArray1<f64>>() {
+                FlowSpeed::Sampled(f64_array_arg("flow_speed", flow_speed)?)
+            } else {
+                FlowSpeed::Constant(f64_arg("flow_speed", flow_speed)?)
+            },
             formulation: py(Formulation::parse(formulation))?,
             dt: f64_arg("dt", dt)?,
             n_steps: usize_arg("n_steps", n_steps)?,
