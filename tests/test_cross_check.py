@@ -121,6 +121,41 @@ def test_initial_state_is_static(pipe):
     assert np.abs(resid).max() <= 1e-9 * np.abs(K @ d0).max()
 
 
+EXTRAS = dict(orientation="hanging", internal_damping=2e4, external_damping=0.02, tip_mass=0.004,
+              tip_rotary_inertia=2e-7)
+
+
+@pytest.mark.parametrize("formulation", ["paper", "consistent"])
+@pytest.mark.parametrize("extras", [EXTRAS, dict(EXTRAS, orientation="standing")])
+def test_global_matrices_with_weight_damping_and_tip_mass(formulation, extras):
+    """The straight pipe's M, C, K with gravity (K includes the weight's geometric
+    stiffness), Kelvin–Voigt and external damping and a tip mass, against the reference."""
+    p = pf.Pipe.lin_tsai_1997(n_elements=10, **extras)
+    props = _props(p)
+    g = p.gravity if extras["orientation"] == "hanging" else -p.gravity
+    M, C, K = ref.global_matrices_with(props, 10, V, formulation, g, p.internal_damping / p.youngs_modulus,
+                                       p.external_damping, p.tip_mass, p.tip_rotary_inertia)
+    for name, a, b in zip("MCK", pf.global_matrices(p, V, formulation=formulation), (M, C, K), strict=True):
+        assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max(), (name, np.abs(a - b).max() / np.abs(b).max())
+
+
+@pytest.mark.parametrize("formulation", ["paper", "consistent"])
+def test_trajectory_with_weight_damping_and_tip_mass(formulation):
+    """900 steps of a hanging, damped pipe with a tip mass from its static start (which
+    carries the weight) against the reference, within 1e-9."""
+    p = pf.Pipe.lin_tsai_1997(**EXTRAS)
+    _, d0 = initial_state(p, 0.05)
+    r = pf.simulate(p, V, N_STEPS * DT, scheme="custom", dt=DT, initial_tip_displacement=0.05,
+                    formulation=formulation, iterations=0)
+    o = ref.simulate_reference(**_ref_args(p), n_el=p.n_elements, v=V, D0=d0, dt=DT, n_steps=N_STEPS,
+                               formulation=formulation, g_axial=p.gravity,
+                               kv_ratio=p.internal_damping / p.youngs_modulus, c_ext=p.external_damping,
+                               tip_mass=p.tip_mass, tip_rotary_inertia=p.tip_rotary_inertia)
+    D = r.displacement[:, 1:, :].reshape(N_STEPS + 1, -1)
+    assert np.abs(o["D"]).max() > 1e-3
+    assert _rel(D, o["D"]) <= RTOL, _rel(D, o["D"])
+
+
 # ---------------------------------------------------------------------------------------
 # trajectories
 # ---------------------------------------------------------------------------------------

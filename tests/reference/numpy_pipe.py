@@ -143,8 +143,13 @@ def shape_functions(x, l):
     return N, N_x, N_xx, U, U_x
 
 
-def element_matrices(l, EI, EA, mu_p, mu_f, v, formulation):
+def element_matrices(l, EI, EA, mu_p, mu_f, v, formulation, kv_ratio=0.0, c_ext=0.0):
     """Local 6x6 element matrices (Appendix, (A4)-(A6)).
+
+    Beyond the paper: Kelvin-Voigt damping kv_ratio = E*/E [s] gives the element
+    damping (E*/E) k_p (stress E eps + E* d(eps)/dt on the bending and axial strain),
+    and an external viscous drag c_ext [N s/m^2] acting on the absolute velocity in
+    both directions gives c_ext * int(N^T N + U^T U).
 
     Returns dict with ``m``, ``c``, ``k_p``, ``k_f``, ``free_end_c`` and
     ``free_end_k`` (corrections added to the last element only).
@@ -175,8 +180,34 @@ def element_matrices(l, EI, EA, mu_p, mu_f, v, formulation):
         k_f = k_f - mu_f * v**2 * (NNx_l - NNx_0)
         free_end_c = mu_f * v * NN_l
         free_end_k = mu_f * v**2 * NNx_l
+    c = c + kv_ratio * k_p + c_ext * (integ(N, N) + integ(U, U))
     return {"m": m, "c": c, "k_p": k_p, "k_f": k_f,
             "free_end_c": free_end_c, "free_end_k": free_end_k}
+
+
+def gravity_stiffness(props, n_el, g_axial, tip_mass=0.0):
+    """Geometric stiffness of the weight of a straight vertical pipe,
+    sum_j int T(x) N_x^T N_x dx with the axial force T(x) = g (mu (L - x) + M_tip)
+    (g > 0 along the pipe from the clamp: hanging; g < 0 standing). Free DOFs."""
+    L = props["L"]
+    l = L / n_el
+    mu = props["mu_p"] + props["mu_f"]
+    xi, wg = np.polynomial.legendre.leggauss(5)
+    xs = 0.5 * l * (xi + 1.0)
+    wq = 0.5 * l * wg
+    _, N_x, _, _, _ = shape_functions(xs, l)
+    local = np.array([np.einsum("g,gi,gj->ij", wq * g_axial * (mu * (L - j * l - xs) + tip_mass), N_x, N_x)
+                      for j in range(n_el)])
+    return _assemble(local, n_el)
+
+
+def add_tip_mass(M, tip_mass=0.0, tip_rotary_inertia=0.0):
+    """M with a point mass on the tip node's u and w and a rotary inertia on its theta."""
+    M = M.copy()
+    M[-3, -3] += tip_mass
+    M[-2, -2] += tip_mass
+    M[-1, -1] += tip_rotary_inertia
+    return M
 
 
 # --------------------------------------------------------------------------
@@ -233,10 +264,10 @@ def _global_from_em(em, n_el, thetas):
     return M, C, K
 
 
-def _em(props, n_el, v, formulation):
+def _em(props, n_el, v, formulation, kv_ratio=0.0, c_ext=0.0):
     l = props["L"] / n_el
     return element_matrices(l, props["EI"], props["EA"], props["mu_p"],
-                            props["mu_f"], v, formulation)
+                            props["mu_f"], v, formulation, kv_ratio, c_ext)
 
 
 def global_matrices(props, n_el, v, formulation="paper", thetas=None):
@@ -251,6 +282,16 @@ def global_matrices(props, n_el, v, formulation="paper", thetas=None):
     if thetas.shape != (n_el,):
         raise ValueError("thetas must have shape (n_el,)")
     return _global_from_em(_em(props, n_el, v, formulation), n_el, thetas)
+
+
+def global_matrices_with(props, n_el, v, formulation, g_axial=0.0, kv_ratio=0.0, c_ext=0.0,
+                         tip_mass=0.0, tip_rotary_inertia=0.0):
+    """Straight-pipe (M, C, K) with the additions beyond the paper: the weight's
+    geometric stiffness (:func:`gravity_stiffness`), damping (:func:`element_matrices`)
+    and a tip mass (:func:`add_tip_mass`)."""
+    M, C, K = _global_from_em(_em(props, n_el, v, formulation, kv_ratio, c_ext), n_el, np.zeros(n_el))
+    return (add_tip_mass(M, tip_mass, tip_rotary_inertia), C,
+            K + gravity_stiffness(props, n_el, g_axial, tip_mass))
 
 
 def _full_displacements(D):
@@ -425,7 +466,8 @@ def simulate_reference(E, L, D, t, rho_p, rho_f, n_el, v, D0, dt, n_steps,
                        formulation="paper", iterations=0, beta=0.25, gamma=0.5,
                        actuators=None, q_star=None, w=None,
                        law="instantaneous", t_on=0.0, base_acceleration=None,
-                       inertia="exact"):
+                       inertia="exact", g_axial=0.0, kv_ratio=0.0, c_ext=0.0,
+                       tip_mass=0.0, tip_rotary_inertia=0.0):
     """Newmark time integration of the fictitious-load model with control.
 
     ``D0``: initial displacement on free DOFs (n_dof = 3 n_el), velocity zero.
@@ -437,6 +479,12 @@ def simulate_reference(E, L, D, t, rho_p, rho_f, n_el, v, D0, dt, n_steps,
     step) or "lagged" (uses D^t).  Control is zero for t+dt < t_on.
     The cost J^k = q_star D.D + w F.F uses q_star=1, w=1 when they are None.
 
+    Beyond the paper: ``g_axial`` [m/s^2] is gravity along the undeformed pipe
+    (clamp to tip; the weight is a dead load -M_full r_g with r_g = -g_axial on
+    every node's u DOF, root included, so it follows the rotated element masses);
+    ``kv_ratio``, ``c_ext`` damping as in :func:`element_matrices`; ``tip_mass``,
+    ``tip_rotary_inertia`` at the tip node (:func:`add_tip_mass`).
+
     Returns dict t, D, V, A, F, cost_history, cost (= sum_{k=1..N} J^k) and
     passes (n_steps,): corrector passes used at each step (0 when
     iterations=0).
@@ -447,7 +495,7 @@ def simulate_reference(E, L, D, t, rho_p, rho_f, n_el, v, D0, dt, n_steps,
         raise ValueError(f"unknown law {law!r}")
     props = pipe_properties(E, L, D, t, rho_p, rho_f, inertia=inertia)
     n_dof = 3 * n_el
-    em = _em(props, n_el, v, formulation)
+    em = _em(props, n_el, v, formulation, kv_ratio, c_ext)
     a0, a1, a2, a3, a4, a5, a6, a7 = newmark_constants(dt, beta, gamma)
 
     H = actuator_matrix(n_el, actuators)
@@ -479,7 +527,16 @@ def simulate_reference(E, L, D, t, rho_p, rho_f, n_el, v, D0, dt, n_steps,
     def geometry(Dvec):
         th = chord_angles(props, n_el, Dvec)
         M, C, K = _global_from_em(em, n_el, th)
+        M = add_tip_mass(M, tip_mass, tip_rotary_inertia)
         Rf = _fictitious_from_thetas(props, n_el, em, th, formulation)
+        if g_axial != 0.0:
+            # the weight: -M_full r_g, r_g = -g_axial on every u (root coupling included)
+            r = np.zeros(n_dof)
+            r[0::3] = -g_axial
+            T1 = transformation_matrices(np.asarray(th, dtype=float)[:1])[0]
+            root = np.zeros(n_dof)
+            root[0:3] = (T1.T @ em["m"] @ T1)[3:6, 0] * (-g_axial)
+            Rf = Rf - (M @ r + root)
         return M, C, K, Rf, _root_w_mass_coupling(em, th)
 
     Dc = np.asarray(D0, dtype=float).reshape(n_dof).copy()

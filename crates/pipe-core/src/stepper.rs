@@ -698,9 +698,15 @@ impl Stepper {
     }
     /// (E_ax, E_b, max |ε|, E_k): axial and bending strain energy, the largest axial
     /// strain and the kinetic energy of the current state [J] (see [`crate::diagnostics`]).
+    /// With gravity along the pipe, E_ax is the energy of the axial strain beyond the
+    /// straight pipe's static strain under its weight, ε_g = g_x (μ (L − x) + M_tip)/EA at
+    /// the element's middle (the weight's stretch is not a parasitic axial motion); E_b
+    /// keeps the rest, so that E_ax + E_b is the strain energy.
     pub fn energy_parts(&self) -> (f64, f64, f64, f64) {
         let model = &self.model;
         let (l, ea) = (model.l, model.section.ea);
+        let sec = &model.section;
+        let g = sec.extras.gravity_axial;
         let (mut e_ax, mut e_s, mut eps_max, mut e_k) = (0.0, 0.0, 0.0_f64, 0.0);
         for j in 0..model.n_elements() {
             let an = self.angles_d[j];
@@ -710,7 +716,12 @@ impl Stepper {
             e_s += 0.5 * (0..6).map(|i| dd[i] * kd[i]).sum::<f64>();
             let eps = (dd[3] - dd[0]) / l;
             eps_max = eps_max.max(eps.abs());
-            e_ax += 0.5 * ea * l * eps * eps;
+            let eps_g = if g == 0.0 {
+                0.0
+            } else {
+                g * (sec.mass * (sec.length - (j as f64 + 0.5) * l) + sec.extras.tip_mass) / ea
+            };
+            e_ax += 0.5 * ea * l * (eps - eps_g) * (eps - eps_g);
             let vl = to_local(an.cos, an.sin, &model.gather(&self.v, j));
             let mv = matvec(&e.m, &vl);
             e_k += 0.5 * (0..6).map(|i| vl[i] * mv[i]).sum::<f64>();
