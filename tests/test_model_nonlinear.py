@@ -150,3 +150,60 @@ def test_a_sampled_steady_flow_gives_the_constant_speed_run_bit_for_bit():
 def test_invalid_unsteady_flow_speeds_raise_value_errors(flow, pattern):
     with pytest.raises(ValueError, match=pattern):
         pf.Simulation(pf.Pipe.lin_tsai_1997(), flow, 0.2)
+
+
+def _floquet_exponent(pipe: pf.Pipe, v0: float, mu: float, omega: float) -> float:
+    """max ln|ρ|/T of the monodromy matrix of the linear bending model
+    M q̈ + (C₀ + v C₁) q̇ + (K₀ + v² K₂ + v̇ K₃) q = 0 under v = v₀(1 + μ sin Ωt), by
+    direct integration over one period T = 2π/Ω (DOP853). C₁, K₂ from the linear matrices
+    at two speeds; K₃ = μf Σ ∫(L − x) NᵀN_xx dx of the fluid acceleration, assembled
+    here from the NumPy reference's shape functions."""
+    from scipy.integrate import solve_ivp
+
+    from reference import numpy_pipe as ref
+
+    n = pipe.n_elements
+    m0, c0, k0 = pf.global_matrices(pipe, 0.0)
+    _, c_1, k_1 = pf.global_matrices(pipe, 1.0)
+    l = pipe.length / n
+    xg, wg = np.polynomial.legendre.leggauss(5)
+    xs, wq = 0.5 * l * (xg + 1.0), 0.5 * l * wg
+    shp, _, shp_xx, _, _ = ref.shape_functions(xs, l)
+    loc = np.array([np.einsum("g,gi,gj->ij", wq * (pipe.length - j * l - xs), shp, shp_xx) for j in range(n)])
+    k3 = pipe.fluid_mass_per_length * ref._assemble(loc, n)
+    keep = [i for i in range(3 * n) if i % 3]
+    m0, c0, c1, k0, k2, k3 = (a[np.ix_(keep, keep)] for a in (m0, c0, c_1 - c0, k0, k_1 - k0, k3))
+    mi = np.linalg.inv(m0)
+    d = m0.shape[0]
+    period = 2 * math.pi / omega
+
+    def rhs(t, z):
+        zz = z.reshape(2 * d, 2 * d)
+        v = v0 * (1 + mu * math.sin(omega * t))
+        vdot = v0 * mu * omega * math.cos(omega * t)
+        q, qd = zz[:d], zz[d:]
+        return np.vstack([qd, -mi @ ((c0 + v * c1) @ qd + (k0 + v * v * k2 + vdot * k3) @ q)]).ravel()
+
+    sol = solve_ivp(rhs, (0.0, period), np.eye(2 * d).ravel(), method="DOP853", rtol=1e-10, atol=1e-12)
+    rho = np.abs(np.linalg.eigvals(sol.y[:, -1].reshape(2 * d, 2 * d))).max()
+    return math.log(rho) / period
+
+
+@pytest.mark.parametrize(("omega", "inside"), [(125.0, True), (90.0, False), (150.0, False)])
+def test_pulsating_flow_grows_inside_the_floquet_parametric_region_and_decays_outside(omega, inside):
+    # v = 21(1 + 0.15 sin Ωt) m/s, mean below v_cr = 21.63 m/s (steady 21 m/s: Re λ = −6.9/s):
+    # Floquet puts the principal parametric region of the flutter mode (ω ≈ 61 rad/s)
+    # around Ω ≈ 2ω; the non-linear simulation at small amplitude grows or decays at the
+    # Floquet exponent
+    p = pf.Pipe.lin_tsai_1997()
+    v0, mu, dt = 21.0, 0.15, 1e-4
+    rate = _floquet_exponent(p, v0, mu, omega)
+    assert (rate > 1.0) if inside else (rate < -5.0), rate
+    duration = 3.0 if inside else 1.5
+    res = pf.Simulation(p, lambda t: v0 * (1 + mu * math.sin(omega * t)), duration, dt=dt,
+                        initial_tip_displacement=1e-5, record=["tip"]).run()
+    w = np.abs(np.asarray(res.tip)[:, 1])
+    i = np.where((w[1:-1] > w[:-2]) & (w[1:-1] >= w[2:]))[0] + 1
+    late = res.t[i] > 0.5  # the other modes (Re λ < −20/s) have died out
+    slope = np.polyfit(res.t[i][late], np.log(w[i][late]), 1)[0]
+    assert abs(slope - rate) <= 0.1 * abs(rate) + 0.2, (slope, rate)
