@@ -86,7 +86,7 @@ class Simulation:
         cls,
         *,
         pipe: CorePipe,
-        flow_speed: float,
+        flow_speed: float | npt.NDArray[np.float64],
         formulation: str,
         dt: float,
         n_steps: int,

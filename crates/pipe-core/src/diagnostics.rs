@@ -6,7 +6,11 @@
 //! energy split        E_ax = Σ ½ EA ε_j² l,  E_b = Σ ½ d_defᵀ k_p d_def − E_ax,  E_k = ½ ḊᵀMḊ
 //! axial energy ratio  max_t E_ax / max_t (E_b + E_k)
 //! energy balance      E(t) − E(0) − ∫ P dt,  P = Ḋᵀ(−C Ḋ − K_f D + K_f d_rigid) + Fᵀ θ̇_act − Ḋᵀ M r a_g
-//!                     (trapezoidal in time), relative to max_t E
+//!                     (trapezoidal in time), relative to max_t E; C holds the Kelvin–Voigt and
+//!                     external damping, K − K_p the springs and the fluid terms, and r the
+//!                     weight's −g_x (so the work of the weight, of the springs and of the
+//!                     dissipation are in ∫ P dt); with gravity E_ax counts the strain beyond
+//!                     the straight pipe's static stretch under its weight
 //! high-frequency      L_k = (D_k + 2D_{k−1} + D_{k−2})/4,  H_k = (D_k − 2D_{k−1} + D_{k−2})/4
 //! share               Σ|H|² / Σ(|L|² + |H|²) (the two binomial filters cross over at a quarter
 //!                     of the sampling rate), rotations scaled by l, over the whole run; and

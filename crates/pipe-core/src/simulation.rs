@@ -13,7 +13,7 @@
 //! The spec has no defaults of its own: the Python layer (`pipeflow.Simulation`) is the
 //! one home of the defaults and their documentation. The options that later work adds
 //! have their place already, as enums rather than more positional fields: the
-//! [`Integrator`] (Newmark today), the [`FlowSpeed`] (a constant today), the control law
+//! [`Integrator`], the [`FlowSpeed`] (a constant, or samples of v(t)), the control law
 //! ([`ControlLaw`]) and the resource [`Limits`].
 //!
 //! The initial state ([`Start`]) is either the non-linear static shape at v = 0 under the

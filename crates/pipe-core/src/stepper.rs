@@ -21,7 +21,15 @@
 //!
 //! Base excitation: a transverse base acceleration a_g enters as −Mᵗ r a_g with r the rigid
 //! transverse translation of every node, root included (fluid mass included, as M holds it);
-//! displacements are relative to the base.
+//! displacements are relative to the base. The weight of a vertical pipe enters the same
+//! way, −Mᵗ r_g with r_g = −g_x along the undeformed axis at every node
+//! ([`Model::rigid_load`]): a dead load that follows the rotated element masses.
+//!
+//! Unsteady flow ([`crate::simulation::FlowSpeed::Sampled`]): before step k → k+1 the
+//! model and K̂'s element matrices are rebuilt for v_{k+1}, v̇_{k+1} (C, K and the
+//! fluid-acceleration stiffness μf v̇ ∫(L − x)NᵀN_xx), so that every term of the step,
+//! history included, is the one of equilibrium (1) at t_{k+1}; such a step allocates
+//! (one element set per element). The control law uses the step's K̂.
 
 use crate::assembly::{Angle, Model};
 use crate::banded::BandLu;
