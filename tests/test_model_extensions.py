@@ -44,9 +44,9 @@ def test_options_at_their_defaults_leave_the_paper_matrices_bit_for_bit_unchange
 @pytest.mark.parametrize("gamma", [-5.0, 10.0, 100.0])
 @pytest.mark.parametrize("beta", [0.2, 0.5, 0.65])
 def test_critical_speed_with_gravity_matches_the_continuum_galerkin_solution(gamma, beta):
-    fe = _boundaries_u(pf.Pipe.dimensionless(beta, gamma=gamma, n_elements=40), 30.0)
+    fe = _boundaries_u(pf.Pipe.dimensionless(beta, gamma=gamma, n_elements=40), 22.0)
     u_fe = next(u for u, kind in fe if kind == "lost")
-    u_g = galerkin.critical_speed(beta, u_max=30.0, du=0.05, gamma=gamma, n_modes=24)
+    u_g = galerkin.critical_speed(beta, u_max=22.0, du=0.05, gamma=gamma, n_modes=24)
     assert abs(u_fe - u_g) <= 1e-3 * u_g, (u_fe, u_g)
 
 

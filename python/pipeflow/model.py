@@ -10,6 +10,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
+import numpy as np
+import numpy.typing as npt
+
 from pipeflow import _core
 
 __all__ = ["Pipe", "Control"]
@@ -65,13 +68,23 @@ class Pipe:
         translational stiffness k_w [N/m] (anchoring the node isotropically in the plane,
         so at θ = 0 it acts on w) and a rotational one k_θ [N·m/rad]. At most 16.
 
+    Raises
+    ------
+    pipeflow.InvalidParameterError
+        A value out of its range (a :class:`ValueError`, checked in the Rust core).
+
+    Notes
+    -----
     The flow speed is not a property of the pipe; it is an argument of each analysis.
     The defaults of the options beyond the paper leave every result of the paper's pipe
-    unchanged. Invalid values raise :class:`ValueError` (checked in the Rust core).
+    unchanged.
 
     Examples
     --------
     >>> import pipeflow as pf
+    >>> pipe = pf.Pipe.lin_tsai_1997()
+    >>> round(pipe.mass_ratio, 3), pipe.n_nodes
+    (0.484, 11)
     >>> hanging = pf.Pipe.lin_tsai_1997(orientation="hanging", tip_mass=0.01)
     >>> round(hanging.gamma, 3)
     2.532
@@ -92,7 +105,7 @@ class Pipe:
     tip_mass: float = 0.0
     tip_rotary_inertia: float = 0.0
     springs: tuple = ()
-    _core_pipe: Any = field(init=False, repr=False, compare=False)
+    _core_pipe: _core.CorePipe = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         # the core converts (a real number, an integer; bools refused) and validates
@@ -107,6 +120,22 @@ class Pipe:
 
         E = 2.5217e8 Pa, L = 0.6858 m, D = 9.525e-3 m, t = 1.5875e-3 m,
         ρp = 852.59 kg/m³, ρf = 1000 kg/m³, 10 elements.
+
+        Parameters
+        ----------
+        **overrides
+            Fields of :class:`Pipe` to change, e.g. ``n_elements=20`` or
+            ``inertia="thin_wall"``.
+
+        Returns
+        -------
+        Pipe
+            The paper's pipe with the overrides applied.
+
+        Raises
+        ------
+        TypeError
+            An override that is not a field of :class:`Pipe`.
         """
         data = dict(_core.lin_tsai_1997())  # the §4 data are written once, in the Rust core
         unknown = set(overrides) - set(data)
@@ -168,14 +197,31 @@ class Pipe:
                    tip_rotary_inertia=tip_inertia_ratio)
 
     def replace(self, **changes: Any) -> Pipe:
-        """A copy with some fields changed (validated again)."""
+        """A copy with some fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Fields of :class:`Pipe` and their new values.
+
+        Returns
+        -------
+        Pipe
+            The changed copy.
+        """
         return replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
-        """The constructor arguments."""
+        """The constructor arguments.
+
+        Returns
+        -------
+        dict
+            Field name to value; ``Pipe(**d)`` rebuilds the pipe.
+        """
         return {f.name: getattr(self, f.name) for f in fields(self) if f.init}
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[Any, ...]:
         return (_pipe_from_dict, (self.to_dict(),))
 
     # derived values ------------------------------------------------------------------
@@ -220,10 +266,8 @@ class Pipe:
         return self.n_elements + 1
 
     @property
-    def node_positions(self):
+    def node_positions(self) -> npt.NDArray[np.float64]:
         """x of every node [m], root first."""
-        import numpy as np
-
         return np.linspace(0.0, self.length, self.n_nodes)
 
     @property
@@ -237,7 +281,18 @@ class Pipe:
         return self._core_pipe.alpha
 
     def dimensionless_speed(self, flow_speed: float) -> float:
-        """u = v L √(μf/EI)."""
+        """The dimensionless flow speed u = v L √(μf/EI).
+
+        Parameters
+        ----------
+        flow_speed : float
+            Flow speed v [m/s].
+
+        Returns
+        -------
+        float
+            u, the speed of Païdoussis' dimensionless equations.
+        """
         return flow_speed * self.length * math.sqrt(self.fluid_mass_per_length / self.bending_stiffness)
 
 
@@ -308,10 +363,10 @@ class Control:
     law: str = "instantaneous"
     weighting: str = "reference"
 
-    _core_control: Any = field(init=False, repr=False, compare=False)
+    _core_control: _core.CoreControl = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        acts = self.actuators
+        acts: Any = self.actuators  # a bare number is accepted too
         if isinstance(acts, (int, float)) and not isinstance(acts, bool):
             acts = (acts,)
         # the core converts and validates (mesh-independent checks; the mesh is
@@ -322,7 +377,7 @@ class Control:
             object.__setattr__(self, name, value)
         object.__setattr__(self, "_core_control", core)
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[Any, ...]:
         return (_control_from_dict, (self.to_dict(),))
 
     @property
@@ -331,7 +386,13 @@ class Control:
         return self.q_over_w * self.w
 
     def to_dict(self) -> dict[str, Any]:
-        """The constructor arguments."""
+        """The constructor arguments.
+
+        Returns
+        -------
+        dict
+            Field name to value (actuators as a list); ``Control(**d)`` rebuilds it.
+        """
         return dict(
             actuators=list(self.actuators),
             q_over_w=self.q_over_w,

@@ -18,15 +18,16 @@ import math
 from collections.abc import Iterable, Iterator, Mapping
 from concurrent.futures import Executor
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
 import pipeflow as pf
 from pipeflow.model import Pipe
-from pipeflow.paper.settings import FIGURE_DURATIONS, FIGURE_SCENARIOS, SCENARIOS, Case, paper_pipe
+from pipeflow.paper.settings import FIGURE_DURATIONS, FIGURE_SCENARIOS, INITIAL_TIP, SCENARIOS, Case, paper_pipe
 
-__all__ = ["Runs", "ScenarioRuns", "identity", "requests_for", "run_scenario", "run_scenarios"]
+__all__ = ["RunSet", "Runs", "ScenarioRuns", "identity", "requests_for", "run_scenario", "run_scenario_sets",
+           "run_scenarios", "with_initial_tip"]
 
 
 def _freeze(value: Any) -> Any:
@@ -51,7 +52,7 @@ def identity(simulation: Any) -> Any:
 
 
 @dataclass(frozen=True)
-class ScenarioRuns(Mapping):
+class ScenarioRuns(Mapping[Case, Any]):
     """The runs of one scenario: :class:`~pipeflow.paper.settings.Case` -> result.
 
     Attributes
@@ -188,6 +189,63 @@ def run_scenarios(
     return Runs(pipe, computed, n)
 
 
+#: Scenarios whose cases carry their own initial disturbance (claim (d)'s scan): a changed
+#: disturbance leaves them as they are.
+_OWN_DISTURBANCE = ("disturbances",)
+
+
+def with_initial_tip(scenario: Mapping[Case, Any], initial_tip: float) -> dict[Case, Any]:
+    """`scenario` with every run that starts from the assumed :data:`INITIAL_TIP` started
+    from `initial_tip` [m] instead (keys and simulations alike); runs from rest stay."""
+    out: dict[Case, Any] = {}
+    for case, sim in scenario.items():
+        if case.initial_tip == INITIAL_TIP and sim.initial_tip_displacement == INITIAL_TIP:
+            out[case._replace(initial_tip=float(initial_tip))] = dataclasses.replace(
+                sim, initial_tip_displacement=float(initial_tip))
+        else:
+            out[case] = sim
+    return out
+
+
+@dataclass(frozen=True)
+class RunSet:
+    """One set of runs for :func:`run_scenario_sets`: the figures and scenarios `names` of
+    `pipe`, optionally from another initial tip displacement [m] than :data:`INITIAL_TIP`."""
+
+    pipe: Pipe
+    names: tuple[str, ...]
+    initial_tip: float | None = None
+    durations: Mapping[str, float] | None = None
+
+
+def run_scenario_sets(sets: Mapping[str, RunSet], *, executor: Executor | None = None,
+                      progress: bool = False) -> tuple[dict[str, Runs], int]:
+    """Several sets of runs (e.g. the paper's pipe and its variants) in one sweep, each
+    distinct simulation once across all of them.
+
+    Returns
+    -------
+    runs : dict
+        Set name -> :class:`Runs` (its ``n_simulations`` counts the set's distinct runs).
+    n_simulations : int
+        Distinct simulations computed for all sets together.
+    """
+    built: dict[tuple[str, str, float], Mapping[Case, Any]] = {}
+    for key, rs in sets.items():
+        for name, d in requests_for(rs.names, rs.durations):
+            scenario = SCENARIOS[name][0](rs.pipe, d)
+            if rs.initial_tip is not None and name not in _OWN_DISTURBANCE:
+                scenario = with_initial_tip(scenario, rs.initial_tip)
+            built[(key, name, d)] = scenario
+    computed, n = _compute(built, executor=executor, progress=progress)
+    out = {}
+    for key, rs in sets.items():
+        mine = {(name, d): sr for (k, name, d), sr in computed.items() if k == key}
+        distinct = {identity(sim) for sr in mine.values() for sim in sr.simulations.values()}
+        out[key] = Runs(rs.pipe, mine, len(distinct))
+    return out, n
+
+
 def run_scenario(scenario: Mapping[Case, Any], *, name: str = "custom", duration: float = math.nan,
                  executor: Executor | None = None, progress: bool = False) -> ScenarioRuns:
     """Run one scenario (Case -> Simulation) built by hand, each distinct simulation once.
@@ -198,8 +256,11 @@ def run_scenario(scenario: Mapping[Case, Any], *, name: str = "custom", duration
     return next(iter(computed.values()))
 
 
-def _compute(built: Mapping[tuple[str, float], Mapping[Case, Any]], *, executor: Executor | None,
-             progress: bool) -> tuple[dict[tuple[str, float], ScenarioRuns], int]:
+_K = TypeVar("_K", tuple[str, float], tuple[str, str, float])
+
+
+def _compute(built: Mapping[_K, Mapping[Case, Any]], *, executor: Executor | None,
+             progress: bool) -> tuple[dict[_K, ScenarioRuns], int]:
     """One sweep over the distinct simulations of `built`; the results shared back."""
     unique: dict[Any, Any] = {}
     for scenario in built.values():
@@ -208,8 +269,9 @@ def _compute(built: Mapping[tuple[str, float], Mapping[Case, Any]], *, executor:
     # looked up at call time, so that a test can count the sweeps
     results = pf.sweep(list(unique.values()), executor=executor, progress=progress) if unique else []
     by_identity = dict(zip(unique, results, strict=True))
+    # a key ends with (scenario name, duration); run_scenario_sets puts its set's name before them
     scenarios = {
-        (name, d): ScenarioRuns(name, d, dict(sims), {c: by_identity[identity(s)] for c, s in sims.items()})
-        for (name, d), sims in built.items()
+        key: ScenarioRuns(key[-2], key[-1], dict(sims), {c: by_identity[identity(s)] for c, s in sims.items()})
+        for key, sims in built.items()
     }
     return scenarios, len(unique)
