@@ -137,8 +137,8 @@ impl Model {
             kf_rigid,
         };
         let n = section.n_elements;
-        let per_element = x.mu_f_vdot != 0.0
-            || x.springs.as_slice().iter().any(|&(node, _, _)| node != n);
+        let per_element =
+            x.mu_f_vdot != 0.0 || x.springs.as_slice().iter().any(|&(node, _, _)| node != n);
         let mut locals = vec![interior; if per_element { n } else { 2 }];
         if per_element && x.mu_f_vdot != 0.0 {
             for (j, e) in locals.iter_mut().enumerate() {
@@ -467,14 +467,25 @@ mod tests {
         }
         let herm = |xi: f64| {
             let (x2, x3) = (xi * xi, xi * xi * xi);
-            [1.0 - 3.0 * x2 + 2.0 * x3, l * (x3 - 2.0 * x2 + xi), 3.0 * x2 - 2.0 * x3, l * (x3 - x2)]
+            [
+                1.0 - 3.0 * x2 + 2.0 * x3,
+                l * (x3 - 2.0 * x2 + xi),
+                3.0 * x2 - 2.0 * x3,
+                l * (x3 - x2),
+            ]
         };
         let mut expect = vec![0.0; 3 * n];
         let m = 2000;
         for j in 0..n {
             for s in 0..=m {
                 let xi = s as f64 / m as f64;
-                let wgt = if s == 0 || s == m { 1.0 } else if s % 2 == 1 { 4.0 } else { 2.0 };
+                let wgt = if s == 0 || s == m {
+                    1.0
+                } else if s % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
                 let x = (j as f64 + xi) * l;
                 let f = 2.5 * (len - x) * 6.0 * x * wgt * l / (3.0 * m as f64);
                 let h = herm(xi);
@@ -487,7 +498,11 @@ mod tests {
         }
         for i in 0..3 * n {
             let got: f64 = (0..3 * n).map(|q| (k[(i, q)] - plain[(i, q)]) * d[q]).sum();
-            assert!((got - expect[i]).abs() <= 1e-9 * 2.5 * len * len, "{i}: {got} vs {}", expect[i]);
+            assert!(
+                (got - expect[i]).abs() <= 1e-9 * 2.5 * len * len,
+                "{i}: {got} vs {}",
+                expect[i]
+            );
         }
     }
 

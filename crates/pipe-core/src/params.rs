@@ -241,8 +241,16 @@ impl Pipe {
         check_non_negative("tip_rotary_inertia", self.tip_rotary_inertia)?;
         let mass = self.mu_p() + self.mu_f();
         for (name, value, q) in [
-            ("internal_damping", self.internal_damping, self.internal_damping / self.youngs_modulus),
-            ("external_damping", self.external_damping, self.external_damping / mass),
+            (
+                "internal_damping",
+                self.internal_damping,
+                self.internal_damping / self.youngs_modulus,
+            ),
+            (
+                "external_damping",
+                self.external_damping,
+                self.external_damping / mass,
+            ),
             ("tip_mass", self.tip_mass, self.tip_mass / mass),
             ("gravity", self.gravity, self.gravity * mass * self.length),
         ] {
@@ -720,6 +728,58 @@ mod tests {
         let mut p = Pipe::lin_tsai_1997();
         p.length = 1e-110;
         assert_eq!(refused_for(&p), "length");
+    }
+
+    #[test]
+    fn options_beyond_the_paper_are_checked_by_the_pipe_validator() {
+        let cases: [(fn(&mut Pipe), &str); 8] = [
+            (|p| p.gravity = -1.0, "gravity"),
+            (|p| p.gravity = f64::INFINITY, "gravity"),
+            (|p| p.internal_damping = f64::NAN, "internal_damping"),
+            (|p| p.external_damping = -1.0, "external_damping"),
+            (|p| p.tip_mass = -1.0, "tip_mass"),
+            (|p| p.tip_rotary_inertia = -1.0, "tip_rotary_inertia"),
+            (
+                |p| {
+                    p.springs = vec![Spring {
+                        x_over_l: 0.55,
+                        k_w: 1.0,
+                        k_theta: 0.0,
+                    }]
+                },
+                "springs x_over_L",
+            ),
+            (
+                |p| {
+                    p.springs = vec![Spring {
+                        x_over_l: 0.5,
+                        k_w: -1.0,
+                        k_theta: 0.0,
+                    }]
+                },
+                "springs k_w",
+            ),
+        ];
+        for (change, name) in cases {
+            let mut p = Pipe::lin_tsai_1997();
+            change(&mut p);
+            assert_eq!(refused_for(&p), name);
+        }
+        assert!(Orientation::parse("sideways").is_err());
+        // the defaults add nothing to the section
+        assert!(!Pipe::lin_tsai_1997().section(22.0).extras.any());
+        let mut p = Pipe::lin_tsai_1997();
+        p.orientation = Orientation::Standing;
+        p.springs = vec![Spring {
+            x_over_l: 0.5,
+            k_w: 3.0,
+            k_theta: 0.5,
+        }];
+        p.validate().unwrap();
+        let s = p.section(0.0);
+        assert_eq!(s.extras.gravity_axial, -9.81);
+        assert_eq!(s.extras.springs.as_slice(), &[(5, 3.0, 0.5)]);
+        assert!((p.gamma() + s.mass * 9.81 * p.length.powi(3) / p.ei()).abs() < 1e-12);
     }
 
     #[test]

@@ -54,9 +54,9 @@
 use crate::assembly::Model;
 use crate::banded::BandLu;
 use crate::element::{matvec, Mat6, Vec6};
-use crate::transform::{to_global, to_local};
 use crate::error::{check_finite, Error, Result};
 use crate::params::Pipe;
+use crate::transform::{to_global, to_local};
 
 /// Newton iterations allowed per load increment.
 const NEWTON_MAX: usize = 30;

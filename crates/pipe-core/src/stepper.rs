@@ -477,7 +477,8 @@ impl Stepper {
                 let mut out = e.k;
                 for p in 0..6 {
                     for q in 0..6 {
-                        out[p][q] = wl * out[p][q] + ((wm * a0) * e.m[p][q] + (wl * a1) * e.c[p][q]);
+                        out[p][q] =
+                            wl * out[p][q] + ((wm * a0) * e.m[p][q] + (wl * a1) * e.c[p][q]);
                     }
                 }
                 out

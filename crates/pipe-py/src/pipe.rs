@@ -8,8 +8,8 @@ use crate::conversion::{f64_arg, f64_vec_arg, opt_f64_arg, usize_arg};
 use crate::error::py;
 use crate::simulation::reduce_with;
 use pipe_core::control::{ControlLaw, Weighting};
-use pipe_core::simulation::Control;
 use pipe_core::params::{Orientation, Spring};
+use pipe_core::simulation::Control;
 use pipe_core::{Inertia, Pipe};
 
 /// Validated pipe properties (SI). Built by `pipeflow.Pipe`.
