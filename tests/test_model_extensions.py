@@ -231,3 +231,12 @@ def test_dimensionless_pipe_has_the_reference_scales():
     assert p.gamma == pytest.approx(-4.0, rel=1e-14) and p.orientation == "standing"
     assert p.alpha == pytest.approx(1e-3, rel=1e-14)
     assert p.tip_mass == 0.3 and p.n_elements == 12
+
+
+def test_the_stability_map_gives_the_galerkin_critical_speeds():
+    from pipeflow.analysis import stability_map
+
+    smap = stability_map((10.0,), betas=[0.2, 0.5], u_max=15.0)
+    for beta, u in zip(smap.betas, smap.first_loss(10.0), strict=True):
+        u_g = galerkin.critical_speed(beta, u_max=15.0, du=0.05, gamma=10.0, n_modes=24)
+        assert abs(u - u_g) <= 1e-3 * u_g, (beta, u, u_g)

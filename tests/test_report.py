@@ -252,3 +252,17 @@ def test_a_new_section_is_one_entry_of_the_section_list(tmp_path, monkeypatch):
     md = _reproduce(tmp_path, only="fig10").read_text(encoding="utf-8")
     assert "## Beyond the paper: a test section\n\n1 figures were run." in md
     assert md.index("a test section") < md.index("## Assumptions")
+
+
+def test_report_has_the_gravity_map_and_a_controlled_hanging_pipe(full):
+    # beyond the paper: the β–u map for γ = −10, 0, 10, 100 (u_cr at γ = 0, β = 0.5 is the
+    # Gregory–Païdoussis 9.322 of tests/analytic.py) and the hanging pipe under control
+    out, md, _ = full
+    block = _block(md, "Beyond the paper: gravity")
+    assert (out / "gravity_map.png").exists() and "gravity_map.png" in block
+    row = next(line for line in block.splitlines() if line.startswith("| 0 |"))
+    u05 = float(row.split("|")[4])
+    assert abs(u05 - analytic.critical_flow_velocity(0.5)[0]) <= 1e-3 * u05
+    amps = [float(x) for x in re.findall(r"is ([0-9.e+-]+) m uncontrolled and ([0-9.e+-]+) m under", block)[0]]
+    assert amps[1] < 0.01 * amps[0]
+    assert not _placeholders(block)

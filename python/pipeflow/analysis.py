@@ -37,6 +37,8 @@ __all__ = [
     "bifurcation",
     "bifurcation_simulations",
     "bifurcation_diagram",
+    "StabilityMap",
+    "stability_map",
 ]
 
 
@@ -302,3 +304,65 @@ def bifurcation(
     """
     sims = bifurcation_simulations(pipe, flow_speeds, duration=duration, **options)
     return bifurcation_diagram(sweep(sims, executor=executor), window=window)
+
+
+@dataclass(frozen=True)
+class StabilityMap:
+    """Stability boundaries u(β) of the dimensionless pipe for several gravity parameters.
+
+    Attributes
+    ----------
+    gammas : tuple of float
+        γ = (μp+μf) g L³/EI of each curve (> 0 hanging, < 0 standing).
+    betas : ndarray (m,)
+        Mass ratios β.
+    boundaries : dict
+        γ -> list (one per β) of lists of (u, kind) with kind ``"lost"`` or ``"regained"``,
+        in increasing u (a pipe buckled at rest, γ < −7.837, starts with ``"regained"``).
+    u_max : float
+        Upper end of every search in u.
+    n_elements : int
+        Mesh of :meth:`pipeflow.Pipe.dimensionless`.
+    """
+
+    gammas: tuple[float, ...]
+    betas: np.ndarray
+    boundaries: dict[float, list[list[tuple[float, str]]]]
+    u_max: float
+    n_elements: int
+
+    def first_loss(self, gamma: float) -> np.ndarray:
+        """u_cr(β): the first ``"lost"`` boundary for each β (NaN if none below u_max)."""
+        return np.array([next((u for u, k in b if k == "lost"), np.nan) for b in self.boundaries[gamma]])
+
+
+def stability_map(gammas=(-10.0, 0.0, 10.0, 100.0), betas=None, *, u_max: float = 40.0,
+                  n_elements: int = 12) -> StabilityMap:
+    """The β–u stability map of Païdoussis (1998, §3.5.6, Fig. 3.45): every boundary in
+    (0, u_max] of :func:`pipeflow.dimensionless_stability_boundaries` on
+    ``Pipe.dimensionless(β, gamma=γ, n_elements=n_elements)`` for each γ and β.
+
+    Parameters
+    ----------
+    gammas : sequence of float
+        Gravity parameters γ.
+    betas : array_like, optional
+        Mass ratios 0 < β < 1 (default 0.05, 0.10, …, 0.95).
+    u_max : float
+        Upper end of each search in u.
+    n_elements : int
+        Elements of each pipe (12 give u_cr to about 1e-4 relative).
+
+    Returns
+    -------
+    StabilityMap
+    """
+    from pipeflow.linear import dimensionless_stability_boundaries
+    from pipeflow.model import Pipe
+
+    bs = np.round(np.arange(0.05, 0.951, 0.05), 12) if betas is None else np.asarray(betas, dtype=float)
+    out: dict[float, list[list[tuple[float, str]]]] = {}
+    for g in gammas:
+        out[float(g)] = [[(b.flow_speed, b.kind) for b in dimensionless_stability_boundaries(
+            Pipe.dimensionless(float(beta), gamma=float(g), n_elements=n_elements), u_max=u_max)] for beta in bs]
+    return StabilityMap(tuple(float(g) for g in gammas), bs, out, float(u_max), int(n_elements))

@@ -53,6 +53,7 @@ __all__ = [
     "plot_energy",
     "plot_shapes",
     "plot_spectrum",
+    "plot_stability_map",
     "plot_tip_response",
 ]
 
@@ -588,6 +589,37 @@ def plot_bifurcation(
     ax.set_xlabel("flow speed v [m/s]")
     ax.set_ylabel("squared limit-cycle amplitude A² [m²]" if squared else "limit-cycle amplitude A [m]")
     _legend_if_labelled(ax, [label], legend)
+    return ax
+
+
+def plot_stability_map(smap: Any, *, ax: Axes | None = None, legend: bool = True) -> Axes:
+    """Plot a β–u stability map (:func:`pipeflow.analysis.stability_map`): for each γ the
+    speeds u where stability is lost (filled markers) or regained (open markers) against β,
+    and u_cr(β), the first loss, as a line.
+
+    Parameters
+    ----------
+    smap : StabilityMap
+        The boundaries to draw.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on. The default creates a new figure.
+    legend : bool, default True
+        Draw a legend (one entry per γ).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    ax = _axes(ax)
+    for g in smap.gammas:
+        (line,) = ax.plot(smap.betas, smap.first_loss(g), label=f"γ = {g:g}")
+        for beta, bs in zip(smap.betas, smap.boundaries[g], strict=True):
+            for u, kind in bs:
+                ax.plot(beta, u, "o", color=line.get_color(), markersize=3,
+                        markerfacecolor=line.get_color() if kind == "lost" else "none")
+    ax.set_xlabel("mass ratio β")
+    ax.set_ylabel("dimensionless flow speed u")
+    _legend_if_labelled(ax, [f"γ = {g:g}" for g in smap.gammas], legend)
     return ax
 
 

@@ -553,6 +553,7 @@ SECTIONS: list[Section] = [
     Section("closed_loop", _closed_loop_section),
     Section("failures", _failures_section),
     Section("bifurcation", lambda data: _bifurcation_blocks(data)),
+    Section("gravity", lambda data: _gravity_blocks(data)),
     Section("assumptions", _assumptions_section),
     Section("figures", _figures_section),
 ]
@@ -561,6 +562,64 @@ SECTIONS: list[Section] = [
 def _document(data: ReportData) -> list[Block]:
     """The report as blocks (headings, paragraphs, tables, lists, images), section by section."""
     return [block for section in SECTIONS for block in section.render(data)]
+
+
+#: γ of the β–u stability map of the gravity section (Païdoussis 1998, Fig. 3.45).
+GRAVITY_GAMMAS = (-10.0, 0.0, 10.0, 100.0)
+#: β at which the gravity section tabulates u_cr.
+_GRAVITY_TABLE_BETAS = (0.1, 0.3, 0.5, 0.7, 0.9)
+
+
+def _gravity_extras() -> dict[str, Any]:
+    """The β–u map for :data:`GRAVITY_GAMMAS` and one controlled run of the paper's pipe
+    hanging, 5 % above its critical speed, with and without the paper's mid-span control."""
+    from pipeflow.analysis import stability_map
+    from pipeflow.simulation import Simulation
+
+    smap = stability_map(GRAVITY_GAMMAS)
+    pipe = Pipe.lin_tsai_1997(orientation="hanging")
+    v_cr = flutter(pipe).flow_speed
+    v = round(1.05 * v_cr, 2)
+    control = Control(actuators=[paper.MID_SPAN], q_over_w=paper.FIG6_Q_OVER_W)
+    runs = {name: Simulation(pipe, v, paper.DURATION, dt=paper.DT, control=c, record=["tip", "control_input"]).run()
+            for name, c in (("uncontrolled", None), ("controlled", control))}
+    last = {name: float(np.abs(r.tip[r.t >= paper.DURATION * 2 / 3, 1]).max()) for name, r in runs.items()}
+    return dict(map=smap, pipe=pipe, v_cr=v_cr, v=v, control=control, last=last,
+                peak_moment=float(np.abs(runs["controlled"].control_input).max()))
+
+
+def _gravity_blocks(data: ReportData) -> list[Block]:
+    g = data.extras.get("gravity")
+    if not g:
+        return []
+    smap = g["map"]
+    idx = [int(np.argmin(np.abs(smap.betas - b))) for b in _GRAVITY_TABLE_BETAS]
+    rows = tuple((f"{gm:g}", *[("none below " + f"{smap.u_max:g}") if np.isnan(u) else f"{u:.3f}"
+                               for u in smap.first_loss(gm)[idx]]) for gm in smap.gammas)
+    regained = [u for bs in smap.boundaries.get(-10.0, []) for u, k in bs[:1] if k == "regained"]
+    pipe = g["pipe"]
+    out: list[Block] = [
+        _Heading(2, "Beyond the paper: gravity, a hanging and a standing pipe"),
+        _Para((f"The weight (μp + μf) g along a vertical pipe adds −[T(x) w′]′ with the axial force "
+               f"T(x) = ±(μp + μf) g (L − x) to the linear model; γ = (μp + μf) g L³/EI > 0 hanging, < 0 "
+               f"standing. The β–u stability map below (Pipe.dimensionless, {smap.n_elements} elements, every "
+               f"change of stability for u ≤ {smap.u_max:g}) shows the hanging pipe stabilised and the "
+               f"standing one destabilised, as in Païdoussis (1998), Fig. 3.45. A standing pipe buckles under "
+               f"its own weight beyond γ = −7.837 (Greenhill)"
+               + (f"; at γ = −10 it is buckled at rest, the flow restabilises it at u = {min(regained):.3f} "
+                  f"and flutter sets in at the speed in the table." if regained else "."),)),
+        _Table(("γ", *[f"u_cr at β = {b:g}" for b in _GRAVITY_TABLE_BETAS]), rows),
+    ]
+    if "gravity_map" in data.files:
+        out.append(_Image("stability map", data.files["gravity_map"]))
+    out.append(_Para((f"The paper's pipe hanging (γ = {pipe.gamma:.3f}) has v_cr = {g['v_cr']:.2f} m/s (horizontal: "
+                      f"{data.stability[0].critical_speed:.2f} m/s). At v = {g['v']:.2f} m/s, "
+                      f"{paper.DURATION:g} s from the static start (which carries the weight), the largest tip w "
+                      f"over the last third of the run is {g['last']['uncontrolled']:.4f} m uncontrolled and "
+                      f"{g['last']['controlled']:.2e} m under the control of eq. (21) at x/L = "
+                      f"{g['control'].actuators[0]:g}, Q*/W = {g['control'].q_over_w:g} (peak moment "
+                      f"{g['peak_moment']:.3g} N·m).",)))
+    return out
 
 
 def _bifurcation_blocks(data: ReportData) -> list[Block]:
@@ -950,6 +1009,22 @@ def _reproduce_into(out: Path, staging: Path, names: list[str], fmt: str, inerti
         file = f"bifurcation.{fmt}"
         _save(bifurcation_figure(bif).figure, staging / file, fmt)
         files["bifurcation"] = file
+    extras_data: dict[str, Any] = {}
+    if with_extras:
+        try:
+            extras_data["gravity"] = _gravity_extras()
+        except (RuntimeError, ValueError) as exc:
+            failures["gravity"] = f"{type(exc).__name__}: {exc}"
+    if "gravity" in extras_data:
+        import matplotlib.pyplot as plt
+
+        from pipeflow.plots import plot_stability_map
+
+        fig, ax = plt.subplots()
+        plot_stability_map(extras_data["gravity"]["map"], ax=ax)
+        file = f"gravity_map.{fmt}"
+        _save(fig, staging / file, fmt)
+        files["gravity_map"] = file
     table = {s: cost_curve(runs[s, paper.DURATION], duration=paper.DURATION) for s in _TABLE_SCENARIOS}
     stability = _stability_rows()
     speeds = {r.inertia: r.critical_speed for r in stability}
@@ -975,6 +1050,7 @@ def _reproduce_into(out: Path, staging: Path, names: list[str], fmt: str, inerti
         titles={n: CAPTIONS[n] for n in [*names, "bifurcation"]},
         variants=_variants(sets, computed, names, {c.id: c for _, c in claims}, speeds, inertia),
         closed_loop=_closed_loop_rows(pipe),
+        extras=extras_data,
     )
     (staging / "report.md").write_bytes(render_markdown(data).encode("utf-8"))
     (staging / "report.html").write_bytes(render_html(data).encode("utf-8"))
