@@ -55,7 +55,7 @@ TIME_BUDGETS: dict[str, float] = {
     "tests/test_convergence.py": 10,
     "tests/test_plots_spectral.py": 10,
     "tests/test_figures.py": 15,  # every figure of the reproduction drawn and inspected
-    "tests/test_report.py": 20,  # the report of one reproduction sweep, md and html
+    "tests/test_report.py": 35,  # the report of one reproduction sweep, md and html, the gravity map
     "tests/test_model_extensions.py": 60,  # continuum Galerkin solutions, 40-element stability maps
     "tests/test_model_nonlinear.py": 15,  # free decays, a ramp and pulsating flow with Floquet
     "tests/test_statics.py": 5,

@@ -336,6 +336,10 @@ class StabilityMap:
         return np.array([next((u for u, k in b if k == "lost"), np.nan) for b in self.boundaries[gamma]])
 
 
+#: The default mass ratios of :func:`stability_map`.
+_MAP_BETAS = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
+
+
 def stability_map(gammas=(-10.0, 0.0, 10.0, 100.0), betas=None, *, u_max: float = 40.0,
                   n_elements: int = 12) -> StabilityMap:
     """The β–u stability map of Païdoussis (1998, §3.5.6, Fig. 3.45): every boundary in
@@ -347,7 +351,7 @@ def stability_map(gammas=(-10.0, 0.0, 10.0, 100.0), betas=None, *, u_max: float 
     gammas : sequence of float
         Gravity parameters γ.
     betas : array_like, optional
-        Mass ratios 0 < β < 1 (default 0.05, 0.10, …, 0.95).
+        Mass ratios 0 < β < 1 (default 0.05, 0.1, 0.2, …, 0.9, 0.95).
     u_max : float
         Upper end of each search in u.
     n_elements : int
@@ -360,7 +364,7 @@ def stability_map(gammas=(-10.0, 0.0, 10.0, 100.0), betas=None, *, u_max: float 
     from pipeflow.linear import dimensionless_stability_boundaries
     from pipeflow.model import Pipe
 
-    bs = np.round(np.arange(0.05, 0.951, 0.05), 12) if betas is None else np.asarray(betas, dtype=float)
+    bs = np.array(_MAP_BETAS) if betas is None else np.asarray(betas, dtype=float)
     out: dict[float, list[list[tuple[float, str]]]] = {}
     for g in gammas:
         out[float(g)] = [[(b.flow_speed, b.kind) for b in dimensionless_stability_boundaries(
