@@ -207,3 +207,27 @@ def test_pulsating_flow_grows_inside_the_floquet_parametric_region_and_decays_ou
     late = res.t[i] > 0.5  # the other modes (Re λ < −20/s) have died out
     slope = np.polyfit(res.t[i][late], np.log(w[i][late]), 1)[0]
     assert abs(slope - rate) <= 0.1 * abs(rate) + 0.2, (slope, rate)
+
+
+def test_an_unsteady_run_saves_and_loads_with_its_flow_samples(tmp_path):
+    p = pf.Pipe.lin_tsai_1997(orientation="hanging", springs=[(0.5, 10.0, 0.0)])
+    sim = pf.Simulation(p, lambda t: 20.0 + 5.0 * t, 0.1)
+    res = sim.run()
+    res.save(tmp_path / "u.npz")
+    back = pf.load(tmp_path / "u.npz")
+    assert back.inputs == sim
+    np.testing.assert_array_equal(back.inputs.flow_speed, 20.0 + 5.0 * 1e-3 * np.arange(101))
+
+
+def test_energy_balance_closes_under_unsteady_flow():
+    # the work of the time-varying fluid terms is in the balance: a ramp closes it at Δt = 1 ms;
+    # for fast pulsation (v̇ up to 390 m/s²) the residual is a time-step error that falls with Δt
+    ramp = pf.Simulation(pf.Pipe.lin_tsai_1997(), lambda t: 20.0 + 5.0 * t, 0.5).run()
+    assert ramp.diagnostics.energy_residual < 1e-3
+
+    def pulsating(dt):
+        flow = lambda t: 21.0 * (1 + 0.15 * math.sin(125.0 * t))  # noqa: E731
+        return pf.Simulation(pf.Pipe.lin_tsai_1997(), flow, 0.5, dt=dt).run().diagnostics.energy_residual
+
+    coarse, fine = pulsating(1e-3), pulsating(2e-4)
+    assert fine < 1e-3 and fine < coarse / 3, (coarse, fine)

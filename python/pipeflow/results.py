@@ -387,7 +387,7 @@ class SimulationResult:
         arrays = {k: getattr(self, k) for k in _ARRAYS if getattr(self, k) is not None}
         for name in _INPUT_ARRAYS:
             a = getattr(self.inputs, name)
-            if a is not None:
+            if isinstance(a, np.ndarray):
                 arrays[f"inputs.{name}"] = a
         from pipeflow import __version__
 
@@ -414,7 +414,7 @@ class ResultFileError(ValueError):
     message names the file and what is wrong with it."""
 
 
-_INPUT_ARRAYS = ("initial_displacement", "base_acceleration")
+_INPUT_ARRAYS = ("initial_displacement", "base_acceleration", "flow_speed")  # flow_speed: when unsteady
 #: The members an archive may hold (``<name>.npy``).
 _MEMBERS = ("meta", *_ARRAYS, *(f"inputs.{n}" for n in _INPUT_ARRAYS))
 #: The default of ``load(max_bytes=)``: the largest archive, and the most its arrays may
@@ -582,7 +582,7 @@ def _inputs(ar: _Archive, meta: dict[str, Any]) -> Simulation:
     arrays = {}
     for name in _INPUT_ARRAYS:
         v, stem = d.get(name), f"inputs.{name}"
-        if v is None:
+        if v is None or (name == "flow_speed" and not isinstance(v, dict)):  # a steady speed is a number
             if stem in ar.headers:
                 raise ar.error(f"member `{stem}` is present but inputs.{name} is null")
             continue
