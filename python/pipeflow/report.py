@@ -570,22 +570,24 @@ GRAVITY_GAMMAS = (-10.0, 0.0, 10.0, 100.0)
 _GRAVITY_TABLE_BETAS = (0.1, 0.3, 0.5, 0.7, 0.9)
 
 
-def _gravity_extras() -> dict[str, Any]:
-    """The β–u map for :data:`GRAVITY_GAMMAS` and one controlled run of the paper's pipe
-    hanging, 5 % above its critical speed, with and without the paper's mid-span control."""
+def _gravity_extras(hanging: paper.Runs) -> dict[str, Any]:
+    """The β–u map for :data:`GRAVITY_GAMMAS` and the runs of the paper's pipe hanging,
+    5 % above its critical speed, with and without the paper's mid-span control (the
+    ``"hanging_control"`` scenario, computed in the sweep)."""
     from pipeflow.analysis import stability_map
-    from pipeflow.simulation import Simulation
 
     smap = stability_map(GRAVITY_GAMMAS)
-    pipe = Pipe.lin_tsai_1997(orientation="hanging")
-    v_cr = flutter(pipe).flow_speed
-    v = round(1.05 * v_cr, 2)
-    control = Control(actuators=[paper.MID_SPAN], q_over_w=paper.FIG6_Q_OVER_W)
-    runs = {name: Simulation(pipe, v, paper.DURATION, dt=paper.DT, control=c, record=["tip", "control_input"]).run()
-            for name, c in (("uncontrolled", None), ("controlled", control))}
-    last = {name: float(np.abs(r.tip[r.t >= paper.DURATION * 2 / 3, 1]).max()) for name, r in runs.items()}
-    return dict(map=smap, pipe=pipe, v_cr=v_cr, v=v, control=control, last=last,
-                peak_moment=float(np.abs(runs["controlled"].control_input).max()))
+    scenario = hanging[("hanging_control", paper.DURATION)]
+    free = next(r for c, r in scenario.items() if not c.controlled)
+    case, ctrl = next((c, r) for c, r in scenario.items() if c.controlled)
+    for r in (free, ctrl):
+        if not getattr(r, "success", False):
+            raise RuntimeError(f"the hanging-pipe run at v = {case.flow_speed:g} m/s failed")
+    last = {name: float(np.abs(r.tip[r.t >= paper.DURATION * 2 / 3, 1]).max())
+            for name, r in (("uncontrolled", free), ("controlled", ctrl))}
+    return dict(map=smap, pipe=hanging.pipe, v_cr=flutter(hanging.pipe).flow_speed, v=case.flow_speed,
+                location=case.location, q_over_w=case.q_over_w, last=last,
+                peak_moment=float(np.abs(ctrl.control_input).max()))
 
 
 def _gravity_blocks(data: ReportData) -> list[Block]:
@@ -617,7 +619,7 @@ def _gravity_blocks(data: ReportData) -> list[Block]:
                       f"{paper.DURATION:g} s from the static start (which carries the weight), the largest tip w "
                       f"over the last third of the run is {g['last']['uncontrolled']:.4f} m uncontrolled and "
                       f"{g['last']['controlled']:.2e} m under the control of eq. (21) at x/L = "
-                      f"{g['control'].actuators[0]:g}, Q*/W = {g['control'].q_over_w:g} (peak moment "
+                      f"{g['location']:g}, Q*/W = {g['q_over_w']:g} (the paper's numerics; peak moment "
                       f"{g['peak_moment']:.3g} N·m).",)))
     return out
 
@@ -914,6 +916,8 @@ def run_sets(inertia: str, names: Sequence[str], *, extras: bool) -> dict[str, R
     disturbed = tuple(n for n in names if n in _DISTURBED)
     sets = {"main": RunSet(Pipe.lin_tsai_1997(inertia=inertia), (*names, *_TABLE_SCENARIOS, *bif)),
             "inertia": RunSet(Pipe.lin_tsai_1997(inertia=other), tuple(names))}
+    if extras:
+        sets["hanging"] = RunSet(Pipe.lin_tsai_1997(inertia=inertia, orientation="hanging"), ("hanging_control",))
     if disturbed:
         for tip in SENSITIVITY_TIPS:
             sets[f"tip_{tip * 1e3:g}"] = RunSet(Pipe.lin_tsai_1997(inertia=inertia), disturbed, initial_tip=tip)
@@ -1012,7 +1016,7 @@ def _reproduce_into(out: Path, staging: Path, names: list[str], fmt: str, inerti
     extras_data: dict[str, Any] = {}
     if with_extras:
         try:
-            extras_data["gravity"] = _gravity_extras()
+            extras_data["gravity"] = _gravity_extras(computed["hanging"])
         except (RuntimeError, ValueError) as exc:
             failures["gravity"] = f"{type(exc).__name__}: {exc}"
     if "gravity" in extras_data:

@@ -305,6 +305,17 @@ def bifurcation_scenario(pipe: Pipe, duration: float = BIFURCATION_DURATION, *,
     return {Case(float(s.flow_speed)): s for s in sims}
 
 
+def hanging_control_scenario(pipe: Pipe, duration: float = DURATION) -> Scenario:
+    """Beyond the paper: `pipe` (the paper's pipe hanging, in :func:`pipeflow.report.reproduce`)
+    5 % above its own critical speed, uncontrolled and under the control of Figs 6–7
+    (x/L = 0.5, Q*/W = 6), with the paper's numerics; the static start carries the weight."""
+    from pipeflow.linear import flutter
+
+    v = round(1.05 * flutter(pipe).flow_speed, 2)
+    cases = [Case(v), Case(v, MID_SPAN, FIG6_Q_OVER_W)]
+    return {c: simulation(pipe, c, duration) for c in cases}
+
+
 def _bifurcation(formulation: str) -> Callable[[Pipe, float], Scenario]:
     return lambda pipe, duration: bifurcation_scenario(pipe, duration, formulation=formulation)
 
@@ -319,6 +330,7 @@ SCENARIOS: dict[str, tuple[Callable[[Pipe, float], Scenario], float]] = {
     "disturbances": (disturbance_scenario, DURATION),
     "base": (base_scenario, DURATION),
     **{f"bifurcation_{f}": (_bifurcation(f), BIFURCATION_DURATION) for f in BIFURCATION_FORMULATIONS},
+    "hanging_control": (hanging_control_scenario, DURATION),
 }
 
 #: Figure -> the scenarios it draws or judges (run at the figure's duration).
