@@ -231,3 +231,23 @@ def test_energy_balance_closes_under_unsteady_flow():
 
     coarse, fine = pulsating(1e-3), pulsating(2e-4)
     assert fine < 1e-3 and fine < coarse / 3, (coarse, fine)
+
+
+@pytest.mark.parametrize("orientation", ["hanging", "standing"])
+@pytest.mark.parametrize("factor", [0.97, 1.03])
+def test_small_motions_of_a_vertical_nonlinear_pipe_grow_at_the_rate_of_the_linear_model_with_its_weight(
+        orientation, factor):
+    # the non-linear model carries the weight as a dead load on rotating elements, the linear
+    # one as the geometric stiffness ∫T N_xᵀN_x (verified against the Galerkin solution):
+    # near v_cr both give the same growth rate (to the O(l²) difference of the two forms and
+    # the fit, within 5 % at the paper's 10 elements)
+    p = pf.Pipe.lin_tsai_1997(orientation=orientation)
+    v = factor * pf.flutter(p).flow_speed
+    lam = pf.modes(p, v).bending.eigenvalues
+    rate = lam.real.max()
+    res = pf.Simulation(p, v, 1.5, dt=5e-4, initial_tip_displacement=1e-4, record=["tip"]).run()
+    w = np.abs(np.asarray(res.tip)[:, 1])
+    i = np.where((w[1:-1] > w[:-2]) & (w[1:-1] >= w[2:]))[0] + 1
+    late = res.t[i] > 0.5
+    slope = np.polyfit(res.t[i][late], np.log(w[i][late]), 1)[0]
+    assert abs(slope - rate) <= 0.05 * abs(rate), (slope, rate)
