@@ -24,13 +24,13 @@ tip weight); the fluid terms are projected as they stand (u² ∫φ_i φ_j'' and
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 from scipy.optimize import brentq
 
 
-@lru_cache(maxsize=None)
+@cache
 def beam_roots(n: int) -> np.ndarray:
     """The first n roots of 1 + cos λ cosh λ = 0 (as cos λ + 1/cosh λ = 0)."""
     out = []
@@ -42,7 +42,7 @@ def beam_roots(n: int) -> np.ndarray:
     return np.array(out)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _basis(n: int, n_quad: int):
     """φ, φ', φ'' at the quadrature points (n × q), the weights, and φ, φ' at ξ = 1."""
     lam = beam_roots(n)
@@ -104,7 +104,7 @@ def stability_boundaries(beta: float, u_max: float, du: float = 0.02, **kw) -> l
     us = np.arange(0.0, u_max + du / 2, du)
     g = [f(x) for x in us]
     out = []
-    for a, b, ga, gb in zip(us[:-1], us[1:], g[:-1], g[1:]):
+    for a, b, ga, gb in zip(us[:-1], us[1:], g[:-1], g[1:], strict=True):
         if (ga > 0) != (gb > 0):
             out.append((brentq(f, a, b, xtol=1e-12, rtol=1e-12), gb > 0))
     return out

@@ -6,12 +6,11 @@ from __future__ import annotations
 
 import math
 
+import galerkin
 import numpy as np
+import pipeflow as pf
 import pytest
 from scipy.optimize import brentq
-
-import galerkin
-import pipeflow as pf
 
 
 def _boundaries_u(pipe: pf.Pipe, u_max: float):

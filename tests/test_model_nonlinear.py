@@ -5,11 +5,10 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-import pytest
-
 import galerkin
+import numpy as np
 import pipeflow as pf
+import pytest
 from pipeflow import _core
 
 
@@ -158,9 +157,8 @@ def _floquet_exponent(pipe: pf.Pipe, v0: float, mu: float, omega: float) -> floa
     direct integration over one period T = 2π/Ω (DOP853). C₁, K₂ from the linear matrices
     at two speeds; K₃ = μf Σ ∫(L − x) NᵀN_xx dx of the fluid acceleration, assembled
     here from the NumPy reference's shape functions."""
-    from scipy.integrate import solve_ivp
-
     from reference import numpy_pipe as ref
+    from scipy.integrate import solve_ivp
 
     n = pipe.n_elements
     m0, c0, k0 = pf.global_matrices(pipe, 0.0)

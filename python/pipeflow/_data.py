@@ -251,8 +251,7 @@ def _rows(result: Any) -> list[tuple[str, str]]:
         amp = (f"max {float(np.max(np.abs(tip[:, 1]))):.4g} m, "
                f"last window {limit_cycle_amplitude(result.t, tip[:, 1]):.4g} m")
     return [
-        ("flow speed", f"{inputs.flow_speed:g} m/s" if np.isscalar(inputs.flow_speed)
-         else f"{inputs.flow_speed[0]:g} … {inputs.flow_speed[-1]:g} m/s (unsteady)"),
+        ("flow speed", _flow_text(inputs.flow_speed)),
         ("duration", f"{inputs.duration:g} s (dt = {result.dt:g} s, {result.n_steps} steps)"),
         ("elements", f"{inputs.pipe.n_elements}"),
         ("control", _control_line(result)),
@@ -510,3 +509,9 @@ def grid(
         "pipeflow_version": _version(),
     }
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _flow_text(v: object) -> str:
+    """A steady speed, or the range of an unsteady flow's samples [m/s]."""
+    fs = np.asarray(v, dtype=float)
+    return f"{fs.item():g} m/s" if fs.ndim == 0 else f"{fs[0]:g} … {fs[-1]:g} m/s (unsteady)"

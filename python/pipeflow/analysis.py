@@ -340,8 +340,8 @@ class StabilityMap:
 _MAP_BETAS = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
 
 
-def stability_map(gammas=(-10.0, 0.0, 10.0, 100.0), betas=None, *, u_max: float = 40.0,
-                  n_elements: int = 12) -> StabilityMap:
+def stability_map(gammas: Sequence[float] = (-10.0, 0.0, 10.0, 100.0), betas: npt.ArrayLike | None = None, *,
+                  u_max: float = 40.0, n_elements: int = 12) -> StabilityMap:
     """The β–u stability map of Païdoussis (1998, §3.5.6, Fig. 3.45): every boundary in
     (0, u_max] of :func:`pipeflow.dimensionless_stability_boundaries` on
     ``Pipe.dimensionless(β, gamma=γ, n_elements=n_elements)`` for each γ and β.

@@ -451,7 +451,7 @@ def stability_boundaries(pipe: Pipe, *, v_max: float = 100.0, resolution: float 
     return _boundaries(out)
 
 
-def _dimensionless_scales(pipe: Pipe, n_elements) -> tuple[float, float]:
+def _dimensionless_scales(pipe: Pipe, n_elements: int | None) -> tuple[float, float]:
     """(u per m/s, dimensionless time per s) of a pipe, refusing a second mesh."""
     if n_elements is not None:
         raise _core.InvalidParameterError(
@@ -544,8 +544,9 @@ def dimensionless_stability_boundaries(beta: float | Pipe, *, u_max: float = 20.
     """
     if isinstance(beta, Pipe):
         per_v, t0 = _dimensionless_scales(beta, n_elements)
-        out = stability_boundaries(beta, v_max=_number("u_max", u_max) / per_v, resolution=resolution, n_scan=n_scan)
-        return [StabilityBoundary(b.flow_speed * per_v, b.kind, b.frequency * t0) for b in out]
+        found = stability_boundaries(beta, v_max=_number("u_max", u_max) / per_v, resolution=resolution,
+                                     n_scan=n_scan)
+        return [StabilityBoundary(b.flow_speed * per_v, b.kind, b.frequency * t0) for b in found]
     n_elements = 20 if n_elements is None else n_elements
     out = _core.dimensionless_stability_boundaries(float(beta), n_elements, _number("u_max", u_max),
                                                    _number("resolution", resolution), _n_scan(n_scan))

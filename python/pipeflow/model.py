@@ -104,7 +104,7 @@ class Pipe:
     external_damping: float = 0.0
     tip_mass: float = 0.0
     tip_rotary_inertia: float = 0.0
-    springs: tuple = ()
+    springs: tuple[tuple[float, float, float], ...] = ()
     _core_pipe: _core.CorePipe = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

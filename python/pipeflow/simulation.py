@@ -99,11 +99,12 @@ def _resolve_numerics(sim: Simulation) -> None:
             )
 
 
-def _speed_text(v) -> str:
+def _speed_text(v: object) -> str:
     """``v=22 m/s``, or the range of an unsteady flow."""
-    if isinstance(v, np.ndarray):
-        return f"v={v[0]:g}…{v[-1]:g} m/s (unsteady)"
-    return f"v={v:g} m/s"
+    fs = np.asarray(v, dtype=float)
+    if fs.ndim:
+        return f"v={fs[0]:g}…{fs[-1]:g} m/s (unsteady)"
+    return f"v={fs.item():g} m/s"
 
 
 def _float_array(name: str, value: Any, shape: tuple[int, ...] | None = None) -> np.ndarray | None:
@@ -209,7 +210,7 @@ class Simulation:
     """
 
     pipe: Pipe
-    flow_speed: float
+    flow_speed: float | np.ndarray | Callable[[float], float]
     duration: float
     _: KW_ONLY
     dt: float = 1e-3
@@ -247,7 +248,7 @@ class Simulation:
             ) from None
         object.__setattr__(self, "record", rec)
         n_steps = _core.n_steps_for(self.duration, self.dt)
-        v = self.flow_speed
+        v: Any = self.flow_speed
         if callable(v):
             times = float(self.dt) * np.arange(n_steps + 1)
             try:
@@ -255,9 +256,12 @@ class Simulation:
             except Exception as e:  # the user's function failed: say where
                 raise _core.InvalidParameterError(f"`flow_speed` is invalid: calling it raised {e!r}") from e
         if not np.isscalar(v):
-            v = _float_array("flow_speed", v)
-            if v.ndim != 1:
-                raise _core.InvalidParameterError(f"`flow_speed` has shape {v.shape}: expected ({n_steps + 1},)")
+            samples = _float_array("flow_speed", v)
+            assert samples is not None
+            if samples.ndim != 1:
+                raise _core.InvalidParameterError(
+                    f"`flow_speed` has shape {samples.shape}: expected ({n_steps + 1},)")
+            v = samples
         object.__setattr__(self, "flow_speed", v)
         object.__setattr__(self, "duration", float(self.duration))
         object.__setattr__(self, "dt", float(self.dt))

@@ -302,7 +302,7 @@ def bifurcation_scenario(pipe: Pipe, duration: float = BIFURCATION_DURATION, *,
     numerics = {**SCHEMES["accurate"], "formulation": formulation}
     sims = bifurcation_simulations(pipe, BIFURCATION_SPEEDS, duration=duration, dt=DT,
                                    initial_tip_displacement=INITIAL_TIP, scheme=BIFURCATION_SCHEME, **numerics)
-    return {Case(float(s.flow_speed)): s for s in sims}
+    return {Case(float(np.asarray(s.flow_speed))): s for s in sims}
 
 
 def hanging_control_scenario(pipe: Pipe, duration: float = DURATION) -> Scenario:
