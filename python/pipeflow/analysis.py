@@ -332,7 +332,18 @@ class StabilityMap:
     n_elements: int
 
     def first_loss(self, gamma: float) -> np.ndarray:
-        """u_cr(β): the first ``"lost"`` boundary for each β (NaN if none below u_max)."""
+        """u_cr(β): the first ``"lost"`` boundary for each β.
+
+        Parameters
+        ----------
+        gamma : float
+            One of :attr:`gammas`.
+
+        Returns
+        -------
+        ndarray (m,)
+            u_cr at each of :attr:`betas` (NaN where stability is not lost below u_max).
+        """
         return np.array([next((u for u, k in b if k == "lost"), np.nan) for b in self.boundaries[gamma]])
 
 
@@ -360,6 +371,7 @@ def stability_map(gammas: Sequence[float] = (-10.0, 0.0, 10.0, 100.0), betas: np
     Returns
     -------
     StabilityMap
+        Every boundary of every (γ, β), with u_cr(β) by :meth:`StabilityMap.first_loss`.
     """
     from pipeflow.linear import dimensionless_stability_boundaries
     from pipeflow.model import Pipe
