@@ -249,3 +249,15 @@ def test_small_motions_of_a_vertical_nonlinear_pipe_grow_at_the_rate_of_the_line
     late = res.t[i] > 0.5
     slope = np.polyfit(res.t[i][late], np.log(w[i][late]), 1)[0]
     assert abs(slope - rate) <= 0.05 * abs(rate), (slope, rate)
+
+
+def test_the_control_law_follows_an_unsteady_flow_through_the_critical_speed():
+    # (21) uses the K̂ of each step, built at v(t_{k+1}): a ramp 20 → 25 m/s through
+    # v_cr = 21.6 m/s grows to a large limit-cycle amplitude uncontrolled, and decays under
+    # the paper's mid-span control
+    p = pf.Pipe.lin_tsai_1997()
+    control = pf.Control(actuators=[0.5], q_over_w=6.0)
+    tips = {c is None: np.abs(pf.Simulation(p, lambda t: 20.0 + 5.0 * t, 1.0, control=c,
+                                            record=["tip"]).run().tip[-200:, 1]).max()
+            for c in (None, control)}
+    assert tips[True] > 0.05 > 1e3 * tips[False], tips
