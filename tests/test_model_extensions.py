@@ -43,8 +43,7 @@ def test_options_at_their_defaults_leave_the_paper_matrices_bit_for_bit_unchange
 @pytest.mark.parametrize("gamma", [-5.0, 10.0, 100.0])
 @pytest.mark.parametrize("beta", [0.2, 0.5, 0.65])
 def test_critical_speed_with_gravity_matches_the_continuum_galerkin_solution(gamma, beta):
-    fe = _boundaries_u(pf.Pipe.dimensionless(beta, gamma=gamma, n_elements=40), 22.0)
-    u_fe = next(u for u, kind in fe if kind == "lost")
+    u_fe = pf.dimensionless_critical_speed(pf.Pipe.dimensionless(beta, gamma=gamma, n_elements=40), u_max=22.0).flow_speed
     u_g = galerkin.critical_speed(beta, u_max=22.0, du=0.05, gamma=gamma, n_modes=24)
     assert abs(u_fe - u_g) <= 1e-3 * u_g, (u_fe, u_g)
 
@@ -137,7 +136,7 @@ def test_tip_mass_critical_speed_matches_the_continuum_galerkin_solution(beta):
     # the beam functions (zero shear at ξ = 1) miss the shear the tip mass needs there, so
     # the Galerkin speed converges as N⁻² (3.3971, 3.3983, 3.3988, 3.3990 at N = 20, 30,
     # 45, 60 for β = 0.2): Richardson's extrapolation of N = 45 and 60 with that order
-    u45, u60 = (galerkin.critical_speed(beta, u_max=8.0, du=0.05, r=r, n_modes=n, n_quad=800) for n in (45, 60))
+    u45, u60 = (galerkin.critical_speed(beta, u_max=8.0, du=0.2, r=r, n_modes=n, n_quad=800) for n in (45, 60))
     u_g = (60 ** 2 * u60 - 45 ** 2 * u45) / (60 ** 2 - 45 ** 2)
     assert abs(u_fe - u_g) <= 1e-3 * u_g, (u_fe, u_g)
 

@@ -255,12 +255,14 @@ class Simulation:
                 v = [v(float(t)) for t in times]
             except Exception as e:  # the user's function failed: say where
                 raise _core.InvalidParameterError(f"`flow_speed` is invalid: calling it raised {e!r}") from e
+        if v is None:
+            raise _core.InvalidParameterError(
+                "`flow_speed` = None is invalid: expected a speed >= 0 m/s, its N + 1 samples or a function of time")
         if not np.isscalar(v):
             samples = _float_array("flow_speed", v)
-            assert samples is not None
-            if samples.ndim != 1:
-                raise _core.InvalidParameterError(
-                    f"`flow_speed` has shape {samples.shape}: expected ({n_steps + 1},)")
+            if samples is None or samples.ndim != 1:
+                shape = None if samples is None else samples.shape
+                raise _core.InvalidParameterError(f"`flow_speed` has shape {shape}: expected ({n_steps + 1},)")
             v = samples
         object.__setattr__(self, "flow_speed", v)
         object.__setattr__(self, "duration", float(self.duration))
