@@ -74,6 +74,13 @@ class CorePipe:
         fluid_density: float,
         n_elements: int,
         inertia: str,
+        orientation: str,
+        gravity: float,
+        internal_damping: float,
+        external_damping: float,
+        tip_mass: float,
+        tip_rotary_inertia: float,
+        springs: Any,
     ) -> CorePipe: ...
     def fields(self) -> dict[str, Any]: ...
     def __reduce__(self) -> tuple[Any, ...]: ...
@@ -91,6 +98,10 @@ class CorePipe:
     def fluid_mass_per_length(self) -> float: ...
     @property
     def mass_ratio(self) -> float: ...
+    @property
+    def gamma(self) -> float: ...
+    @property
+    def alpha(self) -> float: ...
     @property
     def n_dof(self) -> int: ...
 
@@ -123,7 +134,7 @@ class Simulation:
         cls,
         *,
         pipe: CorePipe,
-        flow_speed: float,
+        flow_speed: float | npt.NDArray[np.float64],
         formulation: str,
         dt: float,
         n_steps: int,

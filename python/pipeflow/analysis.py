@@ -37,6 +37,8 @@ __all__ = [
     "bifurcation",
     "bifurcation_simulations",
     "bifurcation_diagram",
+    "StabilityMap",
+    "stability_map",
 ]
 
 
@@ -302,3 +304,81 @@ def bifurcation(
     """
     sims = bifurcation_simulations(pipe, flow_speeds, duration=duration, **options)
     return bifurcation_diagram(sweep(sims, executor=executor), window=window)
+
+
+@dataclass(frozen=True)
+class StabilityMap:
+    """Stability boundaries u(β) of the dimensionless pipe for several gravity parameters.
+
+    Attributes
+    ----------
+    gammas : tuple of float
+        γ = (μp+μf) g L³/EI of each curve (> 0 hanging, < 0 standing).
+    betas : ndarray (m,)
+        Mass ratios β.
+    boundaries : dict
+        γ -> list (one per β) of lists of (u, kind) with kind ``"lost"`` or ``"regained"``,
+        in increasing u (a pipe buckled at rest, γ < −7.837, starts with ``"regained"``).
+    u_max : float
+        Upper end of every search in u.
+    n_elements : int
+        Mesh of :meth:`pipeflow.Pipe.dimensionless`.
+    """
+
+    gammas: tuple[float, ...]
+    betas: np.ndarray
+    boundaries: dict[float, list[list[tuple[float, str]]]]
+    u_max: float
+    n_elements: int
+
+    def first_loss(self, gamma: float) -> np.ndarray:
+        """u_cr(β): the first ``"lost"`` boundary for each β.
+
+        Parameters
+        ----------
+        gamma : float
+            One of :attr:`gammas`.
+
+        Returns
+        -------
+        ndarray (m,)
+            u_cr at each of :attr:`betas` (NaN where stability is not lost below u_max).
+        """
+        return np.array([next((u for u, k in b if k == "lost"), np.nan) for b in self.boundaries[gamma]])
+
+
+#: The default mass ratios of :func:`stability_map`.
+_MAP_BETAS = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
+
+
+def stability_map(gammas: Sequence[float] = (-10.0, 0.0, 10.0, 100.0), betas: npt.ArrayLike | None = None, *,
+                  u_max: float = 40.0, n_elements: int = 12) -> StabilityMap:
+    """The β–u stability map of Païdoussis (1998, §3.5.6, Fig. 3.45): every boundary in
+    (0, u_max] of :func:`pipeflow.dimensionless_stability_boundaries` on
+    ``Pipe.dimensionless(β, gamma=γ, n_elements=n_elements)`` for each γ and β.
+
+    Parameters
+    ----------
+    gammas : sequence of float
+        Gravity parameters γ.
+    betas : array_like, optional
+        Mass ratios 0 < β < 1 (default 0.05, 0.1, 0.2, …, 0.9, 0.95).
+    u_max : float
+        Upper end of each search in u.
+    n_elements : int
+        Elements of each pipe (12 give u_cr to about 1e-4 relative).
+
+    Returns
+    -------
+    StabilityMap
+        Every boundary of every (γ, β), with u_cr(β) by :meth:`StabilityMap.first_loss`.
+    """
+    from pipeflow.linear import dimensionless_stability_boundaries
+    from pipeflow.model import Pipe
+
+    bs = np.array(_MAP_BETAS) if betas is None else np.asarray(betas, dtype=float)
+    out: dict[float, list[list[tuple[float, str]]]] = {}
+    for g in gammas:
+        out[float(g)] = [[(b.flow_speed, b.kind) for b in dimensionless_stability_boundaries(
+            Pipe.dimensionless(float(beta), gamma=float(g), n_elements=n_elements), u_max=u_max)] for beta in bs]
+    return StabilityMap(tuple(float(g) for g in gammas), bs, out, float(u_max), int(n_elements))

@@ -554,6 +554,7 @@ SECTIONS: list[Section] = [
     Section("failures", _failures_section),
     Section("bifurcation", lambda data: _bifurcation_blocks(data)),
     Section("controllers", lambda data: _controllers_blocks(data)),
+    Section("gravity", lambda data: _gravity_blocks(data)),
     Section("assumptions", _assumptions_section),
     Section("figures", _figures_section),
 ]
@@ -594,6 +595,66 @@ def _controllers_blocks(data: ReportData) -> list[Block]:
         out.append(_Bullets(tuple(notes)))
     if "controllers" in data.files:
         out.append(_Image("controllers", data.files["controllers"]))
+    return out
+
+
+#: γ of the β–u stability map of the gravity section (Païdoussis 1998, Fig. 3.45).
+GRAVITY_GAMMAS = (-10.0, 0.0, 10.0, 100.0)
+#: β at which the gravity section tabulates u_cr.
+_GRAVITY_TABLE_BETAS = (0.1, 0.3, 0.5, 0.7, 0.9)
+
+
+def _gravity_extras(hanging: paper.Runs) -> dict[str, Any]:
+    """The β–u map for :data:`GRAVITY_GAMMAS` and the runs of the paper's pipe hanging,
+    5 % above its critical speed, with and without the paper's mid-span control (the
+    ``"hanging_control"`` scenario, computed in the sweep)."""
+    from pipeflow.analysis import stability_map
+
+    smap = stability_map(GRAVITY_GAMMAS)
+    scenario = hanging[("hanging_control", paper.DURATION)]
+    free = next(r for c, r in scenario.items() if not c.controlled)
+    case, ctrl = next((c, r) for c, r in scenario.items() if c.controlled)
+    for r in (free, ctrl):
+        if not getattr(r, "success", False):
+            raise RuntimeError(f"the hanging-pipe run at v = {case.flow_speed:g} m/s failed")
+    last = {name: float(np.abs(r.tip[r.t >= paper.DURATION * 2 / 3, 1]).max())
+            for name, r in (("uncontrolled", free), ("controlled", ctrl))}
+    return dict(map=smap, pipe=hanging.pipe, v_cr=flutter(hanging.pipe).flow_speed, v=case.flow_speed,
+                location=case.location, q_over_w=case.q_over_w, last=last,
+                peak_moment=float(np.abs(ctrl.control_input).max()))
+
+
+def _gravity_blocks(data: ReportData) -> list[Block]:
+    g = data.extras.get("gravity")
+    if not g:
+        return []
+    smap = g["map"]
+    idx = [int(np.argmin(np.abs(smap.betas - b))) for b in _GRAVITY_TABLE_BETAS]
+    rows = tuple((f"{gm:g}", *[("none below " + f"{smap.u_max:g}") if np.isnan(u) else f"{u:.3f}"
+                               for u in smap.first_loss(gm)[idx]]) for gm in smap.gammas)
+    regained = [u for bs in smap.boundaries.get(-10.0, []) for u, k in bs[:1] if k == "regained"]
+    pipe = g["pipe"]
+    out: list[Block] = [
+        _Heading(2, "Beyond the paper: gravity, a hanging and a standing pipe"),
+        _Para((f"The weight (μp + μf) g along a vertical pipe adds −[T(x) w′]′ with the axial force "
+               f"T(x) = ±(μp + μf) g (L − x) to the linear model; γ = (μp + μf) g L³/EI > 0 hanging, < 0 "
+               f"standing. The β–u stability map below (Pipe.dimensionless, {smap.n_elements} elements, every "
+               f"change of stability for u ≤ {smap.u_max:g}) shows the hanging pipe stabilised and the "
+               f"standing one destabilised, as in Païdoussis (1998), Fig. 3.45. A standing pipe buckles under "
+               f"its own weight beyond γ = −7.837 (Greenhill)"
+               + (f"; at γ = −10 it is buckled at rest, the flow restabilises it at u = {min(regained):.3f} "
+                  f"and flutter sets in at the speed in the table." if regained else "."),)),
+        _Table(("γ", *[f"u_cr at β = {b:g}" for b in _GRAVITY_TABLE_BETAS]), rows),
+    ]
+    if "gravity_map" in data.files:
+        out.append(_Image("stability map", data.files["gravity_map"]))
+    out.append(_Para((f"The paper's pipe hanging (γ = {pipe.gamma:.3f}) has v_cr = {g['v_cr']:.2f} m/s (horizontal: "
+                      f"{data.stability[0].critical_speed:.2f} m/s). At v = {g['v']:.2f} m/s, "
+                      f"{paper.DURATION:g} s from the static start (which carries the weight), the largest tip w "
+                      f"over the last third of the run is {g['last']['uncontrolled']:.4f} m uncontrolled and "
+                      f"{g['last']['controlled']:.2e} m under the control of eq. (21) at x/L = "
+                      f"{g['location']:g}, Q*/W = {g['q_over_w']:g} (the paper's numerics; peak moment "
+                      f"{g['peak_moment']:.3g} N·m).",)))
     return out
 
 
@@ -891,6 +952,8 @@ def run_sets(inertia: str, names: Sequence[str], *, extras: bool) -> dict[str, R
     disturbed = tuple(n for n in names if n in _DISTURBED)
     sets = {"main": RunSet(Pipe.lin_tsai_1997(inertia=inertia), (*names, *_TABLE_SCENARIOS, *bif)),
             "inertia": RunSet(Pipe.lin_tsai_1997(inertia=other), tuple(names))}
+    if extras:
+        sets["hanging"] = RunSet(Pipe.lin_tsai_1997(inertia=inertia, orientation="hanging"), ("hanging_control",))
     if disturbed:
         for tip in SENSITIVITY_TIPS:
             sets[f"tip_{tip * 1e3:g}"] = RunSet(Pipe.lin_tsai_1997(inertia=inertia), disturbed, initial_tip=tip)
@@ -998,6 +1061,20 @@ def _reproduce_into(out: Path, staging: Path, names: list[str], fmt: str, inerti
             file = f"controllers.{fmt}"
             _save(draw_controllers(extras_data["controllers"]), staging / file, fmt)
             files["controllers"] = file
+        try:
+            extras_data["gravity"] = _gravity_extras(computed["hanging"])
+        except (RuntimeError, ValueError) as exc:
+            failures["gravity"] = f"{type(exc).__name__}: {exc}"
+    if "gravity" in extras_data:
+        import matplotlib.pyplot as plt
+
+        from pipeflow.plots import plot_stability_map
+
+        fig, ax = plt.subplots()
+        plot_stability_map(extras_data["gravity"]["map"], ax=ax)
+        file = f"gravity_map.{fmt}"
+        _save(fig, staging / file, fmt)
+        files["gravity_map"] = file
     table = {s: cost_curve(runs[s, paper.DURATION], duration=paper.DURATION) for s in _TABLE_SCENARIOS}
     stability = _stability_rows()
     speeds = {r.inertia: r.critical_speed for r in stability}

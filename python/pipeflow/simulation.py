@@ -99,6 +99,14 @@ def _resolve_numerics(sim: Simulation) -> None:
             )
 
 
+def _speed_text(v: object) -> str:
+    """``v=22 m/s``, or the range of an unsteady flow."""
+    fs = np.asarray(v, dtype=float)
+    if fs.ndim:
+        return f"v={fs[0]:g}…{fs[-1]:g} m/s (unsteady)"
+    return f"v={fs.item():g} m/s"
+
+
 def _float_array(name: str, value: Any, shape: tuple[int, ...] | None = None) -> np.ndarray | None:
     """A contiguous, aligned float64 copy of an array-like (None stays None); complex
     input is refused rather than silently losing its imaginary part."""
@@ -127,8 +135,16 @@ class Simulation:
     ----------
     pipe : Pipe
         The pipe (paper §4 data by :meth:`Pipe.lin_tsai_1997`).
-    flow_speed : float
-        Flow speed v ≥ 0 [m/s].
+    flow_speed : float, array_like (N + 1,) or callable
+        Flow speed v ≥ 0 [m/s]: a constant, the samples v(t_k) at t_k = k Δt,
+        k = 0 … N, or a function v(t) of the time [s] (sampled at the t_k when the
+        simulation is made; the samples are kept). An unsteady flow adds the
+        fluid-acceleration term μf v̇ (L − x) w'' to the equations (FE form
+        μf v̇ ∫(L − x) NᵀN_xx dx, and C, K follow v(t)); step k → k+1 uses v_{k+1} and
+        v̇_{k+1} (the equation of motion is enforced at t_{k+1}, as the base
+        acceleration), with v̇_k from the samples by second-order finite differences
+        (central inside, one-sided at the ends: ``numpy.gradient(v, dt, edge_order=2)``).
+        The control law (21) uses the K̂ of each step, so it follows v(t).
     duration : float
         Simulated time [s]; N = duration/dt must be an integer (to 1e-9 N).
     dt : float, default 1e-3
@@ -196,7 +212,7 @@ class Simulation:
     """
 
     pipe: Pipe
-    flow_speed: float
+    flow_speed: float | np.ndarray | Callable[[float], float]
     duration: float
     _: KW_ONLY
     dt: float = 1e-3
@@ -234,6 +250,23 @@ class Simulation:
             ) from None
         object.__setattr__(self, "record", rec)
         n_steps = _core.n_steps_for(self.duration, self.dt)
+        v: Any = self.flow_speed
+        if callable(v):
+            times = float(self.dt) * np.arange(n_steps + 1)
+            try:
+                v = [v(float(t)) for t in times]
+            except Exception as e:  # the user's function failed: say where
+                raise _core.InvalidParameterError(f"`flow_speed` is invalid: calling it raised {e!r}") from e
+        if v is None:
+            raise _core.InvalidParameterError(
+                "`flow_speed` = None is invalid: expected a speed >= 0 m/s, its N + 1 samples or a function of time")
+        if not np.isscalar(v):
+            samples = _float_array("flow_speed", v)
+            if samples is None or samples.ndim != 1:
+                shape = None if samples is None else samples.shape
+                raise _core.InvalidParameterError(f"`flow_speed` has shape {shape}: expected ({n_steps + 1},)")
+            v = samples
+        object.__setattr__(self, "flow_speed", v)
         object.__setattr__(self, "duration", float(self.duration))
         object.__setattr__(self, "dt", float(self.dt))
         d0 = _float_array("initial_displacement", self.initial_displacement, (self.pipe.n_nodes, 3))
@@ -246,7 +279,7 @@ class Simulation:
         core = _core.Simulation(**self._core_kwargs(n_steps))
         object.__setattr__(self, "_core", core)
         for name in ("flow_speed", "initial_tip_displacement", "beta", "gamma", "rho_inf"):
-            if getattr(self, name) is not None:
+            if getattr(self, name) is not None and not isinstance(getattr(self, name), np.ndarray):
                 object.__setattr__(self, name, float(getattr(self, name)))
         for name in ("iterations", "every", "max_record_bytes"):
             object.__setattr__(self, name, int(getattr(self, name)))
@@ -366,7 +399,7 @@ class Simulation:
 
                     v = v.to_dict()
                     v["law"] = law_name(v["law"])  # a Python controller by name (JSON holds no code)
-            elif f.name in _ARRAY_FIELDS and v is not None:
+            elif (f.name in _ARRAY_FIELDS or f.name == "flow_speed") and isinstance(v, np.ndarray):
                 v = v.tolist() if arrays else {"shape": list(v.shape)}
             elif f.name == "record":
                 v = list(v)
@@ -401,7 +434,7 @@ class Simulation:
         kw["pipe"] = Pipe(**kw["pipe"])
         if kw.get("control") is not None:
             kw["control"] = Control(**kw["control"])
-        for name in _ARRAY_FIELDS:
+        for name in (*_ARRAY_FIELDS, "flow_speed"):
             if isinstance(kw.get(name), dict):
                 kw[name] = arrays.get(name)
         return cls(**kw)
@@ -423,7 +456,7 @@ class Simulation:
             if not f.init:
                 continue
             a, b = getattr(self, f.name), getattr(other, f.name)
-            if f.name in _ARRAY_FIELDS:
+            if f.name in _ARRAY_FIELDS or isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
                 if (a is None) != (b is None) or (a is not None and not np.array_equal(a, b)):
                     return False
             elif a != b:
@@ -437,7 +470,7 @@ class Simulation:
         return (_simulation_from_kwargs, (kw,))
 
     def __repr__(self) -> str:
-        parts = [f"v={self.flow_speed:g} m/s", f"duration={self.duration:g} s", f"dt={self.dt:g} s",
+        parts = [_speed_text(self.flow_speed), f"duration={self.duration:g} s", f"dt={self.dt:g} s",
                  f"n_elements={self.pipe.n_elements}", f"formulation={self.formulation!r}"]
         if self.iterations:
             parts.append(f"iterations={self.iterations}")
@@ -530,7 +563,7 @@ def run_all(
     total = sum(s.n_steps for s in sims)
     show = total >= PROGRESS_THRESHOLD if progress is None else bool(progress)
     if desc is None:
-        desc = f"simulate v={sims[0].flow_speed:g} m/s" if len(sims) == 1 else f"{len(sims)} simulations"
+        desc = f"simulate {_speed_text(sims[0].flow_speed)}" if len(sims) == 1 else f"{len(sims)} simulations"
     bar = _progress(total=total, desc=desc, enabled=show)
     # a Python controller (law=callable) runs in this thread, one call per step
     external = [i for i, s in enumerate(sims) if s.control is not None and callable(s.control.law)]

@@ -100,18 +100,32 @@ pub struct Model {
     pub formulation: Formulation,
     /// Element length l [m].
     pub l: f64,
-    interior: ElementLocal,
-    last: ElementLocal,
+    /// The distinct element matrices: [interior, last] for a uniform pipe, one per
+    /// element with intermediate springs or unsteady flow (see [`Model::kind`]).
+    locals: Vec<ElementLocal>,
+    per_element: bool,
 }
 
 impl Model {
-    /// Builds the element matrices (A5)–(A6).
+    /// Builds the element matrices (A5)–(A6), with the terms of [`crate::params::Extras`]:
+    /// c += (E*/E) k_p + (c_e/μ) m, the tip mass and rotary inertia on the tip node's
+    /// (u, w) and θ, node springs on the (u, w) and θ of their node (isotropic, so the
+    /// same in every rotated frame) and the fluid-acceleration stiffness
+    /// μf v̇ ∫(L − x) NᵀN_xx. Gravity enters the linear matrices
+    /// ([`Model::linear_matrices`]) and the dead load ([`Model::rigid_load`]).
     pub fn new(section: Section, formulation: Formulation) -> Self {
         let l = section.element_length();
+        let x = &section.extras;
         let m = element::mass(l, section.mass);
         let kp = element::pipe_stiffness(l, section.ea, section.ei);
         let boundary = formulation == Formulation::Paper;
-        let c = element::fluid_damping(l, section.mu_f_v, boundary);
+        let mut c = element::fluid_damping(l, section.mu_f_v, boundary);
+        if x.kv_ratio != 0.0 {
+            c = axpy(&c, x.kv_ratio, &kp);
+        }
+        if x.external_damping != 0.0 {
+            c = axpy(&c, x.external_damping / section.mass, &m);
+        }
         let kf = element::fluid_stiffness(l, section.mu_f_v2, boundary);
         let k = axpy(&kp, 1.0, &kf);
         let kf_rigid = if boundary { None } else { Some(kf) };
@@ -122,18 +136,95 @@ impl Model {
             kp,
             kf_rigid,
         };
-        let mut last = interior.clone();
+        let n = section.n_elements;
+        let per_element =
+            x.mu_f_vdot != 0.0 || x.springs.as_slice().iter().any(|&(node, _, _)| node != n);
+        let mut locals = vec![interior; if per_element { n } else { 2 }];
+        if per_element && x.mu_f_vdot != 0.0 {
+            for (j, e) in locals.iter_mut().enumerate() {
+                let s0 = x.mu_f_vdot * (section.length - j as f64 * l);
+                let kv = element::flow_acceleration_stiffness(l, s0, -x.mu_f_vdot * l);
+                e.k = axpy(&e.k, 1.0, &kv);
+                if let Some(kr) = &mut e.kf_rigid {
+                    *kr = axpy(kr, 1.0, &kv);
+                }
+            }
+        }
+        let last = locals.len() - 1;
         if boundary {
-            last.c = axpy(&c, 1.0, &element::free_end_damping(l, section.mu_f_v));
-            last.k = axpy(&k, 1.0, &element::free_end_stiffness(l, section.mu_f_v2));
+            let e = &mut locals[last];
+            e.c = axpy(&e.c, 1.0, &element::free_end_damping(l, section.mu_f_v));
+            e.k = axpy(&e.k, 1.0, &element::free_end_stiffness(l, section.mu_f_v2));
+        }
+        let tip = &mut locals[last];
+        tip.m[3][3] += x.tip_mass;
+        tip.m[4][4] += x.tip_mass;
+        tip.m[5][5] += x.tip_rotary_inertia;
+        for &(node, k_w, k_theta) in x.springs.as_slice() {
+            let e = &mut locals[if per_element { node - 1 } else { last }];
+            e.k[3][3] += k_w;
+            e.k[4][4] += k_w;
+            e.k[5][5] += k_theta;
         }
         Model {
             section,
             formulation,
             l,
-            interior,
-            last,
+            locals,
+            per_element,
         }
+    }
+
+    /// Index of element j's matrices among the distinct ones ([`Model::n_kinds`]).
+    #[inline]
+    pub fn kind(&self, j: usize) -> usize {
+        if self.per_element {
+            j
+        } else {
+            usize::from(j + 1 == self.section.n_elements)
+        }
+    }
+    /// Number of distinct element matrices.
+    pub fn n_kinds(&self) -> usize {
+        self.locals.len()
+    }
+    /// The distinct element matrices, by kind.
+    pub fn kinds(&self) -> &[ElementLocal] {
+        &self.locals
+    }
+
+    /// The rigid field r whose inertia load −M r is the base excitation and the weight:
+    /// (−g_x, a_w, 0) at both nodes of an element (global), so that −M r carries the
+    /// dead weight M g_x along the axis (pipe, fluid and tip mass; consistent with the
+    /// rotated element mass) and −M a_w the transverse base acceleration a_w [m/s²].
+    #[inline]
+    pub fn rigid_load(&self, a_w: f64) -> Vec6 {
+        let g = -self.section.extras.gravity_axial;
+        [g, a_w, 0.0, g, a_w, 0.0]
+    }
+
+    /// The geometric stiffness of the weight in the straight pipe,
+    /// K_g = Σ ∫ T(x) N_xᵀN_x dx with T(x) = g_x (μ (L − x) + M_tip) (dense, global).
+    pub fn gravity_stiffness(&self) -> Mat<f64> {
+        let n = self.n_dof();
+        let mut kg = Mat::<f64>::zeros(n, n);
+        let s = &self.section;
+        let g = s.extras.gravity_axial;
+        if g == 0.0 {
+            return kg;
+        }
+        for j in 0..self.n_elements() {
+            let t0 = g * (s.mass * (s.length - j as f64 * self.l) + s.extras.tip_mass);
+            let loc = element::geometric_stiffness(self.l, t0, -g * s.mass * self.l);
+            for p in 0..6 {
+                let Some(gp) = Model::dof(j, p) else { continue };
+                for q in 0..6 {
+                    let Some(gq) = Model::dof(j, q) else { continue };
+                    kg[(gp, gq)] += loc[p][q];
+                }
+            }
+        }
+        kg
     }
 
     /// Number of elements.
@@ -147,11 +238,7 @@ impl Model {
     /// Local matrices of element j.
     #[inline]
     pub fn element(&self, j: usize) -> &ElementLocal {
-        if j + 1 == self.section.n_elements {
-            &self.last
-        } else {
-            &self.interior
-        }
+        &self.locals[self.kind(j)]
     }
 
     /// The six global DOFs of element j (zeros for the clamped root).
@@ -267,9 +354,14 @@ impl Model {
         Ok(self.assemble_dense(&angles))
     }
 
-    /// Linear (straight-pipe) matrices.
+    /// Linear (straight-pipe) matrices, with the geometric stiffness of the weight
+    /// ([`Model::gravity_stiffness`]) in K.
     pub fn linear_matrices(&self) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
-        self.assemble_dense(&vec![Angle::new(0.0); self.n_elements()])
+        let (m, c, mut k) = self.assemble_dense(&vec![Angle::new(0.0); self.n_elements()]);
+        if self.section.extras.gravity_axial != 0.0 {
+            k += self.gravity_stiffness();
+        }
+        (m, c, k)
     }
 
     /// Deformational part of element j's displacements in its own frame,
@@ -353,6 +445,65 @@ mod tests {
             }
         }
         s
+    }
+
+    /// The fluid-acceleration stiffness K_v̇ applied to the nodal values of w = x³ (exact
+    /// in the Hermite cubics) is the consistent load ∫ N_i (L − x) μf v̇ w'' dx, computed
+    /// here with Simpson's rule on the textbook Hermite functions.
+    #[test]
+    fn flow_acceleration_stiffness_is_the_weighted_curvature_load() {
+        let mut sec = Pipe::lin_tsai_1997().section(0.0);
+        let n = sec.n_elements;
+        let (len, l) = (sec.length, sec.element_length());
+        let plain = Model::new(sec, Formulation::Paper).linear_matrices().2;
+        sec.extras.mu_f_vdot = 2.5;
+        let model = Model::new(sec, Formulation::Paper);
+        let k = model.linear_matrices().2;
+        let mut d = vec![0.0; 3 * n];
+        for node in 1..=n {
+            let x = node as f64 * l;
+            d[3 * node - 2] = x * x * x;
+            d[3 * node - 1] = 3.0 * x * x;
+        }
+        let herm = |xi: f64| {
+            let (x2, x3) = (xi * xi, xi * xi * xi);
+            [
+                1.0 - 3.0 * x2 + 2.0 * x3,
+                l * (x3 - 2.0 * x2 + xi),
+                3.0 * x2 - 2.0 * x3,
+                l * (x3 - x2),
+            ]
+        };
+        let mut expect = vec![0.0; 3 * n];
+        let m = 2000;
+        for j in 0..n {
+            for s in 0..=m {
+                let xi = s as f64 / m as f64;
+                let wgt = if s == 0 || s == m {
+                    1.0
+                } else if s % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                let x = (j as f64 + xi) * l;
+                let f = 2.5 * (len - x) * 6.0 * x * wgt * l / (3.0 * m as f64);
+                let h = herm(xi);
+                for (a, dof) in [(0usize, 1usize), (1, 2), (2, 4), (3, 5)] {
+                    if let Some(g) = Model::dof(j, dof) {
+                        expect[g] += h[a] * f;
+                    }
+                }
+            }
+        }
+        for i in 0..3 * n {
+            let got: f64 = (0..3 * n).map(|q| (k[(i, q)] - plain[(i, q)]) * d[q]).sum();
+            assert!(
+                (got - expect[i]).abs() <= 1e-9 * 2.5 * len * len,
+                "{i}: {got} vs {}",
+                expect[i]
+            );
+        }
     }
 
     /// Assembled fluid terms equal C_f = 2μf v∫NᵀN_x, K_f = μf v²∫NᵀN_xx over the whole

@@ -21,7 +21,15 @@
 //!
 //! Base excitation: a transverse base acceleration a_g enters as −Mᵗ r a_g with r the rigid
 //! transverse translation of every node, root included (fluid mass included, as M holds it);
-//! displacements are relative to the base.
+//! displacements are relative to the base. The weight of a vertical pipe enters the same
+//! way, −Mᵗ r_g with r_g = −g_x along the undeformed axis at every node
+//! ([`Model::rigid_load`]): a dead load that follows the rotated element masses.
+//!
+//! Unsteady flow ([`crate::simulation::FlowSpeed::Sampled`]): before step k → k+1 the
+//! model and K̂'s element matrices are rebuilt for v_{k+1}, v̇_{k+1} (C, K and the
+//! fluid-acceleration stiffness μf v̇ ∫(L − x)NᵀN_xx), so that every term of the step,
+//! history included, is the one of equilibrium (1) at t_{k+1}; such a step allocates
+//! (one element set per element). The control law uses the step's K̂.
 
 use crate::assembly::{Angle, Model};
 use crate::banded::BandLu;
@@ -94,7 +102,8 @@ pub struct Stepper {
     hist: Vec<f64>,
     /// a_g at the current level (for the generalized-α history).
     ag: f64,
-    khat_local: [Mat6; 2],
+    /// K̂ of each distinct element ([`Model::kind`]).
+    khat_local: Vec<Mat6>,
     t: f64,
     d: Vec<f64>,
     v: Vec<f64>,
@@ -120,6 +129,8 @@ pub struct Stepper {
     lag_a: f64,
     /// The Kalman filter of an explicit gain law, if any.
     estimator: Option<Estimator>,
+    /// An unsteady flow: the speed samples, Δt and μf (the model is rebuilt each step).
+    flow: Option<(crate::simulation::FlowSpeed, f64)>,
 }
 
 /// A checkpoint of a [`Stepper`]'s mutable state (see [`Stepper::snapshot`]).
@@ -158,6 +169,9 @@ impl Stepper {
         )?;
         s.corrector = sim.corrector;
         s.initial_tip_force = force;
+        if sim.flow_speed.is_unsteady() {
+            s.flow = Some((sim.flow_speed.clone(), sim.pipe.mu_f()));
+        }
         if let Some(cn) = &s.controller {
             if cn.spec.law.is_explicit() {
                 let carries_f = s.alpha_f != 0.0;
@@ -226,8 +240,7 @@ impl Stepper {
         let (wm, wl) = (1.0 - alpha_m, 1.0 - alpha_f);
         let [a0, a1, ..] = coeffs.a;
         // K̂ = (1−α_m) a0 m + (1−α_f)(a1 c + k): Newmark's (3) when α_m = α_f = 0
-        let kh = |j: usize| {
-            let e = model.element(j);
+        let kh = |e: &crate::assembly::ElementLocal| {
             let mut out = e.k;
             for p in 0..6 {
                 for q in 0..6 {
@@ -237,7 +250,7 @@ impl Stepper {
             out
         };
         let ne = model.n_elements();
-        let khat_local = [kh(0), kh(ne - 1)];
+        let khat_local: Vec<Mat6> = model.kinds().iter().map(kh).collect();
         let r = control.as_ref().map_or(0, |c| c.r());
         let mut s = Stepper {
             coeffs,
@@ -278,6 +291,7 @@ impl Stepper {
             f_cmd: vec![0.0; r],
             lag_a: 0.0,
             estimator: None,
+            flow: None,
             model,
         };
         s.initial_acceleration(base_acc0)?;
@@ -298,7 +312,7 @@ impl Stepper {
             add_band(&mut self.lu, j, &mg);
             let dl = to_local(an.cos, an.sin, &model.gather(&self.d, j));
             let vl = to_local(an.cos, an.sin, &model.gather(&self.v, j));
-            let rl = to_local(an.cos, an.sin, &rigid_translation(base_acc0));
+            let rl = to_local(an.cos, an.sin, &model.rigid_load(base_acc0));
             let f = model.fictitious_load_local(j, an);
             let (kd, cv, mr) = (matvec(&e.k, &dl), matvec(&e.c, &vl), matvec(&e.m, &rl));
             let loc: Vec6 = std::array::from_fn(|i| f[i] - kd[i] - cv[i] - mr[i]);
@@ -325,7 +339,7 @@ impl Stepper {
         lu.clear();
         for j in 0..ne {
             let an = model.chord_angle(geom, j);
-            let kh = congruence(an.cos, an.sin, &self.khat_local[usize::from(j + 1 == ne)]);
+            let kh = congruence(an.cos, an.sin, &self.khat_local[model.kind(j)]);
             add_band(lu, j, &kh);
         }
     }
@@ -356,11 +370,11 @@ impl Stepper {
         let rhs = &mut self.d_try;
         rhs.fill(0.0);
         let ne = model.n_elements();
-        let rg = rigid_translation(base_acc);
+        let rg = model.rigid_load(base_acc);
         for j in 0..ne {
             let an = angles[j];
             let e = model.element(j);
-            let kh = congruence(an.cos, an.sin, &self.khat_local[usize::from(j + 1 == ne)]);
+            let kh = congruence(an.cos, an.sin, &self.khat_local[model.kind(j)]);
             add_band(&mut self.lu, j, &kh);
             let (dj, vj, aj) = (
                 model.gather(&self.d, j),
@@ -397,7 +411,7 @@ impl Stepper {
         let h = &mut self.hist;
         h.fill(0.0);
         let (am, af) = (self.alpha_m, self.alpha_f);
-        let rg = rigid_translation(self.ag);
+        let rg = model.rigid_load(self.ag);
         for j in 0..model.n_elements() {
             let an = self.angles_d[j];
             let e = model.element(j);
@@ -437,14 +451,14 @@ impl Stepper {
         let res = &mut self.d_try;
         res.fill(0.0);
         let ne = model.n_elements();
-        let rg = rigid_translation(base_acc);
+        let rg = model.rigid_load(base_acc);
         let (wm, wl) = (self.wm, self.wl);
         let l = model.l;
         for j in 0..ne {
             let an = self.angles[j];
             let e = model.element(j);
             let (cs, sn) = (an.cos, an.sin);
-            let kh = &self.khat_local[usize::from(j + 1 == ne)];
+            let kh = &self.khat_local[model.kind(j)];
             let de = model.gather(&self.d_new, j);
             let (x, y) = history_xy(
                 c,
@@ -508,6 +522,33 @@ impl Stepper {
             *r = dn - *r;
         }
         Ok(())
+    }
+
+    /// Rebuilds the model and K̂'s element matrices for the fluid products μf v, μf v²
+    /// and μf v̇ of an unsteady flow (at the new level t_{k+1} of the step to come).
+    fn set_flow(&mut self, mu_f_v: f64, mu_f_v2: f64, mu_f_vdot: f64) {
+        let mut section = self.model.section;
+        section.mu_f_v = mu_f_v;
+        section.mu_f_v2 = mu_f_v2;
+        section.extras.mu_f_vdot = mu_f_vdot;
+        self.model = Model::new(section, self.model.formulation);
+        let [a0, a1, ..] = self.coeffs.a;
+        let (wm, wl) = (self.wm, self.wl);
+        self.khat_local = self
+            .model
+            .kinds()
+            .iter()
+            .map(|e| {
+                let mut out = e.k;
+                for p in 0..6 {
+                    for q in 0..6 {
+                        out[p][q] =
+                            wl * out[p][q] + ((wm * a0) * e.m[p][q] + (wl * a1) * e.c[p][q]);
+                    }
+                }
+                out
+            })
+            .collect();
     }
 
     /// ‖a − b‖∞ with the rotations scaled by the element length, and ‖a‖∞ likewise.
@@ -758,6 +799,10 @@ impl Stepper {
         if !self.hist.is_empty() {
             self.generalized_alpha_history();
         }
+        if let Some((flow, mu_f)) = &self.flow {
+            let (v, vdot) = flow.at(step, dt);
+            self.set_flow(*mu_f * v, *mu_f * v * v, *mu_f * vdot);
+        }
         self.solve_pass(false, base_acc, step, time)?;
         self.apply_control(active, applied);
         std::mem::swap(&mut self.d_new, &mut self.d_try);
@@ -943,10 +988,16 @@ impl Stepper {
         self.stats
     }
     /// Axial and bending strain energy, kinetic energy and the largest chord strains of the
-    /// current state (see [`crate::diagnostics`]).
+    /// current state (see [`crate::diagnostics`]). With gravity along the pipe, the axial
+    /// energy and the mean stretch count the strain beyond the straight pipe's static
+    /// strain under its weight, ε_g = g_x (μ (L − x) + M_tip)/EA at the element's middle
+    /// (the weight's stretch is not a parasitic axial motion); the bending energy keeps the
+    /// rest, so that axial + bending is the strain energy.
     pub fn energy_parts(&self) -> EnergyParts {
         let model = &self.model;
         let (l, ea) = (model.l, model.section.ea);
+        let sec = &model.section;
+        let g = sec.extras.gravity_axial;
         let mut out = EnergyParts::default();
         let mut e_s = 0.0;
         let n = model.n_elements() as f64;
@@ -957,13 +1008,18 @@ impl Stepper {
             let kd = matvec(&e.kp, &dd);
             e_s += 0.5 * (0..6).map(|i| dd[i] * kd[i]).sum::<f64>();
             let eps = (dd[3] - dd[0]) / l;
+            let eps_g = if g == 0.0 {
+                0.0
+            } else {
+                g * (sec.mass * (sec.length - (j as f64 + 0.5) * l) + sec.extras.tip_mass) / ea
+            };
             out.max_strain = out.max_strain.max(eps.abs());
-            out.mean_stretch += eps.abs() / n;
+            out.mean_stretch += (eps - eps_g).abs() / n;
             // An inextensible pipe keeps each chord's length l, so its projection on the
             // undeformed axis shortens by Σ l(1 − cos θ_j): the kinematic scale that the
             // stretch of a nearly inextensible pipe must stay far below.
             out.mean_shortening += (1.0 - an.cos) / n;
-            out.axial += 0.5 * ea * l * eps * eps;
+            out.axial += 0.5 * ea * l * (eps - eps_g) * (eps - eps_g);
             let vl = to_local(an.cos, an.sin, &model.gather(&self.v, j));
             let mv = matvec(&e.m, &vl);
             out.kinetic += 0.5 * (0..6).map(|i| vl[i] * mv[i]).sum::<f64>();
@@ -977,7 +1033,7 @@ impl Stepper {
     /// and the base excitation −M r a_g.
     pub fn nonconservative_power(&self, base_acc: f64) -> f64 {
         let model = &self.model;
-        let rg = rigid_translation(base_acc);
+        let rg = model.rigid_load(base_acc);
         let mut p = 0.0;
         for j in 0..model.n_elements() {
             let an = self.angles_d[j];
@@ -1015,12 +1071,6 @@ impl Stepper {
     pub fn energy(&self) -> f64 {
         self.model.kinetic_energy(&self.d, &self.v) + self.model.strain_energy(&self.d)
     }
-}
-
-/// Rigid transverse translation of both nodes of an element, scaled by `a` (global).
-#[inline]
-fn rigid_translation(a: f64) -> Vec6 {
-    [0.0, a, 0.0, 0.0, a, 0.0]
 }
 
 /// (1−α_m)(a0 d + a2 v + a3 a) − (1−α_f) r a_g and (1−α_f)(a1 d + a4 v + a5 a): the history
