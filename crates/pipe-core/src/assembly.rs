@@ -104,6 +104,8 @@ pub struct Model {
     /// element with intermediate springs or unsteady flow (see [`Model::kind`]).
     locals: Vec<ElementLocal>,
     per_element: bool,
+    /// Every local matrix has uncoupled axial and bending blocks ([`element::is_split`]).
+    split: bool,
 }
 
 impl Model {
@@ -166,12 +168,17 @@ impl Model {
             e.k[4][4] += k_w;
             e.k[5][5] += k_theta;
         }
+        let split = locals.iter().all(|e| {
+            [&e.m, &e.c, &e.k, &e.kp].into_iter().all(element::is_split)
+                && e.kf_rigid.as_ref().is_none_or(element::is_split)
+        });
         Model {
             section,
             formulation,
             l,
             locals,
             per_element,
+            split,
         }
     }
 
@@ -362,6 +369,17 @@ impl Model {
             k += self.gravity_stiffness();
         }
         (m, c, k)
+    }
+
+    /// y = a x for a local element matrix of this model (or a combination of them, as K̂):
+    /// on the axial and bending blocks only when every element matrix is split.
+    #[inline]
+    pub fn mv(&self, a: &Mat6, x: &Vec6) -> Vec6 {
+        if self.split {
+            element::matvec_split(a, x)
+        } else {
+            matvec(a, x)
+        }
     }
 
     /// Deformational part of element j's displacements in its own frame,

@@ -133,6 +133,28 @@ pub fn matvec(a: &Mat6, x: &Vec6) -> Vec6 {
     y
 }
 
+/// Whether the axial DOFs (u1, u2: 0, 3) and the bending DOFs (w, θ: 1, 2, 4, 5) of a local
+/// element matrix are uncoupled, as in every matrix of this element in its own frame
+/// (20 of 36 entries non-zero at most).
+pub fn is_split(a: &Mat6) -> bool {
+    [0, 3].iter().all(|&i| [1, 2, 4, 5].iter().all(|&j| a[i][j] == 0.0 && a[j][i] == 0.0))
+}
+
+/// y = a x for a matrix with [`is_split`]: the axial 2×2 and bending 4×4 blocks only (the
+/// same sums as [`matvec`] less its exact zeros, so the same numbers for finite x).
+#[inline]
+pub fn matvec_split(a: &Mat6, x: &Vec6) -> Vec6 {
+    let b = |r: &[f64; 6]| r[1] * x[1] + r[2] * x[2] + r[4] * x[4] + r[5] * x[5];
+    [
+        a[0][0] * x[0] + a[0][3] * x[3],
+        b(&a[1]),
+        b(&a[2]),
+        a[3][0] * x[0] + a[3][3] * x[3],
+        b(&a[4]),
+        b(&a[5]),
+    ]
+}
+
 /// Consistent mass (A5)/(A6): $\mu\int(N^TN + U^TU)\,dx$ with μ the mass per length
 /// (pipe, fluid, or both: the pipe's $m_{t}+m_{a}$ and the fluid's $m_f$ have the same form).
 pub fn mass(l: f64, mu: f64) -> Mat6 {

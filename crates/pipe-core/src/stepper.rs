@@ -110,6 +110,10 @@ pub struct Stepper {
     a: Vec<f64>,
     d_new: Vec<f64>,
     d_try: Vec<f64>,
+    /// The history terms x, y of [`history_xy`] at every DOF (formed once per DOF, not once
+    /// per element).
+    hx: Vec<f64>,
+    hy: Vec<f64>,
     angles: Vec<Angle>,
     /// Chord angles of `d` (kept from the end of the last step: the next step's first
     /// pass and the recorded bending moments reuse them).
@@ -276,6 +280,8 @@ impl Stepper {
             a: vec![0.0; n],
             d_new: vec![0.0; n],
             d_try: vec![0.0; n],
+            hx: vec![0.0; n],
+            hy: vec![0.0; n],
             angles: vec![Angle::default(); ne],
             angles_d: vec![Angle::default(); ne],
             // rotations solved as l·θ (see `banded`): no row interchanges at any mesh
@@ -314,7 +320,7 @@ impl Stepper {
             let vl = to_local(an.cos, an.sin, &model.gather(&self.v, j));
             let rl = to_local(an.cos, an.sin, &model.rigid_load(base_acc0));
             let f = model.fictitious_load_local(j, an);
-            let (kd, cv, mr) = (matvec(&e.k, &dl), matvec(&e.c, &vl), matvec(&e.m, &rl));
+            let (kd, cv, mr) = (model.mv(&e.k, &dl), model.mv(&e.c, &vl), model.mv(&e.m, &rl));
             let loc: Vec6 = std::array::from_fn(|i| f[i] - kd[i] - cv[i] - mr[i]);
             model.scatter_add(rhs, j, &to_global(an.cos, an.sin, &loc));
         }
@@ -371,19 +377,27 @@ impl Stepper {
         rhs.fill(0.0);
         let ne = model.n_elements();
         let rg = model.rigid_load(base_acc);
+        let (wm, wl) = (self.wm, self.wl);
+        for (i, (hx, hy)) in self.hx.iter_mut().zip(self.hy.iter_mut()).enumerate() {
+            let (d, v, a) = (self.d[i], self.v[i], self.a[i]);
+            // the free DOFs start at node 1: DOF i is component i % 3 of its node
+            *hx = wm * (c[0] * d + c[2] * v + c[3] * a) - wl * rg[i % 3];
+            *hy = wl * (c[1] * d + c[4] * v + c[5] * a);
+        }
         for j in 0..ne {
             let an = angles[j];
             let e = model.element(j);
             let kh = congruence(an.cos, an.sin, &self.khat_local[model.kind(j)]);
             add_band(&mut self.lu, j, &kh);
-            let (dj, vj, aj) = (
-                model.gather(&self.d, j),
-                model.gather(&self.v, j),
-                model.gather(&self.a, j),
-            );
-            let (x, y) = history_xy(c, self.wm, self.wl, &dj, &vj, &aj, &rg);
-            let mx = matvec(&e.m, &to_local(an.cos, an.sin, &x));
-            let cy = matvec(&e.c, &to_local(an.cos, an.sin, &y));
+            let (mut x, y) = (model.gather(&self.hx, j), model.gather(&self.hy, j));
+            if j == 0 {
+                // the clamped root: d = v = a = 0 there, but the rigid load moves it too
+                for k in 0..3 {
+                    x[k] = -wl * rg[k];
+                }
+            }
+            let mx = model.mv(&e.m, &to_local(an.cos, an.sin, &x));
+            let cy = model.mv(&e.c, &to_local(an.cos, an.sin, &y));
             let f = model.fictitious_load_local(j, an);
             let wl = self.wl;
             let loc: Vec6 = std::array::from_fn(|i| mx[i] + cy[i] + wl * f[i]);
@@ -421,10 +435,10 @@ impl Stepper {
             let al = to_local(cs, sn, &model.gather(&self.a, j));
             let rl = to_local(cs, sn, &rg);
             let (kd, cv, ma, mr) = (
-                matvec(&e.k, &dl),
-                matvec(&e.c, &vl),
-                matvec(&e.m, &al),
-                matvec(&e.m, &rl),
+                model.mv(&e.k, &dl),
+                model.mv(&e.c, &vl),
+                model.mv(&e.m, &al),
+                model.mv(&e.m, &rl),
             );
             let f = model.fictitious_load_local(j, an);
             let loc: Vec6 =
@@ -475,16 +489,16 @@ impl Stepper {
                 to_local(cs, sn, &y),
             );
             let f = model.fictitious_load_local(j, an);
-            let (kd, mx, cy) = (matvec(kh, &yd), matvec(&e.m, &yx), matvec(&e.c, &yy));
+            let (kd, mx, cy) = (model.mv(kh, &yd), model.mv(&e.m, &yx), model.mv(&e.c, &yy));
             let q: Vec6 = std::array::from_fn(|i| kd[i] - mx[i] - cy[i] - wl * f[i]);
             // ∂q/∂θ: T' x = perp(T x); the fictitious load by a central difference
             let hth = 1e-6;
             let fp = model.fictitious_load_local(j, Angle::new(an.theta + hth));
             let fm = model.fictitious_load_local(j, Angle::new(an.theta - hth));
             let (kd1, mx1, cy1) = (
-                matvec(kh, &perp(&yd)),
-                matvec(&e.m, &perp(&yx)),
-                matvec(&e.c, &perp(&yy)),
+                model.mv(kh, &perp(&yd)),
+                model.mv(&e.m, &perp(&yx)),
+                model.mv(&e.c, &perp(&yy)),
             );
             let dq: Vec6 = std::array::from_fn(|i| {
                 kd1[i] - mx1[i] - cy1[i] - wl * (fp[i] - fm[i]) / (2.0 * hth)
@@ -1005,7 +1019,7 @@ impl Stepper {
             let an = self.angles_d[j];
             let e = model.element(j);
             let dd = model.deformation(&self.d, j, an);
-            let kd = matvec(&e.kp, &dd);
+            let kd = model.mv(&e.kp, &dd);
             e_s += 0.5 * (0..6).map(|i| dd[i] * kd[i]).sum::<f64>();
             let eps = (dd[3] - dd[0]) / l;
             let eps_g = if g == 0.0 {
@@ -1021,7 +1035,7 @@ impl Stepper {
             out.mean_shortening += (1.0 - an.cos) / n;
             out.axial += 0.5 * ea * l * (eps - eps_g) * (eps - eps_g);
             let vl = to_local(an.cos, an.sin, &model.gather(&self.v, j));
-            let mv = matvec(&e.m, &vl);
+            let mv = model.mv(&e.m, &vl);
             out.kinetic += 0.5 * (0..6).map(|i| vl[i] * mv[i]).sum::<f64>();
         }
         out.bending = e_s - out.axial;
@@ -1043,10 +1057,10 @@ impl Stepper {
             let dl = to_local(cs, sn, &model.gather(&self.d, j));
             let rl = to_local(cs, sn, &rg);
             let (cv, kd, kpd, mr) = (
-                matvec(&e.c, &vl),
-                matvec(&e.k, &dl),
-                matvec(&e.kp, &dl),
-                matvec(&e.m, &rl),
+                model.mv(&e.c, &vl),
+                model.mv(&e.k, &dl),
+                model.mv(&e.kp, &dl),
+                model.mv(&e.m, &rl),
             );
             let extra = match &e.kf_rigid {
                 Some(kf) => matvec(
