@@ -378,7 +378,8 @@ def _headline(data: ReportData) -> list[Block]:
     sens += [_changes(data, v) for v in data.variants]
     out.append(_Para(("Sensitivity (details in the section of that name): " + "; ".join(sens) + ".",)))
     shown = [n for n in data.figures if n in data.files]
-    regenerated = ", ".join(data.files[n] for n in [*shown, *(["bifurcation"] if "bifurcation" in data.files else [])])
+    extra = [n for n in data.files if n not in shown]  # the "beyond the paper" figures (bifurcation, …)
+    regenerated = ", ".join(data.files[n] for n in [*shown, *extra])
     para = (f"Figures regenerated in this run: {regenerated or 'none'}."
             + (f" Figures not run (not regenerated and their claims not checked; files of these names in this "
                f"folder, if any, are from an earlier run): {', '.join(data.not_run)}." if data.not_run else ""))
