@@ -286,8 +286,8 @@ impl Feedback {
         Ok(())
     }
 
-    /// Checks the feedback on a mesh: outputs on nodes, the gain r × m and finite, the
-    /// noise finite ≥ 0 with 1 or m values, the delay ≤ [`MAX_DELAY`].
+    /// Checks the feedback on a mesh: [`Feedback::check_values`], then the outputs on
+    /// nodes, the gain r × m and finite, and 1 or m noise values.
     pub fn check(
         &self,
         n_elements: usize,
@@ -295,14 +295,8 @@ impl Feedback {
         carries_f: bool,
         has_gain: bool,
     ) -> Result<()> {
+        self.check_values()?;
         if let Sensing::Outputs(o) = &self.sensing {
-            if o.is_empty() {
-                return Err(Error::invalid(
-                    "sensors",
-                    "[]",
-                    "at least one output, or \"state\"",
-                ));
-            }
             for x in o {
                 x.check(n_elements)?;
             }
@@ -379,20 +373,6 @@ impl Feedback {
                 "noise",
                 format!("{} values", self.noise.len()),
                 format!("one standard deviation, or one per measured value ({m})"),
-            ));
-        }
-        if let Some(x) = self.noise.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
-            return Err(Error::invalid(
-                "noise",
-                x,
-                "finite standard deviations >= 0",
-            ));
-        }
-        if self.delay > MAX_DELAY {
-            return Err(Error::invalid(
-                "delay",
-                self.delay,
-                format!("an integer in [0, {MAX_DELAY}] steps"),
             ));
         }
         Ok(())
