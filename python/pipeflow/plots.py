@@ -621,6 +621,7 @@ def plot_stability_map(smap: Any, *, ax: Axes | None = None, legend: bool = True
     Returns
     -------
     matplotlib.axes.Axes
+        One line of u_cr(β) per γ, with a marker at every boundary.
     """
     ax = _axes(ax)
     for g in smap.gammas:
