@@ -211,6 +211,33 @@ def probe_load(kw):
         os.unlink(fh.name)
     return check_result(res, res.inputs)
 
+def probe_design(kw):
+    pipe = pf.Pipe.lin_tsai_1997(**kw["pipe"])
+    if kw["what"] == "state_space":
+        ss = pf.state_space(pipe, kw["flow_speed"], kw["actuators"], outputs=kw["outputs"], dofs=kw["dofs"])
+        n_x, r, m = ss.A.shape[0], ss.B.shape[1], ss.C.shape[0]
+        ok = ss.A.shape == (n_x, n_x) and ss.B.shape == (n_x, r) and ss.C.shape == (m, n_x) and all(
+            finite(a) for a in (ss.A, ss.B, ss.C, ss.D, ss.E))
+        d = ss.discretize(kw["dt"], method=kw["method"])
+        ok = ok and all(finite(np.asarray(a)) for a in vars(d).values() if isinstance(a, np.ndarray))
+        return [] if ok else ["state space of the wrong shape or non-finite"]
+    if kw["what"] == "lqr":
+        c = pf.lqr(pipe, kw["flow_speed"], kw["actuators"], q=kw["q"], r=kw["r"], dt=kw["dt"])
+        return [] if finite(c.gain) else ["a non-finite LQR gain"]
+    g = kw["gain"]
+    try:  # a gain of the law's shape (r actuators, m outputs) unless the inputs are hostile
+        shape = (len(kw["actuators"]), len(kw["outputs"]))
+    except TypeError:
+        shape = (1, 1)
+    gain = np.full(shape, g) if isinstance(g, float) else g
+    c = pf.Control(kw["actuators"], law="gain", gain=gain, sensors=kw["outputs"], weighting="nodal")
+    sim = pf.Simulation(pipe, kw["flow_speed"], 0.01, control=c, record=("tip", "control_input"))
+    try:
+        res = sim.run(progress=False)
+    except pf.DivergenceError:
+        return []
+    return check_result(res, sim)
+
 PROBES = {k[6:]: v for k, v in globals().items() if k.startswith("probe_")}
 
 def send(obj):
@@ -335,6 +362,7 @@ _ALLOWED = {
     "pipe": _VALUE, "control": _VALUE, "simulate": _VALUE + _RUNTIME, "stepper": _VALUE + _RUNTIME,
     "static": _VALUE + ("SolverError",), "linear": _VALUE + ("SolverError",), "sweep": _VALUE,
     "base": _VALUE + ("TypeError",), "spectrum": _VALUE + ("TypeError",), "load": ("ResultFileError",),
+    "design": _VALUE + ("SolverError", "TypeError"),
 }
 
 
@@ -344,6 +372,8 @@ _API_NAMES = (
     | {f.name for f in __import__("dataclasses").fields(pf.Control)}
     | {f.name for f in __import__("dataclasses").fields(pf.Simulation)}
     | {"n_steps", "tip_force", "v_max", "resolution", "flow_speeds", "n_modes", "std", "seed", "nperseg", "nfft"}
+    | {"outputs", "dofs", "method", "q", "r", "gain", "sensors", "springs x_over_L", "springs k_w",
+       "springs k_theta"}
 )
 
 
@@ -412,7 +442,25 @@ def pipe_fields(max_elements=6):
         "fluid_density": wild(real(0.0, 2e3)),
         "n_elements": wild(st.integers(1, max_elements)),
         "inertia": st.sampled_from(["exact", "thin_wall", "exact", "nope"]),
+        **model_options(),
     })
+
+
+def model_options(hostile=True):
+    """The options beyond the paper: orientation and gravity, damping, a tip mass, springs
+    (with ``hostile=False`` only valid values, for the probes that should mostly run)."""
+    w = wild if hostile else (lambda s: s)
+    places = [0.5, 1.0, 0.25, 1e-300, 1.5, 0.3] if hostile else [0.5, 1.0]
+    return {
+        "orientation": st.sampled_from(["horizontal", "hanging", "standing"] + (["sideways"] if hostile else [])),
+        "gravity": w(real(0.0, 20.0)),
+        "internal_damping": w(real(0.0, 1e6)),
+        "external_damping": w(real(0.0, 1.0)),
+        "tip_mass": w(real(0.0, 0.5)),
+        "tip_rotary_inertia": w(real(0.0, 1e-3)),
+        "springs": st.lists(st.tuples(w(st.sampled_from(places)), w(real(0.0, 1e4)), w(real(0.0, 10.0))),
+                            max_size=1 if not hostile else 2, unique_by=lambda t: repr(t[0])),
+    }
 
 
 def control_fields():
@@ -429,7 +477,8 @@ def control_fields():
 
 def small_pipe():
     return st.fixed_dictionaries({"n_elements": st.sampled_from([1, 2, 4, 10])},
-                                 optional={"youngs_modulus": real(1e7, 1e10), "length": real(0.2, 2.0)})
+                                 optional={"youngs_modulus": real(1e7, 1e10), "length": real(0.2, 2.0),
+                                           **model_options(hostile=False)})
 
 
 def simulation_fields(pipe=None):
@@ -537,6 +586,24 @@ def test_fuzz_random_base_acceleration_has_one_sample_per_step(worker, duration,
 def test_fuzz_spectrum_has_consistent_shapes_or_a_documented_error(worker, n, dt, f, amp, nperseg, nfft):
     run_probe(worker, "spectrum", dict(n=n, dt=dt, f=f, amp=amp, nperseg=nperseg, nfft=nfft),
               names={"nperseg", "nfft", "result.t", "result.tip_displacement"})
+
+
+@settings(max_examples=120, **_FUZZ)
+@given(pipe=st.fixed_dictionaries({"n_elements": st.sampled_from([2, 10, 10])},  # 10: the reference mesh
+                                  optional=model_options(hostile=False)),
+       what=st.sampled_from(["state_space", "lqr", "gain"]), v=wild(real(0.0, 30.0)),
+       actuators=wild(st.sampled_from([[0.5], [1.0], [0.5, 1.0], [0.5], [1.0], [0.3], [1e-300], []])),
+       outputs=wild(st.sampled_from([["tip_w"], ["tip_w", "tip_theta"], ["w@0.5"], ["moment@0.5"], ["tip_w"],
+                                     ["bogus"], []])),
+       dofs=st.sampled_from(["bending", "all", "bending", "some"]),
+       method=st.sampled_from(["integrator", "zoh", "integrator", "x"]),
+       dt=wild(st.sampled_from([1e-3, 5e-4])), q=wild(st.sampled_from([1.0, 10.0])),
+       r=wild(st.sampled_from([1.0, 1e-3, 1e3])), gain=wild(real(-1.0, 1.0)))
+def test_fuzz_plant_export_lqr_and_gain_law_are_finite_or_a_documented_error(worker, pipe, what, v, actuators, outputs,
+                                                                              dofs, method, dt, q, r, gain):
+    kw = dict(pipe=pipe, what=what, flow_speed=v, actuators=actuators, outputs=outputs, dofs=dofs, method=method,
+              dt=dt, q=q, r=r, gain=gain)
+    run_probe(worker, "design", kw, names=_names(kw) | {"actuators", "flow_speed", "sensors", "gain"})
 
 
 @pytest.fixture(scope="module")

@@ -202,10 +202,13 @@ def test_invalid_pipe_options_raise_value_errors_naming_argument_value_and_range
 
 
 def test_springs_must_be_triples_of_reals():
-    with pytest.raises(TypeError, match="springs"):
+    # a ValueError naming the argument, as for every other argument of the wrong kind
+    with pytest.raises(ValueError, match="`springs`"):
         pf.Pipe.lin_tsai_1997(springs=[(0.5, 1.0)])
-    with pytest.raises(TypeError, match="springs"):
+    with pytest.raises(ValueError, match="`springs`"):
         pf.Pipe.lin_tsai_1997(springs="0.5")
+    with pytest.raises(ValueError, match=r"`springs` = .{0,90} is invalid"):  # a huge int, shortened
+        pf.Pipe.lin_tsai_1997(springs=[(0.5, 1.0, 10**400)])
 
 
 @pytest.mark.parametrize(("kw", "pattern"), [

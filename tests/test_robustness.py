@@ -222,6 +222,18 @@ def test_types_bools_complex_and_strings_are_refused_naming_the_argument(make, n
         make()
 
 
+@pytest.mark.parametrize("x", [5e-324, 1e-300, 0.04])
+def test_a_position_that_rounds_to_the_clamped_root_is_refused(x):
+    # a positive x/L below half an element rounds to node 0, the root: an actuator or a
+    # spring there would index its DOFs at −1 (a Rust panic before this check)
+    with pytest.raises(ValueError, match="`actuators`.*clamped root"):
+        pf.simulate(PAPER, 22.0, 0.01, control=pf.Control([x]), progress=False)
+    with pytest.raises(ValueError, match="`actuators`.*clamped root"):
+        pf.state_space(PAPER, 22.0, [x])
+    with pytest.raises(ValueError, match="`springs x_over_L`"):
+        pf.Pipe.lin_tsai_1997(springs=[(x, 100.0, 1.0)])
+
+
 def test_types_a_product_of_the_control_weights_that_leaves_the_float_range_is_refused():
     with pytest.raises(ValueError, match="q_over_w"):
         pf.Control(q_over_w=1e10, w=1e300)

@@ -6,6 +6,7 @@ Units are SI throughout: Pa, m, kg/m³, N·m, s.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
@@ -16,6 +17,34 @@ import numpy.typing as npt
 from pipeflow import _core
 
 __all__ = ["Pipe", "Control"]
+
+
+
+def _real_tuple(name: str, value: Any, what: str, *, allow_empty: bool = False) -> tuple[float, ...]:
+    """One real number or a sequence of them, as floats (bools, complex and strings refused)."""
+    items = (value,) if isinstance(value, (numbers.Real, str)) else value
+    try:
+        items = tuple(items)
+    except TypeError:
+        items = (value,)
+    if (not items and not allow_empty) or not all(isinstance(x, numbers.Real) and not isinstance(x, (bool, np.bool_)) for x in items):
+        raise _core.InvalidParameterError(
+            f"`{name}` = {value!r:.80} is invalid: expected one or more {what} (real numbers)")
+    return tuple(float(x) for x in items)
+
+
+def _str_tuple(name: str, value: Any) -> tuple[str, ...]:
+    """One output name or a sequence of them (the sensors of a law, the outputs of a plant)."""
+    items = (value,) if isinstance(value, str) else value
+    try:
+        items = tuple(items)
+    except TypeError:
+        items = (value,)
+    if not all(isinstance(x, str) for x in items):
+        raise _core.InvalidParameterError(
+            f"`{name}` = {value!r:.80} is invalid: expected an output name or a sequence of them "
+            f"(\"tip_w\", \"tip_theta\", \"w@x\", \"theta@x\", \"moment@x\")")
+    return items
 
 
 @dataclass(frozen=True)
@@ -429,9 +458,8 @@ class Control:
         elif law == "external":
             raise _core.InvalidParameterError(
                 '`law` = \'external\' is invalid: pass the controller itself, a callable (t, y) -> moments')
-        sensors = (self.sensors,) if isinstance(self.sensors, str) else tuple(self.sensors)
-        noise = self.noise
-        noise = (noise,) if isinstance(noise, (int, float, np.floating, np.integer)) else tuple(noise)
+        sensors = _str_tuple("sensors", self.sensors)
+        noise = _real_tuple("noise", self.noise, "standard deviations [output units]", allow_empty=True)
         gain, estimator = _matrix("gain", self.gain, "(r, m)"), _matrix("estimator", self.estimator, "(n_z, m)")
         # the core converts and validates (mesh-independent checks; the mesh is
         # checked with the run)

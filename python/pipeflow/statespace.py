@@ -53,7 +53,7 @@ import numpy as np
 import numpy.typing as npt
 
 from pipeflow import _core
-from pipeflow.model import Pipe
+from pipeflow.model import Pipe, _real_tuple, _str_tuple
 
 __all__ = ["StateSpace", "DiscreteStateSpace", "state_space"]
 
@@ -320,9 +320,8 @@ def state_space(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float
     """
     from pipeflow.linear import _speed, global_matrices
 
-    acts: Sequence[float] = (actuators,) if isinstance(actuators, (int, float)) else actuators
-    actuators = tuple(float(x) for x in acts)
-    outputs = (outputs,) if isinstance(outputs, str) else tuple(outputs)
+    actuators = _real_tuple("actuators", actuators, "actuator positions x/L")
+    outputs = _str_tuple("outputs", outputs)
     v = _speed(flow_speed)
     if dofs not in ("bending", "all"):
         raise _core.InvalidParameterError(f"`dofs` = {dofs!r} is invalid: expected 'bending' or 'all'")

@@ -263,6 +263,17 @@ impl ControlSpec {
             }
             let s = x * n_elements as f64;
             let k = s.round();
+            if k < 1.0 {
+                // a positive x/L so small that it rounds to the clamped root
+                return Err(Error::invalid(
+                    "actuators",
+                    x,
+                    format!(
+                        "a mesh node other than the clamped root: the first is x/L = {}",
+                        1.0 / n_elements as f64
+                    ),
+                ));
+            }
             if (s - k).abs() > 1e-9 {
                 let (lo, hi) = (s.floor(), s.ceil());
                 return Err(Error::invalid(

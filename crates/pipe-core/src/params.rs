@@ -283,6 +283,7 @@ impl Pipe {
         let k = (s.x_over_l * n).round();
         if !(s.x_over_l.is_finite()
             && s.x_over_l > 0.0
+            && k >= 1.0 // not the clamped root (a tiny x/L rounds to it)
             && s.x_over_l <= 1.0 + 1e-12
             && (s.x_over_l * n - k).abs() <= 1e-9 * n)
         {
@@ -497,6 +498,26 @@ impl Pipe {
     /// Dimensionless flow speed $u = vL\sqrt{\mu_f/EI}$.
     pub fn dimensionless_speed(&self, flow_speed: f64) -> f64 {
         flow_speed * self.length * (self.mu_f() / self.ei()).sqrt()
+    }
+    /// Checks a flow speed for this pipe: [`check_flow_speed`], and the fluid terms it
+    /// makes (μf v² / l in the element stiffness, with room for their sums) finite.
+    pub fn check_flow_speed(&self, v: f64) -> Result<()> {
+        check_flow_speed(v)?;
+        let flux = self.mu_f() * v * v;
+        if (1e3 * flux / self.element_length()).is_finite() {
+            Ok(())
+        } else {
+            Err(Error::invalid(
+                "flow_speed",
+                v,
+                format!(
+                    "a speed whose fluid momentum flux μf v² over an element length stays in the float \
+                     range (μf = {} kg/m, l = {} m)",
+                    shown(self.mu_f()),
+                    shown(self.element_length())
+                ),
+            ))
+        }
     }
     /// Section data for the assembly at flow speed `v`.
     pub fn section(&self, flow_speed: f64) -> Section {

@@ -33,7 +33,7 @@ use crate::control::{ControlLaw, ControlSpec, Weighting};
 use crate::diagnostics::{Accumulator, Diagnostics};
 use crate::error::{check_non_negative, Error, Result};
 use crate::newmark::{GeneralizedAlpha, NewmarkCoeffs, NewmarkParams};
-use crate::params::{check_flow_speed, Pipe};
+use crate::params::Pipe;
 use crate::sensors::Feedback;
 use crate::statics::deflection_with_tip_w;
 use crate::stepper::{Stats, Stepper, Trajectory};
@@ -593,7 +593,7 @@ impl Simulation {
     pub fn validate(&self) -> Result<()> {
         self.pipe.validate()?;
         match &self.flow_speed {
-            FlowSpeed::Constant(v) => check_flow_speed(*v)?,
+            FlowSpeed::Constant(v) => self.pipe.check_flow_speed(*v)?,
             FlowSpeed::Sampled(v) => {
                 if v.len() != self.n_steps + 1 {
                     return Err(Error::DimensionMismatch {
@@ -603,7 +603,7 @@ impl Simulation {
                     });
                 }
                 for &x in v {
-                    check_flow_speed(x)?;
+                    self.pipe.check_flow_speed(x)?;
                 }
             }
         }

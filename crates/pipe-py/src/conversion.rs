@@ -11,7 +11,9 @@ use crate::error::py;
 use pipe_core::simulation::Outcome;
 use pipe_core::stepper::{Stats, Trajectory};
 
-fn type_error(name: &'static str, obj: &Bound<'_, PyAny>, expected: &str) -> PyErr {
+/// An `InvalidParameterError` (a `ValueError`) naming `name`, the value's (shortened) repr and
+/// what was expected.
+pub(crate) fn type_error(name: &'static str, obj: &Bound<'_, PyAny>, expected: &str) -> PyErr {
     let mut shown = obj
         .repr()
         .map(|r| r.to_string())

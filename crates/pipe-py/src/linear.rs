@@ -8,12 +8,12 @@ use crate::conversion::{complex_array, faer_to_numpy};
 use crate::error::{self, py};
 use crate::pipe::{CoreControl, CorePipe};
 use pipe_core::linear;
-use pipe_core::params::{check_flow_speed, Section};
+use pipe_core::params::Section;
 use pipe_core::simulation::Integrator;
 use pipe_core::{Formulation, Model};
 
 fn section(p: &CorePipe, v: f64) -> PyResult<Section> {
-    py(check_flow_speed(v))?;
+    py(p.inner.check_flow_speed(v))?;
     Ok(p.inner.section(v))
 }
 

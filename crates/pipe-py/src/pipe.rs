@@ -147,10 +147,11 @@ fn pipe_fields<'py>(py_: Python<'py>, p: &Pipe) -> PyResult<Bound<'py, PyDict>> 
 /// `springs`: a sequence of (x/L, k_w, k_θ) triples of real numbers.
 fn springs_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Spring>> {
     let bad = || {
-        pyo3::exceptions::PyTypeError::new_err(format!(
-            "`springs` = {} is invalid: expected a sequence of (x_over_L, k_w, k_theta) triples of real numbers",
-            obj.repr().map(|r| r.to_string()).unwrap_or_default()
-        ))
+        crate::conversion::type_error(
+            "springs",
+            obj,
+            "a sequence of (x_over_L, k_w, k_theta) triples of real numbers",
+        )
     };
     if obj.is_instance_of::<pyo3::types::PyString>() {
         return Err(bad());
