@@ -282,11 +282,29 @@ impl Model {
     #[inline]
     pub fn chord_angle(&self, d: &[f64], j: usize) -> Angle {
         let e = self.gather(d, j);
-        let raw = (e[4] - e[1]).atan2(self.l + e[3] - e[0]);
+        let (dx, dy) = (self.l + e[3] - e[0], e[4] - e[1]);
+        let raw = dy.atan2(dx);
         let mean = 0.5 * (e[2] + e[5]);
         let two_pi = std::f64::consts::TAU;
-        let theta = raw + two_pi * ((mean - raw) / two_pi).round();
-        Angle::new(theta)
+        // the branch of atan2 nearest the nodal rotations' mean (the same θ as rounding
+        // (mean − raw)/2π, without the rounding where they are within π of each other)
+        let diff = mean - raw;
+        let theta = if diff.abs() < std::f64::consts::PI {
+            raw
+        } else {
+            raw + two_pi * (diff / two_pi).round()
+        };
+        // cos θ, sin θ from the chord itself (any branch of θ has the same ones)
+        let h = (dx * dx + dy * dy).sqrt();
+        if h > 0.0 && h.is_finite() {
+            Angle {
+                theta,
+                cos: dx / h,
+                sin: dy / h,
+            }
+        } else {
+            Angle::new(theta)
+        }
     }
     /// All chord angles.
     pub fn chord_angles(&self, d: &[f64], out: &mut [Angle]) {
