@@ -654,7 +654,7 @@ def _gravity_blocks(data: ReportData) -> list[Block]:
                       f"{paper.DURATION:g} s from the static start (which carries the weight), the largest tip w "
                       f"over the last third of the run is {g['last']['uncontrolled']:.4f} m uncontrolled and "
                       f"{g['last']['controlled']:.2e} m under the control of eq. (21) at x/L = "
-                      f"{g['location']:g}, Q*/W = {g['q_over_w']:g} (the paper's numerics; peak moment "
+                      f"{g['location']:g}, Q*/W = {g['q_over_w']:g} (the accurate default numerics, the paper's nodal weights; peak moment "
                       f"{g['peak_moment']:.3g} N·m).",)))
     return out
 

@@ -308,12 +308,13 @@ def bifurcation_scenario(pipe: Pipe, duration: float = BIFURCATION_DURATION, *,
 def hanging_control_scenario(pipe: Pipe, duration: float = DURATION) -> Scenario:
     """Beyond the paper: `pipe` (the paper's pipe hanging, in :func:`pipeflow.report.reproduce`)
     5 % above its own critical speed, uncontrolled and under the control of Figs 6–7
-    (x/L = 0.5, Q*/W = 6), with the paper's numerics; the static start carries the weight."""
+    (x/L = 0.5, Q*/W = 6, the paper's nodal weights), with the accurate default numerics as
+    every "beyond the paper" run; the static start carries the weight."""
     from pipeflow.linear import flutter
 
     v = round(1.05 * flutter(pipe).flow_speed, 2)
     cases = [Case(v), Case(v, MID_SPAN, FIG6_Q_OVER_W)]
-    return {c: simulation(pipe, c, duration) for c in cases}
+    return {c: simulation(pipe, c, duration, scheme="accurate") for c in cases}
 
 
 def _bifurcation(formulation: str) -> Callable[[Pipe, float], Scenario]:
