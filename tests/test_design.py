@@ -242,3 +242,17 @@ def test_controller_comparison_matches_peak_and_placement_at_22():
     assert rows["two actuators"].actuators == best.actuators
     assert rows["two actuators"].cost == pytest.approx(best.value, rel=1e-12)
     assert all(r.tip_rms > 0 and np.isfinite(r.settling_time) for r in comp.rows)
+
+
+@pytest.mark.parametrize(("call", "name"), [
+    (lambda: pf.lqg(PIPE, 22.0, [0.5], q=1.0, r=1.0, dt=1e-3, noise=1e-6, process_noise=1e300), "process_noise"),
+    (lambda: pf.lqg(PIPE, 22.0, [0.5], q=1.0, r=1.0, dt=1e-3, noise="x"), "noise"),
+    (lambda: pf.lqg(PIPE, 22.0, [0.5], q=1.0, r=1.0, dt=1e-3, noise=1e300), "noise"),
+    (lambda: pf.lqr(PIPE, 22.0, [0.5], q="x", r=1.0, dt=1e-3), "q"),
+    (lambda: pf.lqr(PIPE, 22.0, [0.5], q=1.0, r=1j, dt=1e-3), "r"),
+    (lambda: pf.place_actuators(PIPE, 22.0, 1, objective="growth_rate", candidates=0.5j), "candidates"),
+    (lambda: pf.state_space(PIPE, 22.0, [0.5], outputs=float("nan")), "outputs"),
+])
+def test_design_inputs_of_the_wrong_kind_are_value_errors_naming_them(call, name):
+    with pytest.raises(ValueError, match=f"`{name}`"):
+        call()

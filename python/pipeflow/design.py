@@ -38,7 +38,7 @@ import numpy as np
 import numpy.typing as npt
 
 from pipeflow import _core
-from pipeflow.model import Control, Pipe
+from pipeflow.model import Control, Pipe, _real_tuple
 
 __all__ = ["dlqr", "dlqe", "lqr", "lqg", "Placement", "place_actuators", "h2_norm", "EXHAUSTIVE_MAX"]
 
@@ -108,8 +108,16 @@ def dlqe(A: npt.ArrayLike, G: npt.ArrayLike, C: npt.ArrayLike, QN: npt.ArrayLike
     return L, P, np.linalg.eigvals(a - L @ c).astype(complex)
 
 
+def _reals(name: str, value: Any, what: str) -> npt.NDArray[np.float64]:
+    """`value` as a float array, or an error naming `name` (bools, complex and strings refused)."""
+    raw = np.asarray(value)
+    if raw.dtype.kind not in "iuf":
+        raise _core.InvalidParameterError(f"`{name}` = {value!r:.80} is invalid: expected {what} (real numbers)")
+    return raw.astype(float)
+
+
 def _weight(name: str, value: npt.ArrayLike, n: int) -> npt.NDArray[np.float64]:
-    a = np.asarray(value, dtype=float)
+    a = _reals(name, value, "a weight: a scalar or a matrix")
     if a.ndim == 0:
         if not (np.isfinite(a) and a >= 0):
             raise _core.InvalidParameterError(f"`{name}` = {value!r} is invalid: expected a finite weight >= 0")
@@ -320,7 +328,7 @@ def place_actuators(pipe: Pipe, flow_speed: float, n_actuators: int, *, objectiv
         raise _core.InvalidParameterError(f"`method` = {method!r} is invalid: expected 'auto', 'exhaustive' or 'greedy'")
     if candidates is None:
         candidates = [k / pipe.n_elements for k in range(1, pipe.n_elements + 1)]
-    cands = tuple(sorted({float(x) for x in candidates}))
+    cands = tuple(sorted(set(_real_tuple("candidates", candidates, "actuator positions x/L"))))
     if not (isinstance(n_actuators, (int, np.integer)) and 1 <= n_actuators <= len(cands)):
         raise _core.InvalidParameterError(
             f"`n_actuators` = {n_actuators!r} is invalid: expected an integer in [1, {len(cands)}] (the candidates)")
@@ -409,11 +417,21 @@ def lqg(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
                                                        gamma=gamma, rho_inf=rho_inf).items() if v is not None}
     sens = (sensors,) if isinstance(sensors, str) else tuple(sensors)
     plant = state_space(pipe, flow_speed, actuators, outputs=sens).discretize(dt, **numerics)
-    sigma = np.broadcast_to(np.asarray(noise, dtype=float), (len(sens),))
-    if not np.all(np.isfinite(sigma) & (sigma > 0)):
-        raise _core.InvalidParameterError(f"`noise` = {noise!r} is invalid: expected standard deviations > 0")
-    if not (np.isfinite(process_noise) and process_noise > 0):
-        raise _core.InvalidParameterError(f"`process_noise` = {process_noise!r} is invalid: expected a value > 0")
+    try:
+        sigma = np.broadcast_to(_reals("noise", noise, "standard deviations > 0"), (len(sens),))
+    except ValueError as e:
+        if isinstance(e, _core.InvalidParameterError):
+            raise
+        raise _core.InvalidParameterError(
+            f"`noise` = {noise!r:.80} is invalid: expected one standard deviation or one per sensor ({len(sens)})"
+        ) from None
+    if not np.all((sigma > 0) & (sigma < 1e150)):  # σ² must stay finite
+        raise _core.InvalidParameterError(
+            f"`noise` = {noise!r:.80} is invalid: expected standard deviations > 0 whose squares are finite")
+    pn = _reals("process_noise", process_noise, "a standard deviation > 0")
+    if not (pn.ndim == 0 and 0 < pn < 1e150):  # its square must stay finite
+        raise _core.InvalidParameterError(
+            f"`process_noise` = {process_noise!r:.80} is invalid: expected a value > 0 whose square is finite")
     ctl = lqr(pipe, flow_speed, actuators, q, r, dt, **numerics, sensors=sens, noise=tuple(sigma), **control)
     K, _, k_poles = ctl.lqr  # type: ignore[attr-defined]
     try:
