@@ -233,20 +233,7 @@ pub fn run_simulations<'py>(
     }
     let mut out = Vec::with_capacity(results.len());
     for r in results {
-        match r {
-            Ok(o) => out.push(outcome_dict(py_, o)?.into_any()),
-            Err(f) => {
-                let exc = PyErr::from(CoreError(f.error))
-                    .into_value(py_)
-                    .into_bound(py_)
-                    .into_any();
-                let partial = match f.partial {
-                    Some(o) => outcome_dict(py_, *o)?.into_any(),
-                    None => py_.None().into_bound(py_),
-                };
-                out.push(PyTuple::new(py_, [exc, partial])?.into_any());
-            }
-        }
+        out.push(outcome_object(py_, r)?);
     }
     Ok(out)
 }
@@ -301,7 +288,16 @@ pub fn run_external<'py>(
     if let Some(e) = raised {
         return Err(e);
     }
-    match res {
+    outcome_object(py_, res)
+}
+
+/// A run's result as Python sees it: the outcome dict, or (exception, partial outcome dict
+/// or None) for a run that failed.
+fn outcome_object<'py>(
+    py_: Python<'py>,
+    r: std::result::Result<pipe_core::simulation::Outcome, pipe_core::simulation::Failure>,
+) -> PyResult<Bound<'py, PyAny>> {
+    match r {
         Ok(o) => Ok(outcome_dict(py_, o)?.into_any()),
         Err(f) => {
             let exc = PyErr::from(CoreError(f.error))
