@@ -45,7 +45,6 @@ from _archive import with_meta as _with_meta
 from _archive import write as _write
 from pipeflow.results import ResultFileError
 
-
 PAPER = pf.Pipe.lin_tsai_1997()
 
 

@@ -80,7 +80,10 @@ impl BandLu {
     /// non-zero): see the module docs. Results are unchanged up to rounding.
     pub fn with_scaling(mut self, s: Vec<f64>) -> Self {
         assert_eq!(s.len(), self.n, "one scale per DOF");
-        assert!(self.kl == 5 && self.ku == 5, "the scaling is for K̂'s band shape");
+        assert!(
+            self.kl == 5 && self.ku == 5,
+            "the scaling is for K̂'s band shape"
+        );
         self.scale_band = (0..self.n)
             .map(|i| {
                 std::array::from_fn(|o| match (i + o).checked_sub(5) {
@@ -184,8 +187,11 @@ impl BandLu {
         // K̂'s shape: without interchanges where the pivots allow (unscaled, then with the
         // DOF scaling), the interior columns with compile-time trip counts; pivoted last
         self.backup.clear();
-        self.backup
-            .extend(self.ab.chunks_exact(16).map(|r| -> [f64; 11] { r[..11].try_into().unwrap() }));
+        self.backup.extend(
+            self.ab
+                .chunks_exact(16)
+                .map(|r| -> [f64; 11] { r[..11].try_into().unwrap() }),
+        );
         let first = self.preferred;
         for mode in std::iter::once(first).chain((0..3).filter(|&m| m != first)) {
             if mode == 1 && self.scale.is_empty() {
@@ -226,7 +232,8 @@ impl BandLu {
         debug_assert_eq!(B, (KL + 1) * W);
         let n = self.n;
         let ab = &mut self.ab[..];
-        let accept = |pivot: f64, colmax: f64| pivot.abs() >= PIVOT_THRESHOLD * colmax && pivot != 0.0;
+        let accept =
+            |pivot: f64, colmax: f64| pivot.abs() >= PIVOT_THRESHOLD * colmax && pivot != 0.0;
         let interior = n.saturating_sub(KL.max(KU));
         for k in 0..interior {
             // rows k … k+KL as one fixed-size block: constant offsets, no bounds checks
@@ -559,12 +566,22 @@ mod tests {
             for i in 0..n {
                 let r: f64 = (0..n).map(|j| dense[i][j] * x[j]).sum::<f64>() - b[i];
                 let rt: f64 = (0..n).map(|j| dense[j][i] * xt[j]).sum::<f64>() - b[i];
-                assert!(r.abs() < 1e-13 && rt.abs() < 1e-13, "n={n} i={i} r={r} rt={rt}");
+                assert!(
+                    r.abs() < 1e-13 && rt.abs() < 1e-13,
+                    "n={n} i={i} r={r} rt={rt}"
+                );
             }
         }
         // a zero leading pivot with a non-zero column below: the fallback must pivot
         let mut a = BandLu::new(4, 5, 5);
-        for (i, j, v) in [(0, 1, 1.0), (1, 0, 1.0), (1, 1, 1.0), (2, 2, 2.0), (3, 3, 3.0), (2, 3, 1.0)] {
+        for (i, j, v) in [
+            (0, 1, 1.0),
+            (1, 0, 1.0),
+            (1, 1, 1.0),
+            (2, 2, 2.0),
+            (3, 3, 3.0),
+            (2, 3, 1.0),
+        ] {
             a.add(i, j, v);
         }
         assert!(a.factor() && a.pivoted());
@@ -589,11 +606,16 @@ mod tests {
         let mut raw = st.band_workspace();
         st.effective_stiffness(&geom, &mut raw);
         let l = 0.6858 / 1000.0;
-        let s: Vec<f64> = (0..n).map(|i| if i % 3 == 2 { 1.0 / l } else { 1.0 }).collect();
+        let s: Vec<f64> = (0..n)
+            .map(|i| if i % 3 == 2 { 1.0 / l } else { 1.0 })
+            .collect();
         let mut scaled = BandLu::new(n, 5, 5).with_scaling(s);
         st.effective_stiffness(&geom, &mut scaled);
         let (a, mut lu_raw, mut lu_s) = (raw.clone(), raw, scaled);
-        assert!(lu_raw.factor() && lu_raw.pivoted(), "raw units need interchanges at 1000 elements");
+        assert!(
+            lu_raw.factor() && lu_raw.pivoted(),
+            "raw units need interchanges at 1000 elements"
+        );
         assert!(lu_s.factor() && !lu_s.pivoted(), "scaled, they do not");
         let b: Vec<f64> = (0..n).map(|i| ((i * 7) as f64).cos()).collect();
         let (mut x, mut xt) = (b.clone(), b.clone());
@@ -603,18 +625,35 @@ mod tests {
         a.matvec(&x, &mut ax);
         // normwise backward error |Ax − b| / (‖A‖ ‖x‖ + ‖b‖) at the level of rounding
         let anorm = (0..n)
-            .map(|i| (i.saturating_sub(5)..=(i + 5).min(n - 1)).map(|j| a.get(i, j).abs()).sum::<f64>())
+            .map(|i| {
+                (i.saturating_sub(5)..=(i + 5).min(n - 1))
+                    .map(|j| a.get(i, j).abs())
+                    .sum::<f64>()
+            })
             .fold(0.0_f64, f64::max);
         let inf = |v: &[f64]| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-        let err = ax.iter().zip(&b).fold(0.0_f64, |m, (p, q)| m.max((p - q).abs()));
+        let err = ax
+            .iter()
+            .zip(&b)
+            .fold(0.0_f64, |m, (p, q)| m.max((p - q).abs()));
         let backward = err / (anorm * inf(&x) + inf(&b));
         assert!(backward < 1e-14, "backward error {backward}");
         // and the transpose solve (K̂ is not symmetric with flow)
         let atx: Vec<f64> = (0..n)
-            .map(|j| (j.saturating_sub(5)..=(j + 5).min(n - 1)).map(|i| a.get(i, j) * xt[i]).sum())
+            .map(|j| {
+                (j.saturating_sub(5)..=(j + 5).min(n - 1))
+                    .map(|i| a.get(i, j) * xt[i])
+                    .sum()
+            })
             .collect();
-        let err_t = atx.iter().zip(&b).fold(0.0_f64, |m, (p, q)| m.max((p - q).abs()));
-        assert!(err_t / (anorm * inf(&xt) + inf(&b)) < 1e-14, "transpose backward error {err_t}");
+        let err_t = atx
+            .iter()
+            .zip(&b)
+            .fold(0.0_f64, |m, (p, q)| m.max((p - q).abs()));
+        assert!(
+            err_t / (anorm * inf(&xt) + inf(&b)) < 1e-14,
+            "transpose backward error {err_t}"
+        );
     }
 
     #[test]

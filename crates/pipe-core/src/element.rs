@@ -137,7 +137,11 @@ pub fn matvec(a: &Mat6, x: &Vec6) -> Vec6 {
 /// element matrix are uncoupled, as in every matrix of this element in its own frame
 /// (20 of 36 entries non-zero at most).
 pub fn is_split(a: &Mat6) -> bool {
-    [0, 3].iter().all(|&i| [1, 2, 4, 5].iter().all(|&j| a[i][j] == 0.0 && a[j][i] == 0.0))
+    [0, 3].iter().all(|&i| {
+        [1, 2, 4, 5]
+            .iter()
+            .all(|&j| a[i][j] == 0.0 && a[j][i] == 0.0)
+    })
 }
 
 /// y = a x for a matrix with [`is_split`]: the axial 2×2 and bending 4×4 blocks only (the

@@ -285,8 +285,11 @@ impl Stepper {
             angles: vec![Angle::default(); ne],
             angles_d: vec![Angle::default(); ne],
             // rotations solved as l·θ (see `banded`): no row interchanges at any mesh
-            lu: BandLu::new(n, 5, 5)
-                .with_scaling((0..n).map(|i| if i % 3 == 2 { 1.0 / model.l } else { 1.0 }).collect()),
+            lu: BandLu::new(n, 5, 5).with_scaling(
+                (0..n)
+                    .map(|i| if i % 3 == 2 { 1.0 / model.l } else { 1.0 })
+                    .collect(),
+            ),
             controller: control.map(|c| Controller::new(c, n)),
             force: vec![0.0; r],
             force_try: vec![0.0; r],
@@ -320,7 +323,11 @@ impl Stepper {
             let vl = to_local(an.cos, an.sin, &model.gather(&self.v, j));
             let rl = to_local(an.cos, an.sin, &model.rigid_load(base_acc0));
             let f = model.fictitious_load_local(j, an);
-            let (kd, cv, mr) = (model.mv(&e.k, &dl), model.mv(&e.c, &vl), model.mv(&e.m, &rl));
+            let (kd, cv, mr) = (
+                model.mv(&e.k, &dl),
+                model.mv(&e.c, &vl),
+                model.mv(&e.m, &rl),
+            );
             let loc: Vec6 = std::array::from_fn(|i| f[i] - kd[i] - cv[i] - mr[i]);
             model.scatter_add(rhs, j, &to_global(an.cos, an.sin, &loc));
         }
