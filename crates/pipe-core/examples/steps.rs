@@ -1,31 +1,54 @@
-//! Runs a fixed number of uncontrolled steps of the paper pipe at 22 m/s from a 1 mm
-//! start, for instruction counting (`valgrind --tool=callgrind`), which is repeatable
-//! where wall-clock benchmarks on a shared machine are noisy:
-//! `cargo run --release -p pipe-core --example steps -- <n_elements> <n_steps>`.
+//! Runs a fixed number of steps of the paper pipe at 22 m/s from a 1 mm start, for
+//! instruction counting (`valgrind --tool=callgrind`), which is repeatable where
+//! wall-clock benchmarks on a shared machine are noisy:
+//! `cargo run --release -p pipe-core --example steps -- <n_elements> <n_steps>
+//! [control] [run]` (`control`: the paper's law (21), actuator at x/L = 0.5, Q*/W = 6, nodal
+//! weighting; `run`: the whole [`Simulation::run`], recording and diagnostics included).
 
+use pipe_core::control::{ControlLaw, Weighting};
 use pipe_core::statics::linear_tip_shape;
 use pipe_core::stepper::Stepper;
+use pipe_core::simulation::Control;
 use pipe_core::{Pipe, Simulation, Start};
 
 fn main() {
-    let args: Vec<usize> = std::env::args()
-        .skip(1)
-        .map(|a| a.parse().expect("integers"))
-        .collect();
-    let (n_el, n_steps) = (
-        args.first().copied().unwrap_or(10),
-        args.get(1).copied().unwrap_or(1000),
-    );
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let num = |i: usize, default: usize| {
+        args.get(i)
+            .map_or(default, |a| a.parse().expect("an integer"))
+    };
+    let (n_el, n_steps) = (num(0, 10), num(1, 1000));
+    let flag = |f: &str| args.iter().skip(2).any(|a| a == f);
+    let control = flag("control");
     let mut p = Pipe::lin_tsai_1997();
     p.n_elements = n_el;
     let mut sim = Simulation::paper(p.clone(), 22.0, n_steps.max(1));
     sim.start = Start::Displacement(linear_tip_shape(&p, 1e-3));
+    sim.control = control.then(|| Control {
+        actuators: vec![0.5],
+        q_over_w: 6.0,
+        w: 1.0,
+        t_on: 0.0,
+        max_moment: None,
+        law: ControlLaw::Instantaneous,
+        weighting: Weighting::Nodal,
+        feedback: Default::default(),
+        lag: None,
+    });
+    if flag("run") {
+        // the whole run: recording (every channel) and the diagnostics included
+        let out = sim.run().expect("finite run");
+        println!("{} samples", out.trajectory.len());
+        return;
+    }
     let mut s = Stepper::new(&sim).expect("valid set-up");
     for _ in 0..n_steps {
         s.step(0.0).expect("finite state");
     }
     println!(
-        "{n_el} elements, {n_steps} steps, tip w = {:e} m",
-        s.displacement()[3 * n_el - 2]
+        "{n_el} elements, {n_steps} steps{}, tip w = {:e} m, pivoted LU: {}",
+        if control { " (controlled)" } else { "" },
+        s.displacement()[3 * n_el - 2],
+        s.pivoted()
     );
 }

@@ -182,6 +182,13 @@ impl Model {
         }
     }
 
+    /// Whether every element matrix has uncoupled axial and bending blocks
+    /// ([`element::is_split`]).
+    #[inline]
+    pub fn is_split(&self) -> bool {
+        self.split
+    }
+
     /// Index of element j's matrices among the distinct ones ([`Model::n_kinds`]).
     #[inline]
     pub fn kind(&self, j: usize) -> usize {
@@ -249,7 +256,7 @@ impl Model {
     }
 
     /// The six global DOFs of element j (zeros for the clamped root).
-    #[inline]
+    #[inline(always)]
     pub fn gather(&self, x: &[f64], j: usize) -> Vec6 {
         if j == 0 {
             [0.0, 0.0, 0.0, x[0], x[1], x[2]]
@@ -456,11 +463,15 @@ impl Model {
     pub fn bending_moments_at(&self, d: &[f64], angles: &[Angle], out: &mut [f64]) {
         let n = self.n_elements();
         out.fill(0.0);
+        // EI N_xx at both ends of an element: the same rows for every element and sample
+        let (c0, c1) = (
+            element::curvature_row(self.l, 0.0).map(|x| self.section.ei * x),
+            element::curvature_row(self.l, 1.0).map(|x| self.section.ei * x),
+        );
         for j in 0..n {
-            let a = angles[j];
-            let dd = self.deformation(d, j, a);
-            out[j] += self.section.ei * element::curvature(self.l, 0.0, &dd);
-            out[j + 1] += self.section.ei * element::curvature(self.l, 1.0, &dd);
+            let dd = self.deformation(d, j, angles[j]);
+            out[j] += (0..6).map(|i| c0[i] * dd[i]).sum::<f64>();
+            out[j + 1] += (0..6).map(|i| c1[i] * dd[i]).sum::<f64>();
         }
         for k in 1..n {
             out[k] *= 0.5;

@@ -53,7 +53,31 @@ pub struct BandLu {
     /// interchanges, 1 scaled without interchanges, 2 pivoted (K̂ changes little from one
     /// step to the next, so a failed attempt is not repeated every step).
     preferred: u8,
+    /// A nodal matrix ([`BandLu::nodal`]): three DOFs per node, neighbouring nodes coupled,
+    /// assembled already scaled.
+    nodal: bool,
+    /// Reciprocal pivots 1/u_kk of a nodal elimination without interchanges.
+    rdiag: Vec<f64>,
+    /// Pivoted factorisations since the last attempt without interchanges (a nodal matrix
+    /// retries the cheaper elimination every [`NODAL_RETRY`] of them).
+    since_retry: u32,
 }
+
+/// Outcome of [`BandLu::factor_in_place`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Factored {
+    /// The factors are ready.
+    Done,
+    /// A pivot failed the threshold test of the elimination without interchanges: the
+    /// matrix is spent. Assemble it again and call `factor_in_place` again (it then pivots).
+    Refill,
+    /// A pivot is exactly zero (or not finite) in the pivoted LU: the matrix is singular.
+    Singular,
+}
+
+/// A nodal matrix that needed row interchanges retries the elimination without them after
+/// this many pivoted factorisations.
+pub const NODAL_RETRY: u32 = 64;
 
 impl BandLu {
     /// A zero n × n matrix with `kl` sub- and `ku` super-diagonals.
@@ -74,6 +98,175 @@ impl BandLu {
             scale_band: Vec::new(),
             scaled: false,
             preferred: 0,
+            nodal: false,
+            rdiag: Vec::new(),
+            since_retry: 0,
+        }
+    }
+
+    /// K̂'s storage for a pipe with three DOFs per node (n = 3 m for nodes 1 … m), where
+    /// only neighbouring nodes couple: row 3i + a has non-zeros in columns 3i − 3 …
+    /// 3i + 5 only (its profile), and an elimination without interchanges keeps it (no
+    /// fill), so the update of column 3i + a touches 5 − a rows and columns instead of 5.
+    ///
+    /// The matrix is assembled already scaled, as S A S with the DOF scaling `s` (the
+    /// stepper's l·θ, see the module docs): by [`BandLu::put_element`] element by element,
+    /// or by [`BandLu::add`] after [`BandLu::clear`]. [`BandLu::solve`] and
+    /// [`BandLu::solve_transpose`] return x = A⁻¹ b (they apply S on both sides).
+    pub fn nodal(s: Vec<f64>) -> Self {
+        let n = s.len();
+        assert!(n > 0 && n % 3 == 0, "three DOFs per node");
+        let mut lu = BandLu::new(n, 5, 5);
+        lu.scale = s;
+        lu.scaled = true;
+        lu.nodal = true;
+        lu.preferred = 1;
+        lu.rdiag = vec![0.0; n];
+        lu.ipiv = (0..n).collect();
+        lu
+    }
+
+    /// Writes element j's 6 × 6 block (rows and columns 3j − 3 … 3j + 2, the clamped root's
+    /// three dropped for j = 0) into a nodal matrix ([`BandLu::nodal`]) assembled in element
+    /// order j = 0, 1, …: the block's entries of node j + 1 are written, those of node j's
+    /// diagonal block added (element j − 1 wrote them), so no clearing pass is needed.
+    /// Element 0 starts an assembly (clearing the band first only if a pivoted LU filled
+    /// it).
+    #[inline(always)]
+    pub fn put_element(&mut self, j: usize, g: &[[f64; 6]; 6]) {
+        debug_assert!(self.nodal);
+        // entry (row b + p, column b + q) of rows b … b+5 lies at p·15 + q + 5 of their block
+        if j == 0 {
+            if self.fill_dirty {
+                self.clear();
+            }
+            let blk: &mut [f64; 48] = (&mut self.ab[..48]).try_into().unwrap();
+            for p in 0..3 {
+                for q in 0..3 {
+                    blk[p * 15 + 5 + q] = g[3 + p][3 + q];
+                }
+            }
+        } else {
+            let b = 3 * j - 3;
+            let blk: &mut [f64; 96] = (&mut self.ab[16 * b..16 * b + 96]).try_into().unwrap();
+            for p in 0..3 {
+                for q in 0..3 {
+                    blk[p * 15 + 5 + q] += g[p][q];
+                }
+                for q in 3..6 {
+                    blk[p * 15 + 5 + q] = g[p][q];
+                }
+            }
+            for p in 3..6 {
+                for q in 0..6 {
+                    blk[p * 15 + 5 + q] = g[p][q];
+                }
+            }
+        }
+    }
+
+    /// Factorises a nodal matrix in place, without a copy of it: without interchanges
+    /// while the pivots allow (the threshold test of [`BandLu::factor`]), else with partial
+    /// pivoting. See [`Factored`] for what the caller does next.
+    pub fn factor_in_place(&mut self) -> Factored {
+        assert!(self.nodal, "for nodal matrices");
+        if self.preferred != 2 {
+            if self.eliminate_nodal() {
+                return Factored::Done;
+            }
+            self.preferred = 2;
+            self.since_retry = 0;
+            // (the band holds partial factors in its profile and zeros elsewhere)
+            return Factored::Refill;
+        }
+        if self.factor_pivoted_nodal() {
+            Factored::Done
+        } else {
+            Factored::Singular
+        }
+    }
+
+    /// The pivoted LU of a nodal matrix (the fallback); after [`NODAL_RETRY`] of them the
+    /// next factorisation tries without interchanges again.
+    fn factor_pivoted_nodal(&mut self) -> bool {
+        self.pivoted = true;
+        self.fill_dirty = true;
+        self.since_retry += 1;
+        if self.since_retry >= NODAL_RETRY {
+            self.preferred = 1;
+        }
+        self.factor_impl::<5, 5, 16>()
+    }
+
+    /// Elimination without interchanges over the nodal profile; `false` at the first pivot
+    /// below [`PIVOT_THRESHOLD`] of its column maximum, or zero, or not finite.
+    fn eliminate_nodal(&mut self) -> bool {
+        if self.pivoted {
+            // a pivoted LU ran before: its interchanges are stale
+            for (k, p) in self.ipiv.iter_mut().enumerate() {
+                *p = k;
+            }
+        }
+        self.pivoted = false;
+        let m = self.n / 3;
+        let (ab, rd) = (&mut self.ab[..], &mut self.rdiag[..]);
+        // every node but the last: rows 3i … 3i + 5 as one fixed block
+        for i in 0..m - 1 {
+            let blk: &mut [f64; 96] = (&mut ab[48 * i..48 * i + 96]).try_into().unwrap();
+            let r: &mut [f64; 3] = (&mut rd[3 * i..3 * i + 3]).try_into().unwrap();
+            if !(nodal_column::<6, 0, 96>(blk, &mut r[0])
+                && nodal_column::<6, 1, 96>(blk, &mut r[1])
+                && nodal_column::<6, 2, 96>(blk, &mut r[2]))
+            {
+                return false;
+            }
+        }
+        let i = m - 1;
+        let blk: &mut [f64; 48] = (&mut ab[48 * i..48 * i + 48]).try_into().unwrap();
+        let r: &mut [f64; 3] = (&mut rd[3 * i..3 * i + 3]).try_into().unwrap();
+        nodal_column::<3, 0, 48>(blk, &mut r[0])
+            && nodal_column::<3, 1, 48>(blk, &mut r[1])
+            && nodal_column::<3, 2, 48>(blk, &mut r[2])
+    }
+
+    /// The substitutions of a nodal elimination without interchanges (b scaled already):
+    /// row 3i + a of L has 3 + a entries left of its diagonal, row 3i + a of U 5 − a right
+    /// of it (2 − a at the last node).
+    fn solve_nodal(&self, b: &mut [f64]) {
+        let m = self.n / 3;
+        let (ab, rd) = (&self.ab[..], &self.rdiag[..]);
+        let b = &mut b[..self.n];
+        // L y = b, by rows: entry (3i + a, 3i − 3 + t) at row 3i + a's offset 2 − a + t
+        {
+            let x: &mut [f64; 3] = (&mut b[..3]).try_into().unwrap();
+            let rows: &[f64; 48] = ab[..48].try_into().unwrap();
+            x[1] -= rows[16 + 5 - 1] * x[0];
+            x[2] -= rows[32 + 5 - 2] * x[0] + rows[32 + 5 - 1] * x[1];
+        }
+        for i in 1..m {
+            let x: &mut [f64; 6] = (&mut b[3 * i - 3..3 * i + 3]).try_into().unwrap();
+            let rows: &[f64; 48] = ab[48 * i..48 * i + 48].try_into().unwrap();
+            forward_row::<0>(rows, x);
+            forward_row::<1>(rows, x);
+            forward_row::<2>(rows, x);
+        }
+        // U x = y, by rows from the last: entry (k, k + 1 + t) at row k's offset 6 + t
+        {
+            let i = m - 1;
+            let x: &mut [f64; 3] = (&mut b[3 * i..3 * i + 3]).try_into().unwrap();
+            let rows: &[f64; 48] = ab[48 * i..48 * i + 48].try_into().unwrap();
+            let r: &[f64; 3] = rd[3 * i..3 * i + 3].try_into().unwrap();
+            x[2] *= r[2];
+            x[1] = (x[1] - rows[16 + 6] * x[2]) * r[1];
+            x[0] = (x[0] - rows[6] * x[1] - rows[7] * x[2]) * r[0];
+        }
+        for i in (0..m - 1).rev() {
+            let x: &mut [f64; 6] = (&mut b[3 * i..3 * i + 6]).try_into().unwrap();
+            let rows: &[f64; 48] = ab[48 * i..48 * i + 48].try_into().unwrap();
+            let r: &[f64; 3] = rd[3 * i..3 * i + 3].try_into().unwrap();
+            backward_row::<2>(rows, r[2], x);
+            backward_row::<1>(rows, r[1], x);
+            backward_row::<0>(rows, r[0], x);
         }
     }
     /// The same matrix, factorised and solved with the DOF scaling `s` (length n, finite,
@@ -178,6 +371,25 @@ impl BandLu {
     /// interchanges can have filled in so far (beyond it both rows hold exact zeros), and
     /// each row of U remembers its extent for [`BandLu::solve`].
     pub fn factor(&mut self) -> bool {
+        if self.nodal {
+            if self.preferred != 2 {
+                self.backup.clear();
+                self.backup.extend(
+                    self.ab
+                        .chunks_exact(16)
+                        .map(|r| -> [f64; 11] { r[..11].try_into().unwrap() }),
+                );
+                if self.eliminate_nodal() {
+                    return true;
+                }
+                for (r, saved) in self.ab.chunks_exact_mut(16).zip(&self.backup) {
+                    r[..11].copy_from_slice(saved);
+                }
+                self.preferred = 2;
+                self.since_retry = 0;
+            }
+            return self.factor_pivoted_nodal();
+        }
         if self.kl != 5 || self.ku != 5 {
             self.pivoted = true;
             self.fill_dirty = true;
@@ -406,7 +618,9 @@ impl BandLu {
         if scaled {
             self.scale_vector(b);
         }
-        if !self.pivoted && self.kl == 5 && self.ku == 5 {
+        if self.nodal && !self.pivoted {
+            self.solve_nodal(b);
+        } else if !self.pivoted && self.kl == 5 && self.ku == 5 {
             self.solve_unpivoted::<5, 5, 16, 96>(b);
         } else {
             self.solve_pivoted(b);
@@ -524,6 +738,64 @@ impl BandLu {
     }
 }
 
+/// Column A of a node's rows in a nodal elimination (N = 6 rows: the node's and the next
+/// node's; N = 3 at the last node): the pivot test, the reciprocal pivot and the update
+/// of rows and columns A + 1 … N − 1, all with compile-time offsets (entry (r, c) of the
+/// block at r·15 + c + 5).
+#[inline(always)]
+fn nodal_column<const N: usize, const A: usize, const B: usize>(
+    blk: &mut [f64; B],
+    rdiag: &mut f64,
+) -> bool {
+    let at = |r: usize, c: usize| r * 15 + c + 5;
+    let pivot = blk[at(A, A)];
+    let mut colmax = pivot.abs();
+    for r in A + 1..N {
+        colmax = colmax.max(blk[at(r, A)].abs());
+    }
+    // (a NaN pivot or column fails the test too)
+    if !(pivot.abs() >= PIVOT_THRESHOLD * colmax) || pivot == 0.0 || !colmax.is_finite() {
+        return false;
+    }
+    let inv = 1.0 / pivot;
+    *rdiag = inv;
+    let mut u = [0.0; 5];
+    for c in A + 1..N {
+        u[c - A - 1] = blk[at(A, c)];
+    }
+    for r in A + 1..N {
+        let l = blk[at(r, A)] * inv;
+        blk[at(r, A)] = l;
+        for c in A + 1..N {
+            blk[at(r, c)] -= l * u[c - A - 1];
+        }
+    }
+    true
+}
+
+/// Row 3i + A of L y = b for a node i ≥ 1 (`x` = b over nodes i − 1 and i, `rows` node
+/// i's three band rows).
+#[inline(always)]
+fn forward_row<const A: usize>(rows: &[f64; 48], x: &mut [f64; 6]) {
+    let o = A * 16 + 2 - A;
+    let mut s = x[3 + A];
+    for t in 0..3 + A {
+        s -= rows[o + t] * x[t];
+    }
+    x[3 + A] = s;
+}
+
+/// Row 3i + A of U x = y for a node i before the last (`x` over nodes i and i + 1).
+#[inline(always)]
+fn backward_row<const A: usize>(rows: &[f64; 48], rdiag: f64, x: &mut [f64; 6]) {
+    let o = A * 16 + 6;
+    let mut s = x[A];
+    for t in 0..5 - A {
+        s -= rows[o + t] * x[A + 1 + t];
+    }
+    x[A] = s * rdiag;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -603,14 +875,20 @@ mod tests {
         let st = Stepper::new(&Simulation::paper(p, 22.0, 1)).unwrap();
         let n = st.band_workspace().n();
         let geom = vec![0.0; n];
-        let mut raw = st.band_workspace();
-        st.effective_stiffness(&geom, &mut raw);
+        // the step's matrix: S K̂ S, rotations as l·θ
+        let mut scaled = st.band_workspace();
+        st.effective_stiffness(&geom, &mut scaled);
         let l = 0.6858 / 1000.0;
         let s: Vec<f64> = (0..n)
             .map(|i| if i % 3 == 2 { 1.0 / l } else { 1.0 })
             .collect();
-        let mut scaled = BandLu::new(n, 5, 5).with_scaling(s);
-        st.effective_stiffness(&geom, &mut scaled);
+        // K̂ itself, in raw units and plain band storage
+        let mut raw = BandLu::new(n, 5, 5);
+        for i in 0..n {
+            for j in i.saturating_sub(5)..=(i + 5).min(n - 1) {
+                raw.add(i, j, scaled.get(i, j) / (s[i] * s[j]));
+            }
+        }
         let (a, mut lu_raw, mut lu_s) = (raw.clone(), raw, scaled);
         assert!(
             lu_raw.factor() && lu_raw.pivoted(),
@@ -654,6 +932,119 @@ mod tests {
             err_t / (anorm * inf(&xt) + inf(&b)) < 1e-14,
             "transpose backward error {err_t}"
         );
+    }
+
+    /// A random matrix of the nodal profile (rows 3i + a coupled to nodes i − 1, i, i + 1
+    /// only), dense copy beside it; `weak` nodes get a near-zero leading pivot.
+    fn random_nodal(m: usize, diag: f64, weak: &[usize], seed: u64) -> (BandLu, Vec<Vec<f64>>) {
+        let n = 3 * m;
+        let mut seed = seed;
+        let mut a = BandLu::nodal(vec![1.0; n]);
+        let mut dense = vec![vec![0.0; n]; n];
+        for i in 0..n {
+            let node = i / 3;
+            for j in (3 * node).saturating_sub(3)..(3 * node + 6).min(n) {
+                let mut v = lcg(&mut seed) + if i == j { diag } else { 0.0 };
+                if i == j && i % 3 == 0 && weak.contains(&node) {
+                    v = 1e-9;
+                }
+                a.add(i, j, v);
+                dense[i][j] = v;
+            }
+        }
+        (a, dense)
+    }
+
+    fn residual(dense: &[Vec<f64>], x: &[f64], b: &[f64], transpose: bool) -> f64 {
+        let n = b.len();
+        (0..n)
+            .map(|i| {
+                let ax: f64 = (0..n)
+                    .map(|j| if transpose { dense[j][i] } else { dense[i][j] } * x[j])
+                    .sum();
+                (ax - b[i]).abs()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn nodal_profile_elimination_solves_without_interchanges() {
+        for m in [1usize, 2, 3, 10, 40] {
+            let (a, dense) = random_nodal(m, 12.0, &[], 3 + m as u64);
+            let b: Vec<f64> = (0..3 * m).map(|i| (0.3 * i as f64).cos()).collect();
+            for in_place in [false, true] {
+                let mut lu = a.clone();
+                if in_place {
+                    assert_eq!(lu.factor_in_place(), Factored::Done);
+                } else {
+                    assert!(lu.factor());
+                }
+                assert!(!lu.pivoted(), "m = {m}");
+                let (mut x, mut xt) = (b.clone(), b.clone());
+                lu.solve(&mut x);
+                lu.solve_transpose(&mut xt);
+                let (r, rt) = (
+                    residual(&dense, &x, &b, false),
+                    residual(&dense, &xt, &b, true),
+                );
+                assert!(r < 1e-13 && rt < 1e-13, "m = {m}: {r:e} {rt:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn nodal_fallback_pivots_after_a_refill_and_retries_later() {
+        let m = 12;
+        let (a, dense) = random_nodal(m, 3.0, &[0], 99);
+        let b: Vec<f64> = (0..3 * m).map(|i| (i as f64).sin()).collect();
+        // in place: the small pivot spends the matrix; refilled, the pivoted LU solves it
+        let mut lu = a.clone();
+        assert_eq!(lu.factor_in_place(), Factored::Refill);
+        lu = {
+            // refill as an assembler would: the same entries again, over the spent band
+            let mut again = lu.clone();
+            for i in 0..3 * m {
+                for j in i.saturating_sub(5)..=(i + 5).min(3 * m - 1) {
+                    let v = a.get(i, j);
+                    let k = again.idx(i, j);
+                    again.ab[k] = v;
+                }
+            }
+            again
+        };
+        assert_eq!(lu.factor_in_place(), Factored::Done);
+        assert!(lu.pivoted());
+        let mut x = b.clone();
+        lu.solve(&mut x);
+        let r = residual(&dense, &x, &b, false);
+        assert!(r < 1e-12, "pivoted residual {r:e}");
+        // with a copy (`factor`), the same fallback without a refill
+        let mut lu2 = a.clone();
+        assert!(lu2.factor() && lu2.pivoted());
+        let mut x2 = b.clone();
+        lu2.solve(&mut x2);
+        assert!(residual(&dense, &x2, &b, false) < 1e-12);
+        // after NODAL_RETRY pivoted factorisations the cheaper elimination is tried again:
+        // on a well-conditioned matrix it then succeeds without interchanges
+        let (good, dense_good) = random_nodal(m, 12.0, &[], 5);
+        let mut tries = 0;
+        loop {
+            let mut next = good.clone();
+            next.preferred = lu.preferred;
+            next.since_retry = lu.since_retry;
+            next.pivoted = lu.pivoted;
+            lu = next;
+            match lu.factor_in_place() {
+                Factored::Done if !lu.pivoted() => break,
+                Factored::Done => tries += 1,
+                other => panic!("{other:?}"),
+            }
+            assert!(tries <= NODAL_RETRY, "never retried");
+        }
+        assert_eq!(tries + 1, NODAL_RETRY);
+        let mut x3 = b.clone();
+        lu.solve(&mut x3);
+        assert!(residual(&dense_good, &x3, &b, false) < 1e-13);
     }
 
     #[test]

@@ -76,7 +76,7 @@ impl Accumulator {
     /// Starts at the state of `s` (t = 0) for a run of `n_steps` steps.
     pub fn new(s: &Stepper, n_steps: usize, base_acc0: f64) -> Self {
         let d = s.displacement().to_vec();
-        let parts = s.energy_parts();
+        let (parts, p0) = s.energy_and_power(base_acc0);
         let e0 = parts.axial + parts.bending + parts.kinetic;
         Accumulator {
             prev2: d.clone(),
@@ -85,7 +85,7 @@ impl Accumulator {
             half: n_steps / 2,
             e0,
             e_max: e0,
-            p_prev: s.nonconservative_power(base_acc0),
+            p_prev: p0,
             work: 0.0,
             res_max: 0.0,
             ax_max: parts.axial,
@@ -102,9 +102,8 @@ impl Accumulator {
     /// Adds the state after a step (`base_acc` is a_g at its end).
     pub fn update(&mut self, s: &Stepper, base_acc: f64) {
         self.k += 1;
-        let parts = s.energy_parts();
+        let (parts, p) = s.energy_and_power(base_acc);
         let e = parts.axial + parts.bending + parts.kinetic;
-        let p = s.nonconservative_power(base_acc);
         self.work += 0.5 * (self.p_prev + p) * s.dt();
         self.p_prev = p;
         self.e_max = self.e_max.max(e);
@@ -117,13 +116,19 @@ impl Accumulator {
         let d = s.displacement();
         if self.k >= 2 {
             let (mut l2, mut h2) = (0.0, 0.0);
-            for i in 0..d.len() {
-                let sc = if i % 3 == 2 { self.scale_theta } else { 1.0 };
-                let (a, b, c) = (d[i] * sc, self.prev[i] * sc, self.prev2[i] * sc);
-                let lo = 0.25 * (a + 2.0 * b + c);
-                let hi = 0.25 * (a - 2.0 * b + c);
-                l2 += lo * lo;
-                h2 += hi * hi;
+            let scale = [1.0, 1.0, self.scale_theta];
+            for ((x, y), z) in d
+                .chunks_exact(3)
+                .zip(self.prev.chunks_exact(3))
+                .zip(self.prev2.chunks_exact(3))
+            {
+                for i in 0..3 {
+                    let (a, b, c) = (x[i] * scale[i], y[i] * scale[i], z[i] * scale[i]);
+                    let lo = 0.25 * (a + 2.0 * b + c);
+                    let hi = 0.25 * (a - 2.0 * b + c);
+                    l2 += lo * lo;
+                    h2 += hi * hi;
+                }
             }
             let late = usize::from(self.k > self.half);
             self.hl[late] += l2;

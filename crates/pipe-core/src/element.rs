@@ -327,8 +327,13 @@ pub fn fictitious_load(l: f64, ea: f64, ei: f64, theta: f64, cos: f64, sin: f64)
 
 /// Hermite interpolation of the curvature $w_{xx}$ at ξ = x/l from local DOFs.
 pub fn curvature(l: f64, xi: f64, d: &Vec6) -> f64 {
-    let (_, _, nxx) = hermite(l, xi);
+    let nxx = curvature_row(l, xi);
     (0..6).map(|i| nxx[i] * d[i]).sum()
+}
+
+/// The row N_xx(ξ) of Hermite second derivatives that maps local DOFs to the curvature.
+pub fn curvature_row(l: f64, xi: f64) -> Vec6 {
+    hermite(l, xi).2
 }
 
 /// Hermite interpolation of (u, w) at ξ from local DOFs.

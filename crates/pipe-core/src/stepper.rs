@@ -32,14 +32,14 @@
 //! (one element set per element). The control law uses the step's K̂.
 
 use crate::assembly::{Angle, Model};
-use crate::banded::BandLu;
+use crate::banded::{BandLu, Factored};
 use crate::control::{ControlLaw, ControlSpec, Controller};
 use crate::element::{matvec, Mat6, Vec6};
 use crate::error::{Error, Result};
 use crate::newmark::NewmarkCoeffs;
 use crate::sensors::{Estimator, Sensing, SensorState};
 use crate::simulation::{Corrector, Integrator, Record, Simulation};
-use crate::transform::{congruence, to_global, to_local};
+use crate::transform::{congruence, congruence_split, to_global, to_local};
 
 /// Fixed-point corrector convergence tolerance, relative to the pipe length.
 pub const CORRECTOR_TOL: f64 = 1e-10;
@@ -104,6 +104,11 @@ pub struct Stepper {
     ag: f64,
     /// K̂ of each distinct element ([`Model::kind`]).
     khat_local: Vec<Mat6>,
+    /// The same, scaled as S k̂ S with the rotations solved as l·θ (see [`BandLu::nodal`]).
+    khat_scaled: Vec<Mat6>,
+    /// k_l − k_p of each distinct element: the fluid stiffness and the springs (the
+    /// non-conservative power of the diagnostics).
+    kf_local: Vec<Mat6>,
     t: f64,
     d: Vec<f64>,
     v: Vec<f64>,
@@ -242,19 +247,8 @@ impl Stepper {
         let coeffs = integrator.coeffs(dt)?;
         let (alpha_m, alpha_f) = integrator.alphas();
         let (wm, wl) = (1.0 - alpha_m, 1.0 - alpha_f);
-        let [a0, a1, ..] = coeffs.a;
-        // K̂ = (1−α_m) a0 m + (1−α_f)(a1 c + k): Newmark's (3) when α_m = α_f = 0
-        let kh = |e: &crate::assembly::ElementLocal| {
-            let mut out = e.k;
-            for p in 0..6 {
-                for q in 0..6 {
-                    out[p][q] = wl * out[p][q] + ((wm * a0) * e.m[p][q] + (wl * a1) * e.c[p][q]);
-                }
-            }
-            out
-        };
         let ne = model.n_elements();
-        let khat_local: Vec<Mat6> = model.kinds().iter().map(kh).collect();
+        let (khat_local, khat_scaled, kf_local) = element_khat(&model, &coeffs, wm, wl);
         let r = control.as_ref().map_or(0, |c| c.r());
         let mut s = Stepper {
             coeffs,
@@ -274,6 +268,8 @@ impl Stepper {
             ],
             ag: base_acc0,
             khat_local,
+            khat_scaled,
+            kf_local,
             t: 0.0,
             d: d0.to_vec(),
             v: vec![0.0; n],
@@ -285,7 +281,7 @@ impl Stepper {
             angles: vec![Angle::default(); ne],
             angles_d: vec![Angle::default(); ne],
             // rotations solved as l·θ (see `banded`): no row interchanges at any mesh
-            lu: BandLu::new(n, 5, 5).with_scaling(
+            lu: BandLu::nodal(
                 (0..n)
                     .map(|i| if i % 3 == 2 { 1.0 / model.l } else { 1.0 })
                     .collect(),
@@ -311,14 +307,14 @@ impl Stepper {
     fn initial_acceleration(&mut self, base_acc0: f64) -> Result<()> {
         let model = &self.model;
         model.chord_angles(&self.d, &mut self.angles_d);
-        self.lu.clear();
+        let inv_l = 1.0 / model.l;
         let rhs = &mut self.d_new;
         rhs.fill(0.0);
         for j in 0..model.n_elements() {
             let an = self.angles_d[j];
             let e = model.element(j);
             let mg = congruence(an.cos, an.sin, &e.m);
-            add_band(&mut self.lu, j, &mg);
+            self.lu.put_element(j, &scale_rotations(&mg, inv_l));
             let dl = to_local(an.cos, an.sin, &model.gather(&self.d, j));
             let vl = to_local(an.cos, an.sin, &model.gather(&self.v, j));
             let rl = to_local(an.cos, an.sin, &model.rigid_load(base_acc0));
@@ -340,30 +336,45 @@ impl Stepper {
         }
         self.lu.solve(rhs);
         self.a.copy_from_slice(rhs);
-        self.check(0, 0.0, &self.a.clone())?;
+        check_state(self.model.section.length, 0, 0.0, &self.a)?;
         Ok(())
     }
 
     /// Assembles K̂ (3) at the chord angles of the displacements `geom` into `lu` (band
     /// storage, not factorised). For benchmarks and diagnostics; the step does the same.
+    /// The matrix is stored scaled as S K̂ S, as the step factorises it ([`BandLu::nodal`]).
     pub fn effective_stiffness(&self, geom: &[f64], lu: &mut BandLu) {
         let model = &self.model;
-        let ne = model.n_elements();
-        lu.clear();
-        for j in 0..ne {
+        for j in 0..model.n_elements() {
             let an = model.chord_angle(geom, j);
-            let kh = congruence(an.cos, an.sin, &self.khat_local[model.kind(j)]);
-            add_band(lu, j, &kh);
+            let kh = &self.khat_scaled[model.kind(j)];
+            let g = if model.is_split() {
+                congruence_split(an.cos, an.sin, kh)
+            } else {
+                congruence(an.cos, an.sin, kh)
+            };
+            lu.put_element(j, &g);
         }
     }
 
-    /// An empty band matrix of K̂'s shape (for [`Stepper::effective_stiffness`]).
+    /// An empty band matrix of K̂'s shape and scaling (for
+    /// [`Stepper::effective_stiffness`]).
     pub fn band_workspace(&self) -> BandLu {
-        BandLu::new(self.model.n_dof(), 5, 5)
+        let l = self.model.l;
+        BandLu::nodal(
+            (0..self.model.n_dof())
+                .map(|i| if i % 3 == 2 { 1.0 / l } else { 1.0 })
+                .collect(),
+        )
     }
 
     /// Assembles K̂ at the geometry of `geom` and R̂ (without control) into `self.d_try`,
     /// factorises K̂ and solves, leaving D₀ = K̂⁻¹R̂ in `self.d_try`.
+    ///
+    /// One pass over the elements forms each element's rotated K̂ (on the axial and bending
+    /// blocks only where the element matrices are split: 20 of 36 non-zeros), writes it
+    /// straight into the band rows ([`BandLu::put_element`]: no clearing pass) and adds its
+    /// part of R̂ from the history terms formed once per DOF.
     fn solve_pass(
         &mut self,
         use_new_geometry: bool,
@@ -379,48 +390,85 @@ impl Stepper {
         } else {
             &self.angles_d
         };
-        self.lu.clear();
-        let rhs = &mut self.d_try;
-        rhs.fill(0.0);
         let ne = model.n_elements();
         let rg = model.rigid_load(base_acc);
         let (wm, wl) = (self.wm, self.wl);
-        for (i, (hx, hy)) in self.hx.iter_mut().zip(self.hy.iter_mut()).enumerate() {
-            let (d, v, a) = (self.d[i], self.v[i], self.a[i]);
-            // the free DOFs start at node 1: DOF i is component i % 3 of its node
-            *hx = wm * (c[0] * d + c[2] * v + c[3] * a) - wl * rg[i % 3];
-            *hy = wl * (c[1] * d + c[4] * v + c[5] * a);
+        // the free DOFs start at node 1: DOF 3k + a is component a of node k + 1
+        for ((((hx, hy), d), v), a) in self
+            .hx
+            .chunks_exact_mut(3)
+            .zip(self.hy.chunks_exact_mut(3))
+            .zip(self.d.chunks_exact(3))
+            .zip(self.v.chunks_exact(3))
+            .zip(self.a.chunks_exact(3))
+        {
+            for i in 0..3 {
+                hx[i] = wm * (c[0] * d[i] + c[2] * v[i] + c[3] * a[i]) - wl * rg[i];
+                hy[i] = wl * (c[1] * d[i] + c[4] * v[i] + c[5] * a[i]);
+            }
         }
-        for j in 0..ne {
-            let an = angles[j];
-            let e = model.element(j);
-            let kh = congruence(an.cos, an.sin, &self.khat_local[model.kind(j)]);
-            add_band(&mut self.lu, j, &kh);
-            let (mut x, y) = (model.gather(&self.hx, j), model.gather(&self.hy, j));
-            if j == 0 {
-                // the clamped root: d = v = a = 0 there, but the rigid load moves it too
-                for k in 0..3 {
-                    x[k] = -wl * rg[k];
+        let split = model.is_split();
+        let rhs = &mut self.d_try;
+        loop {
+            for j in 0..ne {
+                let an = angles[j];
+                let (cs, sn) = (an.cos, an.sin);
+                let kind = model.kind(j);
+                let kh = &self.khat_scaled[kind];
+                let g = if split {
+                    congruence_split(cs, sn, kh)
+                } else {
+                    congruence(cs, sn, kh)
+                };
+                self.lu.put_element(j, &g);
+                let (x, y): (Vec6, Vec6) = if j == 0 {
+                    // the clamped root: d = v = a = 0 there, but the rigid load moves it too
+                    let (hx, hy) = (&self.hx, &self.hy);
+                    (
+                        [-wl * rg[0], -wl * rg[1], -wl * rg[2], hx[0], hx[1], hx[2]],
+                        [0.0, 0.0, 0.0, hy[0], hy[1], hy[2]],
+                    )
+                } else {
+                    let b = 3 * j - 3;
+                    (
+                        self.hx[b..b + 6].try_into().unwrap(),
+                        self.hy[b..b + 6].try_into().unwrap(),
+                    )
+                };
+                let e = &model.kinds()[kind];
+                let mx = model.mv(&e.m, &to_local(cs, sn, &x));
+                let cy = model.mv(&e.c, &to_local(cs, sn, &y));
+                let f = model.fictitious_load_local(j, an);
+                let loc: Vec6 = std::array::from_fn(|i| mx[i] + cy[i] + wl * f[i]);
+                // (in element order: node j + 1's entries written, node j's added)
+                let r = to_global(cs, sn, &loc);
+                if j == 0 {
+                    rhs[..3].copy_from_slice(&r[3..]);
+                } else {
+                    let out: &mut [f64; 6] = (&mut rhs[3 * j - 3..3 * j + 3]).try_into().unwrap();
+                    for k in 0..3 {
+                        out[k] += r[k];
+                        out[3 + k] = r[3 + k];
+                    }
                 }
             }
-            let mx = model.mv(&e.m, &to_local(an.cos, an.sin, &x));
-            let cy = model.mv(&e.c, &to_local(an.cos, an.sin, &y));
-            let f = model.fictitious_load_local(j, an);
-            let wl = self.wl;
-            let loc: Vec6 = std::array::from_fn(|i| mx[i] + cy[i] + wl * f[i]);
-            model.scatter_add(rhs, j, &to_global(an.cos, an.sin, &loc));
-        }
-        for (r, h) in rhs.iter_mut().zip(&self.hist) {
-            *r += h;
+            for (r, h) in rhs.iter_mut().zip(&self.hist) {
+                *r += h;
+            }
+            match self.lu.factor_in_place() {
+                Factored::Done => break,
+                // a pivot too small without interchanges: assemble again, then pivot
+                Factored::Refill => continue,
+                Factored::Singular => {
+                    return Err(Error::Divergence {
+                        step,
+                        time,
+                        reason: "singular effective stiffness K̂".into(),
+                    })
+                }
+            }
         }
         self.stats.solves += 1;
-        if !self.lu.factor() {
-            return Err(Error::Divergence {
-                step,
-                time,
-                reason: "singular effective stiffness K̂".into(),
-            });
-        }
         self.lu.solve(rhs);
         Ok(())
     }
@@ -468,7 +516,7 @@ impl Stepper {
         let model = &self.model;
         let c = &self.coeffs.a;
         model.chord_angles(&self.d_new, &mut self.angles);
-        self.lu.clear();
+        let inv_l = 1.0 / model.l;
         let res = &mut self.d_try;
         res.fill(0.0);
         let ne = model.n_elements();
@@ -524,7 +572,7 @@ impl Stepper {
                     jac[p][qq] += drho[p] * grad[qq];
                 }
             }
-            add_band(&mut self.lu, j, &jac);
+            self.lu.put_element(j, &scale_rotations(&jac, inv_l));
             model.scatter_add(res, j, &qg);
         }
         for (r, h) in res.iter_mut().zip(&self.hist) {
@@ -553,23 +601,8 @@ impl Stepper {
         section.mu_f_v2 = mu_f_v2;
         section.extras.mu_f_vdot = mu_f_vdot;
         self.model = Model::new(section, self.model.formulation);
-        let [a0, a1, ..] = self.coeffs.a;
-        let (wm, wl) = (self.wm, self.wl);
-        self.khat_local = self
-            .model
-            .kinds()
-            .iter()
-            .map(|e| {
-                let mut out = e.k;
-                for p in 0..6 {
-                    for q in 0..6 {
-                        out[p][q] =
-                            wl * out[p][q] + ((wm * a0) * e.m[p][q] + (wl * a1) * e.c[p][q]);
-                    }
-                }
-                out
-            })
-            .collect();
+        (self.khat_local, self.khat_scaled, self.kf_local) =
+            element_khat(&self.model, &self.coeffs, self.wm, self.wl);
     }
 
     /// ‖a − b‖∞ with the rotations scaled by the element length, and ‖a‖∞ likewise.
@@ -874,20 +907,23 @@ impl Stepper {
             }
             prev_delta = delta;
         }
-        let dn = std::mem::take(&mut self.d_new);
-        let res = self.check(step, time, &dn);
-        self.d_new = dn;
-        res?;
+        check_state(self.model.section.length, step, time, &self.d_new)?;
         if !converged {
             self.stats.unconverged += 1;
         }
         // (7), (8)
         let c = self.coeffs.a;
-        for i in 0..self.d.len() {
-            let an = c[0] * (self.d_new[i] - self.d[i]) - c[2] * self.v[i] - c[3] * self.a[i];
-            self.v[i] += c[6] * self.a[i] + c[7] * an;
-            self.a[i] = an;
-            self.d[i] = self.d_new[i];
+        for (((d, v), a), dn) in self
+            .d
+            .iter_mut()
+            .zip(self.v.iter_mut())
+            .zip(self.a.iter_mut())
+            .zip(&self.d_new)
+        {
+            let an = c[0] * (dn - *d) - c[2] * *v - c[3] * *a;
+            *v += c[6] * *a + c[7] * an;
+            *a = an;
+            *d = *dn;
         }
         self.model.chord_angles(&self.d, &mut self.angles_d);
         if let Some(x) = self.v.iter().chain(&self.a).find(|x| !x.is_finite()) {
@@ -925,25 +961,10 @@ impl Stepper {
         }
     }
 
-    fn check(&self, step: usize, time: f64, x: &[f64]) -> Result<()> {
-        let lim = DIVERGENCE_LIMIT * self.model.section.length;
-        for (i, v) in x.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(Error::Divergence {
-                    step,
-                    time,
-                    reason: format!("non-finite state ({v})"),
-                });
-            }
-            if i % 3 != 2 && step > 0 && v.abs() > lim {
-                return Err(Error::Divergence {
-                    step,
-                    time,
-                    reason: format!("|displacement| = {} m exceeds 10 L = {lim} m", v.abs()),
-                });
-            }
-        }
-        Ok(())
+    /// Whether the last factorisation of K̂ needed row interchanges (the pivoted fallback
+    /// of [`BandLu::factor_in_place`]).
+    pub fn pivoted(&self) -> bool {
+        self.lu.pivoted()
     }
 
     /// The model.
@@ -1015,19 +1036,43 @@ impl Stepper {
     /// (the weight's stretch is not a parasitic axial motion); the bending energy keeps the
     /// rest, so that axial + bending is the strain energy.
     pub fn energy_parts(&self) -> EnergyParts {
+        self.energy_and_power(0.0).0
+    }
+
+    /// Power of the non-conservative loads on the current state [W]: the fluid terms
+    /// (−c v − k_f d, plus k_f d_rigid in the consistent formulation), the control moments
+    /// and the base excitation −M r a_g.
+    pub fn nonconservative_power(&self, base_acc: f64) -> f64 {
+        self.energy_and_power(base_acc).1
+    }
+
+    /// [`Stepper::energy_parts`] and [`Stepper::nonconservative_power`] in one pass over
+    /// the elements (the diagnostics take both at every step): each element's local
+    /// displacements and velocities are formed once, and m v serves the kinetic energy
+    /// and the base-excitation power alike (m is symmetric).
+    pub fn energy_and_power(&self, base_acc: f64) -> (EnergyParts, f64) {
         let model = &self.model;
         let (l, ea) = (model.l, model.section.ea);
         let sec = &model.section;
         let g = sec.extras.gravity_axial;
+        let rg = model.rigid_load(base_acc);
+        let moving_base = rg.iter().any(|&x| x != 0.0);
         let mut out = EnergyParts::default();
-        let mut e_s = 0.0;
+        let (mut e_s, mut p) = (0.0, 0.0);
+        let dot = |a: &Vec6, b: &Vec6| (0..6).map(|i| a[i] * b[i]).sum::<f64>();
         let n = model.n_elements() as f64;
         for j in 0..model.n_elements() {
             let an = self.angles_d[j];
-            let e = model.element(j);
-            let dd = model.deformation(&self.d, j, an);
+            let (cs, sn) = (an.cos, an.sin);
+            let kind = model.kind(j);
+            let e = &model.kinds()[kind];
+            let dl = to_local(cs, sn, &model.gather(&self.d, j));
+            let vl = to_local(cs, sn, &model.gather(&self.v, j));
+            let rigid = crate::element::rigid_rotation(l, an.theta, cs, sn);
+            // the deformational part d_def = T D − d_rigid (see `Model::deformation`)
+            let dd: Vec6 = std::array::from_fn(|i| dl[i] - rigid[i]);
             let kd = model.mv(&e.kp, &dd);
-            e_s += 0.5 * (0..6).map(|i| dd[i] * kd[i]).sum::<f64>();
+            e_s += 0.5 * dot(&dd, &kd);
             let eps = (dd[3] - dd[0]) / l;
             let eps_g = if g == 0.0 {
                 0.0
@@ -1039,53 +1084,32 @@ impl Stepper {
             // An inextensible pipe keeps each chord's length l, so its projection on the
             // undeformed axis shortens by Σ l(1 − cos θ_j): the kinematic scale that the
             // stretch of a nearly inextensible pipe must stay far below.
-            out.mean_shortening += (1.0 - an.cos) / n;
+            out.mean_shortening += (1.0 - cs) / n;
             out.axial += 0.5 * ea * l * (eps - eps_g) * (eps - eps_g);
-            let vl = to_local(an.cos, an.sin, &model.gather(&self.v, j));
             let mv = model.mv(&e.m, &vl);
-            out.kinetic += 0.5 * (0..6).map(|i| vl[i] * mv[i]).sum::<f64>();
+            out.kinetic += 0.5 * dot(&vl, &mv);
+            // power: vᵀ(−c v − (k − k_p) d + k_f d_rigid − m r a_g)
+            let cv = model.mv(&e.c, &vl);
+            let kfd = model.mv(&self.kf_local[kind], &dl);
+            let mut q: Vec6 = std::array::from_fn(|i| -cv[i] - kfd[i]);
+            if let Some(kf) = &e.kf_rigid {
+                let extra = matvec(kf, &rigid);
+                for i in 0..6 {
+                    q[i] += extra[i];
+                }
+            }
+            p += dot(&vl, &q);
+            if moving_base {
+                p -= dot(&mv, &to_local(cs, sn, &rg));
+            }
         }
         out.bending = e_s - out.axial;
-        out
-    }
-
-    /// Power of the non-conservative loads on the current state [W]: the fluid terms
-    /// (−c v − k_f d, plus k_f d_rigid in the consistent formulation), the control moments
-    /// and the base excitation −M r a_g.
-    pub fn nonconservative_power(&self, base_acc: f64) -> f64 {
-        let model = &self.model;
-        let rg = model.rigid_load(base_acc);
-        let mut p = 0.0;
-        for j in 0..model.n_elements() {
-            let an = self.angles_d[j];
-            let e = model.element(j);
-            let (cs, sn) = (an.cos, an.sin);
-            let vl = to_local(cs, sn, &model.gather(&self.v, j));
-            let dl = to_local(cs, sn, &model.gather(&self.d, j));
-            let rl = to_local(cs, sn, &rg);
-            let (cv, kd, kpd, mr) = (
-                model.mv(&e.c, &vl),
-                model.mv(&e.k, &dl),
-                model.mv(&e.kp, &dl),
-                model.mv(&e.m, &rl),
-            );
-            let extra = match &e.kf_rigid {
-                Some(kf) => matvec(
-                    kf,
-                    &crate::element::rigid_rotation(model.l, an.theta, cs, sn),
-                ),
-                None => [0.0; 6],
-            };
-            p += (0..6)
-                .map(|i| vl[i] * (-cv[i] - (kd[i] - kpd[i]) + extra[i] - mr[i]))
-                .sum::<f64>();
-        }
         if let Some(cn) = &self.controller {
             for (i, f) in self.force.iter().enumerate() {
                 p += f * self.v[cn.spec.dof(i)];
             }
         }
-        p
+        (out, p)
     }
 
     /// Total energy ½ ḊᵀMḊ + Σ ½ d_defᵀ k_p d_def [J].
@@ -1124,12 +1148,69 @@ fn perp_t(z: &Vec6) -> Vec6 {
     [-z[1], z[0], 0.0, -z[4], z[3], 0.0]
 }
 
-fn add_band(lu: &mut BandLu, j: usize, g: &Mat6) {
-    // element j's DOFs are 3j − 3 … 3j + 2; the clamped root's three are dropped
-    match j {
-        0 => lu.add_element(0, 3, g),
-        _ => lu.add_element(3 * j - 3, 0, g),
+/// A state that is not finite, or a displacement beyond [`DIVERGENCE_LIMIT`] lengths
+/// (after step 0), is a divergence error.
+fn check_state(length: f64, step: usize, time: f64, x: &[f64]) -> Result<()> {
+    let lim = DIVERGENCE_LIMIT * length;
+    for node in x.chunks_exact(3) {
+        for (a, v) in node.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(Error::Divergence {
+                    step,
+                    time,
+                    reason: format!("non-finite state ({v})"),
+                });
+            }
+            if a != 2 && step > 0 && v.abs() > lim {
+                return Err(Error::Divergence {
+                    step,
+                    time,
+                    reason: format!("|displacement| = {} m exceeds 10 L = {lim} m", v.abs()),
+                });
+            }
+        }
     }
+    Ok(())
+}
+
+/// K̂ = (1−α_m) a0 m + (1−α_f)(a1 c + k) of each distinct element (Newmark's (3) when
+/// α_m = α_f = 0), the same scaled as S k̂ S ([`scale_rotations`]), and k_l − k_p.
+#[allow(clippy::type_complexity)]
+fn element_khat(
+    model: &Model,
+    coeffs: &NewmarkCoeffs,
+    wm: f64,
+    wl: f64,
+) -> (Vec<Mat6>, Vec<Mat6>, Vec<Mat6>) {
+    let [a0, a1, ..] = coeffs.a;
+    let raw: Vec<Mat6> = model
+        .kinds()
+        .iter()
+        .map(|e| {
+            let mut out = e.k;
+            for p in 0..6 {
+                for q in 0..6 {
+                    out[p][q] = wl * out[p][q] + ((wm * a0) * e.m[p][q] + (wl * a1) * e.c[p][q]);
+                }
+            }
+            out
+        })
+        .collect();
+    let inv_l = 1.0 / model.l;
+    let scaled = raw.iter().map(|k| scale_rotations(k, inv_l)).collect();
+    let kf = model
+        .kinds()
+        .iter()
+        .map(|e| crate::element::axpy(&e.k, -1.0, &e.kp))
+        .collect();
+    (raw, scaled, kf)
+}
+
+/// S g S for the element DOF scaling S = diag(1, 1, 1/l, 1, 1, 1/l) (rotations as l·θ;
+/// S commutes with the rotation T of (2b), which leaves θ alone).
+fn scale_rotations(g: &Mat6, inv_l: f64) -> Mat6 {
+    let s = [1.0, 1.0, inv_l, 1.0, 1.0, inv_l];
+    std::array::from_fn(|p| std::array::from_fn(|q| s[p] * g[p][q] * s[q]))
 }
 
 /// A recorded run: the samples k = 0, e, 2e, … ≤ N kept by a [`Record`] with every = e

@@ -79,6 +79,39 @@ pub fn congruence(c: f64, s: f64, a: &Mat6) -> Mat6 {
     out
 }
 
+/// The congruence `Tᵀ a T` for a matrix whose axial (0, 3) and bending (1, 2, 4, 5) DOFs
+/// are uncoupled ([`crate::element::is_split`]), as every element matrix in its own frame:
+/// per pair of nodes P, Q with axial a, transverse b_ww, b_wθ, b_θw, b_θθ,
+///
+/// ```text
+/// ⎡ a c² + b_ww s²   (a − b_ww) c s   −s b_wθ ⎤
+/// ⎢ (a − b_ww) c s   a s² + b_ww c²    c b_wθ ⎥
+/// ⎣ −s b_θw           c b_θw           b_θθ   ⎦
+/// ```
+/// (~60 flops instead of ~220 for the general product).
+#[inline(always)]
+pub fn congruence_split(c: f64, s: f64, a: &Mat6) -> Mat6 {
+    let (cc, ss, cs) = (c * c, s * s, c * s);
+    let mut g = ZERO6;
+    for p in [0, 3] {
+        for q in [0, 3] {
+            let (ax, bw) = (a[p][q], a[p + 1][q + 1]);
+            let d = (ax - bw) * cs;
+            g[p][q] = ax * cc + bw * ss;
+            g[p][q + 1] = d;
+            g[p + 1][q] = d;
+            g[p + 1][q + 1] = ax * ss + bw * cc;
+            let (wt, tw) = (a[p + 1][q + 2], a[p + 2][q + 1]);
+            g[p][q + 2] = -s * wt;
+            g[p + 1][q + 2] = c * wt;
+            g[p + 2][q] = -s * tw;
+            g[p + 2][q + 1] = c * tw;
+            g[p + 2][q + 2] = a[p + 2][q + 2];
+        }
+    }
+    g
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -141,5 +174,31 @@ mod tests {
         let x = [1.0, -2.0, 0.5, 3.0, 0.25, -1.0];
         let back = to_global(c, s, &to_local(c, s, &x));
         assert!((0..6).all(|i| (back[i] - x[i]).abs() < 1e-15));
+    }
+
+    #[test]
+    fn split_congruence_matches_dense_product() {
+        // a non-symmetric matrix with uncoupled axial (0, 3) and bending (1, 2, 4, 5) DOFs
+        let mut a = ZERO6;
+        for i in 0..6 {
+            for j in 0..6 {
+                let axial = |k: usize| k % 3 == 0;
+                if axial(i) == axial(j) {
+                    a[i][j] = ((i * 7 + j * 3) % 11) as f64 - 5.0 + 0.1 * (i as f64);
+                }
+            }
+        }
+        assert!(crate::element::is_split(&a));
+        for th in [-2.5, -0.4, 0.0, 0.77, 3.0] {
+            let (s, c) = f64::sin_cos(th);
+            let t = rotation(c, s);
+            let dense = mul(&tr(&t), &mul(&a, &t));
+            let fast = congruence_split(c, s, &a);
+            for i in 0..6 {
+                for j in 0..6 {
+                    assert!((dense[i][j] - fast[i][j]).abs() < 1e-13, "θ = {th}: ({i}, {j})");
+                }
+            }
+        }
     }
 }
