@@ -3,12 +3,13 @@
 //! wall-clock benchmarks on a shared machine are noisy:
 //! `cargo run --release -p pipe-core --example steps -- <n_elements> <n_steps>
 //! [control] [run]` (`control`: the paper's law (21), actuator at x/L = 0.5, Q*/W = 6, nodal
-//! weighting; `run`: the whole [`Simulation::run`], recording and diagnostics included).
+//! weighting; `run`: the whole [`Simulation::run`], recording and diagnostics included;
+//! `static`: from the non-linear static shape with a 0.05 m tip instead).
 
 use pipe_core::control::{ControlLaw, Weighting};
+use pipe_core::simulation::Control;
 use pipe_core::statics::linear_tip_shape;
 use pipe_core::stepper::Stepper;
-use pipe_core::simulation::Control;
 use pipe_core::{Pipe, Simulation, Start};
 
 fn main() {
@@ -23,7 +24,12 @@ fn main() {
     let mut p = Pipe::lin_tsai_1997();
     p.n_elements = n_el;
     let mut sim = Simulation::paper(p.clone(), 22.0, n_steps.max(1));
-    sim.start = Start::Displacement(linear_tip_shape(&p, 1e-3));
+    sim.start = if flag("static") {
+        // the non-linear static start of `pipeflow.simulate(initial_tip_displacement=0.05)`
+        Start::StaticTip(0.05)
+    } else {
+        Start::Displacement(linear_tip_shape(&p, 1e-3))
+    };
     sim.control = control.then(|| Control {
         actuators: vec![0.5],
         q_over_w: 6.0,

@@ -262,7 +262,8 @@ impl Model {
             [0.0, 0.0, 0.0, x[0], x[1], x[2]]
         } else {
             let b = 3 * j - 3;
-            [x[b], x[b + 1], x[b + 2], x[b + 3], x[b + 4], x[b + 5]]
+            // (one bounds check for the six)
+            x[b..b + 6].try_into().unwrap()
         }
     }
     /// Adds an element vector into a global vector (dropping the root DOFs).

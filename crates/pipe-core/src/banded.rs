@@ -232,18 +232,21 @@ impl BandLu {
     /// The substitutions of a nodal elimination without interchanges (b scaled already):
     /// row 3i + a of L has 3 + a entries left of its diagonal, row 3i + a of U 5 − a right
     /// of it (2 − a at the last node).
-    fn solve_nodal(&self, b: &mut [f64]) {
+    ///
+    /// Nodes before `first` hold zeros in b (a unit vector's leading zeros): their forward
+    /// rows are skipped.
+    fn solve_nodal(&self, b: &mut [f64], first: usize) {
         let m = self.n / 3;
         let (ab, rd) = (&self.ab[..], &self.rdiag[..]);
         let b = &mut b[..self.n];
         // L y = b, by rows: entry (3i + a, 3i − 3 + t) at row 3i + a's offset 2 − a + t
-        {
+        if first == 0 {
             let x: &mut [f64; 3] = (&mut b[..3]).try_into().unwrap();
             let rows: &[f64; 48] = ab[..48].try_into().unwrap();
             x[1] -= rows[16 + 5 - 1] * x[0];
             x[2] -= rows[32 + 5 - 2] * x[0] + rows[32 + 5 - 1] * x[1];
         }
-        for i in 1..m {
+        for i in first.max(1)..m {
             let x: &mut [f64; 6] = (&mut b[3 * i - 3..3 * i + 3]).try_into().unwrap();
             let rows: &[f64; 48] = ab[48 * i..48 * i + 48].try_into().unwrap();
             forward_row::<0>(rows, x);
@@ -619,7 +622,7 @@ impl BandLu {
             self.scale_vector(b);
         }
         if self.nodal && !self.pivoted {
-            self.solve_nodal(b);
+            self.solve_nodal(b, 0);
         } else if !self.pivoted && self.kl == 5 && self.ku == 5 {
             self.solve_unpivoted::<5, 5, 16, 96>(b);
         } else {
@@ -627,6 +630,21 @@ impl BandLu {
         }
         if scaled {
             self.scale_vector(b);
+        }
+    }
+
+    /// Column k of A⁻¹ into `x` (after [`BandLu::factor`]): a solve with the unit vector
+    /// e_k, whose leading zeros the forward substitution of a nodal factorisation skips.
+    pub fn solve_unit(&self, k: usize, x: &mut [f64]) {
+        x.fill(0.0);
+        x[k] = 1.0;
+        if self.nodal && !self.pivoted {
+            // (scaled: S e_k = s_k e_k in, S x out)
+            x[k] = self.scale[k];
+            self.solve_nodal(x, k / 3);
+            self.scale_vector(x);
+        } else {
+            self.solve(x);
         }
     }
 
@@ -988,6 +1006,14 @@ mod tests {
                     residual(&dense, &xt, &b, true),
                 );
                 assert!(r < 1e-13 && rt < 1e-13, "m = {m}: {r:e} {rt:e}");
+                // the columns of A⁻¹
+                let mut col = vec![0.0; 3 * m];
+                for k in 0..3 * m {
+                    lu.solve_unit(k, &mut col);
+                    let e: Vec<f64> = (0..3 * m).map(|i| f64::from(u8::from(i == k))).collect();
+                    let r = residual(&dense, &col, &e, false);
+                    assert!(r < 1e-13, "m = {m}, column {k}: {r:e}");
+                }
             }
         }
     }

@@ -458,10 +458,7 @@ impl Controller {
         }
         let kappa = self.spec.kappa() * wl;
         for i in 0..r {
-            let zi = &mut self.z[i * n..(i + 1) * n];
-            zi.fill(0.0);
-            zi[self.spec.dof(i)] = 1.0;
-            lu.solve(zi);
+            lu.solve_unit(self.spec.dof(i), &mut self.z[i * n..(i + 1) * n]);
         }
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
         if self.spec.q.reference.is_some() {

@@ -159,6 +159,52 @@ pub fn matvec_split(a: &Mat6, x: &Vec6) -> Vec6 {
     ]
 }
 
+/// A local element matrix with [`is_split`] stored for fast products: the axial 2 × 2
+/// block and the bending 4 × 4 block by columns, so that y = a x runs as four scaled
+/// column additions that vectorise. The sums are in the order of [`matvec_split`], so the
+/// products are the same numbers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Split {
+    /// a00, a03, a30, a33.
+    axial: [f64; 4],
+    /// Column k of the bending block over rows (1, 2, 4, 5), k over the same DOFs.
+    bending: [[f64; 4]; 4],
+}
+
+impl Split {
+    /// The packed form of `a`, `None` unless [`is_split`].
+    pub fn new(a: &Mat6) -> Option<Self> {
+        if !is_split(a) {
+            return None;
+        }
+        const B: [usize; 4] = [1, 2, 4, 5];
+        Some(Split {
+            axial: [a[0][0], a[0][3], a[3][0], a[3][3]],
+            bending: std::array::from_fn(|k| std::array::from_fn(|i| a[B[i]][B[k]])),
+        })
+    }
+    /// y = a x.
+    #[inline(always)]
+    pub fn mul(&self, x: &Vec6) -> Vec6 {
+        let xb = [x[1], x[2], x[4], x[5]];
+        let mut yb = [0.0; 4];
+        for k in 0..4 {
+            for i in 0..4 {
+                yb[i] += self.bending[k][i] * xb[k];
+            }
+        }
+        let a = &self.axial;
+        [
+            a[0] * x[0] + a[1] * x[3],
+            yb[0],
+            yb[1],
+            a[2] * x[0] + a[3] * x[3],
+            yb[2],
+            yb[3],
+        ]
+    }
+}
+
 /// Consistent mass (A5)/(A6): $\mu\int(N^TN + U^TU)\,dx$ with μ the mass per length
 /// (pipe, fluid, or both: the pipe's $m_{t}+m_{a}$ and the fluid's $m_f$ have the same form).
 pub fn mass(l: f64, mu: f64) -> Mat6 {
@@ -414,6 +460,31 @@ mod tests {
             let y = matvec(&k, &r);
             assert!(y.iter().all(|v| v.abs() < 1e-9), "{y:?}");
         }
+    }
+
+    #[test]
+    fn packed_split_products_equal_the_dense_product() {
+        let (l, mu, ea, ei) = (0.06858, 1.7, 2.0e6, 3.5);
+        let mats = [
+            mass(l, mu),
+            pipe_stiffness(l, ea, ei),
+            fluid_damping(l, 2.3, true),
+            fluid_stiffness(l, 9.1, false),
+        ];
+        let x = [0.3, -1.2, 0.7, 2.1, -0.4, 0.05];
+        for a in &mats {
+            let p = Split::new(a).expect("element matrices are split");
+            let (y, dense) = (p.mul(&x), matvec(a, &x));
+            for i in 0..6 {
+                assert!(
+                    (y[i] - dense[i]).abs() <= 1e-14 * dense[i].abs().max(1.0),
+                    "{i}"
+                );
+            }
+        }
+        let mut coupled = mats[0];
+        coupled[0][1] = 1.0;
+        assert!(Split::new(&coupled).is_none());
     }
 
     #[test]

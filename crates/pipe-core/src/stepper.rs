@@ -34,7 +34,7 @@
 use crate::assembly::{Angle, Model};
 use crate::banded::{BandLu, Factored};
 use crate::control::{ControlLaw, ControlSpec, Controller};
-use crate::element::{matvec, Mat6, Vec6};
+use crate::element::{matvec, Mat6, Split, Vec6};
 use crate::error::{Error, Result};
 use crate::newmark::NewmarkCoeffs;
 use crate::sensors::{Estimator, Sensing, SensorState};
@@ -109,6 +109,9 @@ pub struct Stepper {
     /// k_l − k_p of each distinct element: the fluid stiffness and the springs (the
     /// non-conservative power of the diagnostics).
     kf_local: Vec<Mat6>,
+    /// m, c, k_p and k_l − k_p of each distinct element packed for products, when every
+    /// element matrix is split (empty otherwise).
+    packed: Vec<Packed>,
     t: f64,
     d: Vec<f64>,
     v: Vec<f64>,
@@ -248,7 +251,12 @@ impl Stepper {
         let (alpha_m, alpha_f) = integrator.alphas();
         let (wm, wl) = (1.0 - alpha_m, 1.0 - alpha_f);
         let ne = model.n_elements();
-        let (khat_local, khat_scaled, kf_local) = element_khat(&model, &coeffs, wm, wl);
+        let ElementSets {
+            khat: khat_local,
+            scaled: khat_scaled,
+            kf: kf_local,
+            packed,
+        } = element_khat(&model, &coeffs, wm, wl);
         let r = control.as_ref().map_or(0, |c| c.r());
         let mut s = Stepper {
             coeffs,
@@ -270,6 +278,7 @@ impl Stepper {
             khat_local,
             khat_scaled,
             kf_local,
+            packed,
             t: 0.0,
             d: d0.to_vec(),
             v: vec![0.0; n],
@@ -435,9 +444,14 @@ impl Stepper {
                         self.hy[b..b + 6].try_into().unwrap(),
                     )
                 };
-                let e = &model.kinds()[kind];
-                let mx = model.mv(&e.m, &to_local(cs, sn, &x));
-                let cy = model.mv(&e.c, &to_local(cs, sn, &y));
+                let (xl, yl) = (to_local(cs, sn, &x), to_local(cs, sn, &y));
+                let (mx, cy) = match self.packed.get(kind) {
+                    Some(pk) => (pk.m.mul(&xl), pk.c.mul(&yl)),
+                    None => {
+                        let e = &model.kinds()[kind];
+                        (model.mv(&e.m, &xl), model.mv(&e.c, &yl))
+                    }
+                };
                 let f = model.fictitious_load_local(j, an);
                 let loc: Vec6 = std::array::from_fn(|i| mx[i] + cy[i] + wl * f[i]);
                 // (in element order: node j + 1's entries written, node j's added)
@@ -601,8 +615,11 @@ impl Stepper {
         section.mu_f_v2 = mu_f_v2;
         section.extras.mu_f_vdot = mu_f_vdot;
         self.model = Model::new(section, self.model.formulation);
-        (self.khat_local, self.khat_scaled, self.kf_local) =
-            element_khat(&self.model, &self.coeffs, self.wm, self.wl);
+        let sets = element_khat(&self.model, &self.coeffs, self.wm, self.wl);
+        self.khat_local = sets.khat;
+        self.khat_scaled = sets.scaled;
+        self.kf_local = sets.kf;
+        self.packed = sets.packed;
     }
 
     /// ‖a − b‖∞ with the rotations scaled by the element length, and ‖a‖∞ likewise.
@@ -1071,7 +1088,12 @@ impl Stepper {
             let rigid = crate::element::rigid_rotation(l, an.theta, cs, sn);
             // the deformational part d_def = T D − d_rigid (see `Model::deformation`)
             let dd: Vec6 = std::array::from_fn(|i| dl[i] - rigid[i]);
-            let kd = model.mv(&e.kp, &dd);
+            let pk = self.packed.get(kind);
+            let mul = |m: &Mat6, sp: Option<&Split>, x: &Vec6| match sp {
+                Some(sp) => sp.mul(x),
+                None => model.mv(m, x),
+            };
+            let kd = mul(&e.kp, pk.map(|p| &p.kp), &dd);
             e_s += 0.5 * dot(&dd, &kd);
             let eps = (dd[3] - dd[0]) / l;
             let eps_g = if g == 0.0 {
@@ -1086,11 +1108,11 @@ impl Stepper {
             // stretch of a nearly inextensible pipe must stay far below.
             out.mean_shortening += (1.0 - cs) / n;
             out.axial += 0.5 * ea * l * (eps - eps_g) * (eps - eps_g);
-            let mv = model.mv(&e.m, &vl);
+            let mv = mul(&e.m, pk.map(|p| &p.m), &vl);
             out.kinetic += 0.5 * dot(&vl, &mv);
             // power: vᵀ(−c v − (k − k_p) d + k_f d_rigid − m r a_g)
-            let cv = model.mv(&e.c, &vl);
-            let kfd = model.mv(&self.kf_local[kind], &dl);
+            let cv = mul(&e.c, pk.map(|p| &p.c), &vl);
+            let kfd = mul(&self.kf_local[kind], pk.map(|p| &p.kf), &dl);
             let mut q: Vec6 = std::array::from_fn(|i| -cv[i] - kfd[i]);
             if let Some(kf) = &e.kf_rigid {
                 let extra = matvec(kf, &rigid);
@@ -1174,14 +1196,9 @@ fn check_state(length: f64, step: usize, time: f64, x: &[f64]) -> Result<()> {
 }
 
 /// K̂ = (1−α_m) a0 m + (1−α_f)(a1 c + k) of each distinct element (Newmark's (3) when
-/// α_m = α_f = 0), the same scaled as S k̂ S ([`scale_rotations`]), and k_l − k_p.
-#[allow(clippy::type_complexity)]
-fn element_khat(
-    model: &Model,
-    coeffs: &NewmarkCoeffs,
-    wm: f64,
-    wl: f64,
-) -> (Vec<Mat6>, Vec<Mat6>, Vec<Mat6>) {
+/// α_m = α_f = 0), the same scaled as S k̂ S ([`scale_rotations`]), k_l − k_p, and the
+/// packed products where the model is split.
+fn element_khat(model: &Model, coeffs: &NewmarkCoeffs, wm: f64, wl: f64) -> ElementSets {
     let [a0, a1, ..] = coeffs.a;
     let raw: Vec<Mat6> = model
         .kinds()
@@ -1198,12 +1215,52 @@ fn element_khat(
         .collect();
     let inv_l = 1.0 / model.l;
     let scaled = raw.iter().map(|k| scale_rotations(k, inv_l)).collect();
-    let kf = model
+    let kf: Vec<Mat6> = model
         .kinds()
         .iter()
         .map(|e| crate::element::axpy(&e.k, -1.0, &e.kp))
         .collect();
-    (raw, scaled, kf)
+    let packed = if model.is_split() {
+        model
+            .kinds()
+            .iter()
+            .zip(&kf)
+            .filter_map(|(e, kf)| {
+                Some(Packed {
+                    m: Split::new(&e.m)?,
+                    c: Split::new(&e.c)?,
+                    kp: Split::new(&e.kp)?,
+                    kf: Split::new(kf)?,
+                })
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    debug_assert!(packed.is_empty() || packed.len() == model.n_kinds());
+    ElementSets {
+        khat: raw,
+        scaled,
+        kf,
+        packed,
+    }
+}
+
+/// The per-kind element matrices of a stepper ([`element_khat`]).
+struct ElementSets {
+    khat: Vec<Mat6>,
+    scaled: Vec<Mat6>,
+    kf: Vec<Mat6>,
+    packed: Vec<Packed>,
+}
+
+/// An element's m, c, k_p and k_l − k_p packed for products ([`Split`]).
+#[derive(Debug, Clone, Copy)]
+struct Packed {
+    m: Split,
+    c: Split,
+    kp: Split,
+    kf: Split,
 }
 
 /// S g S for the element DOF scaling S = diag(1, 1, 1/l, 1, 1, 1/l) (rotations as l·θ;

@@ -196,7 +196,10 @@ mod tests {
             let fast = congruence_split(c, s, &a);
             for i in 0..6 {
                 for j in 0..6 {
-                    assert!((dense[i][j] - fast[i][j]).abs() < 1e-13, "θ = {th}: ({i}, {j})");
+                    assert!(
+                        (dense[i][j] - fast[i][j]).abs() < 1e-13,
+                        "θ = {th}: ({i}, {j})"
+                    );
                 }
             }
         }
