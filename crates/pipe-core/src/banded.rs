@@ -772,7 +772,9 @@ fn nodal_column<const N: usize, const A: usize, const B: usize>(
         colmax = colmax.max(blk[at(r, A)].abs());
     }
     // (a NaN pivot or column fails the test too)
-    if !(pivot.abs() >= PIVOT_THRESHOLD * colmax) || pivot == 0.0 || !colmax.is_finite() {
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    let fails = !(pivot.abs() >= PIVOT_THRESHOLD * colmax);
+    if fails || pivot == 0.0 || !colmax.is_finite() {
         return false;
     }
     let inv = 1.0 / pivot;

@@ -205,6 +205,53 @@ impl Split {
     }
 }
 
+/// The quadratic form x ↦ xᵀ a x of a matrix with [`is_split`], from the unique entries
+/// of its symmetric part (a + aᵀ)/2 (the skew part adds nothing to the form): 3 axial and
+/// 10 bending coefficients, the off-diagonal ones doubled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SplitQuad {
+    axial: [f64; 3],
+    bending: [f64; 10],
+}
+
+impl SplitQuad {
+    /// The form of `a`, `None` unless [`is_split`].
+    pub fn new(a: &Mat6) -> Option<Self> {
+        if !is_split(a) {
+            return None;
+        }
+        const B: [usize; 4] = [1, 2, 4, 5];
+        let mut bending = [0.0; 10];
+        let mut k = 0;
+        for i in 0..4 {
+            for j in i..4 {
+                let (p, q) = (B[i], B[j]);
+                bending[k] = if i == j { a[p][p] } else { a[p][q] + a[q][p] };
+                k += 1;
+            }
+        }
+        Some(SplitQuad {
+            axial: [a[0][0], a[0][3] + a[3][0], a[3][3]],
+            bending,
+        })
+    }
+    /// xᵀ a x.
+    #[inline(always)]
+    pub fn eval(&self, x: &Vec6) -> f64 {
+        let (u1, u2) = (x[0], x[3]);
+        let a = &self.axial;
+        let y = [x[1], x[2], x[4], x[5]];
+        let b = &self.bending;
+        a[0] * u1 * u1
+            + a[1] * u1 * u2
+            + a[2] * u2 * u2
+            + y[0] * (b[0] * y[0] + b[1] * y[1] + b[2] * y[2] + b[3] * y[3])
+            + y[1] * (b[4] * y[1] + b[5] * y[2] + b[6] * y[3])
+            + y[2] * (b[7] * y[2] + b[8] * y[3])
+            + y[3] * (b[9] * y[3])
+    }
+}
+
 /// Consistent mass (A5)/(A6): $\mu\int(N^TN + U^TU)\,dx$ with μ the mass per length
 /// (pipe, fluid, or both: the pipe's $m_{t}+m_{a}$ and the fluid's $m_f$ have the same form).
 pub fn mass(l: f64, mu: f64) -> Mat6 {
@@ -482,9 +529,18 @@ mod tests {
                 );
             }
         }
+        for a in &mats {
+            // the form against xᵀ (a x), skew parts included (c_f is not symmetric)
+            let q = SplitQuad::new(a).expect("split").eval(&x);
+            let dense: f64 = (0..6).map(|i| x[i] * matvec(a, &x)[i]).sum();
+            assert!(
+                (q - dense).abs() <= 1e-13 * dense.abs().max(1.0),
+                "{q} {dense}"
+            );
+        }
         let mut coupled = mats[0];
         coupled[0][1] = 1.0;
-        assert!(Split::new(&coupled).is_none());
+        assert!(Split::new(&coupled).is_none() && SplitQuad::new(&coupled).is_none());
     }
 
     #[test]

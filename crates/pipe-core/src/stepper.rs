@@ -34,7 +34,7 @@
 use crate::assembly::{Angle, Model};
 use crate::banded::{BandLu, Factored};
 use crate::control::{ControlLaw, ControlSpec, Controller};
-use crate::element::{matvec, Mat6, Split, Vec6};
+use crate::element::{matvec, Mat6, Split, SplitQuad, Vec6};
 use crate::error::{Error, Result};
 use crate::newmark::NewmarkCoeffs;
 use crate::sensors::{Estimator, Sensing, SensorState};
@@ -462,8 +462,8 @@ impl Stepper {
                     let out: &mut [f64; 6] = (&mut rhs[3 * j - 3..3 * j + 3]).try_into().unwrap();
                     for k in 0..3 {
                         out[k] += r[k];
-                        out[3 + k] = r[3 + k];
                     }
+                    out[3..].copy_from_slice(&r[3..]);
                 }
             }
             for (r, h) in rhs.iter_mut().zip(&self.hist) {
@@ -503,15 +503,14 @@ impl Stepper {
             let vl = to_local(cs, sn, &model.gather(&self.v, j));
             let al = to_local(cs, sn, &model.gather(&self.a, j));
             let rl = to_local(cs, sn, &rg);
-            let (kd, cv, ma, mr) = (
-                model.mv(&e.k, &dl),
-                model.mv(&e.c, &vl),
-                model.mv(&e.m, &al),
-                model.mv(&e.m, &rl),
-            );
+            // M (α_m D̈ + α_f r a_g) as one product
+            let w: Vec6 = std::array::from_fn(|i| am * al[i] + af * rl[i]);
+            let (kd, cv, mw) = match self.packed.get(model.kind(j)) {
+                Some(pk) => (pk.k.mul(&dl), pk.c.mul(&vl), pk.m.mul(&w)),
+                None => (model.mv(&e.k, &dl), model.mv(&e.c, &vl), model.mv(&e.m, &w)),
+            };
             let f = model.fictitious_load_local(j, an);
-            let loc: Vec6 =
-                std::array::from_fn(|i| -am * ma[i] - af * (kd[i] + cv[i] - f[i] + mr[i]));
+            let loc: Vec6 = std::array::from_fn(|i| -mw[i] - af * (kd[i] + cv[i] - f[i]));
             model.scatter_add(h, j, &to_global(cs, sn, &loc));
         }
         if let Some(cn) = &self.controller {
@@ -1088,13 +1087,24 @@ impl Stepper {
             let rigid = crate::element::rigid_rotation(l, an.theta, cs, sn);
             // the deformational part d_def = T D − d_rigid (see `Model::deformation`)
             let dd: Vec6 = std::array::from_fn(|i| dl[i] - rigid[i]);
-            let pk = self.packed.get(kind);
-            let mul = |m: &Mat6, sp: Option<&Split>, x: &Vec6| match sp {
-                Some(sp) => sp.mul(x),
-                None => model.mv(m, x),
+            // ddᵀ k_p dd, vᵀ m v, vᵀ c v and vᵀ (k − k_p) d: the packed forms where the
+            // model is split
+            let kf = &self.kf_local[kind];
+            let (dkd, vmv, vcv, vkd) = match self.packed.get(kind) {
+                Some(pk) => (
+                    pk.kp_form.eval(&dd),
+                    pk.m_form.eval(&vl),
+                    pk.c_form.eval(&vl),
+                    dot(&vl, &pk.kf.mul(&dl)),
+                ),
+                None => (
+                    dot(&dd, &model.mv(&e.kp, &dd)),
+                    dot(&vl, &model.mv(&e.m, &vl)),
+                    dot(&vl, &model.mv(&e.c, &vl)),
+                    dot(&vl, &model.mv(kf, &dl)),
+                ),
             };
-            let kd = mul(&e.kp, pk.map(|p| &p.kp), &dd);
-            e_s += 0.5 * dot(&dd, &kd);
+            e_s += 0.5 * dkd;
             let eps = (dd[3] - dd[0]) / l;
             let eps_g = if g == 0.0 {
                 0.0
@@ -1108,21 +1118,14 @@ impl Stepper {
             // stretch of a nearly inextensible pipe must stay far below.
             out.mean_shortening += (1.0 - cs) / n;
             out.axial += 0.5 * ea * l * (eps - eps_g) * (eps - eps_g);
-            let mv = mul(&e.m, pk.map(|p| &p.m), &vl);
-            out.kinetic += 0.5 * dot(&vl, &mv);
+            out.kinetic += 0.5 * vmv;
             // power: vᵀ(−c v − (k − k_p) d + k_f d_rigid − m r a_g)
-            let cv = mul(&e.c, pk.map(|p| &p.c), &vl);
-            let kfd = mul(&self.kf_local[kind], pk.map(|p| &p.kf), &dl);
-            let mut q: Vec6 = std::array::from_fn(|i| -cv[i] - kfd[i]);
+            p -= vcv + vkd;
             if let Some(kf) = &e.kf_rigid {
-                let extra = matvec(kf, &rigid);
-                for i in 0..6 {
-                    q[i] += extra[i];
-                }
+                p += dot(&vl, &matvec(kf, &rigid));
             }
-            p += dot(&vl, &q);
             if moving_base {
-                p -= dot(&mv, &to_local(cs, sn, &rg));
+                p -= dot(&vl, &model.mv(&e.m, &to_local(cs, sn, &rg)));
             }
         }
         out.bending = e_s - out.axial;
@@ -1228,9 +1231,12 @@ fn element_khat(model: &Model, coeffs: &NewmarkCoeffs, wm: f64, wl: f64) -> Elem
             .filter_map(|(e, kf)| {
                 Some(Packed {
                     m: Split::new(&e.m)?,
+                    k: Split::new(&e.k)?,
                     c: Split::new(&e.c)?,
-                    kp: Split::new(&e.kp)?,
                     kf: Split::new(kf)?,
+                    kp_form: SplitQuad::new(&e.kp)?,
+                    m_form: SplitQuad::new(&e.m)?,
+                    c_form: SplitQuad::new(&e.c)?,
                 })
             })
             .collect()
@@ -1254,13 +1260,17 @@ struct ElementSets {
     packed: Vec<Packed>,
 }
 
-/// An element's m, c, k_p and k_l − k_p packed for products ([`Split`]).
+/// An element's m, k, c, k_p and k_l − k_p packed for products ([`Split`]).
 #[derive(Debug, Clone, Copy)]
 struct Packed {
     m: Split,
+    k: Split,
     c: Split,
-    kp: Split,
     kf: Split,
+    /// The quadratic forms of k_p, m and c (energies and damping power).
+    kp_form: SplitQuad,
+    m_form: SplitQuad,
+    c_form: SplitQuad,
 }
 
 /// S g S for the element DOF scaling S = diag(1, 1, 1/l, 1, 1, 1/l) (rotations as l·θ;
