@@ -92,24 +92,27 @@ pub fn congruence(c: f64, s: f64, a: &Mat6) -> Mat6 {
 #[inline(always)]
 pub fn congruence_split(c: f64, s: f64, a: &Mat6) -> Mat6 {
     let (cc, ss, cs) = (c * c, s * s, c * s);
-    let mut g = ZERO6;
-    for p in [0, 3] {
-        for q in [0, 3] {
-            let (ax, bw) = (a[p][q], a[p + 1][q + 1]);
-            let d = (ax - bw) * cs;
-            g[p][q] = ax * cc + bw * ss;
-            g[p][q + 1] = d;
-            g[p + 1][q] = d;
-            g[p + 1][q + 1] = ax * ss + bw * cc;
-            let (wt, tw) = (a[p + 1][q + 2], a[p + 2][q + 1]);
-            g[p][q + 2] = -s * wt;
-            g[p + 1][q + 2] = c * wt;
-            g[p + 2][q] = -s * tw;
-            g[p + 2][q + 1] = c * tw;
-            g[p + 2][q + 2] = a[p + 2][q + 2];
-        }
-    }
-    g
+    // the 3 × 3 block of nodes (p, q) (every entry written: no zero fill)
+    let block = |p: usize, q: usize| -> [[f64; 3]; 3] {
+        let (ax, bw) = (a[p][q], a[p + 1][q + 1]);
+        let d = (ax - bw) * cs;
+        let (wt, tw) = (a[p + 1][q + 2], a[p + 2][q + 1]);
+        [
+            [ax * cc + bw * ss, d, -s * wt],
+            [d, ax * ss + bw * cc, c * wt],
+            [-s * tw, c * tw, a[p + 2][q + 2]],
+        ]
+    };
+    let (b00, b01, b10, b11) = (block(0, 0), block(0, 3), block(3, 0), block(3, 3));
+    let row = |x: &[f64; 3], y: &[f64; 3]| [x[0], x[1], x[2], y[0], y[1], y[2]];
+    [
+        row(&b00[0], &b01[0]),
+        row(&b00[1], &b01[1]),
+        row(&b00[2], &b01[2]),
+        row(&b10[0], &b11[0]),
+        row(&b10[1], &b11[1]),
+        row(&b10[2], &b11[2]),
+    ]
 }
 
 #[cfg(test)]
