@@ -4,7 +4,8 @@
 //! `cargo run --release -p pipe-core --example steps -- <n_elements> <n_steps>
 //! [control] [run]` (`control`: the paper's law (21), actuator at x/L = 0.5, Q*/W = 6, nodal
 //! weighting; `run`: the whole [`Simulation::run`], recording and diagnostics included;
-//! `static`: from the non-linear static shape with a 0.05 m tip instead).
+//! `static`: from the non-linear static shape with a 0.05 m tip instead; `consistent`: the
+//! consistent weighting of the control law).
 
 use pipe_core::control::{ControlLaw, Weighting};
 use pipe_core::simulation::Control;
@@ -37,7 +38,11 @@ fn main() {
         t_on: 0.0,
         max_moment: None,
         law: ControlLaw::Instantaneous,
-        weighting: Weighting::Nodal,
+        weighting: if flag("consistent") {
+            Weighting::Consistent
+        } else {
+            Weighting::Nodal
+        },
         feedback: Default::default(),
         lag: None,
     });

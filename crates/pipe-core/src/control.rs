@@ -230,11 +230,25 @@ impl ControlSpec {
             }
             Some(qe) => {
                 y.fill(0.0);
+                // (Q_e is split in the straight frame: the packed product where it is)
+                let packed = crate::element::Split::new(qe);
                 for j in 0..x.len() / 3 {
-                    let ye = crate::element::matvec(qe, &gather(x, j));
-                    for a in 0..6 {
-                        if let Some(g) = crate::assembly::Model::dof(j, a) {
-                            y[g] += ye[a];
+                    let xe = if j == 0 {
+                        [0.0, 0.0, 0.0, x[0], x[1], x[2]]
+                    } else {
+                        x[3 * j - 3..3 * j + 3].try_into().unwrap()
+                    };
+                    let ye = match &packed {
+                        Some(p) => p.mul(&xe),
+                        None => crate::element::matvec(qe, &xe),
+                    };
+                    if j == 0 {
+                        for a in 0..3 {
+                            y[a] += ye[3 + a];
+                        }
+                    } else {
+                        for (yg, v) in y[3 * j - 3..3 * j + 3].iter_mut().zip(ye) {
+                            *yg += v;
                         }
                     }
                 }
