@@ -7,7 +7,6 @@
 //! and finite however many iterations criterion asks for.
 
 use criterion::{criterion_group, criterion_main, Bencher, Criterion};
-use pipe_core::control::ControlLaw;
 use pipe_core::simulation::{Control, Simulation, Start};
 use pipe_core::stepper::Stepper;
 use pipe_core::Pipe;
@@ -41,17 +40,7 @@ fn simulation(n_el: usize, control: bool, n_steps: usize) -> Simulation {
     p.n_elements = n_el;
     let mut sim = Simulation::paper(p.clone(), 22.0, n_steps);
     sim.start = Start::Displacement(pipe_core::statics::linear_tip_shape(&p, 1e-3));
-    sim.control = control.then(|| Control {
-        actuators: vec![0.5],
-        q_over_w: 6.0,
-        w: 1.0,
-        t_on: 0.0,
-        max_moment: None,
-        law: ControlLaw::Instantaneous,
-        weighting: pipe_core::control::Weighting::Nodal,
-        feedback: Default::default(),
-        lag: None,
-    });
+    sim.control = control.then(|| Control::instantaneous(vec![0.5], 6.0, 1.0));
     sim
 }
 

@@ -7,7 +7,7 @@
 //! `static`: from the non-linear static shape with a 0.05 m tip instead; `consistent`: the
 //! consistent weighting of the control law).
 
-use pipe_core::control::{ControlLaw, Weighting};
+use pipe_core::control::Weighting;
 use pipe_core::simulation::Control;
 use pipe_core::statics::linear_tip_shape;
 use pipe_core::stepper::Stepper;
@@ -32,19 +32,12 @@ fn main() {
         Start::Displacement(linear_tip_shape(&p, 1e-3))
     };
     sim.control = control.then(|| Control {
-        actuators: vec![0.5],
-        q_over_w: 6.0,
-        w: 1.0,
-        t_on: 0.0,
-        max_moment: None,
-        law: ControlLaw::Instantaneous,
         weighting: if flag("consistent") {
             Weighting::Consistent
         } else {
             Weighting::Nodal
         },
-        feedback: Default::default(),
-        lag: None,
+        ..Control::instantaneous(vec![0.5], 6.0, 1.0)
     });
     if flag("run") {
         // the whole run: recording (every channel) and the diagnostics included

@@ -223,6 +223,22 @@ pub struct Control {
 }
 
 impl Control {
+    /// The paper's law (21) at `actuators` (x/L) with Q*/W = `q_over_w` and W = `w`:
+    /// instantaneous, nodal weighting (15), on from t = 0, unsaturated, no lag.
+    pub fn instantaneous(actuators: Vec<f64>, q_over_w: f64, w: f64) -> Self {
+        Control {
+            actuators,
+            q_over_w,
+            w,
+            t_on: 0.0,
+            max_moment: None,
+            law: ControlLaw::Instantaneous,
+            weighting: Weighting::Nodal,
+            feedback: Default::default(),
+            lag: None,
+        }
+    }
+
     /// Checks what does not depend on the mesh (positions in (0, 1], distinct; weights;
     /// the explicit-law options only with an explicit law, the lag > 0).
     pub fn check(&self) -> Result<()> {
@@ -931,17 +947,7 @@ mod tests {
     #[test]
     fn decimated_record_keeps_every_kth_sample_and_the_full_rate_cost() {
         let mut full = sim(100);
-        full.control = Some(Control {
-            actuators: vec![0.5],
-            q_over_w: 6.0,
-            w: 1.0,
-            t_on: 0.0,
-            max_moment: None,
-            law: ControlLaw::Instantaneous,
-            weighting: Weighting::Nodal,
-            feedback: Default::default(),
-            lag: None,
-        });
+        full.control = Some(Control::instantaneous(vec![0.5], 6.0, 1.0));
         let mut thin = full.clone();
         thin.record = Record::parse(&["tip"], 10).unwrap();
         let a = full.run().unwrap();
