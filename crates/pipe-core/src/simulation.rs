@@ -1013,17 +1013,7 @@ mod law_tests {
         for rho in [0.9, 0.5] {
             let mut sim = Simulation::paper(Pipe::lin_tsai_1997(), 22.0, 10);
             sim.integrator = Integrator::parse("generalized_alpha", 0.0, 0.0, rho).unwrap();
-            sim.control = Some(Control {
-                actuators: vec![0.3, 0.8],
-                q_over_w: 6.0,
-                w: 2.5,
-                t_on: 0.0,
-                max_moment: None,
-                law: ControlLaw::Instantaneous,
-                weighting: Weighting::Nodal,
-                feedback: Default::default(),
-                lag: None,
-            });
+            sim.control = Some(Control::instantaneous(vec![0.3, 0.8], 6.0, 2.5));
             let mut s = Stepper::new(&sim).unwrap();
             for _ in 0..5 {
                 s.step(0.0).unwrap(); // a state with F^n ≠ 0 (the history carries α_f H F^n)
