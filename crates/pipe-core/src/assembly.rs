@@ -258,6 +258,11 @@ impl Model {
     /// The six global DOFs of element j (zeros for the clamped root).
     #[inline(always)]
     pub fn gather(&self, x: &[f64], j: usize) -> Vec6 {
+        Self::gather_dofs(x, j)
+    }
+    /// [`Model::gather`] for any vector over nodes 1 … n (three DOFs per node).
+    #[inline(always)]
+    pub fn gather_dofs(x: &[f64], j: usize) -> Vec6 {
         if j == 0 {
             [0.0, 0.0, 0.0, x[0], x[1], x[2]]
         } else {
@@ -269,14 +274,20 @@ impl Model {
     /// Adds an element vector into a global vector (dropping the root DOFs).
     #[inline]
     pub fn scatter_add(&self, out: &mut [f64], j: usize, y: &Vec6) {
+        Self::scatter_dofs(out, j, y)
+    }
+    /// [`Model::scatter_add`] for any vector over nodes 1 … n.
+    #[inline(always)]
+    pub fn scatter_dofs(out: &mut [f64], j: usize, y: &Vec6) {
         if j == 0 {
             for a in 0..3 {
                 out[a] += y[3 + a];
             }
         } else {
+            // (one bounds check for the six)
             let b = 3 * j - 3;
-            for a in 0..6 {
-                out[b + a] += y[a];
+            for (o, v) in out[b..b + 6].iter_mut().zip(y) {
+                *o += v;
             }
         }
     }
@@ -405,6 +416,18 @@ impl Model {
             element::matvec_split(a, x)
         } else {
             matvec(a, x)
+        }
+    }
+
+    /// Tᵀ a T (2a) for a local element matrix of this model (or a combination of them, as
+    /// K̂): in closed form on the axial and bending blocks when every element matrix is
+    /// split ([`crate::transform::congruence_split`]).
+    #[inline]
+    pub fn rotate(&self, c: f64, s: f64, a: &Mat6) -> Mat6 {
+        if self.split {
+            crate::transform::congruence_split(c, s, a)
+        } else {
+            crate::transform::congruence(c, s, a)
         }
     }
 

@@ -16,11 +16,12 @@
 //! there is no fill: the rows of U keep the half-bandwidth `ku` and both eliminations and
 //! substitutions run on width-5 kernels instead of width-10.
 //!
-//! With a DOF scaling s ([`BandLu::with_scaling`]; the stepper scales each rotation by
-//! 1/l, i.e. solves for l·θ, in metres like u and w) the factors are those of S A S and the
-//! solves return x = S (S A S)⁻¹ S b = A⁻¹ b: in raw units K̂'s θ rows are ~1/l² smaller
-//! than its w rows and the pivot test would fail on fine meshes (always at 1000 elements);
-//! scaled, every row is ~EI/l³ and the elimination stays without interchanges.
+//! K̂ itself is stored as a nodal matrix ([`BandLu::nodal`]), assembled already scaled by a
+//! DOF scaling s (the stepper scales each rotation by 1/l, i.e. solves for l·θ, in metres
+//! like u and w): the factors are those of S A S and the solves return
+//! x = S (S A S)⁻¹ S b = A⁻¹ b. In raw units K̂'s θ rows are ~1/l² smaller than its w rows
+//! and the pivot test would fail on fine meshes (always at 1000 elements); scaled, every
+//! row is ~EI/l³ and the elimination stays without interchanges.
 
 /// Smallest accepted |pivot| / |column maximum| of the elimination without interchanges.
 pub const PIVOT_THRESHOLD: f64 = 1e-3;
@@ -43,16 +44,12 @@ pub struct BandLu {
     pivoted: bool,
     /// Whether the fill columns (beyond `ku`) may hold non-zeros (a pivoted LU wrote them).
     fill_dirty: bool,
-    /// DOF scaling s (empty: none); see the module docs.
+    /// DOF scaling s of a nodal matrix (empty: none); see the module docs.
     scale: Vec<f64>,
-    /// s_i s_j over each row's band (columns i − 5 … i + 5), for the one-pass scaling.
-    scale_band: Vec<[f64; 11]>,
-    /// Whether the current factors are of the scaled matrix S A S.
-    scaled: bool,
-    /// The elimination that worked last time, tried first: 0 unscaled without
-    /// interchanges, 1 scaled without interchanges, 2 pivoted (K̂ changes little from one
-    /// step to the next, so a failed attempt is not repeated every step).
-    preferred: u8,
+    /// Whether the next factorisation tries the elimination without interchanges first
+    /// (false after one failed: K̂ changes little from one step to the next, so a failed
+    /// attempt is not repeated every step).
+    try_unpivoted: bool,
     /// A nodal matrix ([`BandLu::nodal`]): three DOFs per node, neighbouring nodes coupled,
     /// assembled already scaled.
     nodal: bool,
@@ -95,9 +92,7 @@ impl BandLu {
             pivoted: false,
             fill_dirty: false,
             scale: Vec::new(),
-            scale_band: Vec::new(),
-            scaled: false,
-            preferred: 0,
+            try_unpivoted: true,
             nodal: false,
             rdiag: Vec::new(),
             since_retry: 0,
@@ -118,9 +113,7 @@ impl BandLu {
         assert!(n > 0 && n % 3 == 0, "three DOFs per node");
         let mut lu = BandLu::new(n, 5, 5);
         lu.scale = s;
-        lu.scaled = true;
         lu.nodal = true;
-        lu.preferred = 1;
         lu.rdiag = vec![0.0; n];
         lu.ipiv = (0..n).collect();
         lu
@@ -170,30 +163,32 @@ impl BandLu {
     /// pivoting. See [`Factored`] for what the caller does next.
     pub fn factor_in_place(&mut self) -> Factored {
         assert!(self.nodal, "for nodal matrices");
-        if self.preferred != 2 {
+        if self.try_unpivoted {
             if self.eliminate_nodal() {
                 return Factored::Done;
             }
-            self.preferred = 2;
+            self.try_unpivoted = false;
             self.since_retry = 0;
             // (the band holds partial factors in its profile and zeros elsewhere)
             return Factored::Refill;
         }
-        if self.factor_pivoted_nodal() {
+        if self.factor_pivoted() {
             Factored::Done
         } else {
             Factored::Singular
         }
     }
 
-    /// The pivoted LU of a nodal matrix (the fallback); after [`NODAL_RETRY`] of them the
-    /// next factorisation tries without interchanges again.
-    fn factor_pivoted_nodal(&mut self) -> bool {
+    /// The pivoted LU of K̂'s band shape (the fallback); for a nodal matrix, after
+    /// [`NODAL_RETRY`] of them the next factorisation tries without interchanges again.
+    fn factor_pivoted(&mut self) -> bool {
         self.pivoted = true;
         self.fill_dirty = true;
-        self.since_retry += 1;
-        if self.since_retry >= NODAL_RETRY {
-            self.preferred = 1;
+        if self.nodal {
+            self.since_retry += 1;
+            if self.since_retry >= NODAL_RETRY {
+                self.try_unpivoted = true;
+            }
         }
         self.factor_impl::<5, 5, 16>()
     }
@@ -272,33 +267,6 @@ impl BandLu {
             backward_row::<0>(rows, r[0], x);
         }
     }
-    /// The same matrix, factorised and solved with the DOF scaling `s` (length n, finite,
-    /// non-zero): see the module docs. Results are unchanged up to rounding.
-    pub fn with_scaling(mut self, s: Vec<f64>) -> Self {
-        assert_eq!(s.len(), self.n, "one scale per DOF");
-        assert!(
-            self.kl == 5 && self.ku == 5,
-            "the scaling is for K̂'s band shape"
-        );
-        self.scale_band = (0..self.n)
-            .map(|i| {
-                std::array::from_fn(|o| match (i + o).checked_sub(5) {
-                    Some(j) if j < self.n => s[i] * s[j],
-                    _ => 1.0, // outside the matrix: the entry is zero
-                })
-            })
-            .collect();
-        self.scale = s;
-        self
-    }
-    fn scale_matrix(&mut self) {
-        for (row, m) in self.ab.chunks_exact_mut(16).zip(&self.scale_band) {
-            let row: &mut [f64; 16] = row.try_into().unwrap();
-            for o in 0..11 {
-                row[o] *= m[o];
-            }
-        }
-    }
     fn scale_vector(&self, b: &mut [f64]) {
         for (x, s) in b.iter_mut().zip(&self.scale) {
             *x *= s;
@@ -322,20 +290,6 @@ impl BandLu {
             let used = self.kl + self.ku + 1;
             for row in self.ab.chunks_exact_mut(self.width) {
                 row[..used].fill(0.0);
-            }
-        }
-    }
-    /// Adds the element block `g[p][q]` (p, q ≥ `skip`) at rows and columns
-    /// `first + p − skip`, `first + q − skip`: one contiguous run of the band per row.
-    #[inline]
-    pub fn add_element(&mut self, first: usize, skip: usize, g: &[[f64; 6]; 6]) {
-        let m = 6 - skip;
-        debug_assert!(m <= self.kl + 1 && m <= self.ku + 1 && first + m <= self.n);
-        for (p, gp) in g[skip..].iter().enumerate() {
-            let row = first + p;
-            let start = row * self.width + first + self.kl - row;
-            for (x, v) in self.ab[start..start + m].iter_mut().zip(&gp[skip..]) {
-                *x += v;
             }
         }
     }
@@ -374,68 +328,37 @@ impl BandLu {
     /// interchanges can have filled in so far (beyond it both rows hold exact zeros), and
     /// each row of U remembers its extent for [`BandLu::solve`].
     pub fn factor(&mut self) -> bool {
-        if self.nodal {
-            if self.preferred != 2 {
-                self.backup.clear();
-                self.backup.extend(
-                    self.ab
-                        .chunks_exact(16)
-                        .map(|r| -> [f64; 11] { r[..11].try_into().unwrap() }),
-                );
-                if self.eliminate_nodal() {
-                    return true;
-                }
-                for (r, saved) in self.ab.chunks_exact_mut(16).zip(&self.backup) {
-                    r[..11].copy_from_slice(saved);
-                }
-                self.preferred = 2;
-                self.since_retry = 0;
-            }
-            return self.factor_pivoted_nodal();
-        }
         if self.kl != 5 || self.ku != 5 {
             self.pivoted = true;
             self.fill_dirty = true;
-            self.scaled = false;
             return self.factor_impl::<0, 0, 0>();
         }
-        // K̂'s shape: without interchanges where the pivots allow (unscaled, then with the
-        // DOF scaling), the interior columns with compile-time trip counts; pivoted last
-        self.backup.clear();
-        self.backup.extend(
-            self.ab
-                .chunks_exact(16)
-                .map(|r| -> [f64; 11] { r[..11].try_into().unwrap() }),
-        );
-        let first = self.preferred;
-        for mode in std::iter::once(first).chain((0..3).filter(|&m| m != first)) {
-            if mode == 1 && self.scale.is_empty() {
-                continue;
-            }
-            if mode != first {
-                // (a pivoted attempt is always last: the fill columns are still zero here)
-                for (r, saved) in self.ab.chunks_exact_mut(16).zip(&self.backup) {
-                    r[..11].copy_from_slice(saved);
-                }
-            }
-            self.scaled = mode == 1;
-            if self.scaled {
-                self.scale_matrix();
-            }
-            let ok = if mode == 2 {
-                self.pivoted = true;
-                self.fill_dirty = true;
-                self.factor_impl::<5, 5, 16>()
+        // K̂'s shape: without interchanges where the pivots allow, the interior columns
+        // with compile-time trip counts; else, from a copy of the band, pivoted
+        if self.try_unpivoted {
+            self.backup.clear();
+            self.backup.extend(
+                self.ab
+                    .chunks_exact(16)
+                    .map(|r| -> [f64; 11] { r[..11].try_into().unwrap() }),
+            );
+            let ok = if self.nodal {
+                self.eliminate_nodal()
             } else {
                 self.pivoted = false;
                 self.factor_unpivoted::<5, 5, 16, 96>()
             };
-            if ok || mode == 2 {
-                self.preferred = mode;
-                return ok;
+            if ok {
+                return true;
             }
+            // (the fill columns are still zero: the elimination does not touch them)
+            for (r, saved) in self.ab.chunks_exact_mut(16).zip(&self.backup) {
+                r[..11].copy_from_slice(saved);
+            }
+            self.try_unpivoted = false;
+            self.since_retry = 0;
         }
-        unreachable!("the pivoted elimination ends the loop")
+        self.factor_pivoted()
     }
 
     /// LU without interchanges; `false` (the factors then unusable) at the first pivot
@@ -617,7 +540,7 @@ impl BandLu {
 
     /// Solves A x = b in place (after [`BandLu::factor`]).
     pub fn solve(&self, b: &mut [f64]) {
-        let scaled = self.scaled;
+        let scaled = !self.scale.is_empty();
         if scaled {
             self.scale_vector(b);
         }
@@ -720,7 +643,7 @@ impl BandLu {
 
     /// Solves Aᵀ x = b in place (after [`BandLu::factor`]).
     pub fn solve_transpose(&self, b: &mut [f64]) {
-        let scaled = self.scaled;
+        let scaled = !self.scale.is_empty();
         if scaled {
             self.scale_vector(b);
         }
@@ -1058,7 +981,7 @@ mod tests {
         let mut tries = 0;
         loop {
             let mut next = good.clone();
-            next.preferred = lu.preferred;
+            next.try_unpivoted = lu.try_unpivoted;
             next.since_retry = lu.since_retry;
             next.pivoted = lu.pivoted;
             lu = next;

@@ -233,24 +233,12 @@ impl ControlSpec {
                 // (Q_e is split in the straight frame: the packed product where it is)
                 let packed = crate::element::Split::new(qe);
                 for j in 0..x.len() / 3 {
-                    let xe = if j == 0 {
-                        [0.0, 0.0, 0.0, x[0], x[1], x[2]]
-                    } else {
-                        x[3 * j - 3..3 * j + 3].try_into().unwrap()
-                    };
+                    let xe = gather(x, j);
                     let ye = match &packed {
                         Some(p) => p.mul(&xe),
                         None => crate::element::matvec(qe, &xe),
                     };
-                    if j == 0 {
-                        for a in 0..3 {
-                            y[a] += ye[3 + a];
-                        }
-                    } else {
-                        for (yg, v) in y[3 * j - 3..3 * j + 3].iter_mut().zip(ye) {
-                            *yg += v;
-                        }
-                    }
+                    crate::assembly::Model::scatter_dofs(y, j, &ye);
                 }
             }
         }
@@ -586,9 +574,9 @@ impl Controller {
 }
 
 /// The six global DOFs of element j of a vector over nodes 1 … n (zeros at the root).
-#[inline]
+#[inline(always)]
 fn gather(x: &[f64], j: usize) -> [f64; 6] {
-    std::array::from_fn(|a| crate::assembly::Model::dof(j, a).map_or(0.0, |g| x[g]))
+    crate::assembly::Model::gather_dofs(x, j)
 }
 
 /// Solves the small system S x = b in place (Gaussian elimination with partial pivoting;

@@ -39,7 +39,7 @@ use crate::error::{Error, Result};
 use crate::newmark::NewmarkCoeffs;
 use crate::sensors::{Estimator, Sensing, SensorState};
 use crate::simulation::{Corrector, Integrator, Record, Simulation};
-use crate::transform::{congruence, congruence_split, to_global, to_local};
+use crate::transform::{to_global, to_local};
 
 /// Fixed-point corrector convergence tolerance, relative to the pipe length.
 pub const CORRECTOR_TOL: f64 = 1e-10;
@@ -290,11 +290,7 @@ impl Stepper {
             angles: vec![Angle::default(); ne],
             angles_d: vec![Angle::default(); ne],
             // rotations solved as l·θ (see `banded`): no row interchanges at any mesh
-            lu: BandLu::nodal(
-                (0..n)
-                    .map(|i| if i % 3 == 2 { 1.0 / model.l } else { 1.0 })
-                    .collect(),
-            ),
+            lu: BandLu::nodal(rotation_scale(n, model.l)),
             controller: control.map(|c| Controller::new(c, n)),
             force: vec![0.0; r],
             force_try: vec![0.0; r],
@@ -322,7 +318,7 @@ impl Stepper {
         for j in 0..model.n_elements() {
             let an = self.angles_d[j];
             let e = model.element(j);
-            let mg = congruence(an.cos, an.sin, &e.m);
+            let mg = model.rotate(an.cos, an.sin, &e.m);
             self.lu.put_element(j, &scale_rotations(&mg, inv_l));
             let dl = to_local(an.cos, an.sin, &model.gather(&self.d, j));
             let vl = to_local(an.cos, an.sin, &model.gather(&self.v, j));
@@ -356,12 +352,7 @@ impl Stepper {
         let model = &self.model;
         for j in 0..model.n_elements() {
             let an = model.chord_angle(geom, j);
-            let kh = &self.khat_scaled[model.kind(j)];
-            let g = if model.is_split() {
-                congruence_split(an.cos, an.sin, kh)
-            } else {
-                congruence(an.cos, an.sin, kh)
-            };
+            let g = model.rotate(an.cos, an.sin, &self.khat_scaled[model.kind(j)]);
             lu.put_element(j, &g);
         }
     }
@@ -369,12 +360,7 @@ impl Stepper {
     /// An empty band matrix of K̂'s shape and scaling (for
     /// [`Stepper::effective_stiffness`]).
     pub fn band_workspace(&self) -> BandLu {
-        let l = self.model.l;
-        BandLu::nodal(
-            (0..self.model.n_dof())
-                .map(|i| if i % 3 == 2 { 1.0 / l } else { 1.0 })
-                .collect(),
-        )
+        BandLu::nodal(rotation_scale(self.model.n_dof(), self.model.l))
     }
 
     /// Assembles K̂ at the geometry of `geom` and R̂ (without control) into `self.d_try`,
@@ -416,20 +402,14 @@ impl Stepper {
                 hy[i] = wl * (c[1] * d[i] + c[4] * v[i] + c[5] * a[i]);
             }
         }
-        let split = model.is_split();
         let rhs = &mut self.d_try;
         loop {
             for j in 0..ne {
                 let an = angles[j];
                 let (cs, sn) = (an.cos, an.sin);
                 let kind = model.kind(j);
-                let kh = &self.khat_scaled[kind];
-                let g = if split {
-                    congruence_split(cs, sn, kh)
-                } else {
-                    congruence(cs, sn, kh)
-                };
-                self.lu.put_element(j, &g);
+                self.lu
+                    .put_element(j, &model.rotate(cs, sn, &self.khat_scaled[kind]));
                 let (x, y): (Vec6, Vec6) = if j == 0 {
                     // the clamped root: d = v = a = 0 there, but the rigid load moves it too
                     let (hx, hy) = (&self.hx, &self.hy);
@@ -579,7 +559,7 @@ impl Stepper {
             let (dx, dz) = (l + de[3] - de[0], de[4] - de[1]);
             let rho2 = dx * dx + dz * dz;
             let grad = [dz / rho2, -dx / rho2, 0.0, -dz / rho2, dx / rho2, 0.0];
-            let mut jac = congruence(cs, sn, kh);
+            let mut jac = model.rotate(cs, sn, kh);
             for p in 0..6 {
                 for qq in 0..6 {
                     jac[p][qq] += drho[p] * grad[qq];
@@ -1271,6 +1251,13 @@ struct Packed {
     kp_form: SplitQuad,
     m_form: SplitQuad,
     c_form: SplitQuad,
+}
+
+/// The DOF scaling of K̂'s band (see [`BandLu::nodal`]): 1/l on every rotation, 1 on u, w.
+fn rotation_scale(n_dof: usize, l: f64) -> Vec<f64> {
+    (0..n_dof)
+        .map(|i| if i % 3 == 2 { 1.0 / l } else { 1.0 })
+        .collect()
 }
 
 /// S g S for the element DOF scaling S = diag(1, 1, 1/l, 1, 1, 1/l) (rotations as l·θ;
