@@ -5,13 +5,18 @@
 //! [control] [run]` (`control`: the paper's law (21), actuator at x/L = 0.5, Q*/W = 6, nodal
 //! weighting; `run`: the whole [`Simulation::run`], recording and diagnostics included;
 //! `static`: from the non-linear static shape with a 0.05 m tip instead; `consistent`: the
-//! consistent weighting of the control law).
+//! consistent weighting of the control law; `accurate`: the default scheme of
+//! `pipeflow.simulate`, the consistent formulation with generalized-α (ρ∞ = 0.9) and up to
+//! four Newton passes; `unsteady`: a sampled flow speed 22 + 0.5 sin(2π t) m/s, which
+//! rebuilds K̂ at every step). Under valgrind, set `PIPEFLOW_CPU=baseline`:
+//! valgrind 3.19 does not decode every instruction of the AVX2 code path.
 
 use pipe_core::control::Weighting;
-use pipe_core::simulation::Control;
+use pipe_core::newmark::GeneralizedAlpha;
+use pipe_core::simulation::{Control, Corrector, FlowSpeed, Integrator};
 use pipe_core::statics::linear_tip_shape;
 use pipe_core::stepper::Stepper;
-use pipe_core::{Pipe, Simulation, Start};
+use pipe_core::{Formulation, Pipe, Simulation, Start};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -31,6 +36,16 @@ fn main() {
     } else {
         Start::Displacement(linear_tip_shape(&p, 1e-3))
     };
+    if flag("accurate") {
+        sim.formulation = Formulation::Consistent;
+        sim.integrator = Integrator::GeneralizedAlpha(GeneralizedAlpha::new(0.9).expect("ρ∞"));
+        sim.iterations = 4;
+        sim.corrector = Corrector::Newton;
+    }
+    if flag("unsteady") {
+        let v = |k: usize| 22.0 + 0.5 * (2.0 * std::f64::consts::PI * k as f64 * sim.dt).sin();
+        sim.flow_speed = FlowSpeed::Sampled((0..=n_steps.max(1)).map(v).collect());
+    }
     sim.control = control.then(|| Control {
         weighting: if flag("consistent") {
             Weighting::Consistent
@@ -50,9 +65,10 @@ fn main() {
         s.step(0.0).expect("finite state");
     }
     println!(
-        "{n_el} elements, {n_steps} steps{}, tip w = {:e} m, pivoted LU: {}",
+        "{n_el} elements, {n_steps} steps{}, tip w = {:e} m, pivoted LU: {}, AVX2: {}",
         if control { " (controlled)" } else { "" },
         s.displacement()[3 * n_el - 2],
-        s.pivoted()
+        s.pivoted(),
+        s.uses_avx2()
     );
 }

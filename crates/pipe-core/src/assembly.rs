@@ -298,7 +298,7 @@ impl Model {
     }
 
     /// Chord angle of element j from the global displacements `d` (see module docs).
-    #[inline]
+    #[inline(always)]
     pub fn chord_angle(&self, d: &[f64], j: usize) -> Angle {
         let e = self.gather(d, j);
         let (dx, dy) = (self.l + e[3] - e[0], e[4] - e[1]);
@@ -326,6 +326,7 @@ impl Model {
         }
     }
     /// All chord angles.
+    #[inline(always)]
     pub fn chord_angles(&self, d: &[f64], out: &mut [Angle]) {
         for (j, a) in out.iter_mut().enumerate() {
             *a = self.chord_angle(d, j);
@@ -333,12 +334,32 @@ impl Model {
     }
 
     /// Local fictitious load of element j: (A7), plus k_f d_rigid in the consistent formulation.
-    #[inline]
+    #[inline(always)]
     pub fn fictitious_load_local(&self, j: usize, a: Angle) -> Vec6 {
         let s = &self.section;
         let mut f = element::fictitious_load(self.l, s.ea, s.ei, a.theta, a.cos, a.sin);
         if let Some(kf) = &self.element(j).kf_rigid {
-            let extra = matvec(kf, &element::rigid_rotation(self.l, a.theta, a.cos, a.sin));
+            let extra = self.mv(kf, &element::rigid_rotation(self.l, a.theta, a.cos, a.sin));
+            for i in 0..6 {
+                f[i] += extra[i];
+            }
+        }
+        f
+    }
+
+    /// ∂/∂θ of [`Model::fictitious_load_local`] (the Newton tangent of (A7)):
+    /// EA sin θ on the axial DOFs, (12EI/l², 6EI/l)(1 − cos θ) on the bending ones, plus
+    /// k_f ∂d_rigid/∂θ = k_f (0, 0, 1, l sin θ, l cos θ, 1) in the consistent formulation.
+    #[inline(always)]
+    pub fn fictitious_load_local_dtheta(&self, j: usize, a: Angle) -> Vec6 {
+        let s = &self.section;
+        let (l, ea, ei) = (self.l, s.ea, s.ei);
+        let da = ea * a.sin;
+        let ds = 1.0 - a.cos;
+        let (b, c) = (12.0 * ei / (l * l) * ds, 6.0 * ei / l * ds);
+        let mut f = [-da, b, c, da, -b, c];
+        if let Some(kf) = &self.element(j).kf_rigid {
+            let extra = self.mv(kf, &[0.0, 0.0, 1.0, l * a.sin, l * a.cos, 1.0]);
             for i in 0..6 {
                 f[i] += extra[i];
             }
@@ -516,6 +537,40 @@ mod tests {
             }
         }
         s
+    }
+
+    /// The Newton tangent's ∂f/∂θ of the fictitious load (A7) (and of k_f d_rigid in the
+    /// consistent formulation) is the derivative of the load: against a Richardson-
+    /// extrapolated central difference (error O(h⁴)) at angles up to 1.2 rad, both
+    /// formulations, interior and free-end elements.
+    #[test]
+    fn fictitious_load_derivative_is_the_angle_derivative_of_the_load() {
+        let sec = Pipe::lin_tsai_1997().section(22.0);
+        for formulation in [Formulation::Paper, Formulation::Consistent] {
+            let model = Model::new(sec, formulation);
+            for j in [0, sec.n_elements - 1] {
+                for theta in [-1.2, -0.3, 1e-3, 0.4, 1.2] {
+                    let f = |t: f64| model.fictitious_load_local(j, Angle::new(t));
+                    let cd = |h: f64| -> Vec6 {
+                        let (p, m) = (f(theta + h), f(theta - h));
+                        std::array::from_fn(|i| (p[i] - m[i]) / (2.0 * h))
+                    };
+                    let (c1, c2) = (cd(1e-3), cd(5e-4));
+                    let fd: Vec6 = std::array::from_fn(|i| (4.0 * c2[i] - c1[i]) / 3.0);
+                    let df = model.fictitious_load_local_dtheta(j, Angle::new(theta));
+                    let scale = fd.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+                    assert!(scale > 0.0);
+                    for i in 0..6 {
+                        assert!(
+                            (df[i] - fd[i]).abs() <= 1e-9 * scale,
+                            "{formulation:?} j={j} θ={theta} i={i}: {} vs {}",
+                            df[i],
+                            fd[i]
+                        );
+                    }
+                }
+            }
+        }
     }
 
     /// The fluid-acceleration stiffness K_v̇ applied to the nodal values of w = x³ (exact

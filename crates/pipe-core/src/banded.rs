@@ -161,6 +161,7 @@ impl BandLu {
     /// Factorises a nodal matrix in place, without a copy of it: without interchanges
     /// while the pivots allow (the threshold test of [`BandLu::factor`]), else with partial
     /// pivoting. See [`Factored`] for what the caller does next.
+    #[inline(always)]
     pub fn factor_in_place(&mut self) -> Factored {
         assert!(self.nodal, "for nodal matrices");
         if self.try_unpivoted {
@@ -195,6 +196,7 @@ impl BandLu {
 
     /// Elimination without interchanges over the nodal profile; `false` at the first pivot
     /// below [`PIVOT_THRESHOLD`] of its column maximum, or zero, or not finite.
+    #[inline(always)]
     fn eliminate_nodal(&mut self) -> bool {
         if self.pivoted {
             // a pivoted LU ran before: its interchanges are stale
@@ -230,6 +232,7 @@ impl BandLu {
     ///
     /// Nodes before `first` hold zeros in b (a unit vector's leading zeros): their forward
     /// rows are skipped.
+    #[inline(always)]
     fn solve_nodal(&self, b: &mut [f64], first: usize) {
         let m = self.n / 3;
         let (ab, rd) = (&self.ab[..], &self.rdiag[..]);
@@ -539,6 +542,7 @@ impl BandLu {
     }
 
     /// Solves A x = b in place (after [`BandLu::factor`]).
+    #[inline(always)]
     pub fn solve(&self, b: &mut [f64]) {
         let scaled = !self.scale.is_empty();
         if scaled {
@@ -558,6 +562,7 @@ impl BandLu {
 
     /// Column k of A⁻¹ into `x` (after [`BandLu::factor`]): a solve with the unit vector
     /// e_k, whose leading zeros the forward substitution of a nodal factorisation skips.
+    #[inline(always)]
     pub fn solve_unit(&self, k: usize, x: &mut [f64]) {
         x.fill(0.0);
         x[k] = 1.0;

@@ -443,6 +443,7 @@ impl Controller {
     /// `active` is false before `t_on` (then F = 0). `wl` is the weight of F^{t+Δt} in the
     /// step's load: 1 for Newmark, 1 − α_f for generalized-α, where minimising J subject
     /// to K̂ D = R̂₀ + w_l H F gives F = −κ w_l Zᵀ D, i.e. (I + κ w_l² ZᵀZ) F = −κ w_l Zᵀ D₀.
+    #[inline(always)]
     pub fn apply(
         &mut self,
         lu: &BandLu,
@@ -533,6 +534,7 @@ impl Controller {
     }
 
     /// Saturation, then D^{t+Δt} = D₀ + w_l Z F.
+    #[inline(always)]
     fn finish(&mut self, d0: &mut [f64], f: &mut [f64], wl: f64) {
         let n = d0.len();
         if let Some(m) = self.spec.max_moment {
@@ -559,6 +561,7 @@ impl Controller {
 
 impl Controller {
     /// D^{t+Δt} = D₀ + w_l K̂⁻¹ H F for prescribed moments F (no law, no saturation).
+    #[inline(always)]
     pub fn add_response(&mut self, lu: &BandLu, d0: &mut [f64], f: &[f64], wl: f64) {
         let n = d0.len();
         let z = &mut self.z[..n];

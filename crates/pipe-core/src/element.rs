@@ -203,6 +203,15 @@ impl Split {
             yb[3],
         ]
     }
+    /// yᵀ a x (the sums of [`Split::mul`], then the dot product with y).
+    #[inline(always)]
+    pub fn bilinear(&self, y: &Vec6, x: &Vec6) -> f64 {
+        let ax = self.mul(x);
+        let yb = [y[1], y[2], y[4], y[5]];
+        let zb = [ax[1], ax[2], ax[4], ax[5]];
+        (y[0] * ax[0] + y[3] * ax[3])
+            + ((yb[0] * zb[0] + yb[1] * zb[1]) + (yb[2] * zb[2] + yb[3] * zb[3]))
+    }
 }
 
 /// The quadratic form x ↦ xᵀ a x of a matrix with [`is_split`], from the unique entries

@@ -34,7 +34,7 @@
 use crate::assembly::{Angle, Model};
 use crate::banded::{BandLu, Factored};
 use crate::control::{ControlLaw, ControlSpec, Controller};
-use crate::element::{matvec, Mat6, Split, SplitQuad, Vec6};
+use crate::element::{Mat6, Split, SplitQuad, Vec6};
 use crate::error::{Error, Result};
 use crate::newmark::NewmarkCoeffs;
 use crate::sensors::{Estimator, Sensing, SensorState};
@@ -112,13 +112,15 @@ pub struct Stepper {
     /// m, c, k_p and k_l − k_p of each distinct element packed for products, when every
     /// element matrix is split (empty otherwise).
     packed: Vec<Packed>,
+    /// Steps and diagnostics run on the AVX2 code path ([`avx2_available`]).
+    wide: bool,
     t: f64,
     d: Vec<f64>,
     v: Vec<f64>,
     a: Vec<f64>,
     d_new: Vec<f64>,
     d_try: Vec<f64>,
-    /// The history terms x, y of [`history_xy`] at every DOF (formed once per DOF, not once
+    /// The history terms x, y of [`history_at`] at every DOF (formed once per DOF, not once
     /// per element).
     hx: Vec<f64>,
     hy: Vec<f64>,
@@ -159,6 +161,7 @@ impl Stepper {
     /// start shape, and takes D̈⁰ from (1) (flow on, a_g(0) from the base record).
     pub fn new(sim: &Simulation) -> Result<Self> {
         sim.validate()?;
+        avx2_available()?; // (a bad PIPEFLOW_CPU is reported here)
         let (force, d0) = sim.initial_state()?;
         let control = match &sim.control {
             Some(c) => Some(c.resolve_for(
@@ -279,6 +282,7 @@ impl Stepper {
             khat_scaled,
             kf_local,
             packed,
+            wide: avx2_available().unwrap_or(false),
             t: 0.0,
             d: d0.to_vec(),
             v: vec![0.0; n],
@@ -370,6 +374,7 @@ impl Stepper {
     /// blocks only where the element matrices are split: 20 of 36 non-zeros), writes it
     /// straight into the band rows ([`BandLu::put_element`]: no clearing pass) and adds its
     /// part of R̂ from the history terms formed once per DOF.
+    #[inline(always)]
     fn solve_pass(
         &mut self,
         use_new_geometry: bool,
@@ -410,20 +415,7 @@ impl Stepper {
                 let kind = model.kind(j);
                 self.lu
                     .put_element(j, &model.rotate(cs, sn, &self.khat_scaled[kind]));
-                let (x, y): (Vec6, Vec6) = if j == 0 {
-                    // the clamped root: d = v = a = 0 there, but the rigid load moves it too
-                    let (hx, hy) = (&self.hx, &self.hy);
-                    (
-                        [-wl * rg[0], -wl * rg[1], -wl * rg[2], hx[0], hx[1], hx[2]],
-                        [0.0, 0.0, 0.0, hy[0], hy[1], hy[2]],
-                    )
-                } else {
-                    let b = 3 * j - 3;
-                    (
-                        self.hx[b..b + 6].try_into().unwrap(),
-                        self.hy[b..b + 6].try_into().unwrap(),
-                    )
-                };
+                let (x, y) = history_at(&self.hx, &self.hy, j, &rg, wl);
                 let (xl, yl) = (to_local(cs, sn, &x), to_local(cs, sn, &y));
                 let (mx, cy) = match self.packed.get(kind) {
                     Some(pk) => (pk.m.mul(&xl), pk.c.mul(&yl)),
@@ -469,6 +461,7 @@ impl Stepper {
 
     /// Generalized-α history at level n (geometry θⁿ):
     /// h = −α_m Mⁿ D̈ⁿ − α_f (Kⁿ Dⁿ + Cⁿ Ḋⁿ − R_f(θⁿ) + Mⁿ r a_gⁿ − H Fⁿ).
+    #[inline(always)]
     fn generalized_alpha_history(&mut self) {
         let model = &self.model;
         let h = &mut self.hist;
@@ -505,79 +498,75 @@ impl Stepper {
     /// every element term and the fictitious load differentiated in θ_j; the chord angle
     /// θ_j = atan2(Δw, l + Δu) differentiated in the nodal u, w), factorises J and leaves
     /// D₀ = D − J⁻¹ r in `d_try`.
+    #[inline(always)]
     fn newton_pass(&mut self, base_acc: f64, step: usize, time: f64) -> Result<()> {
         let model = &self.model;
-        let c = &self.coeffs.a;
         model.chord_angles(&self.d_new, &mut self.angles);
         let inv_l = 1.0 / model.l;
         let res = &mut self.d_try;
-        res.fill(0.0);
         let ne = model.n_elements();
         let rg = model.rigid_load(base_acc);
-        let (wm, wl) = (self.wm, self.wl);
+        let wl = self.wl;
         let l = model.l;
-        for j in 0..ne {
-            let an = self.angles[j];
-            let e = model.element(j);
-            let (cs, sn) = (an.cos, an.sin);
-            let kh = &self.khat_local[model.kind(j)];
-            let de = model.gather(&self.d_new, j);
-            let (x, y) = history_xy(
-                c,
-                wm,
-                wl,
-                &model.gather(&self.d, j),
-                &model.gather(&self.v, j),
-                &model.gather(&self.a, j),
-                &rg,
-            );
-            let (yd, yx, yy) = (
-                to_local(cs, sn, &de),
-                to_local(cs, sn, &x),
-                to_local(cs, sn, &y),
-            );
-            let f = model.fictitious_load_local(j, an);
-            let (kd, mx, cy) = (model.mv(kh, &yd), model.mv(&e.m, &yx), model.mv(&e.c, &yy));
-            let q: Vec6 = std::array::from_fn(|i| kd[i] - mx[i] - cy[i] - wl * f[i]);
-            // ∂q/∂θ: T' x = perp(T x); the fictitious load by a central difference
-            let hth = 1e-6;
-            let fp = model.fictitious_load_local(j, Angle::new(an.theta + hth));
-            let fm = model.fictitious_load_local(j, Angle::new(an.theta - hth));
-            let (kd1, mx1, cy1) = (
-                model.mv(kh, &perp(&yd)),
-                model.mv(&e.m, &perp(&yx)),
-                model.mv(&e.c, &perp(&yy)),
-            );
-            let dq: Vec6 = std::array::from_fn(|i| {
-                kd1[i] - mx1[i] - cy1[i] - wl * (fp[i] - fm[i]) / (2.0 * hth)
-            });
-            let qg = to_global(cs, sn, &q);
-            let dqg = to_global(cs, sn, &dq);
-            let pq = perp_t(&qg);
-            let drho: Vec6 = std::array::from_fn(|i| pq[i] + dqg[i]);
-            // ∇θ over (u1, w1, θ1, u2, w2, θ2)
-            let (dx, dz) = (l + de[3] - de[0], de[4] - de[1]);
-            let rho2 = dx * dx + dz * dz;
-            let grad = [dz / rho2, -dx / rho2, 0.0, -dz / rho2, dx / rho2, 0.0];
-            let mut jac = model.rotate(cs, sn, kh);
-            for p in 0..6 {
-                for qq in 0..6 {
-                    jac[p][qq] += drho[p] * grad[qq];
+        self.stats.solves += 1;
+        // the tangent is assembled straight into the nodal band and factorised in place
+        // (a pivot too small without interchanges: assemble again, then pivot)
+        loop {
+            res.fill(0.0);
+            for j in 0..ne {
+                let an = self.angles[j];
+                let e = model.element(j);
+                let (cs, sn) = (an.cos, an.sin);
+                let kh = &self.khat_local[model.kind(j)];
+                let de = model.gather(&self.d_new, j);
+                // (the history of the step's first pass: d, v, a and a_g do not change)
+                let (x, y) = history_at(&self.hx, &self.hy, j, &rg, wl);
+                let (yd, yx, yy) = (
+                    to_local(cs, sn, &de),
+                    to_local(cs, sn, &x),
+                    to_local(cs, sn, &y),
+                );
+                let f = model.fictitious_load_local(j, an);
+                // k̂ y_d, m y_x, c y_y and the same of perp(y): packed where the model is split
+                let pk = self.packed.get(model.kind(j));
+                let (kd, mx, cy) = products(pk, model, kh, e, &yd, &yx, &yy);
+                let q: Vec6 = std::array::from_fn(|i| kd[i] - mx[i] - cy[i] - wl * f[i]);
+                // ∂q/∂θ: T' x = perp(T x), and the fictitious load's derivative
+                let df = model.fictitious_load_local_dtheta(j, an);
+                let (kd1, mx1, cy1) =
+                    products(pk, model, kh, e, &perp(&yd), &perp(&yx), &perp(&yy));
+                let dq: Vec6 = std::array::from_fn(|i| kd1[i] - mx1[i] - cy1[i] - wl * df[i]);
+                let qg = to_global(cs, sn, &q);
+                let dqg = to_global(cs, sn, &dq);
+                let pq = perp_t(&qg);
+                let drho: Vec6 = std::array::from_fn(|i| pq[i] + dqg[i]);
+                // ∇θ over (u1, w1, θ1, u2, w2, θ2)
+                let (dx, dz) = (l + de[3] - de[0], de[4] - de[1]);
+                let rho2 = dx * dx + dz * dz;
+                let grad = [dz / rho2, -dx / rho2, 0.0, -dz / rho2, dx / rho2, 0.0];
+                let mut jac = model.rotate(cs, sn, kh);
+                for p in 0..6 {
+                    for qq in 0..6 {
+                        jac[p][qq] += drho[p] * grad[qq];
+                    }
+                }
+                self.lu.put_element(j, &scale_rotations(&jac, inv_l));
+                model.scatter_add(res, j, &qg);
+            }
+            for (r, h) in res.iter_mut().zip(&self.hist) {
+                *r -= h;
+            }
+            match self.lu.factor_in_place() {
+                Factored::Done => break,
+                Factored::Refill => continue,
+                Factored::Singular => {
+                    return Err(Error::Divergence {
+                        step,
+                        time,
+                        reason: "singular step tangent".into(),
+                    })
                 }
             }
-            self.lu.put_element(j, &scale_rotations(&jac, inv_l));
-            model.scatter_add(res, j, &qg);
-        }
-        for (r, h) in res.iter_mut().zip(&self.hist) {
-            *r -= h;
-        }
-        self.stats.solves += 1;
-        if !self.lu.factor() {
-            return Err(Error::Divergence {
-                step,
-                time,
-                reason: "singular step tangent".into(),
-            });
         }
         self.lu.solve(res);
         for (r, dn) in res.iter_mut().zip(&self.d_new) {
@@ -602,6 +591,7 @@ impl Stepper {
     }
 
     /// ‖a − b‖∞ with the rotations scaled by the element length, and ‖a‖∞ likewise.
+    #[inline(always)]
     fn scaled_change(&self, a: &[f64], b: &[f64]) -> (f64, f64) {
         let l = self.model.l;
         let mut delta: f64 = 0.0;
@@ -821,7 +811,27 @@ impl Stepper {
         Ok(())
     }
 
+    /// One step, on the AVX2 code path where the CPU has it (see [`Stepper::set_portable`]).
     fn step_inner(&mut self, base_acc: f64, applied: Option<&[f64]>) -> Result<()> {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is set only where the CPU reports AVX2 and FMA.
+            return unsafe { self.step_avx2(base_acc, applied) };
+        }
+        self.step_body(base_acc, applied)
+    }
+
+    /// [`Stepper::step_body`] compiled for AVX2 and FMA: the hot callees are
+    /// `#[inline(always)]`, so that they are compiled into it for the wider instructions.
+    /// Rust never contracts a · b + c into an FMA, so both paths give the same numbers.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn step_avx2(&mut self, base_acc: f64, applied: Option<&[f64]>) -> Result<()> {
+        self.step_body(base_acc, applied)
+    }
+
+    #[inline(always)]
+    fn step_body(&mut self, base_acc: f64, applied: Option<&[f64]>) -> Result<()> {
         let step = self.stats.steps + 1;
         let dt = self.coeffs.dt;
         // t = k Δt exactly (no accumulated round-off)
@@ -938,6 +948,7 @@ impl Stepper {
         Ok(())
     }
 
+    #[inline(always)]
     fn apply_control(&mut self, active: bool, applied: Option<&[f64]>) {
         if let Some(cn) = self.controller.as_mut() {
             match applied {
@@ -955,6 +966,19 @@ impl Stepper {
                 ),
             }
         }
+    }
+
+    /// Keeps the steps and the diagnostics on the baseline x86-64 code (`true`) or lets
+    /// them use the AVX2 code where the CPU has it (`false`, the default). Both give the
+    /// same numbers, bit for bit; the portable path is there to compare and to count
+    /// instructions with tools that do not decode AVX2.
+    pub fn set_portable(&mut self, portable: bool) {
+        self.wide = !portable && avx2_available().unwrap_or(false);
+    }
+
+    /// Whether steps run on the AVX2 code path.
+    pub fn uses_avx2(&self) -> bool {
+        self.wide
     }
 
     /// Whether the last factorisation of K̂ needed row interchanges (the pivoted fallback
@@ -1047,68 +1071,96 @@ impl Stepper {
     /// displacements and velocities are formed once, and m v serves the kinetic energy
     /// and the base-excitation power alike (m is symmetric).
     pub fn energy_and_power(&self, base_acc: f64) -> (EnergyParts, f64) {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is set only where the CPU reports AVX2 and FMA.
+            return unsafe { self.energy_and_power_avx2(base_acc) };
+        }
+        self.energy_and_power_body(base_acc)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn energy_and_power_avx2(&self, base_acc: f64) -> (EnergyParts, f64) {
+        self.energy_and_power_body(base_acc)
+    }
+
+    #[inline(always)]
+    fn energy_and_power_body(&self, base_acc: f64) -> (EnergyParts, f64) {
         let model = &self.model;
         let (l, ea) = (model.l, model.section.ea);
+        let inv_l = 1.0 / l;
         let sec = &model.section;
         let g = sec.extras.gravity_axial;
+        // ε_g,j = g_x (μ (L − (j + ½) l) + M_tip) / EA, the straight pipe's static stretch
+        let (eg0, eg1) = (
+            g * (sec.mass * (sec.length - 0.5 * l) + sec.extras.tip_mass) / ea,
+            g * sec.mass * l / ea,
+        );
         let rg = model.rigid_load(base_acc);
         let moving_base = rg.iter().any(|&x| x != 0.0);
         let mut out = EnergyParts::default();
-        let (mut e_s, mut p) = (0.0, 0.0);
+        let (mut e_s, mut p, mut stretch, mut shortening) = (0.0, 0.0, 0.0, 0.0);
         let dot = |a: &Vec6, b: &Vec6| (0..6).map(|i| a[i] * b[i]).sum::<f64>();
-        let n = model.n_elements() as f64;
         for j in 0..model.n_elements() {
             let an = self.angles_d[j];
             let (cs, sn) = (an.cos, an.sin);
             let kind = model.kind(j);
-            let e = &model.kinds()[kind];
-            let dl = to_local(cs, sn, &model.gather(&self.d, j));
-            let vl = to_local(cs, sn, &model.gather(&self.v, j));
+            let dl = to_local(cs, sn, &Model::gather_dofs(&self.d, j));
+            let vl = to_local(cs, sn, &Model::gather_dofs(&self.v, j));
             let rigid = crate::element::rigid_rotation(l, an.theta, cs, sn);
             // the deformational part d_def = T D − d_rigid (see `Model::deformation`)
             let dd: Vec6 = std::array::from_fn(|i| dl[i] - rigid[i]);
             // ddᵀ k_p dd, vᵀ m v, vᵀ c v and vᵀ (k − k_p) d: the packed forms where the
             // model is split
-            let kf = &self.kf_local[kind];
             let (dkd, vmv, vcv, vkd) = match self.packed.get(kind) {
                 Some(pk) => (
                     pk.kp_form.eval(&dd),
                     pk.m_form.eval(&vl),
                     pk.c_form.eval(&vl),
-                    dot(&vl, &pk.kf.mul(&dl)),
+                    pk.kf.bilinear(&vl, &dl),
                 ),
-                None => (
-                    dot(&dd, &model.mv(&e.kp, &dd)),
-                    dot(&vl, &model.mv(&e.m, &vl)),
-                    dot(&vl, &model.mv(&e.c, &vl)),
-                    dot(&vl, &model.mv(kf, &dl)),
-                ),
+                None => {
+                    let e = &model.kinds()[kind];
+                    (
+                        dot(&dd, &model.mv(&e.kp, &dd)),
+                        dot(&vl, &model.mv(&e.m, &vl)),
+                        dot(&vl, &model.mv(&e.c, &vl)),
+                        dot(&vl, &model.mv(&self.kf_local[kind], &dl)),
+                    )
+                }
             };
-            e_s += 0.5 * dkd;
-            let eps = (dd[3] - dd[0]) / l;
-            let eps_g = if g == 0.0 {
-                0.0
+            e_s += dkd;
+            let eps = (dd[3] - dd[0]) * inv_l;
+            let eps_el = if g == 0.0 {
+                eps
             } else {
-                g * (sec.mass * (sec.length - (j as f64 + 0.5) * l) + sec.extras.tip_mass) / ea
+                eps - (eg0 - j as f64 * eg1)
             };
             out.max_strain = out.max_strain.max(eps.abs());
-            out.mean_stretch += (eps - eps_g).abs() / n;
+            stretch += eps_el.abs();
             // An inextensible pipe keeps each chord's length l, so its projection on the
             // undeformed axis shortens by Σ l(1 − cos θ_j): the kinematic scale that the
             // stretch of a nearly inextensible pipe must stay far below.
-            out.mean_shortening += (1.0 - cs) / n;
-            out.axial += 0.5 * ea * l * (eps - eps_g) * (eps - eps_g);
-            out.kinetic += 0.5 * vmv;
+            shortening += 1.0 - cs;
+            out.axial += eps_el * eps_el;
+            out.kinetic += vmv;
             // power: vᵀ(−c v − (k − k_p) d + k_f d_rigid − m r a_g)
             p -= vcv + vkd;
-            if let Some(kf) = &e.kf_rigid {
-                p += dot(&vl, &matvec(kf, &rigid));
+            if let Some(kf) = &model.kinds()[kind].kf_rigid {
+                p += dot(&vl, &model.mv(kf, &rigid));
             }
             if moving_base {
-                p -= dot(&vl, &model.mv(&e.m, &to_local(cs, sn, &rg)));
+                let m = &model.kinds()[kind].m;
+                p -= dot(&vl, &model.mv(m, &to_local(cs, sn, &rg)));
             }
         }
-        out.bending = e_s - out.axial;
+        let n = model.n_elements() as f64;
+        out.mean_stretch = stretch / n;
+        out.mean_shortening = shortening / n;
+        out.axial *= 0.5 * ea * l;
+        out.kinetic *= 0.5;
+        out.bending = 0.5 * e_s - out.axial;
         if let Some(cn) = &self.controller {
             for (i, f) in self.force.iter().enumerate() {
                 p += f * self.v[cn.spec.dof(i)];
@@ -1123,22 +1175,42 @@ impl Stepper {
     }
 }
 
-/// (1−α_m)(a0 d + a2 v + a3 a) − (1−α_f) r a_g and (1−α_f)(a1 d + a4 v + a5 a): the history
-/// terms of (4) that M and C multiply (Newmark: the weights are 1).
-#[inline]
-fn history_xy(
-    c: &[f64; 8],
-    wm: f64,
-    wl: f64,
-    d: &Vec6,
-    v: &Vec6,
-    a: &Vec6,
-    rg: &Vec6,
-) -> (Vec6, Vec6) {
-    let x: Vec6 =
-        std::array::from_fn(|i| wm * (c[0] * d[i] + c[2] * v[i] + c[3] * a[i]) - wl * rg[i]);
-    let y: Vec6 = std::array::from_fn(|i| wl * (c[1] * d[i] + c[4] * v[i] + c[5] * a[i]));
-    (x, y)
+/// Element j's history terms of (4) that M and C multiply,
+/// x = (1−α_m)(a0 d + a2 v + a3 a) − (1−α_f) r a_g and y = (1−α_f)(a1 d + a4 v + a5 a)
+/// (Newmark: the weights are 1), from their per-DOF values `hx`, `hy` (formed once per
+/// step in [`Stepper::solve_pass`]); at the clamped root d = v = a = 0, but the rigid load
+/// moves it too.
+#[inline(always)]
+fn history_at(hx: &[f64], hy: &[f64], j: usize, rg: &Vec6, wl: f64) -> (Vec6, Vec6) {
+    if j == 0 {
+        (
+            [-wl * rg[0], -wl * rg[1], -wl * rg[2], hx[0], hx[1], hx[2]],
+            [0.0, 0.0, 0.0, hy[0], hy[1], hy[2]],
+        )
+    } else {
+        let b = 3 * j - 3;
+        (
+            hx[b..b + 6].try_into().unwrap(),
+            hy[b..b + 6].try_into().unwrap(),
+        )
+    }
+}
+
+/// k̂ x, m y and c z of one element: packed where the model is split.
+#[inline(always)]
+fn products(
+    pk: Option<&Packed>,
+    model: &Model,
+    kh: &Mat6,
+    e: &crate::assembly::ElementLocal,
+    x: &Vec6,
+    y: &Vec6,
+    z: &Vec6,
+) -> (Vec6, Vec6, Vec6) {
+    match pk {
+        Some(pk) => (pk.khat.mul(x), pk.m.mul(y), pk.c.mul(z)),
+        None => (model.mv(kh, x), model.mv(&e.m, y), model.mv(&e.c, z)),
+    }
 }
 
 /// dT/dθ x = perp(T x) for the local vector y = T x: (y1, −y0, 0, y4, −y3, 0).
@@ -1153,8 +1225,37 @@ fn perp_t(z: &Vec6) -> Vec6 {
     [-z[1], z[0], 0.0, -z[4], z[3], 0.0]
 }
 
+/// Whether this CPU runs the AVX2 code path of the stepper: x86-64 with AVX2 and FMA
+/// (the portable build targets baseline x86-64 with SSE2 only), unless the environment
+/// variable `PIPEFLOW_CPU` is `baseline` (for tools such as valgrind 3.19 that do not
+/// decode every AVX2 instruction). `PIPEFLOW_CPU` unset, empty or `auto` lets the CPU
+/// decide; any other value is an [`Error::InvalidParameter`]. Read once per process.
+pub fn avx2_available() -> Result<bool> {
+    static PATH: std::sync::OnceLock<std::result::Result<bool, String>> =
+        std::sync::OnceLock::new();
+    let path = PATH.get_or_init(|| match std::env::var("PIPEFLOW_CPU") {
+        Ok(v) if v == "baseline" => Ok(false),
+        Ok(v) if !(v.is_empty() || v == "auto") => Err(v),
+        _ => Ok(cpu_has_avx2()),
+    });
+    path.clone()
+        .map_err(|v| Error::invalid("PIPEFLOW_CPU", format!("{v:?}"), "'auto' or 'baseline'"))
+}
+
+fn cpu_has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// A state that is not finite, or a displacement beyond [`DIVERGENCE_LIMIT`] lengths
 /// (after step 0), is a divergence error.
+#[inline(always)]
 fn check_state(length: f64, step: usize, time: f64, x: &[f64]) -> Result<()> {
     let lim = DIVERGENCE_LIMIT * length;
     for node in x.chunks_exact(3) {
@@ -1208,8 +1309,10 @@ fn element_khat(model: &Model, coeffs: &NewmarkCoeffs, wm: f64, wl: f64) -> Elem
             .kinds()
             .iter()
             .zip(&kf)
-            .filter_map(|(e, kf)| {
+            .zip(&raw)
+            .filter_map(|((e, kf), kh)| {
                 Some(Packed {
+                    khat: Split::new(kh)?,
                     m: Split::new(&e.m)?,
                     k: Split::new(&e.k)?,
                     c: Split::new(&e.c)?,
@@ -1240,9 +1343,11 @@ struct ElementSets {
     packed: Vec<Packed>,
 }
 
-/// An element's m, k, c, k_p and k_l − k_p packed for products ([`Split`]).
+/// An element's k̂, m, k, c, k_p and k_l − k_p packed for products ([`Split`]).
 #[derive(Debug, Clone, Copy)]
 struct Packed {
+    /// k̂ unscaled (the Newton tangent's products).
+    khat: Split,
     m: Split,
     k: Split,
     c: Split,
@@ -1384,6 +1489,49 @@ mod tests {
         let mut s = Simulation::paper(Pipe::lin_tsai_1997(), v, 1);
         s.start = start;
         s
+    }
+
+    /// The AVX2 code path computes the same operations in the same order as the baseline
+    /// one (Rust never fuses a · b + c), so the two agree bit for bit: here over 300
+    /// controlled steps with the consistent weighting, and 50 steps of a 200-element mesh
+    /// with the Newton corrector. (Where the CPU lacks AVX2 both runs take the baseline path.)
+    #[test]
+    fn avx2_and_baseline_paths_agree_bit_for_bit() {
+        use crate::control::Weighting;
+        use crate::simulation::{Control, Corrector};
+        let mut controlled = sim(22.0, Start::StaticTip(0.05));
+        controlled.control = Some(Control {
+            weighting: Weighting::Consistent,
+            ..Control::instantaneous(vec![0.5], 6.0, 1.0)
+        });
+        let mut p = Pipe::lin_tsai_1997();
+        p.n_elements = 200;
+        let mut fine = Simulation::paper(p.clone(), 22.0, 1);
+        fine.start = Start::Displacement(crate::statics::linear_tip_shape(&p, 1e-2));
+        fine.iterations = 4;
+        fine.corrector = Corrector::Newton;
+        for (spec, n) in [(controlled, 300), (fine, 50)] {
+            let mut runs = [true, false].map(|portable| {
+                let mut s = Stepper::new(&spec).unwrap();
+                s.set_portable(portable);
+                assert!(!portable || !s.uses_avx2());
+                (s, Vec::new())
+            });
+            for (s, energy) in runs.iter_mut() {
+                for _ in 0..n {
+                    s.step(0.0).unwrap();
+                    let (parts, p) = s.energy_and_power(0.0);
+                    energy.push([parts.kinetic, parts.bending, parts.axial, p]);
+                }
+            }
+            let [(a, ea), (b, eb)] = &runs;
+            assert!(a.displacement().iter().any(|&x| x != 0.0));
+            assert_eq!(a.displacement(), b.displacement());
+            assert_eq!(a.velocity(), b.velocity());
+            assert_eq!(a.acceleration(), b.acceleration());
+            assert_eq!(a.control_input(), b.control_input());
+            assert_eq!(ea, eb);
+        }
     }
 
     fn tip_amplitude(v: f64, t_end: f64) -> (f64, f64) {
