@@ -17,7 +17,7 @@
 //!   own T_j; fictitious load (A7) + $k_f\,d_{rigid}(\theta_j)$, so that a rigidly rotated
 //!   straight pipe carries no load. Both assemble to the same linear matrices at θ = 0.
 
-use crate::element::{self, axpy, matvec, Mat6, Vec6};
+use crate::element::{self, axpy, matvec, Mat6, Vec6, ZERO6};
 use crate::error::{Error, Result};
 use crate::params::Section;
 use crate::transform::{congruence, to_global, to_local};
@@ -72,6 +72,51 @@ pub struct ElementLocal {
     pub kf_rigid: Option<Mat6>,
 }
 
+/// The parts of every element matrix of [`Model::new`] that the fluid products carry, for
+/// a flow whose speed changes each step ([`Model::set_fluid`]): the matrices at zero flow
+/// (one set per element) and ∂c/∂(μf v) = c_f (A6) with the free-end term (paper
+/// formulation), ∂k/∂(μf v²) = k_f with its free-end term, ∂k/∂(μf v̇) = ∫(L − x) NᵀN_xx
+/// over element j, and the consistent formulation's ∂k_f/∂(μf v²) (no free-end term).
+#[derive(Debug, Clone)]
+pub struct FluidBasis {
+    base: Vec<ElementLocal>,
+    dc: Vec<Mat6>,
+    dk: Vec<Mat6>,
+    dkv: Vec<Mat6>,
+    dkr: Mat6,
+}
+
+impl FluidBasis {
+    /// The basis of `model`'s section and formulation (its own fluid products aside).
+    pub fn new(model: &Model) -> Self {
+        let mut sec = model.section;
+        sec.mu_f_v = 0.0;
+        sec.mu_f_v2 = 0.0;
+        sec.extras.mu_f_vdot = 0.0;
+        let base = Model::build(sec, model.formulation, true).locals;
+        let (n, l) = (sec.n_elements, model.l);
+        let boundary = model.formulation == Formulation::Paper;
+        let (mut dc, mut dk) = (
+            vec![element::fluid_damping(l, 1.0, boundary); n],
+            vec![element::fluid_stiffness(l, 1.0, boundary); n],
+        );
+        if boundary {
+            dc[n - 1] = axpy(&dc[n - 1], 1.0, &element::free_end_damping(l, 1.0));
+            dk[n - 1] = axpy(&dk[n - 1], 1.0, &element::free_end_stiffness(l, 1.0));
+        }
+        let dkv = (0..n)
+            .map(|j| element::flow_acceleration_stiffness(l, sec.length - j as f64 * l, -l))
+            .collect();
+        FluidBasis {
+            base,
+            dc,
+            dk,
+            dkv,
+            dkr: element::fluid_stiffness(l, 1.0, false),
+        }
+    }
+}
+
 /// Chord angle of an element with its cosine and sine.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Angle {
@@ -116,6 +161,18 @@ impl Model {
     /// μf v̇ ∫(L − x) NᵀN_xx. Gravity enters the linear matrices
     /// ([`Model::linear_matrices`]) and the dead load ([`Model::rigid_load`]).
     pub fn new(section: Section, formulation: Formulation) -> Self {
+        let x = &section.extras;
+        let per_element = x.mu_f_vdot != 0.0
+            || x.springs
+                .as_slice()
+                .iter()
+                .any(|&(node, _, _)| node != section.n_elements);
+        Self::build(section, formulation, per_element)
+    }
+
+    /// [`Model::new`] with one set of matrices per element (`per_element`), or the two of
+    /// a uniform pipe (interior and last).
+    fn build(section: Section, formulation: Formulation, per_element: bool) -> Self {
         let l = section.element_length();
         let x = &section.extras;
         let m = element::mass(l, section.mass);
@@ -139,8 +196,6 @@ impl Model {
             kf_rigid,
         };
         let n = section.n_elements;
-        let per_element =
-            x.mu_f_vdot != 0.0 || x.springs.as_slice().iter().any(|&(node, _, _)| node != n);
         let mut locals = vec![interior; if per_element { n } else { 2 }];
         if per_element && x.mu_f_vdot != 0.0 {
             for (j, e) in locals.iter_mut().enumerate() {
@@ -187,6 +242,35 @@ impl Model {
     #[inline]
     pub fn is_split(&self) -> bool {
         self.split
+    }
+
+    /// Sets the fluid products μf v, μf v² and μf v̇ of an unsteady flow (the same matrices
+    /// as [`Model::new`] with them, to rounding): c, k and the consistent k_f are affine in
+    /// them, c = c⁰ + μf v ∂c, k = k⁰ + μf v² ∂k + μf v̇ ∂k_v̇ (see [`FluidBasis`]), so no
+    /// quadrature runs. The model keeps one set of matrices per element.
+    pub fn set_fluid(&mut self, basis: &FluidBasis, mu_f_v: f64, mu_f_v2: f64, mu_f_vdot: f64) {
+        if !self.per_element || self.locals.len() != basis.base.len() {
+            self.locals = basis.base.clone();
+            self.per_element = true;
+        }
+        let comb = |a: &Mat6, terms: [(f64, &Mat6); 2]| -> Mat6 {
+            std::array::from_fn(|p| {
+                std::array::from_fn(|q| {
+                    a[p][q] + terms[0].0 * terms[0].1[p][q] + terms[1].0 * terms[1].1[p][q]
+                })
+            })
+        };
+        for (j, e) in self.locals.iter_mut().enumerate() {
+            let b = &basis.base[j];
+            e.c = comb(&b.c, [(mu_f_v, &basis.dc[j]), (0.0, &ZERO6)]);
+            e.k = comb(&b.k, [(mu_f_v2, &basis.dk[j]), (mu_f_vdot, &basis.dkv[j])]);
+            if let (Some(r), Some(r0)) = (&mut e.kf_rigid, &b.kf_rigid) {
+                *r = comb(r0, [(mu_f_v2, &basis.dkr), (mu_f_vdot, &basis.dkv[j])]);
+            }
+        }
+        self.section.mu_f_v = mu_f_v;
+        self.section.mu_f_v2 = mu_f_v2;
+        self.section.extras.mu_f_vdot = mu_f_vdot;
     }
 
     /// Index of element j's matrices among the distinct ones ([`Model::n_kinds`]).
@@ -537,6 +621,59 @@ mod tests {
             }
         }
         s
+    }
+
+    /// An unsteady flow sets the fluid products through the affine [`FluidBasis`]
+    /// (no quadrature): the same element matrices as [`Model::new`] at those products, to
+    /// rounding (consistency of the two paths; [`Model::new`]'s terms are verified
+    /// against the Appendix elsewhere), for both formulations, with damping, a tip mass
+    /// and springs, starting from a steady model (two kinds) and from an unsteady one.
+    #[test]
+    fn fluid_basis_sets_the_matrices_of_a_fresh_model() {
+        let mut sec = Pipe::lin_tsai_1997().section(22.0);
+        sec.extras.kv_ratio = 1e-4;
+        sec.extras.external_damping = 0.3;
+        sec.extras.tip_mass = 0.05;
+        sec.extras.springs.items[0] = (4, 50.0, 2.0);
+        sec.extras.springs.items[1] = (sec.n_elements, 80.0, 0.0);
+        sec.extras.springs.len = 2;
+        for formulation in [Formulation::Paper, Formulation::Consistent] {
+            for vdot0 in [0.0, 3.0] {
+                let mut start = sec;
+                start.extras.mu_f_vdot = vdot0;
+                let mut model = Model::new(start, formulation);
+                let basis = FluidBasis::new(&model);
+                for (v, vdot) in [(21.0, -4.0), (25.5, 0.0), (0.0, 7.5)] {
+                    let mut target = sec;
+                    target.mu_f_v = sec.mu_f_v / 22.0 * v;
+                    target.mu_f_v2 = sec.mu_f_v2 / (22.0 * 22.0) * v * v;
+                    target.extras.mu_f_vdot = vdot;
+                    model.set_fluid(&basis, target.mu_f_v, target.mu_f_v2, vdot);
+                    let fresh = Model::new(target, formulation);
+                    assert_eq!(model.section, fresh.section);
+                    for j in 0..sec.n_elements {
+                        let (a, b) = (model.element(j), fresh.element(j));
+                        let mut pairs =
+                            vec![(&a.m, &b.m), (&a.c, &b.c), (&a.k, &b.k), (&a.kp, &b.kp)];
+                        assert_eq!(a.kf_rigid.is_some(), b.kf_rigid.is_some());
+                        if let (Some(x), Some(y)) = (&a.kf_rigid, &b.kf_rigid) {
+                            pairs.push((x, y));
+                        }
+                        for (x, y) in pairs {
+                            let scale = y.iter().flatten().fold(0.0f64, |s, v| s.max(v.abs()));
+                            for p in 0..6 {
+                                for q in 0..6 {
+                                    assert!(
+                                        (x[p][q] - y[p][q]).abs() <= 1e-14 * scale.max(1e-300),
+                                        "{formulation:?} v={v} v̇={vdot} j={j} ({p},{q})"
+                                    );
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 
     /// The Newton tangent's ∂f/∂θ of the fictitious load (A7) (and of k_f d_rigid in the

@@ -31,7 +31,7 @@
 //! history included, is the one of equilibrium (1) at t_{k+1}; such a step allocates
 //! (one element set per element). The control law uses the step's K̂.
 
-use crate::assembly::{Angle, Model};
+use crate::assembly::{Angle, FluidBasis, Model};
 use crate::banded::{BandLu, Factored};
 use crate::control::{ControlLaw, ControlSpec, Controller};
 use crate::element::{Mat6, Split, SplitQuad, Vec6};
@@ -143,8 +143,9 @@ pub struct Stepper {
     lag_a: f64,
     /// The Kalman filter of an explicit gain law, if any.
     estimator: Option<Estimator>,
-    /// An unsteady flow: the speed samples, Δt and μf (the model is rebuilt each step).
-    flow: Option<(crate::simulation::FlowSpeed, f64)>,
+    /// An unsteady flow: the speed samples, μf and the fluid parts of the element
+    /// matrices (the model's fluid terms are set anew each step).
+    flow: Option<(crate::simulation::FlowSpeed, f64, Box<FluidBasis>)>,
 }
 
 /// A checkpoint of a [`Stepper`]'s mutable state (see [`Stepper::snapshot`]).
@@ -185,7 +186,8 @@ impl Stepper {
         s.corrector = sim.corrector;
         s.initial_tip_force = force;
         if sim.flow_speed.is_unsteady() {
-            s.flow = Some((sim.flow_speed.clone(), sim.pipe.mu_f()));
+            let basis = Box::new(FluidBasis::new(&s.model));
+            s.flow = Some((sim.flow_speed.clone(), sim.pipe.mu_f(), basis));
         }
         if let Some(cn) = &s.controller {
             if cn.spec.law.is_explicit() {
@@ -577,13 +579,15 @@ impl Stepper {
 
     /// Rebuilds the model and K̂'s element matrices for the fluid products μf v, μf v²
     /// and μf v̇ of an unsteady flow (at the new level t_{k+1} of the step to come).
-    fn set_flow(&mut self, mu_f_v: f64, mu_f_v2: f64, mu_f_vdot: f64) {
-        let mut section = self.model.section;
-        section.mu_f_v = mu_f_v;
-        section.mu_f_v2 = mu_f_v2;
-        section.extras.mu_f_vdot = mu_f_vdot;
-        self.model = Model::new(section, self.model.formulation);
-        let sets = element_khat(&self.model, &self.coeffs, self.wm, self.wl);
+    fn set_flow(&mut self, basis: &FluidBasis, mu_f_v: f64, mu_f_v2: f64, mu_f_vdot: f64) {
+        self.model.set_fluid(basis, mu_f_v, mu_f_v2, mu_f_vdot);
+        let mut sets = ElementSets {
+            khat: std::mem::take(&mut self.khat_local),
+            scaled: std::mem::take(&mut self.khat_scaled),
+            kf: std::mem::take(&mut self.kf_local),
+            packed: std::mem::take(&mut self.packed),
+        };
+        element_khat_into(&self.model, &self.coeffs, self.wm, self.wl, &mut sets);
         self.khat_local = sets.khat;
         self.khat_scaled = sets.scaled;
         self.kf_local = sets.kf;
@@ -859,9 +863,10 @@ impl Stepper {
         if !self.hist.is_empty() {
             self.generalized_alpha_history();
         }
-        if let Some((flow, mu_f)) = &self.flow {
+        if let Some((flow, mu_f, basis)) = self.flow.take() {
             let (v, vdot) = flow.at(step, dt);
-            self.set_flow(*mu_f * v, *mu_f * v * v, *mu_f * vdot);
+            self.set_flow(&basis, mu_f * v, mu_f * v * v, mu_f * vdot);
+            self.flow = Some((flow, mu_f, basis));
         }
         self.solve_pass(false, base_acc, step, time)?;
         self.apply_control(active, applied);
@@ -1283,56 +1288,60 @@ fn check_state(length: f64, step: usize, time: f64, x: &[f64]) -> Result<()> {
 /// α_m = α_f = 0), the same scaled as S k̂ S ([`scale_rotations`]), k_l − k_p, and the
 /// packed products where the model is split.
 fn element_khat(model: &Model, coeffs: &NewmarkCoeffs, wm: f64, wl: f64) -> ElementSets {
+    let mut sets = ElementSets {
+        khat: Vec::new(),
+        scaled: Vec::new(),
+        kf: Vec::new(),
+        packed: Vec::new(),
+    };
+    element_khat_into(model, coeffs, wm, wl, &mut sets);
+    sets
+}
+
+/// [`element_khat`] into the vectors of `out` (no allocation once they have the room:
+/// an unsteady flow sets them anew at every step).
+fn element_khat_into(
+    model: &Model,
+    coeffs: &NewmarkCoeffs,
+    wm: f64,
+    wl: f64,
+    out: &mut ElementSets,
+) {
     let [a0, a1, ..] = coeffs.a;
-    let raw: Vec<Mat6> = model
-        .kinds()
-        .iter()
-        .map(|e| {
-            let mut out = e.k;
-            for p in 0..6 {
-                for q in 0..6 {
-                    out[p][q] = wl * out[p][q] + ((wm * a0) * e.m[p][q] + (wl * a1) * e.c[p][q]);
-                }
-            }
-            out
-        })
-        .collect();
     let inv_l = 1.0 / model.l;
-    let scaled = raw.iter().map(|k| scale_rotations(k, inv_l)).collect();
-    let kf: Vec<Mat6> = model
-        .kinds()
-        .iter()
-        .map(|e| crate::element::axpy(&e.k, -1.0, &e.kp))
-        .collect();
-    let packed = if model.is_split() {
-        model
-            .kinds()
-            .iter()
-            .zip(&kf)
-            .zip(&raw)
-            .filter_map(|((e, kf), kh)| {
+    out.khat.clear();
+    out.scaled.clear();
+    out.kf.clear();
+    out.packed.clear();
+    let split = model.is_split();
+    for e in model.kinds() {
+        let raw: Mat6 = std::array::from_fn(|p| {
+            std::array::from_fn(|q| {
+                wl * e.k[p][q] + ((wm * a0) * e.m[p][q] + (wl * a1) * e.c[p][q])
+            })
+        });
+        let kf = crate::element::axpy(&e.k, -1.0, &e.kp);
+        out.scaled.push(scale_rotations(&raw, inv_l));
+        if split {
+            if let Some(pk) = (|| {
                 Some(Packed {
-                    khat: Split::new(kh)?,
+                    khat: Split::new(&raw)?,
                     m: Split::new(&e.m)?,
                     k: Split::new(&e.k)?,
                     c: Split::new(&e.c)?,
-                    kf: Split::new(kf)?,
+                    kf: Split::new(&kf)?,
                     kp_form: SplitQuad::new(&e.kp)?,
                     m_form: SplitQuad::new(&e.m)?,
                     c_form: SplitQuad::new(&e.c)?,
                 })
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
-    debug_assert!(packed.is_empty() || packed.len() == model.n_kinds());
-    ElementSets {
-        khat: raw,
-        scaled,
-        kf,
-        packed,
+            })() {
+                out.packed.push(pk);
+            }
+        }
+        out.khat.push(raw);
+        out.kf.push(kf);
     }
+    debug_assert!(out.packed.is_empty() || out.packed.len() == model.n_kinds());
 }
 
 /// The per-kind element matrices of a stepper ([`element_khat`]).
