@@ -140,3 +140,33 @@ def test_import_loads_no_heavy_optional_modules():
             "print(sorted({m.split('.')[0] for m in sys.modules} & {'scipy', 'matplotlib', 'tqdm', 'pandas', 'xarray'}))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
     assert out.stdout.strip() == "[]", out.stdout
+
+
+def _run_with_cpu_path(value: str) -> "subprocess.CompletedProcess[str]":
+    import os
+    import subprocess
+    import sys
+
+    code = ("import numpy as np, pipeflow as pf\n"
+            "r = pf.simulate(pf.Pipe.lin_tsai_1997(), 22.0, 0.2, initial_tip_displacement=0.05,\n"
+            "                control=pf.Control(actuators=(0.5,), q_over_w=6.0, w=1.0))\n"
+            "print(repr(float(r.tip[-1, 1])), repr(float(np.abs(r.displacement).sum())))")
+    env = dict(os.environ, PIPEFLOW_CPU=value)
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+
+
+def test_cpu_code_paths_give_the_same_numbers_and_a_bad_choice_is_a_value_error():
+    """PIPEFLOW_CPU=baseline keeps the stepper on baseline x86-64 code (for valgrind and
+    comparisons); the default uses AVX2 where the CPU has it, with the same operations in
+    the same order, so both print the same digits (a consistency check: the physics of
+    either path is verified by the rest of the suite). Any other value is an error that
+    names the variable and the choices."""
+    auto, baseline = _run_with_cpu_path("auto"), _run_with_cpu_path("baseline")
+    assert auto.returncode == 0 and baseline.returncode == 0, auto.stderr + baseline.stderr
+    tip = float(auto.stdout.split()[0])
+    assert 1e-4 < abs(tip) < 0.1  # a controlled 0.2 s run from the 0.05 m start
+    assert auto.stdout == baseline.stdout
+    bad = _run_with_cpu_path("avx9000")
+    assert bad.returncode != 0
+    assert "ValueError" in bad.stderr or "InvalidParameterError" in bad.stderr, bad.stderr
+    assert "PIPEFLOW_CPU" in bad.stderr and "'auto' or 'baseline'" in bad.stderr, bad.stderr
