@@ -127,6 +127,8 @@ impl Weighting {
 pub struct StateWeight {
     /// Q_e for [`Weighting::Consistent`] (the straight pipe's frame); `None` for nodal.
     pub element: Option<crate::element::Mat6>,
+    /// Q_e packed for products where it is split ([`crate::element::Split`]).
+    pub packed: Option<crate::element::Split>,
     /// For [`Weighting::Reference`]: every how many nodes a reference node falls, and the
     /// gain G_ref (r × 3 n_ref, row-major), set by [`ControlSpec::set_reference_gain`].
     pub reference: Option<(usize, Vec<f64>)>,
@@ -174,12 +176,14 @@ impl ControlSpec {
         self.q = match weighting {
             Weighting::Nodal => StateWeight {
                 element: None,
+                packed: None,
                 reference: None,
                 law_scale: 1.0,
                 cost_scale: 1.0,
             },
             Weighting::Reference => StateWeight {
                 element: None,
+                packed: None,
                 reference: Some((n_elements / Weighting::N_REF as usize, vec![])),
                 law_scale: 1.0,
                 cost_scale: dt / Weighting::DT_REF,
@@ -188,11 +192,13 @@ impl ControlSpec {
                 let l = length / n_elements as f64;
                 let s = self.q_star * Weighting::N_REF / length;
                 let (mass, slope) = (crate::element::mass(l, 1.0), crate::element::slope_gram(l));
+                let qe: crate::element::Mat6 = std::array::from_fn(|a| {
+                    std::array::from_fn(|b| s * (mass[a][b] + slope[a][b]))
+                });
                 StateWeight {
                     reference: None,
-                    element: Some(std::array::from_fn(|a| {
-                        std::array::from_fn(|b| s * (mass[a][b] + slope[a][b]))
-                    })),
+                    element: Some(qe),
+                    packed: crate::element::Split::new(&qe),
                     law_scale: (Weighting::DT_REF / dt).powi(2),
                     cost_scale: dt / Weighting::DT_REF,
                 }
@@ -231,10 +237,9 @@ impl ControlSpec {
             Some(qe) => {
                 y.fill(0.0);
                 // (Q_e is split in the straight frame: the packed product where it is)
-                let packed = crate::element::Split::new(qe);
                 for j in 0..x.len() / 3 {
                     let xe = gather(x, j);
-                    let ye = match &packed {
+                    let ye = match &self.q.packed {
                         Some(p) => p.mul(&xe),
                         None => crate::element::matvec(qe, &xe),
                     };
@@ -308,6 +313,7 @@ impl ControlSpec {
             weighting: Weighting::Nodal,
             q: StateWeight {
                 element: None,
+                packed: None,
                 reference: None,
                 law_scale: 1.0,
                 cost_scale: 1.0,
