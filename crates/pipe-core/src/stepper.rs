@@ -443,17 +443,8 @@ impl Stepper {
             for (r, h) in rhs.iter_mut().zip(&self.hist) {
                 *r += h;
             }
-            match self.lu.factor_in_place() {
-                Factored::Done => break,
-                // a pivot too small without interchanges: assemble again, then pivot
-                Factored::Refill => continue,
-                Factored::Singular => {
-                    return Err(Error::Divergence {
-                        step,
-                        time,
-                        reason: "singular effective stiffness K̂".into(),
-                    })
-                }
+            if factor_assembled(&mut self.lu, step, time, "singular effective stiffness K̂")? {
+                break;
             }
         }
         self.stats.solves += 1;
@@ -558,16 +549,8 @@ impl Stepper {
             for (r, h) in res.iter_mut().zip(&self.hist) {
                 *r -= h;
             }
-            match self.lu.factor_in_place() {
-                Factored::Done => break,
-                Factored::Refill => continue,
-                Factored::Singular => {
-                    return Err(Error::Divergence {
-                        step,
-                        time,
-                        reason: "singular step tangent".into(),
-                    })
-                }
+            if factor_assembled(&mut self.lu, step, time, "singular step tangent")? {
+                break;
             }
         }
         self.lu.solve(res);
@@ -1177,6 +1160,22 @@ impl Stepper {
     /// Total energy ½ ḊᵀMḊ + Σ ½ d_defᵀ k_p d_def [J].
     pub fn energy(&self) -> f64 {
         self.model.kinetic_energy(&self.d, &self.v) + self.model.strain_energy(&self.d)
+    }
+}
+
+/// Factorises the band assembled in `lu` in place: `Ok(true)` when done, `Ok(false)`
+/// when a pivot too small without interchanges asks for the matrix again (assemble it
+/// again: the pivoted LU then runs on it), a divergence error (`reason`) when singular.
+#[inline(always)]
+fn factor_assembled(lu: &mut BandLu, step: usize, time: f64, reason: &str) -> Result<bool> {
+    match lu.factor_in_place() {
+        Factored::Done => Ok(true),
+        Factored::Refill => Ok(false),
+        Factored::Singular => Err(Error::Divergence {
+            step,
+            time,
+            reason: reason.into(),
+        }),
     }
 }
 
