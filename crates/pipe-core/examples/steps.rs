@@ -8,11 +8,13 @@
 //! consistent weighting of the control law; `accurate`: the default scheme of
 //! `pipeflow.simulate`, the consistent formulation with generalized-α (ρ∞ = 0.9) and up to
 //! four Newton passes; `unsteady`: a sampled flow speed 22 + 0.5 sin(2π t) m/s, which
-//! rebuilds K̂ at every step). Under valgrind, set `PIPEFLOW_CPU=baseline`:
+//! rebuilds K̂ at every step; `gain`: an explicit output-feedback law u = −K y instead of
+//! (21), K = (0.3 N, 0.01) on y = (tip w, root bending moment), actuator at x/L = 0.5). Under valgrind, set `PIPEFLOW_CPU=baseline`:
 //! valgrind 3.19 does not decode every instruction of the AVX2 code path.
 
-use pipe_core::control::Weighting;
+use pipe_core::control::{ControlLaw, Weighting};
 use pipe_core::newmark::GeneralizedAlpha;
+use pipe_core::sensors::{Feedback, Gain, Output, Sensing};
 use pipe_core::simulation::{Control, Corrector, FlowSpeed, Integrator};
 use pipe_core::statics::linear_tip_shape;
 use pipe_core::stepper::Stepper;
@@ -46,14 +48,34 @@ fn main() {
         let v = |k: usize| 22.0 + 0.5 * (2.0 * std::f64::consts::PI * k as f64 * sim.dt).sin();
         sim.flow_speed = FlowSpeed::Sampled((0..=n_steps.max(1)).map(v).collect());
     }
-    sim.control = control.then(|| Control {
-        weighting: if flag("consistent") {
-            Weighting::Consistent
-        } else {
-            Weighting::Nodal
-        },
-        ..Control::instantaneous(vec![0.5], 6.0, 1.0)
-    });
+    let gain = flag("gain");
+    sim.control = if gain {
+        Some(Control {
+            law: ControlLaw::Gain,
+            feedback: Feedback {
+                gain: Some(Gain {
+                    rows: 1,
+                    cols: 2,
+                    values: vec![0.3, 0.01],
+                }),
+                sensing: Sensing::Outputs(vec![
+                    Output::parse("tip_w").expect("an output"),
+                    Output::parse("moment@0").expect("an output"),
+                ]),
+                ..Feedback::default()
+            },
+            ..Control::instantaneous(vec![0.5], 1.0, 1.0)
+        })
+    } else {
+        control.then(|| Control {
+            weighting: if flag("consistent") {
+                Weighting::Consistent
+            } else {
+                Weighting::Nodal
+            },
+            ..Control::instantaneous(vec![0.5], 6.0, 1.0)
+        })
+    };
     if flag("run") {
         // the whole run: recording (every channel) and the diagnostics included
         let out = sim.run().expect("finite run");
@@ -66,7 +88,7 @@ fn main() {
     }
     println!(
         "{n_el} elements, {n_steps} steps{}, tip w = {:e} m, pivoted LU: {}, AVX2: {}",
-        if control { " (controlled)" } else { "" },
+        if control || gain { " (controlled)" } else { "" },
         s.displacement()[3 * n_el - 2],
         s.pivoted(),
         s.uses_avx2()
