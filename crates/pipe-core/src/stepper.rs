@@ -564,17 +564,13 @@ impl Stepper {
     /// and μf v̇ of an unsteady flow (at the new level t_{k+1} of the step to come).
     fn set_flow(&mut self, basis: &FluidBasis, mu_f_v: f64, mu_f_v2: f64, mu_f_vdot: f64) {
         self.model.set_fluid(basis, mu_f_v, mu_f_v2, mu_f_vdot);
-        let mut sets = ElementSets {
-            khat: std::mem::take(&mut self.khat_local),
-            scaled: std::mem::take(&mut self.khat_scaled),
-            kf: std::mem::take(&mut self.kf_local),
-            packed: std::mem::take(&mut self.packed),
+        let out = ElementSetsMut {
+            khat: &mut self.khat_local,
+            scaled: &mut self.khat_scaled,
+            kf: &mut self.kf_local,
+            packed: &mut self.packed,
         };
-        element_khat_into(&self.model, &self.coeffs, self.wm, self.wl, &mut sets);
-        self.khat_local = sets.khat;
-        self.khat_scaled = sets.scaled;
-        self.kf_local = sets.kf;
-        self.packed = sets.packed;
+        element_khat_into(&self.model, &self.coeffs, self.wm, self.wl, out);
     }
 
     /// ‖a − b‖∞ with the rotations scaled by the element length, and ‖a‖∞ likewise.
@@ -1293,18 +1289,18 @@ fn element_khat(model: &Model, coeffs: &NewmarkCoeffs, wm: f64, wl: f64) -> Elem
         kf: Vec::new(),
         packed: Vec::new(),
     };
-    element_khat_into(model, coeffs, wm, wl, &mut sets);
+    element_khat_into(model, coeffs, wm, wl, sets.as_mut());
     sets
 }
 
-/// [`element_khat`] into the vectors of `out` (no allocation once they have the room:
-/// an unsteady flow sets them anew at every step).
+/// [`element_khat`] into existing vectors (no allocation once they have the room: an
+/// unsteady flow sets them anew at every step).
 fn element_khat_into(
     model: &Model,
     coeffs: &NewmarkCoeffs,
     wm: f64,
     wl: f64,
-    out: &mut ElementSets,
+    out: ElementSetsMut<'_>,
 ) {
     let [a0, a1, ..] = coeffs.a;
     let inv_l = 1.0 / model.l;
@@ -1349,6 +1345,25 @@ struct ElementSets {
     scaled: Vec<Mat6>,
     kf: Vec<Mat6>,
     packed: Vec<Packed>,
+}
+
+/// The vectors of an [`ElementSets`] (or of the stepper's own fields) to fill.
+struct ElementSetsMut<'a> {
+    khat: &'a mut Vec<Mat6>,
+    scaled: &'a mut Vec<Mat6>,
+    kf: &'a mut Vec<Mat6>,
+    packed: &'a mut Vec<Packed>,
+}
+
+impl ElementSets {
+    fn as_mut(&mut self) -> ElementSetsMut<'_> {
+        ElementSetsMut {
+            khat: &mut self.khat,
+            scaled: &mut self.scaled,
+            kf: &mut self.kf,
+            packed: &mut self.packed,
+        }
+    }
 }
 
 /// An element's k̂, m, k, c, k_p and k_l − k_p packed for products ([`Split`]).
