@@ -1013,7 +1013,7 @@ def _reproduce_into(out: Path, staging: Path, names: list[str], fmt: str, inerti
                     extras: bool | None, only: Any) -> Path:
     """The body of :func:`reproduce`: every file is made in `staging`, then the figures
     are moved into `out` and the report is written last."""
-    from pipeflow import __version__
+    from pipeflow._core import __version__
     from pipeflow._io import publish
 
     with_extras = extras if extras is not None else only is None

@@ -6,6 +6,7 @@ import io
 import json
 import math
 import os
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -266,7 +267,7 @@ class SimulationResult:
     def settling_time(self) -> float:
         """The first time [s] after which |w_tip| stays below 2 % of the initial
         disturbance |w_tip(0)| (of max |w_tip| for a start at rest); NaN if it never does."""
-        from pipeflow._data import settling_time
+        from pipeflow._result_data import settling_time
 
         return settling_time(self.t, self.tip_displacement, SETTLING_THRESHOLD)
 
@@ -303,7 +304,7 @@ class SimulationResult:
         ImportError
             xarray is not installed (``pip install "pipeflow-dynamics[data]"``).
         """
-        from pipeflow._data import to_xarray
+        from pipeflow._result_data import to_xarray
 
         return to_xarray(self)
 
@@ -321,17 +322,17 @@ class SimulationResult:
         ImportError
             pandas is not installed (``pip install "pipeflow-dynamics[data]"``).
         """
-        from pipeflow._data import to_pandas
+        from pipeflow._result_data import to_pandas
 
         return to_pandas(self)
 
     def __repr__(self) -> str:
-        from pipeflow._data import summary_text
+        from pipeflow._result_data import summary_text
 
         return summary_text(self)
 
     def _repr_html_(self) -> str:
-        from pipeflow._data import summary_html
+        from pipeflow._result_data import summary_html
 
         return summary_html(self)
 
@@ -389,7 +390,7 @@ class SimulationResult:
             a = getattr(self.inputs, name)
             if isinstance(a, np.ndarray):
                 arrays[f"inputs.{name}"] = a
-        from pipeflow import __version__
+        from pipeflow._core import __version__
 
         meta = dict(
             inputs=self.inputs.to_dict(arrays=False), stats=self.stats.to_dict(), cost=self.cost,
@@ -427,6 +428,18 @@ _META_REQUIRED = ("inputs", "stats", "cost", "initial_tip_force", "success", "fo
 _META_OPTIONAL = ("diagnostics", "cost_integral", "pipeflow_version")
 _DIAGNOSTIC_FIELDS = tuple(Diagnostics.__dataclass_fields__)
 _STATS_FIELDS = tuple(Stats.__dataclass_fields__)
+
+#: How :func:`load` rebuilds the inputs of a result: ``Simulation.from_dict``. The spec
+#: module builds results, so it sits above this one and hands this in when it is imported
+#: (:func:`_set_inputs_factory`; importing ``pipeflow`` imports it): results never import
+#: the spec back.
+_inputs_factory: Callable[..., Simulation] | None = None
+
+
+def _set_inputs_factory(factory: Callable[..., Simulation]) -> None:
+    """Sets what :func:`load` builds a result's inputs with (by :mod:`pipeflow.simulation`)."""
+    global _inputs_factory
+    _inputs_factory = factory
 
 
 def _is_real(x: Any) -> bool:
@@ -576,8 +589,8 @@ def _check_meta(ar: _Archive, raw: np.ndarray) -> dict[str, Any]:
 
 def _inputs(ar: _Archive, meta: dict[str, Any]) -> Simulation:
     """The Simulation of the file, validated as any other (with its array members)."""
-    from pipeflow.simulation import Simulation
-
+    if _inputs_factory is None:  # pipeflow/__init__ imports pipeflow.simulation, which sets it
+        raise RuntimeError("pipeflow.results.load needs pipeflow.simulation, which is not imported")
     d = meta["inputs"]
     arrays = {}
     for name in _INPUT_ARRAYS:
@@ -596,7 +609,7 @@ def _inputs(ar: _Archive, meta: dict[str, Any]) -> Simulation:
             raise ar.error(f"member `{stem}` has shape {ar.shape(stem)}, the metadata says {tuple(shape)}")
         arrays[name] = ar.read(stem)
     try:
-        return Simulation.from_dict(d, **arrays)
+        return _inputs_factory(d, **arrays)
     except (TypeError, ValueError, KeyError, AttributeError, OverflowError) as exc:
         raise ar.error(f"the inputs are not a valid simulation ({type(exc).__name__}: {exc})") from None
 

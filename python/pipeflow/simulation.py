@@ -3,14 +3,14 @@ non-linear model (paper §2–3: fictitious loads (A7), co-ordinate updates (2a)
 Newmark stepping (3)–(9), control (12), (21), base excitation).
 
 This module is **the one home of every simulation default** and of its documentation.
-The Rust spec (``pipe_core::simulation::Simulation``, bound as ``pipeflow._core.Simulation``)
+The Rust spec (``pipe_core::spec::Simulation``, bound as ``pipeflow._core.Simulation``)
 has no defaults of its own, and ``Simulation::validate`` there is the only validator of a
 run: building a :class:`Simulation` validates it, so a bad value raises ``ValueError``
 naming the argument, its value and the valid range before anything runs.
 
 Adding an option
 ----------------
-1. Rust: a field (or an enum variant) of ``pipe_core::simulation::Simulation`` and its
+1. Rust: a field (or an enum variant) of ``pipe_core::spec::Simulation`` and its
    check in ``Simulation::validate``.
 2. Binding: one keyword of ``pipeflow._core.Simulation`` (``crates/pipe-py/src/simulation.rs``)
    and its line in ``_core.pyi``.
@@ -19,6 +19,14 @@ Adding an option
 
 :func:`pipeflow.simulate`, :func:`pipeflow.sweep`, :class:`pipeflow.Stepper` and the CLI
 take their options from here and need no change.
+
+Layers
+------
+The spec, :class:`Stepper` and :func:`run_all` (the one engine of whole runs) live here,
+above :mod:`pipeflow.results` (what a run returns) and below :mod:`pipeflow.simulate`,
+:mod:`pipeflow.sweep` and everything that runs simulations; no import goes back up
+(``tests/test_layers.py``). :func:`pipeflow.results.load` rebuilds a saved result's inputs
+with :meth:`Simulation.from_dict`, which this module hands to it.
 """
 
 from __future__ import annotations
@@ -27,17 +35,16 @@ import json
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import KW_ONLY, dataclass, field, fields, replace
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from pipeflow import _core
 from pipeflow._progress import progress as _progress
+from pipeflow.errors import NumericalWarning
 from pipeflow.model import Control, Pipe
-
-if TYPE_CHECKING:
-    from pipeflow.results import SimulationResult
-    from pipeflow.simulate import Stepper
+from pipeflow.results import Diagnostics, SimulationResult, Stats, _set_inputs_factory
 
 __all__ = ["Simulation", "DEFAULT_RECORD", "RECORD_CHANNELS", "PROGRESS_THRESHOLD", "run_all"]
 
@@ -353,8 +360,6 @@ class Simulation:
         Stepper
             Steps this simulation one step (or ``run(n)`` steps) at a time.
         """
-        from pipeflow.simulate import Stepper
-
         return Stepper(self)
 
     def replace(self, **changes: Any) -> Simulation:
@@ -488,15 +493,188 @@ def _simulation_from_kwargs(kw: dict[str, Any]) -> Simulation:
     return Simulation(**kw)
 
 
+# pipeflow.results sits below this module (a run builds results) and does not import it
+# back: its load() rebuilds the inputs of a saved result with this
+_set_inputs_factory(Simulation.from_dict)
+
+
+# --------------------------------------------------------------------------------------
+# Step by step (pipeflow.simulate re-exports it: the spec's stepper() needs it here)
+# --------------------------------------------------------------------------------------
+
+
+class Stepper:
+    """Step-by-step run of a :class:`pipeflow.Simulation` (the same scheme as
+    :meth:`Simulation.run`), for interactive use or a controller written in Python.
+
+    The simulation's ``duration`` does not limit the stepper, except that its base
+    acceleration record (if any) must cover the steps taken. A stepper can be copied
+    (:meth:`copy`, :func:`copy.copy`) and pickled: a checkpoint that continues bit for
+    bit.
+
+    Parameters
+    ----------
+    simulation : Simulation
+        The run to step; the stepper starts at its t = 0 state.
+
+    Examples
+    --------
+    >>> s = Stepper(Simulation(Pipe.lin_tsai_1997(), 22.0, 1.0))   # doctest: +SKIP
+    >>> s.step(); s.t                                               # doctest: +SKIP
+    0.001
+    """
+
+    def __init__(self, simulation: Simulation) -> None:
+        if not isinstance(simulation, Simulation):
+            raise TypeError(f"Stepper takes a pipeflow.Simulation, not {type(simulation).__name__}")
+        self.simulation = simulation
+        self._s = _core.Stepper(simulation._core)
+
+    def step(self, base_acceleration: float | None = None, *, moment: Any = None) -> None:
+        """Advances one step from t_k to t_{k+1}.
+
+        Parameters
+        ----------
+        base_acceleration : float or None, optional
+            a_g(t_{k+1}) [m/s²] (None: the simulation's record, or 0 without one).
+        moment : array_like (r,) or None, optional
+            The moments of this step [N·m], one per actuator of the simulation's
+            :class:`pipeflow.Control` (required to apply any). With an explicit law
+            (``"gain"`` or a callable) they are its command u_k, which goes through the
+            actuator model (switch-on time, saturation ``max_moment``, ``lag``); with law
+            (21) they replace the law's F^{k+1} for this step. Either way they enter the
+            load (12) at the new level (generalized-α: (1 − α_f) H F^{k+1} + α_f H F^k).
+            None: the law decides (a callable law is called here with (t_k, ỹ_k)).
+        """
+        control = self.simulation.control
+        if moment is None and control is not None and callable(control.law):
+            moment = control.law(self.t, self.measurement)
+        self._s.step(base_acceleration, moment)
+
+    @property
+    def measurement(self) -> npt.NDArray[np.float64]:
+        """ỹ_k, what an explicit law's sensors deliver at the current time (empty without
+        one): the sensed outputs (or state), delayed by ``delay`` steps, with noise."""
+        return self._s.measurement
+
+    def __copy__(self) -> Stepper:
+        new = object.__new__(Stepper)
+        new.simulation = self.simulation
+        new._s = self._s.__copy__()
+        return new
+
+    def __deepcopy__(self, memo: Any) -> Stepper:
+        return self.__copy__()
+
+    def copy(self) -> Stepper:
+        """An independent copy of the state.
+
+        Returns
+        -------
+        Stepper
+            A branch point: stepping either copy leaves the other unchanged, and both
+            continue bit for bit as the original would.
+        """
+        return self.__copy__()
+
+    def run(self, n_steps: int) -> dict[str, Any]:
+        """Advances ``n_steps`` steps in Rust (Ctrl-C honoured).
+
+        Parameters
+        ----------
+        n_steps : int
+            Steps to take, ≥ 0.
+
+        Returns
+        -------
+        dict of str to ndarray
+            The samples after each step: ``t`` (k,), ``cost_history`` (k,) and the
+            simulation's recorded channels, time first.
+
+        Notes
+        -----
+        With a Python controller (``Control(law=callable)``) the steps are taken here, one
+        :meth:`step` (and one call of the controller) each.
+        """
+        control = self.simulation.control
+        if control is None or not callable(control.law):
+            return self._s.run(n_steps)
+        if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 0:
+            raise _core.InvalidParameterError(f"`n_steps` = {n_steps!r} is invalid: expected an integer >= 0")
+        samples = []
+        for _ in range(int(n_steps)):
+            self.step()
+            samples.append(self._s.sample())
+        if not samples:
+            return self._s.run(0)
+        return {k: None if samples[0][k] is None else np.concatenate([np.atleast_1d(s[k]) for s in samples])
+                for k in samples[0]}
+
+    @property
+    def t(self) -> float:
+        """Time [s]."""
+        return self._s.t
+
+    @property
+    def dt(self) -> float:
+        """Time step Δt [s]."""
+        return self._s.dt
+
+    def _nodes(self, flat: np.ndarray) -> np.ndarray:
+        return np.vstack([np.zeros((1, 3)), flat.reshape(-1, 3)])
+
+    @property
+    def displacement(self) -> np.ndarray:
+        """(n_nodes, 3) global (u, w, θ), root row included."""
+        return self._nodes(self._s.displacement)
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """(n_nodes, 3) rates."""
+        return self._nodes(self._s.velocity)
+
+    @property
+    def acceleration(self) -> np.ndarray:
+        """(n_nodes, 3) accelerations."""
+        return self._nodes(self._s.acceleration)
+
+    @property
+    def tip_displacement(self) -> float:
+        """Tip w [m]."""
+        return float(self._s.displacement[-2])
+
+    @property
+    def control_input(self) -> np.ndarray:
+        """Current control moments (r,) [N·m]."""
+        return self._s.control_input
+
+    @property
+    def sample_cost(self) -> float:
+        """J^k of the current sample (eq. 15)."""
+        return self._s.sample_cost
+
+    @property
+    def energy(self) -> float:
+        """½ḊᵀMḊ + Σ½ d_defᵀ k_p d_def [J]."""
+        return self._s.energy
+
+    @property
+    def initial_tip_force(self) -> float:
+        """Tip force of the static start shape [N]."""
+        return self._s.initial_tip_force
+
+    @property
+    def stats(self) -> Stats:
+        """Work counters."""
+        return Stats(**self._s.stats)
+
+
 # --------------------------------------------------------------------------------------
 # The one engine
 # --------------------------------------------------------------------------------------
 
 
 def _result(sim: Simulation, raw: dict[str, Any], success: bool | None = None) -> SimulationResult:
-    from pipeflow.errors import NumericalWarning
-    from pipeflow.results import Diagnostics, SimulationResult, Stats
-
     stats = Stats(**raw["stats"])
     diag = Diagnostics(**raw["diagnostics"], passes_per_step=stats.solves / max(stats.steps, 1),
                        unconverged_steps=stats.unconverged)

@@ -7,8 +7,8 @@
 //! and finite however many iterations criterion asks for.
 
 use criterion::{criterion_group, criterion_main, Bencher, Criterion};
-use pipe_core::simulation::{Control, Simulation, Start};
-use pipe_core::stepper::Stepper;
+use pipe_core::spec::{Control, Simulation, Start};
+use pipe_core::step::Stepper;
 use pipe_core::Pipe;
 use std::hint::black_box;
 use std::time::{Duration, Instant};

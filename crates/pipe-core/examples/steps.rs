@@ -12,12 +12,12 @@
 //! (21), K = (0.3 N, 0.01) on y = (tip w, root bending moment), actuator at x/L = 0.5). Under valgrind, set `PIPEFLOW_CPU=baseline`:
 //! valgrind 3.19 does not decode every instruction of the AVX2 code path.
 
+use pipe_core::control::sensors::{Feedback, Gain, Output, Sensing};
 use pipe_core::control::{ControlLaw, Weighting};
-use pipe_core::newmark::GeneralizedAlpha;
-use pipe_core::sensors::{Feedback, Gain, Output, Sensing};
-use pipe_core::simulation::{Control, Corrector, FlowSpeed, Integrator};
+use pipe_core::numerics::newmark::GeneralizedAlpha;
+use pipe_core::spec::{Control, Corrector, Cpu, FlowSpeed, Integrator};
 use pipe_core::statics::linear_tip_shape;
-use pipe_core::stepper::Stepper;
+use pipe_core::step::Stepper;
 use pipe_core::{Formulation, Pipe, Simulation, Start};
 
 fn main() {
@@ -32,6 +32,12 @@ fn main() {
     let mut p = Pipe::lin_tsai_1997();
     p.n_elements = n_el;
     let mut sim = Simulation::paper(p.clone(), 22.0, n_steps.max(1));
+    // the code path, read here at the boundary as the Python binding does
+    sim.cpu = Cpu::parse(
+        "PIPEFLOW_CPU",
+        &std::env::var("PIPEFLOW_CPU").unwrap_or_default(),
+    )
+    .expect("PIPEFLOW_CPU is 'auto' or 'baseline'");
     sim.start = if flag("static") {
         // the non-linear static start of `pipeflow.simulate(initial_tip_displacement=0.05)`
         Start::StaticTip(0.05)

@@ -27,7 +27,24 @@
 //! undamped shows in all three: the axial ratio, the high-frequency share and, once it
 //! grows, the energy balance.
 
-use crate::stepper::Stepper;
+/// The energy split of the current state and its largest chord strains (see
+/// [`crate::step::Stepper::energy_and_power`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EnergyParts {
+    /// Axial strain energy Σ ½ EA ε_j² l [J].
+    pub axial: f64,
+    /// Bending strain energy (the deformational strain energy less the axial part) [J].
+    pub bending: f64,
+    /// Kinetic energy ½ ḊᵀMḊ [J].
+    pub kinetic: f64,
+    /// Largest chord stretch |ε_j| = |(d_def)_u2 − (d_def)_u1| / l of any element.
+    pub max_strain: f64,
+    /// Mean chord stretch Σ_j |ε_j| l / L.
+    pub mean_stretch: f64,
+    /// Mean shortening of the chords' projection on the undeformed axis that an
+    /// inextensible pipe would show, Σ_j l (1 − cos θ_j) / L.
+    pub mean_shortening: f64,
+}
 
 /// The diagnostics of a run (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -73,10 +90,11 @@ pub struct Accumulator {
 }
 
 impl Accumulator {
-    /// Starts at the state of `s` (t = 0) for a run of `n_steps` steps.
-    pub fn new(s: &Stepper, n_steps: usize, base_acc0: f64) -> Self {
-        let d = s.displacement().to_vec();
-        let (parts, p0) = s.energy_and_power(base_acc0);
+    /// Starts at t = 0 for a run of `n_steps` steps: the displacements `d` (global u, w, θ
+    /// of nodes 1 … n), their energy split `parts` and the non-conservative power `p0`;
+    /// `l` is the element length (the rotations' scale).
+    pub fn new(d: &[f64], parts: EnergyParts, p0: f64, n_steps: usize, l: f64) -> Self {
+        let d = d.to_vec();
         let e0 = parts.axial + parts.bending + parts.kinetic;
         Accumulator {
             prev2: d.clone(),
@@ -95,16 +113,16 @@ impl Accumulator {
             short_max: parts.mean_shortening,
             hl: [0.0; 2],
             hh: [0.0; 2],
-            scale_theta: s.model().l,
+            scale_theta: l,
         }
     }
 
-    /// Adds the state after a step (`base_acc` is a_g at its end).
-    pub fn update(&mut self, s: &Stepper, base_acc: f64) {
+    /// Adds the state after a step of `dt`: the displacements `d`, their energy split
+    /// `parts` and the non-conservative power `p` (with a_g at the step's end).
+    pub fn update(&mut self, d: &[f64], parts: EnergyParts, p: f64, dt: f64) {
         self.k += 1;
-        let (parts, p) = s.energy_and_power(base_acc);
         let e = parts.axial + parts.bending + parts.kinetic;
-        self.work += 0.5 * (self.p_prev + p) * s.dt();
+        self.work += 0.5 * (self.p_prev + p) * dt;
         self.p_prev = p;
         self.e_max = self.e_max.max(e);
         self.res_max = self.res_max.max((e - self.e0 - self.work).abs());
@@ -113,7 +131,6 @@ impl Accumulator {
         self.eps_max = self.eps_max.max(parts.max_strain);
         self.stretch_max = self.stretch_max.max(parts.mean_stretch);
         self.short_max = self.short_max.max(parts.mean_shortening);
-        let d = s.displacement();
         if self.k >= 2 {
             let (mut l2, mut h2) = (0.0, 0.0);
             let scale = [1.0, 1.0, self.scale_theta];

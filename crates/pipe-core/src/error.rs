@@ -41,13 +41,19 @@ pub enum Error {
         /// What was detected.
         reason: String,
     },
-    /// A run was cancelled (Ctrl-C, or [`crate::simulation::Monitor::cancel`]).
+    /// A run was cancelled (Ctrl-C, or [`crate::monitor::Monitor::cancel`]).
     #[error("interrupted after step {step} (t = {time} s)")]
     Interrupted {
         /// Last step completed.
         step: usize,
         /// Its time [s].
         time: f64,
+    },
+    /// A stability search was cancelled ([`crate::monitor::Monitor::cancel`]).
+    #[error("stability search interrupted after {eigen_solves} eigen-solves")]
+    SearchInterrupted {
+        /// Eigen-solves completed.
+        eigen_solves: usize,
     },
     /// A stability scan found no instability.
     #[error("no loss of stability for {what} in (0, {limit}]; raise `{name}`")]
@@ -97,7 +103,7 @@ impl Error {
         // a float prints in its shortest form, in exponent form when very small or large
         // (never the 300 digits of `1e-300` written out)
         let value = match value.parse::<f64>() {
-            Ok(x) if value.len() > 12 => crate::params::shown(x),
+            Ok(x) if value.len() > 12 => shown(x),
             _ => value,
         };
         Error::InvalidParameter {
@@ -132,5 +138,17 @@ pub(crate) fn check_finite(name: &'static str, x: f64) -> Result<()> {
         Ok(())
     } else {
         Err(Error::invalid(name, x, "a finite number"))
+    }
+}
+
+/// A float as a message shows it: the shortest digits that read back to it, in
+/// exponent form outside 1e-4 ≤ |x| < 1e16 (as Python's `repr`), so that 1e100 is not
+/// printed with a hundred zeros.
+pub fn shown(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 || !a.is_finite() || (1e-4..1e16).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
     }
 }

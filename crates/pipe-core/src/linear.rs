@@ -49,9 +49,10 @@
 //! parts vary smoothly (quadratically) on the scale of the step; narrower windows are
 //! found when a tracked eigenvalue signals them.
 
-use crate::assembly::{Formulation, Model};
 use crate::error::{check_positive, Error, Result};
-use crate::params::{Pipe, Section};
+use crate::model::assembly::{Formulation, Model};
+use crate::model::params::{Pipe, Section};
+use crate::monitor::Monitor;
 use faer::{c64, Mat};
 
 /// Largest mesh for the dense eigen-analyses (a 6n × 6n state matrix: 400 elements is
@@ -376,7 +377,7 @@ impl Pencil {
             ea: 0.0,
             mu_f_v: family.mu_f_v,
             mu_f_v2: family.mu_f_v2,
-            extras: crate::params::Extras::default(),
+            extras: crate::model::params::Extras::default(),
             ..family.base
         };
         let (_, c1, k2) = Model::new(flow, Formulation::Paper).linear_matrices();
@@ -593,16 +594,9 @@ fn brent(
     })
 }
 
-/// Set by a binding (for example on Ctrl-C) to stop every running stability search at its
-/// next eigen-solve with [`Error::Interrupted`]; cleared by [`reset_interrupt`].
-pub static INTERRUPT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
-/// Clears [`INTERRUPT`].
-pub fn reset_interrupt() {
-    INTERRUPT.store(false, std::sync::atomic::Ordering::Relaxed);
-}
-
-struct Engine<F> {
+struct Engine<'m, F> {
+    /// Cancellation: a cancelled monitor stops the search at its next eigen-solve.
+    monitor: &'m Monitor,
     /// All eigenvalues (both halves of each conjugate pair) at a scan speed.
     spectrum: F,
     solves: usize,
@@ -613,15 +607,15 @@ struct Engine<F> {
     atol: f64,
 }
 
-impl<F: FnMut(f64) -> Result<Vec<c64>>> Engine<F> {
+impl<F: FnMut(f64) -> Result<Vec<c64>>> Engine<'_, F> {
     fn point(&mut self, s: f64) -> Result<Point> {
-        if INTERRUPT.load(std::sync::atomic::Ordering::Relaxed) {
-            return Err(Error::Interrupted {
-                step: self.solves,
-                time: f64::NAN,
+        if self.monitor.is_cancelled() {
+            return Err(Error::SearchInterrupted {
+                eigen_solves: self.solves,
             });
         }
         self.solves += 1;
+        self.monitor.add_done(1);
         if self.solves > self.max_solves {
             return Err(Error::NotConverged {
                 what: "stability search",
@@ -870,6 +864,7 @@ pub fn scan(
     limit_name: &'static str,
     search: &Search,
     first_loss_only: bool,
+    monitor: &Monitor,
 ) -> Result<Scan> {
     check_positive(limit_name, limit)?;
     let pencil = Pencil::new(family)?;
@@ -895,6 +890,7 @@ pub fn scan(
         (h_min, h_max),
         first_loss_only,
         MAX_EIGEN_SOLVES,
+        monitor,
     )
 }
 
@@ -906,8 +902,10 @@ fn scan_spectrum(
     (h_min, h_max): (f64, f64),
     first_loss_only: bool,
     max_solves: usize,
+    monitor: &Monitor,
 ) -> Result<Scan> {
     let mut eng = Engine {
+        monitor,
         spectrum,
         solves: 0,
         max_solves,
@@ -995,8 +993,9 @@ pub fn critical_speed(
     limit_name: &'static str,
     what: &'static str,
     search: &Search,
+    monitor: &Monitor,
 ) -> Result<Boundary> {
-    let sc = scan(family, limit, limit_name, search, true)?;
+    let sc = scan(family, limit, limit_name, search, true, monitor)?;
     if sc.unstable_at_rest {
         let lam = Pencil::new(family)?.eigenvalues(0.0)?;
         let z = lam
@@ -1025,14 +1024,16 @@ pub fn stability_boundaries(
     limit: f64,
     limit_name: &'static str,
     search: &Search,
+    monitor: &Monitor,
 ) -> Result<Vec<Boundary>> {
-    Ok(scan(family, limit, limit_name, search, false)?.boundaries)
+    Ok(scan(family, limit, limit_name, search, false, monitor)?.boundaries)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::Pipe;
+    use crate::model::params::Pipe;
+    use crate::monitor::Monitor;
 
     fn dimensionless(beta: f64, n: usize) -> SpeedFamily {
         SpeedFamily::dimensionless(beta, n).unwrap()
@@ -1070,7 +1071,15 @@ mod tests {
         // Without the free-end outflow terms the paper's pipe would be unstable at a few
         // m/s; with them it is stable up to ≈ 21.6 m/s (exact I).
         let fam = SpeedFamily::pipe(&Pipe::lin_tsai_1997());
-        let sc = scan(&fam, 100.0, "v_max", &Search::default(), true).unwrap();
+        let sc = scan(
+            &fam,
+            100.0,
+            "v_max",
+            &Search::default(),
+            true,
+            &Monitor::new(),
+        )
+        .unwrap();
         let b = sc.boundaries[0];
         assert!(b.lost && b.speed > 15.0 && b.speed < 30.0, "{b:?}");
         assert!(sc.eigen_solves < 300, "{sc:?}");
@@ -1085,6 +1094,7 @@ mod tests {
             "u_max",
             "u",
             &Search::default(),
+            &Monitor::new(),
         )
         .unwrap();
         assert!((b.speed - 4.478).abs() < 2e-3, "{}", b.speed);
@@ -1093,7 +1103,15 @@ mod tests {
     #[test]
     fn crossing_refined_to_relative_tolerance() {
         let fam = SpeedFamily::pipe(&Pipe::lin_tsai_1997());
-        let b = critical_speed(&fam, 100.0, "v_max", "flow_speed", &Search::default()).unwrap();
+        let b = critical_speed(
+            &fam,
+            100.0,
+            "v_max",
+            "flow_speed",
+            &Search::default(),
+            &Monitor::new(),
+        )
+        .unwrap();
         let pen = Pencil::new(&fam).unwrap();
         let gmax = |s: f64| {
             pen.eigenvalues(s)
@@ -1111,9 +1129,18 @@ mod tests {
         // β = 0.695: the continuum loses stability at u = 11.118, regains it at 11.252 and
         // loses it again at 12.730 (Gregory & Païdoussis); a 40-point scan reported 12.73.
         let fam = dimensionless(0.695, 20);
-        let b = critical_speed(&fam, 20.0, "u_max", "u", &Search::default()).unwrap();
+        let b = critical_speed(
+            &fam,
+            20.0,
+            "u_max",
+            "u",
+            &Search::default(),
+            &Monitor::new(),
+        )
+        .unwrap();
         assert!(b.speed > 11.0 && b.speed < 11.3, "{b:?}");
-        let all = stability_boundaries(&fam, 14.0, "u_max", &Search::default()).unwrap();
+        let all =
+            stability_boundaries(&fam, 14.0, "u_max", &Search::default(), &Monitor::new()).unwrap();
         let kinds: Vec<bool> = all.iter().map(|b| b.lost).collect();
         assert_eq!(kinds, [true, false, true], "{all:?}");
         assert!((all[2].speed - 12.73).abs() < 0.05, "{all:?}");
@@ -1143,7 +1170,15 @@ mod tests {
                 (-1.0, 5.0),
             ]))
         };
-        let sc = scan_spectrum(spec, 4.0, (1.0, 1.0), false, MAX_EIGEN_SOLVES).unwrap();
+        let sc = scan_spectrum(
+            spec,
+            4.0,
+            (1.0, 1.0),
+            false,
+            MAX_EIGEN_SOLVES,
+            &Monitor::new(),
+        )
+        .unwrap();
         let got = speeds(&sc);
         assert_eq!(got.len(), 3, "{got:?}");
         for (&(s, lost), (s_ref, lost_ref)) in
@@ -1163,7 +1198,15 @@ mod tests {
         // through the last three values turns back above zero, a golden-section search
         // finds the window
         let spec = |s: f64| Ok(pairs(&[(0.01 - (s - 1.5).powi(2), 3.0), (-0.5, 7.0)]));
-        let sc = scan_spectrum(spec, 3.0, (1.0, 1.0), false, MAX_EIGEN_SOLVES).unwrap();
+        let sc = scan_spectrum(
+            spec,
+            3.0,
+            (1.0, 1.0),
+            false,
+            MAX_EIGEN_SOLVES,
+            &Monitor::new(),
+        )
+        .unwrap();
         let got = speeds(&sc);
         assert_eq!(got.len(), 2, "{got:?}");
         assert!((got[0].0 - 1.4).abs() < 1e-7 && got[0].1, "{got:?}");
@@ -1174,8 +1217,14 @@ mod tests {
     fn beta_0_65_lost_regained_lost() {
         // Gregory & Païdoussis: lost at u = 10.405, regained at 12.099, lost at 12.232 (a
         // dip of one mode's real part to -0.024 only)
-        let all = stability_boundaries(&dimensionless(0.65, 20), 14.0, "u_max", &Search::default())
-            .unwrap();
+        let all = stability_boundaries(
+            &dimensionless(0.65, 20),
+            14.0,
+            "u_max",
+            &Search::default(),
+            &Monitor::new(),
+        )
+        .unwrap();
         let kinds: Vec<bool> = all.iter().map(|b| b.lost).collect();
         assert_eq!(kinds, [true, false, true], "{all:?}");
         for (b, u) in all.iter().zip([10.405, 12.099, 12.232]) {
@@ -1186,7 +1235,7 @@ mod tests {
     #[test]
     fn eigen_solve_budget_is_a_clear_error() {
         let spec = |s: f64| Ok(pairs(&[(-0.1 - s, 3.0)]));
-        match scan_spectrum(spec, 1.0, (1e-3, 1e-3), false, 100) {
+        match scan_spectrum(spec, 1.0, (1e-3, 1e-3), false, 100, &Monitor::new()) {
             Err(Error::NotConverged { what, detail }) => {
                 assert_eq!(what, "stability search");
                 assert!(detail.contains("100 eigen-solves"), "{detail}");
@@ -1209,6 +1258,7 @@ mod tests {
             "v_max",
             "v",
             &Search::default(),
+            &Monitor::new(),
         )
         .unwrap();
         let sc = scan(
@@ -1217,6 +1267,7 @@ mod tests {
             "v_max",
             &Search::default(),
             true,
+            &Monitor::new(),
         )
         .unwrap();
         let ratio = sc.boundaries[0].speed / v0.speed / (1e27 / p.youngs_modulus).sqrt();
@@ -1231,7 +1282,7 @@ mod tests {
             resolution: 1e-9,
             n_scan: None,
         };
-        match scan(&fam, 20.0, "u_max", &fine, false) {
+        match scan(&fam, 20.0, "u_max", &fine, false, &Monitor::new()) {
             Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, "resolution"),
             e => panic!("{e:?}"),
         }
@@ -1240,7 +1291,7 @@ mod tests {
                 resolution: 0.01,
                 n_scan: Some(n),
             };
-            match scan(&fam, 20.0, "u_max", &s, false) {
+            match scan(&fam, 20.0, "u_max", &s, false, &Monitor::new()) {
                 Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, "n_scan"),
                 e => panic!("{e:?}"),
             }
@@ -1251,7 +1302,7 @@ mod tests {
                 n_scan: None,
             };
             assert!(matches!(
-                scan(&fam, 20.0, "u_max", &s, false),
+                scan(&fam, 20.0, "u_max", &s, false, &Monitor::new()),
                 Err(Error::InvalidParameter {
                     name: "resolution",
                     ..
@@ -1268,11 +1319,18 @@ mod tests {
         };
         let fam = SpeedFamily::pipe(&p);
         assert!(matches!(
-            critical_speed(&fam, 100.0, "v_max", "flow_speed", &Search::default()),
+            critical_speed(
+                &fam,
+                100.0,
+                "v_max",
+                "flow_speed",
+                &Search::default(),
+                &Monitor::new()
+            ),
             Err(Error::NoInstability { .. })
         ));
         assert!(
-            stability_boundaries(&fam, 100.0, "v_max", &Search::default())
+            stability_boundaries(&fam, 100.0, "v_max", &Search::default(), &Monitor::new())
                 .unwrap()
                 .is_empty()
         );

@@ -29,7 +29,7 @@
 //!     + (EI/l) e₆ (2e₃ + 4e₆ − 6h)ᵀ + (V g − N b) hᵀ
 //! ```
 //! assembled in band storage (half-bandwidth 5) and factorised by the band LU of
-//! [`crate::banded`]: O(n) per Newton iteration. The rotation unknowns are scaled by the
+//! [`crate::numerics::banded`]: O(n) per Newton iteration. The rotation unknowns are scaled by the
 //! element length (row and column), which brings the bending block to the single scale
 //! EI/l³ on every mesh. The cantilever's stiffness has a condition number of order n⁴,
 //! so the band solve alone is accurate to about 1e-13 n⁴ relative (10 % at 10 000
@@ -51,12 +51,12 @@
 //! root element by equilibrium of the free nodes. There is no outer search over P, the
 //! tip w is exact, and the elastica has no limit point in w.
 
-use crate::assembly::Model;
-use crate::banded::BandLu;
-use crate::element::{matvec, Mat6, Vec6};
 use crate::error::{check_finite, Error, Result};
-use crate::params::Pipe;
-use crate::transform::{to_global, to_local};
+use crate::model::assembly::Model;
+use crate::model::element::{matvec, Mat6, Vec6};
+use crate::model::params::Pipe;
+use crate::model::transform::{to_global, to_local};
+use crate::numerics::banded::BandLu;
 
 /// Newton iterations allowed per load increment.
 const NEWTON_MAX: usize = 30;
@@ -241,7 +241,7 @@ impl Workspace {
 
     /// Element states and the internal force at `d`, and the scaled tangent S J S in
     /// `jac` with row and column `fixed` replaced by the identity. With gravity and
-    /// springs ([`crate::params::Extras`]) the force is r − F_g + k_s D (the weight a dead
+    /// springs ([`crate::model::params::Extras`]) the force is r − F_g + k_s D (the weight a dead
     /// load, see [`weight`]) and the tangent includes their derivatives.
     fn assemble(&mut self, model: &Model, d: &[f64], fixed: Option<usize>) {
         self.r.fill(0.0);
@@ -588,7 +588,7 @@ fn solve(pipe: &Pipe, load: Load) -> Result<StaticSolution> {
     for ne in levels {
         let mut p = pipe.clone();
         p.n_elements = ne;
-        let model = Model::new(p.section(0.0), crate::assembly::Formulation::Paper);
+        let model = Model::new(p.section(0.0), crate::model::assembly::Formulation::Paper);
         let mut ws = Workspace::new(&model);
         let before = stats.newton_iterations;
         let d = match &prev {
@@ -689,8 +689,8 @@ pub fn deflection_with_tip_w(pipe: &Pipe, tip_w: f64) -> Result<(f64, Vec<f64>)>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::assembly::Formulation;
-    use crate::params::MAX_ELEMENTS;
+    use crate::model::assembly::Formulation;
+    use crate::model::params::MAX_ELEMENTS;
 
     /// Bisshopp & Drucker (1945) elastica: PL²/EI → tip deflection/L, shortening/L.
     const ELASTICA: [(f64, f64, f64); 4] = [
@@ -774,8 +774,8 @@ mod tests {
     /// The natural form is the fictitious-load form Tᵀ k_p (T D − d_rigid) of (A7).
     #[test]
     fn natural_form_equals_fictitious_load_form() {
-        use crate::element::matvec;
-        use crate::transform::to_global;
+        use crate::model::element::matvec;
+        use crate::model::transform::to_global;
         let model = Model::new(pipe(7).section(0.0), Formulation::Paper);
         let mut seed = 3;
         for _ in 0..20 {

@@ -5,11 +5,11 @@
 
 use numpy::{Complex64, IntoPyArray, PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyBytes, PyComplex, PyDict, PyFloat, PyInt, PyString};
+use pyo3::types::{PyBool, PyBytes, PyComplex, PyDict, PyFloat, PyInt, PyString, PyTuple};
 
 use crate::error::py;
-use pipe_core::simulation::Outcome;
-use pipe_core::stepper::{Stats, Trajectory};
+use pipe_core::run::{Outcome, Trajectory};
+use pipe_core::step::Stats;
 
 /// An `InvalidParameterError` (a `ValueError`) naming `name`, the value's (shortened) repr and
 /// what was expected.
@@ -136,7 +136,7 @@ pub fn usize_arg(name: &'static str, obj: &Bound<'_, PyAny>) -> PyResult<usize> 
 
 /// At most this many values in a sequence argument (actuator positions lie on distinct
 /// mesh nodes, so a longer list can never be valid).
-pub const MAX_SEQUENCE: usize = pipe_core::params::MAX_ELEMENTS;
+pub const MAX_SEQUENCE: usize = pipe_core::model::params::MAX_ELEMENTS;
 
 /// A sequence of real numbers (not a string), of at most [`MAX_SEQUENCE`] values.
 pub fn f64_vec_arg(name: &'static str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
@@ -264,4 +264,25 @@ pub fn outcome_dict<'py>(py: Python<'py>, o: Outcome) -> PyResult<Bound<'py, PyD
     diag.set_item("high_frequency_share_late", g.high_frequency_share_late)?;
     d.set_item("diagnostics", diag)?;
     Ok(d)
+}
+
+/// `(_rebuild, (type(obj), kwargs))`: pickles a keyword-only pyclass through its
+/// constructor (which validates again).
+pub fn reduce_with<'py>(
+    obj: &Bound<'py, PyAny>,
+    kwargs: Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let py_ = obj.py();
+    let rebuild = py_.import("pipeflow._core")?.getattr("_rebuild")?;
+    let args = PyTuple::new(py_, [obj.get_type().into_any(), kwargs.into_any()])?;
+    PyTuple::new(py_, [rebuild, args.into_any()])
+}
+
+/// Rebuilds a pyclass from its constructor's keyword arguments (pickling).
+#[pyfunction]
+pub fn _rebuild<'py>(
+    cls: &Bound<'py, PyAny>,
+    kwargs: &Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyAny>> {
+    cls.call((), Some(kwargs))
 }

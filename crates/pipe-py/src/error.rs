@@ -52,7 +52,9 @@ impl From<CoreError> for PyErr {
             }
             E::NoInstability { .. } => NoInstabilityError::new_err(msg),
             E::Divergence { .. } => DivergenceError::new_err(msg),
-            E::Interrupted { .. } => PyKeyboardInterrupt::new_err(msg),
+            E::Interrupted { .. } | E::SearchInterrupted { .. } => {
+                PyKeyboardInterrupt::new_err(msg)
+            }
             E::OutOfMemory { .. } => PyMemoryError::new_err(msg),
             E::NotConverged { .. } | E::Eigen(_) => SolverError::new_err(msg),
             _ => SolverError::new_err(msg),

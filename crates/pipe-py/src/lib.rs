@@ -21,6 +21,8 @@ mod stepper;
 #[pyo3::pymodule]
 mod _core {
     #[pymodule_export]
+    use super::conversion::_rebuild;
+    #[pymodule_export]
     use super::error::{DivergenceError, InvalidParameterError, NoInstabilityError, SolverError};
     #[pymodule_export]
     use super::linear::{
@@ -32,7 +34,7 @@ mod _core {
     #[pymodule_export]
     use super::pipe::{lin_tsai_1997, CoreControl, CorePipe};
     #[pymodule_export]
-    use super::simulation::{_rebuild, n_steps_for, run_external, run_simulations, Simulation};
+    use super::simulation::{n_steps_for, run_external, run_simulations, Simulation};
     #[pymodule_export]
     use super::stepper::{_stepper_from_snapshot, Stepper};
     use pyo3::prelude::*;
@@ -40,7 +42,7 @@ mod _core {
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
         use pipe_core::control::ControlLaw;
-        use pipe_core::simulation::{Integrator, Record};
+        use pipe_core::spec::{Integrator, Record};
         use pipe_core::{Formulation, Inertia};
         super::conversion::init_numpy(m.py())?;
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
@@ -57,7 +59,7 @@ mod _core {
         )?;
         m.add(
             "CORRECTORS",
-            PyTuple::new(py_, pipe_core::simulation::Corrector::NAMES)?,
+            PyTuple::new(py_, pipe_core::spec::Corrector::NAMES)?,
         )?;
         Ok(())
     }

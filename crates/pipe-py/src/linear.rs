@@ -8,8 +8,9 @@ use crate::conversion::{complex_array, faer_to_numpy};
 use crate::error::{self, py};
 use crate::pipe::{CoreControl, CorePipe};
 use pipe_core::linear;
-use pipe_core::params::Section;
-use pipe_core::simulation::Integrator;
+use pipe_core::model::params::Section;
+use pipe_core::spec::Integrator;
+use pipe_core::Monitor;
 use pipe_core::{Formulation, Model};
 
 fn section(p: &CorePipe, v: f64) -> PyResult<Section> {
@@ -92,26 +93,25 @@ pub fn eigenvalues<'py>(
 
 /// Runs a stability search on a worker thread while this thread (briefly holding the
 /// GIL every 50 ms) watches for Ctrl-C, which stops the search at its next eigen-solve.
-fn interruptible<T: Send>(py_: Python<'_>, work: impl FnOnce() -> T + Send) -> PyResult<T> {
-    use std::sync::atomic::Ordering;
-    linear::reset_interrupt();
+fn interruptible<T: Send>(py_: Python<'_>, work: impl FnOnce(&Monitor) -> T + Send) -> PyResult<T> {
+    let monitor = Monitor::new();
     let mut signal: Option<PyErr> = None;
     let out = std::thread::scope(|scope| {
-        let h = scope.spawn(work);
+        let m = &monitor;
+        let h = scope.spawn(move || work(m));
         let mut wait = std::time::Duration::from_micros(250);
         while !h.is_finished() {
             py_.detach(|| std::thread::sleep(wait));
             wait = (wait * 2).min(std::time::Duration::from_millis(20));
             if signal.is_none() {
                 if let Err(e) = py_.check_signals() {
-                    linear::INTERRUPT.store(true, Ordering::Relaxed);
+                    monitor.cancel();
                     signal = Some(e);
                 }
             }
         }
         h.join()
     });
-    linear::reset_interrupt();
     if let Some(e) = signal {
         return Err(e);
     }
@@ -190,8 +190,8 @@ pub fn critical_flow_speed(
 ) -> PyResult<(f64, bool, f64)> {
     let family = linear::SpeedFamily::pipe(&pipe.inner);
     let opts = search(resolution, None)?;
-    let b = interruptible(py_, || {
-        linear::critical_speed(&family, v_max, "v_max", "flow_speed", &opts)
+    let b = interruptible(py_, |monitor| {
+        linear::critical_speed(&family, v_max, "v_max", "flow_speed", &opts, monitor)
     })?;
     py(b).map(boundary_tuple)
 }
@@ -208,8 +208,8 @@ pub fn stability_boundaries(
 ) -> PyResult<Vec<(f64, bool, f64)>> {
     let family = linear::SpeedFamily::pipe(&pipe.inner);
     let opts = search(resolution, n_scan)?;
-    let b = interruptible(py_, || {
-        linear::stability_boundaries(&family, v_max, "v_max", &opts)
+    let b = interruptible(py_, |monitor| {
+        linear::stability_boundaries(&family, v_max, "v_max", &opts, monitor)
     })?;
     py(b).map(|v| v.into_iter().map(boundary_tuple).collect())
 }
@@ -226,8 +226,8 @@ pub fn dimensionless_critical_speed(
 ) -> PyResult<(f64, bool, f64)> {
     let family = py(linear::SpeedFamily::dimensionless(beta, n_elements))?;
     let opts = search(resolution, None)?;
-    let b = interruptible(py_, || {
-        linear::critical_speed(&family, u_max, "u_max", "u", &opts)
+    let b = interruptible(py_, |monitor| {
+        linear::critical_speed(&family, u_max, "u_max", "u", &opts, monitor)
     })?;
     py(b).map(boundary_tuple)
 }
@@ -245,8 +245,8 @@ pub fn dimensionless_stability_boundaries(
 ) -> PyResult<Vec<(f64, bool, f64)>> {
     let family = py(linear::SpeedFamily::dimensionless(beta, n_elements))?;
     let opts = search(resolution, n_scan)?;
-    let b = interruptible(py_, || {
-        linear::stability_boundaries(&family, u_max, "u_max", &opts)
+    let b = interruptible(py_, |monitor| {
+        linear::stability_boundaries(&family, u_max, "u_max", &opts, monitor)
     })?;
     py(b).map(|v| v.into_iter().map(boundary_tuple).collect())
 }
@@ -334,7 +334,7 @@ pub fn closed_loop<'py>(
         None => None,
     };
     let res = interruptible_detached(py_, move || {
-        pipe_core::closed_loop::analyse(&s, form, dt, integrator, spec.as_ref())
+        pipe_core::control::design::analyse(&s, form, dt, integrator, spec.as_ref())
     })?;
     let cl = py(res)?;
     Ok((
@@ -353,7 +353,7 @@ pub fn output_matrix<'py>(
     pipe: &CorePipe,
     outputs: Vec<String>,
 ) -> PyResult<(Bound<'py, PyAny>, Vec<String>, Vec<&'static str>)> {
-    use pipe_core::sensors::{output_rows, Output};
+    use pipe_core::control::sensors::{output_rows, Output};
     let outs = outputs
         .iter()
         .map(|s| py(Output::parse(s)))
@@ -412,9 +412,10 @@ pub fn discrete_plant<'py>(
     let integrator = py(Integrator::parse(integrator, beta, gamma, rho_inf))?;
     py(integrator.coeffs(dt))?;
     let nodes = nodes_of(pipe, &actuators)?;
-    let p = py(
-        py_.detach(|| pipe_core::closed_loop::discrete_plant(&s, form, dt, integrator, &nodes))
-    )?;
+    let p =
+        py(py_.detach(|| {
+            pipe_core::control::design::discrete_plant(&s, form, dt, integrator, &nodes)
+        }))?;
     Ok((
         faer_to_numpy(py_, &p.phi)?,
         faer_to_numpy(py_, &p.gamma)?,
@@ -447,7 +448,7 @@ pub fn closed_loop_base<'py>(
         .inner
         .resolve_for(&pipe.inner, flow_speed, form, integrator, dt))?;
     let p = py(py_.detach(|| {
-        pipe_core::closed_loop::closed_loop_with_base(&s, form, dt, integrator, &spec)
+        pipe_core::control::design::closed_loop_with_base(&s, form, dt, integrator, &spec)
     }))?;
     Ok((
         faer_to_numpy(py_, &p.phi)?,
@@ -478,5 +479,5 @@ pub fn actuator_matrix<'py>(
 #[pyfunction]
 pub fn base_inertia<'py>(py_: Python<'py>, pipe: &CorePipe) -> Bound<'py, PyArray1<f64>> {
     let model = Model::new(pipe.inner.section(0.0), Formulation::Paper);
-    pipe_core::closed_loop::base_inertia(&model).into_pyarray(py_)
+    pipe_core::control::design::base_inertia(&model).into_pyarray(py_)
 }

@@ -4,13 +4,12 @@
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::conversion::{f64_arg, f64_vec_arg, opt_f64_arg, usize_arg};
+use crate::conversion::{f64_arg, f64_vec_arg, opt_f64_arg, reduce_with, usize_arg};
 use crate::error::py;
-use crate::simulation::reduce_with;
+use pipe_core::control::sensors::{Feedback, Gain, Output, Sensing};
 use pipe_core::control::{ControlLaw, Weighting};
-use pipe_core::params::{Orientation, Spring};
-use pipe_core::sensors::{Feedback, Gain, Output, Sensing};
-use pipe_core::simulation::Control;
+use pipe_core::model::params::{Orientation, Spring};
+use pipe_core::spec::Control;
 use pipe_core::{Inertia, Pipe};
 
 /// Validated pipe properties (SI). Built by `pipeflow.Pipe`.
@@ -46,7 +45,10 @@ impl CorePipe {
             py::<()>(Err(pipe_core::Error::invalid(
                 "n_elements",
                 n_elements.repr().map(|r| r.to_string()).unwrap_or_default(),
-                format!("an integer in [1, {}]", pipe_core::params::MAX_ELEMENTS),
+                format!(
+                    "an integer in [1, {}]",
+                    pipe_core::model::params::MAX_ELEMENTS
+                ),
             )))
             .unwrap_err()
         })?;

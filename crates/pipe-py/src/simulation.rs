@@ -1,4 +1,4 @@
-//! `Simulation`: the typed spec of one run (`pipe_core::simulation::Simulation`), built
+//! `Simulation`: the typed spec of one run (`pipe_core::spec::Simulation`), built
 //! by `pipeflow.Simulation` (the one home of the defaults: this constructor has none),
 //! and `run_simulations`, the one engine of whole runs: the runs go to the rayon pool on
 //! a worker thread while this thread, holding the GIL only briefly, reports progress and
@@ -11,13 +11,12 @@ use std::time::Duration;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::conversion::{f64_arg, f64_array_arg, outcome_dict, usize_arg};
+use crate::conversion::{f64_arg, f64_array_arg, outcome_dict, reduce_with, usize_arg};
 use crate::error::{py, CoreError};
 use crate::pipe::{CoreControl, CorePipe};
-use pipe_core::assembly::Formulation;
-use pipe_core::simulation::{
-    self as core, Corrector, FlowSpeed, Integrator, Limits, Monitor, Record, Start,
-};
+use pipe_core::model::assembly::Formulation;
+use pipe_core::run::{run_many, Failure, Monitor, Outcome, CHECK_EVERY};
+use pipe_core::spec::{self as core, Corrector, Cpu, FlowSpeed, Integrator, Limits, Record, Start};
 
 /// How often the waiting thread looks at signals and reports progress.
 const POLL: Duration = Duration::from_millis(50);
@@ -93,6 +92,7 @@ impl Simulation {
             limits: Limits {
                 max_record_bytes: usize_arg("max_record_bytes", max_record_bytes)?,
             },
+            cpu: cpu_from_env()?,
         };
         py(inner.validate())?;
         let kwargs = PyDict::new(py_);
@@ -139,27 +139,6 @@ impl Simulation {
     }
 }
 
-/// `(_rebuild, (type(obj), kwargs))`: pickles a keyword-only pyclass through its
-/// constructor (which validates again).
-pub fn reduce_with<'py>(
-    obj: &Bound<'py, PyAny>,
-    kwargs: Bound<'py, PyDict>,
-) -> PyResult<Bound<'py, PyTuple>> {
-    let py_ = obj.py();
-    let rebuild = py_.import("pipeflow._core")?.getattr("_rebuild")?;
-    let args = PyTuple::new(py_, [obj.get_type().into_any(), kwargs.into_any()])?;
-    PyTuple::new(py_, [rebuild, args.into_any()])
-}
-
-/// Rebuilds a pyclass from its constructor's keyword arguments (pickling).
-#[pyfunction]
-pub fn _rebuild<'py>(
-    cls: &Bound<'py, PyAny>,
-    kwargs: &Bound<'py, PyDict>,
-) -> PyResult<Bound<'py, PyAny>> {
-    cls.call((), Some(kwargs))
-}
-
 /// N = round(duration/dt), the one step-count rule (an error unless duration/dt is within
 /// 1e-9·N of an integer).
 #[pyfunction]
@@ -189,9 +168,7 @@ pub fn run_simulations<'py>(
         let rx = std::sync::Mutex::new(rx);
         let (sims, monitor) = (&sims, &monitor);
         scope.spawn(move || {
-            use rayon::prelude::*;
-            let out: Vec<_> = sims.par_iter().map(|s| s.run_monitored(monitor)).collect();
-            let _ = tx.send(out);
+            let _ = tx.send(run_many(sims, monitor));
         });
         loop {
             let got = py_.detach(|| match rx.lock() {
@@ -238,6 +215,15 @@ pub fn run_simulations<'py>(
     Ok(out)
 }
 
+/// The CPU code path from the environment variable `PIPEFLOW_CPU` (unset, empty or
+/// "auto": AVX2 where the CPU has it; "baseline": baseline x86-64, for valgrind): read
+/// here, at the boundary, once per spec; any other value is an `InvalidParameterError`
+/// naming the variable.
+fn cpu_from_env() -> PyResult<Cpu> {
+    let value = std::env::var("PIPEFLOW_CPU").unwrap_or_default();
+    py(Cpu::parse("PIPEFLOW_CPU", &value))
+}
+
 /// The base-acceleration record of a spec, if any (for the stepper).
 pub fn base_record(sim: &core::Simulation) -> Option<&[f64]> {
     sim.base_acceleration.as_deref()
@@ -259,7 +245,7 @@ pub fn run_external<'py>(
     let mut command = |t: f64, y: &[f64], u: &mut [f64]| -> pipe_core::Result<()> {
         k += 1;
         let call = || -> PyResult<Vec<f64>> {
-            if k % pipe_core::simulation::CHECK_EVERY == 0 {
+            if k % CHECK_EVERY == 0 {
                 py_.check_signals()?;
             }
             let out = law.call1((t, numpy::PyArray1::from_slice(py_, y)))?;
@@ -295,7 +281,7 @@ pub fn run_external<'py>(
 /// or None) for a run that failed.
 fn outcome_object<'py>(
     py_: Python<'py>,
-    r: std::result::Result<pipe_core::simulation::Outcome, pipe_core::simulation::Failure>,
+    r: std::result::Result<Outcome, Failure>,
 ) -> PyResult<Bound<'py, PyAny>> {
     match r {
         Ok(o) => Ok(outcome_dict(py_, o)?.into_any()),

@@ -10,8 +10,9 @@ use pyo3::types::{PyDict, PyTuple};
 use crate::conversion::{stats_dict, trajectory_dict};
 use crate::error::py;
 use crate::simulation::{base_record, Simulation};
-use pipe_core::simulation::{self as core, CHECK_EVERY};
-use pipe_core::stepper::{Snapshot, Stepper as CoreStepper, Trajectory};
+use pipe_core::run::{Trajectory, CHECK_EVERY};
+use pipe_core::spec as core;
+use pipe_core::step::{Snapshot, Stepper as CoreStepper};
 
 /// Step-by-step simulation of a spec. See `pipeflow.Stepper`.
 #[pyclass(module = "pipeflow._core", name = "Stepper")]

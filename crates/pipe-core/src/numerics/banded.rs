@@ -58,6 +58,42 @@ pub struct BandLu {
     /// Pivoted factorisations since the last attempt without interchanges (a nodal matrix
     /// retries the cheaper elimination every [`NODAL_RETRY`] of them).
     since_retry: u32,
+    /// Whether a failed elimination without interchanges left the band holding partial
+    /// factors ([`Factored::Refill`]): it must be assembled again before it is factorised.
+    spent: bool,
+}
+
+/// An assembly of a nodal matrix in progress ([`BandLu::assembly`]): element blocks are
+/// pushed in element order j = 0, 1, …, which the handle counts itself, so no other order
+/// can be written; dropping it checks that every element was pushed.
+#[derive(Debug)]
+pub struct Assembly<'a> {
+    lu: &'a mut BandLu,
+    next: usize,
+}
+
+impl Assembly<'_> {
+    /// Writes the next element's 6 × 6 block, already in global components and scaled
+    /// (rows and columns 3j − 3 … 3j + 2 for element j, the clamped root's three dropped
+    /// for j = 0).
+    #[inline(always)]
+    pub fn push(&mut self, g: &[[f64; 6]; 6]) {
+        self.lu.put_element(self.next, g);
+        self.next += 1;
+    }
+}
+
+impl Drop for Assembly<'_> {
+    fn drop(&mut self) {
+        // (not while unwinding: a second panic would abort)
+        if !std::thread::panicking() {
+            assert_eq!(
+                self.next,
+                self.lu.n / 3,
+                "a nodal assembly covers every element, in order"
+            );
+        }
+    }
 }
 
 /// Outcome of [`BandLu::factor_in_place`].
@@ -96,6 +132,7 @@ impl BandLu {
             nodal: false,
             rdiag: Vec::new(),
             since_retry: 0,
+            spent: false,
         }
     }
 
@@ -105,7 +142,7 @@ impl BandLu {
     /// fill), so the update of column 3i + a touches 5 − a rows and columns instead of 5.
     ///
     /// The matrix is assembled already scaled, as S A S with the DOF scaling `s` (the
-    /// stepper's l·θ, see the module docs): by [`BandLu::put_element`] element by element,
+    /// stepper's l·θ, see the module docs): by an [`Assembly`] element by element,
     /// or by [`BandLu::add`] after [`BandLu::clear`]. [`BandLu::solve`] and
     /// [`BandLu::solve_transpose`] return x = A⁻¹ b (they apply S on both sides).
     pub fn nodal(s: Vec<f64>) -> Self {
@@ -119,15 +156,20 @@ impl BandLu {
         lu
     }
 
-    /// Writes element j's 6 × 6 block (rows and columns 3j − 3 … 3j + 2, the clamped root's
-    /// three dropped for j = 0) into a nodal matrix ([`BandLu::nodal`]) assembled in element
-    /// order j = 0, 1, …: the block's entries of node j + 1 are written, those of node j's
-    /// diagonal block added (element j − 1 wrote them), so no clearing pass is needed.
-    /// Element 0 starts an assembly (clearing the band first only if a pivoted LU filled
-    /// it).
+    /// Starts an assembly of a nodal matrix ([`BandLu::nodal`]) element by element: the
+    /// only way to write element blocks (see [`Assembly`]). The blocks of node j + 1 are
+    /// written and those of node j's diagonal block added (element j − 1 wrote them), so
+    /// no clearing pass is needed; the band is cleared first only if a pivoted LU filled it.
     #[inline(always)]
-    pub fn put_element(&mut self, j: usize, g: &[[f64; 6]; 6]) {
-        debug_assert!(self.nodal);
+    pub fn assembly(&mut self) -> Assembly<'_> {
+        assert!(self.nodal, "for nodal matrices");
+        self.spent = false;
+        Assembly { lu: self, next: 0 }
+    }
+
+    /// Writes element j's block; called by [`Assembly::push`] only, for j = 0, 1, … in
+    /// order (element 0 starts an assembly).
+    fn put_element(&mut self, j: usize, g: &[[f64; 6]; 6]) {
         // entry (row b + p, column b + q) of rows b … b+5 lies at p·15 + q + 5 of their block
         if j == 0 {
             if self.fill_dirty {
@@ -164,12 +206,17 @@ impl BandLu {
     #[inline(always)]
     pub fn factor_in_place(&mut self) -> Factored {
         assert!(self.nodal, "for nodal matrices");
+        assert!(
+            !self.spent,
+            "a spent band (Factored::Refill) must be assembled again"
+        );
         if self.try_unpivoted {
             if self.eliminate_nodal() {
                 return Factored::Done;
             }
             self.try_unpivoted = false;
             self.since_retry = 0;
+            self.spent = true;
             // (the band holds partial factors in its profile and zeros elsewhere)
             return Factored::Refill;
         }
@@ -286,6 +333,7 @@ impl BandLu {
     /// Sets every entry to zero (before a new assembly). Only the band `kl + ku + 1` wide
     /// is written unless a pivoted factorisation has filled the columns beyond it.
     pub fn clear(&mut self) {
+        self.spent = false;
         if self.fill_dirty {
             self.ab.fill(0.0);
             self.fill_dirty = false;
@@ -816,8 +864,8 @@ mod tests {
 
     #[test]
     fn scaled_rotations_keep_fine_meshes_without_interchanges() {
-        use crate::simulation::Simulation;
-        use crate::stepper::Stepper;
+        use crate::spec::Simulation;
+        use crate::step::Stepper;
         let mut p = crate::Pipe::lin_tsai_1997();
         p.n_elements = 1000;
         let st = Stepper::new(&Simulation::paper(p, 22.0, 1)).unwrap();
@@ -959,6 +1007,7 @@ mod tests {
         lu = {
             // refill as an assembler would: the same entries again, over the spent band
             let mut again = lu.clone();
+            again.spent = false; // (what starting an assembly does)
             for i in 0..3 * m {
                 for j in i.saturating_sub(5)..=(i + 5).min(3 * m - 1) {
                     let v = a.get(i, j);

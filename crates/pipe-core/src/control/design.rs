@@ -24,11 +24,12 @@
 //! the bending motion. Φ has 6n multipliers, 2n of them zero (the step annihilates the
 //! equilibrium residual M D̈ + C Ḋ + K D − R).
 
-use crate::assembly::{Formulation, Model};
-use crate::control::{ControlLaw, ControlSpec};
+use crate::control::law::{ControlLaw, ControlSpec, Weighting};
+use crate::control::sensors::{output_rows, Estimator, Gain, Output};
 use crate::error::{Error, Result};
-use crate::params::Section;
-use crate::simulation::Integrator;
+use crate::model::assembly::{Formulation, Model};
+use crate::model::params::{Pipe, Section};
+use crate::numerics::newmark::Integrator;
 use faer::linalg::solvers::Solve;
 use faer::{c64, Mat};
 
@@ -74,7 +75,7 @@ pub fn step_map(
 }
 
 /// The exact one-step map of the integrator with explicit inputs (the open-loop plant of
-/// the explicit laws, [`crate::sensors`]), unscaled:
+/// the explicit laws, [`crate::control::sensors`]), unscaled:
 /// ```text
 /// z_{k+1} = Φ z_k + Γ u_k + Γ_g a_g(t_{k+1}),   u_k = F^{k+1} (the moments of the new level)
 /// z = (D, Ḋ, D̈) over the bending DOFs (w, θ of nodes 1 … n)            Newmark
@@ -159,7 +160,8 @@ pub fn closed_loop_with_base(
 pub fn base_inertia(model: &Model) -> Vec<f64> {
     let mut out = vec![0.0; model.n_dof()];
     for j in 0..model.n_elements() {
-        let mr = crate::element::matvec(&model.element(j).m, &[0.0, 1.0, 0.0, 0.0, 1.0, 0.0]);
+        let mr =
+            crate::model::element::matvec(&model.element(j).m, &[0.0, 1.0, 0.0, 0.0, 1.0, 0.0]);
         model.scatter_add(&mut out, j, &mr);
     }
     out
@@ -327,7 +329,7 @@ fn build_map(
         if carries_f || am != 0.0 {
             rhat = rhat - &m * &a * faer::Scale(am) - (&k * &d + &cm * &v) * faer::Scale(af);
             if rf > 0 {
-                rhat = rhat + &h * &fprev * faer::Scale(af);
+                rhat += &h * &fprev * faer::Scale(af);
             }
         }
         if with_base {
@@ -435,17 +437,96 @@ pub fn analyse(
     })
 }
 
+/// G_ref = (Q*/W)(1−α_f)(K̂_ref⁻¹ H_ref)ᵀ on the reference mesh (n_ref elements, Δt_ref, the
+/// straight pipe at `flow_speed`), r × 3 n_ref row-major (see [`Weighting::Reference`]).
+pub fn reference_gain(
+    pipe: &Pipe,
+    flow_speed: f64,
+    formulation: Formulation,
+    integrator: Integrator,
+    spec: &ControlSpec,
+) -> Result<Vec<f64>> {
+    use faer::linalg::solvers::Solve;
+    let n_ref = Weighting::N_REF as usize;
+    let mut p = pipe.clone();
+    p.n_elements = n_ref;
+    let model = Model::new(p.section(flow_speed), formulation);
+    let (m, c, k) = model.linear_matrices();
+    let co = integrator.coeffs(Weighting::DT_REF)?.a;
+    let (am, af) = integrator.alphas();
+    let (wm, wl) = (1.0 - am, 1.0 - af);
+    let khat = &k * faer::Scale(wl) + &m * faer::Scale(wm * co[0]) + &c * faer::Scale(wl * co[1]);
+    let n = khat.nrows();
+    let r = spec.r();
+    let stride = pipe.n_elements / n_ref;
+    let mut h = faer::Mat::<f64>::zeros(n, r);
+    for i in 0..r {
+        h[(3 * (spec.nodes[i] / stride) - 1, i)] = 1.0;
+    }
+    let z = khat.partial_piv_lu().solve(&h);
+    let scale = spec.kappa() * wl;
+    let mut g = vec![0.0; r * n];
+    for i in 0..r {
+        for kk in 0..n {
+            g[i * n + kk] = scale * z[(kk, i)];
+        }
+    }
+    if g.iter().any(|x| !x.is_finite()) {
+        return Err(Error::Eigen(
+            "non-finite reference gain (singular K̂_ref)".into(),
+        ));
+    }
+    Ok(g)
+}
+
+/// The steady-state Kalman filter of an explicit gain law that measures `outputs`: its
+/// predictor runs on the linearised discrete plant of the stepper ([`discrete_plant`] at
+/// Δt with the integrator's map, moments at the actuator nodes of `spec`) with the output
+/// rows of `outputs` on that plant's bending state, and the filter gain `gain` (n_z × m).
+pub fn estimator(
+    model: &Model,
+    spec: &ControlSpec,
+    dt: f64,
+    integrator: Integrator,
+    outputs: &[Output],
+    gain: &Gain,
+) -> Result<Estimator> {
+    let plant = discrete_plant(
+        &model.section,
+        model.formulation,
+        dt,
+        integrator,
+        &spec.nodes,
+    )?;
+    let n_z = plant.phi.nrows();
+    let r = spec.r();
+    let rows = output_rows(model, outputs)?;
+    let n_dof = model.n_dof();
+    let m = outputs.len();
+    let mut c = vec![0.0; m * n_z];
+    for i in 0..m {
+        for (jj, &g) in plant.bending.iter().enumerate() {
+            c[i * n_z + jj] = rows[i * n_dof + g];
+        }
+    }
+    let phi = (0..n_z * n_z)
+        .map(|k| plant.phi[(k / n_z, k % n_z)])
+        .collect();
+    let gamma = (0..n_z * r).map(|k| plant.gamma[(k / r, k % r)]).collect();
+    Ok(Estimator::new(phi, gamma, c, gain))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::Pipe;
+    use crate::model::params::Pipe;
 
     #[test]
     fn uncontrolled_map_matches_linear_stability() {
         // Without control the map is the Newmark (trapezoidal) image of the linear
         // problem: |μ| > 1 exactly when a mode has Re λ > 0.
         let p = Pipe::lin_tsai_1997();
-        let nm = Integrator::Newmark(crate::newmark::NewmarkParams::default());
+        let nm = Integrator::Newmark(crate::numerics::newmark::NewmarkParams::default());
         let s18 = analyse(&p.section(18.0), Formulation::Paper, 1e-3, nm, None).unwrap();
         let s22 = analyse(&p.section(22.0), Formulation::Paper, 1e-3, nm, None).unwrap();
         assert!(
@@ -469,7 +550,7 @@ mod tests {
         let p = Pipe::lin_tsai_1997();
         let sec = p.section(22.0);
         for integ in [
-            Integrator::Newmark(crate::newmark::NewmarkParams::default()),
+            Integrator::Newmark(crate::numerics::newmark::NewmarkParams::default()),
             Integrator::parse("generalized_alpha", 0.0, 0.0, 0.9).unwrap(),
         ] {
             let plant = discrete_plant(&sec, Formulation::Paper, 1e-3, integ, &[5]).unwrap();

@@ -12,8 +12,8 @@
 //! together: (I + κ ZᵀZ) F = −κ Zᵀ D₀, an r × r symmetric positive definite system.
 //! The `Lagged` law uses the previous displacement instead: F = −κ Zᵀ Dᵗ.
 
-use crate::banded::BandLu;
 use crate::error::{check_non_negative, Error, Result};
+use crate::numerics::banded::BandLu;
 
 /// Which displacement the feedback uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -23,7 +23,7 @@ pub enum ControlLaw {
     Instantaneous,
     /// F^{t+Δt} = −κ Hᵀ K̂⁻ᵀ Dᵗ (the previous state), for comparison.
     Lagged,
-    /// Explicit linear feedback u_k = −K ỹ_k from the sensors (see [`crate::sensors`]).
+    /// Explicit linear feedback u_k = −K ỹ_k from the sensors (see [`crate::control::sensors`]).
     Gain,
     /// Explicit moments commanded by the caller at every step (a controller outside the
     /// core, e.g. a Python callable), through the same sensors and actuator model.
@@ -126,9 +126,9 @@ impl Weighting {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct StateWeight {
     /// Q_e for [`Weighting::Consistent`] (the straight pipe's frame); `None` for nodal.
-    pub element: Option<crate::element::Mat6>,
-    /// Q_e packed for products where it is split ([`crate::element::Split`]).
-    pub packed: Option<crate::element::Split>,
+    pub element: Option<crate::model::element::Mat6>,
+    /// Q_e packed for products where it is split ([`crate::model::element::Split`]).
+    pub packed: Option<crate::model::element::Split>,
     /// For [`Weighting::Reference`]: every how many nodes a reference node falls, and the
     /// gain G_ref (r × 3 n_ref, row-major), set by [`ControlSpec::set_reference_gain`].
     pub reference: Option<(usize, Vec<f64>)>,
@@ -158,7 +158,7 @@ pub struct ControlSpec {
     /// Q on the mesh (set by [`ControlSpec::weighted`]).
     pub q: StateWeight,
     /// Sensors and gain of the explicit laws (checked on the mesh).
-    pub feedback: crate::sensors::Feedback,
+    pub feedback: crate::control::sensors::Feedback,
     /// Actuator lag τ [s] of the explicit laws, if any.
     pub lag: Option<f64>,
 }
@@ -191,14 +191,17 @@ impl ControlSpec {
             Weighting::Consistent => {
                 let l = length / n_elements as f64;
                 let s = self.q_star * Weighting::N_REF / length;
-                let (mass, slope) = (crate::element::mass(l, 1.0), crate::element::slope_gram(l));
-                let qe: crate::element::Mat6 = std::array::from_fn(|a| {
+                let (mass, slope) = (
+                    crate::model::element::mass(l, 1.0),
+                    crate::model::element::slope_gram(l),
+                );
+                let qe: crate::model::element::Mat6 = std::array::from_fn(|a| {
                     std::array::from_fn(|b| s * (mass[a][b] + slope[a][b]))
                 });
                 StateWeight {
                     reference: None,
                     element: Some(qe),
-                    packed: crate::element::Split::new(&qe),
+                    packed: crate::model::element::Split::new(&qe),
                     law_scale: (Weighting::DT_REF / dt).powi(2),
                     cost_scale: dt / Weighting::DT_REF,
                 }
@@ -241,9 +244,9 @@ impl ControlSpec {
                     let xe = gather(x, j);
                     let ye = match &self.q.packed {
                         Some(p) => p.mul(&xe),
-                        None => crate::element::matvec(qe, &xe),
+                        None => crate::model::element::matvec(qe, &xe),
                     };
-                    crate::assembly::Model::scatter_dofs(y, j, &ye);
+                    crate::model::assembly::Model::scatter_dofs(y, j, &ye);
                 }
             }
         }
@@ -403,7 +406,7 @@ impl ControlSpec {
             Some(qe) => (0..d.len() / 3)
                 .map(|j| {
                     let de = gather(d, j);
-                    let qd = crate::element::matvec(qe, &de);
+                    let qd = crate::model::element::matvec(qe, &de);
                     (0..6).map(|a| de[a] * qd[a]).sum::<f64>()
                 })
                 .sum(),
@@ -585,7 +588,7 @@ impl Controller {
 /// The six global DOFs of element j of a vector over nodes 1 … n (zeros at the root).
 #[inline(always)]
 fn gather(x: &[f64], j: usize) -> [f64; 6] {
-    crate::assembly::Model::gather_dofs(x, j)
+    crate::model::assembly::Model::gather_dofs(x, j)
 }
 
 /// Solves the small system S x = b in place (Gaussian elimination with partial pivoting;

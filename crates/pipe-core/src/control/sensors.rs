@@ -14,8 +14,8 @@
 //! every time level t_k, adds seeded Gaussian noise ε_k ~ N(0, σ²) and delivers the
 //! sample d steps later: ỹ_k = y_{k−d} + ε_{k−d} (zero before the first sample arrives).
 //!
-//! The **explicit laws** ([`crate::control::ControlLaw::Gain`] and
-//! [`crate::control::ControlLaw::External`]) command u_k over the step from t_k to
+//! The **explicit laws** ([`crate::control::law::ControlLaw::Gain`] and
+//! [`crate::control::law::ControlLaw::External`]) command u_k over the step from t_k to
 //! t_{k+1}: u_k = −K ỹ_k (gain), or a moment given by the caller each step (external). The
 //! actuator saturates the command, |u| ≤ max_moment, and, with a lag τ, follows it as the
 //! zero-order-hold solution of τ Ḟ + F = u: F^{k+1} = e^{−Δt/τ} F^k + (1 − e^{−Δt/τ}) u_k
@@ -23,9 +23,9 @@
 //! (12): Newmark's step solves K̂ D^{k+1} = R̂ + H F^{k+1}; generalized-α's applies the
 //! two-level load (1 − α_f) H F^{k+1} + α_f H F^k. F^{k+1} is what is recorded and costed.
 
-use crate::assembly::Model;
-use crate::element;
 use crate::error::{Error, Result};
+use crate::model::assembly::Model;
+use crate::model::element;
 
 /// What an output measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -572,8 +572,8 @@ impl SensorState {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::assembly::Formulation;
-    use crate::params::Pipe;
+    use crate::model::assembly::Formulation;
+    use crate::model::params::Pipe;
 
     #[test]
     fn outputs_parse_and_name() {

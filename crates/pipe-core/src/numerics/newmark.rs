@@ -7,7 +7,7 @@
 //! The paper calls (β, γ) (α, δ) and uses the average-acceleration rule
 //! α = 1/4, δ = 1/2 ([`NewmarkParams::AVERAGE_ACCELERATION`]): second-order accurate
 //! (γ = 1/2) and unconditionally stable for linear systems (β ≥ γ/2 ≥ 1/4); γ > 1/2
-//! adds numerical damping. Here β is Newmark's, not the mass ratio of [`crate::params`].
+//! adds numerical damping. Here β is Newmark's, not the mass ratio of [`crate::model::params`].
 
 use crate::error::{check_positive, Error, Result};
 
@@ -140,6 +140,66 @@ impl GeneralizedAlpha {
             beta,
             gamma,
         })
+    }
+}
+
+/// The time integrator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum Integrator {
+    /// Newmark (β, γ) = the paper's (α, δ), eqs. (5), (9).
+    Newmark(NewmarkParams),
+    /// Generalized-α (Chung & Hulbert 1993) with the spectral radius at infinity ρ∞.
+    GeneralizedAlpha(GeneralizedAlpha),
+}
+
+impl Integrator {
+    /// Accepted names, in the order the Python layer and the CLI list them.
+    pub const NAMES: [&'static str; 2] = ["newmark", "generalized_alpha"];
+    /// The name of this integrator.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Integrator::Newmark(_) => "newmark",
+            Integrator::GeneralizedAlpha(_) => "generalized_alpha",
+        }
+    }
+    /// Parses a name with its parameters (β, γ for Newmark; ρ∞ for generalized-α).
+    pub fn parse(name: &str, beta: f64, gamma: f64, rho_inf: f64) -> Result<Self> {
+        match name {
+            "newmark" => Ok(Integrator::Newmark(NewmarkParams { beta, gamma })),
+            "generalized_alpha" => Ok(Integrator::GeneralizedAlpha(GeneralizedAlpha::new(
+                rho_inf,
+            )?)),
+            _ => Err(Error::invalid(
+                "integrator",
+                format!("{name:?}"),
+                "\"newmark\" or \"generalized_alpha\"",
+            )),
+        }
+    }
+    /// The Newmark (β, γ) that the displacement and velocity updates use.
+    pub fn newmark(&self) -> NewmarkParams {
+        match self {
+            Integrator::Newmark(p) => *p,
+            Integrator::GeneralizedAlpha(g) => NewmarkParams {
+                beta: g.beta,
+                gamma: g.gamma,
+            },
+        }
+    }
+    /// (α_m, α_f): both zero for Newmark.
+    pub fn alphas(&self) -> (f64, f64) {
+        match self {
+            Integrator::Newmark(_) => (0.0, 0.0),
+            Integrator::GeneralizedAlpha(g) => (g.alpha_m, g.alpha_f),
+        }
+    }
+    /// The integration constants a0 … a7 for Δt (validated).
+    pub fn coeffs(&self, dt: f64) -> Result<NewmarkCoeffs> {
+        match self {
+            Integrator::Newmark(p) => NewmarkCoeffs::new(dt, *p),
+            Integrator::GeneralizedAlpha(g) => NewmarkCoeffs::compute(dt, g.beta, g.gamma),
+        }
     }
 }
 

@@ -1,45 +1,37 @@
 //! One simulation as typed data: [`Simulation`] is everything a run of the non-linear
-//! model (paper §2–3, eqs. (1)–(9), (12), (21), (A7)) needs, [`Simulation::validate`] is
-//! the only validator of a run, and [`Simulation::run`] / [`run_many`] execute it.
+//! model (paper §2–3, eqs. (1)–(9), (12), (21), (A7)) needs, and [`Simulation::validate`]
+//! is the only validator of a run. No run code lives here: [`crate::step::Stepper`] takes
+//! a validated spec to its state at t = 0, and [`crate::run`] executes whole runs.
 //!
 //! ```text
 //! Simulation { pipe, flow_speed, formulation, dt, n_steps, integrator, iterations,
-//!              control, start, base_acceleration, record, limits }
-//! Stepper::new(&sim)      the state at t = 0 (start shape, Ḋ⁰ = 0, D̈⁰ from (1))
-//! sim.run()               N steps, recording what `record` asks every `every` steps
-//! run_many(&sims, &mon)   many runs on the rayon pool, in order, failures per run
+//!              corrector, control, start, base_acceleration, record, limits }
 //! ```
 //!
 //! The spec has no defaults of its own: the Python layer (`pipeflow.Simulation`) is the
-//! one home of the defaults and their documentation. The options that later work adds
-//! have their place already, as enums rather than more positional fields: the
-//! [`Integrator`], the [`FlowSpeed`] (a constant, or samples of v(t)), the control law
-//! ([`ControlLaw`]) and the resource [`Limits`].
+//! one home of the defaults and their documentation ([`Simulation::paper`] is the
+//! paper's settings, a convenience for Rust users and tests). The options are enums
+//! rather than more positional fields: the [`Integrator`], the [`Corrector`], the
+//! [`FlowSpeed`] (a constant, or samples of v(t)), the control law ([`ControlLaw`]) and
+//! the resource [`Limits`].
 //!
 //! The initial state ([`Start`]) is either the non-linear static shape at v = 0 under the
 //! transverse tip dead force that gives the requested tip w
 //! ([`crate::statics::deflection_with_tip_w`]), or a given displacement; the pipe starts
 //! at rest with D̈⁰ from (1) with the flow on.
-//!
-//! Long runs can be watched and cancelled from another thread through a [`Monitor`]
-//! (steps done, a cancel flag checked every [`CHECK_EVERY`] steps). A run that fails
-//! after it started (divergence, cancellation) returns what it had recorded up to the
-//! last finite step in [`Failure::partial`].
 
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-
-use crate::assembly::{Formulation, Model};
-use crate::control::{ControlLaw, ControlSpec, Weighting};
-use crate::diagnostics::{Accumulator, Diagnostics};
-use crate::error::{check_non_negative, Error, Result};
-use crate::newmark::{GeneralizedAlpha, NewmarkCoeffs, NewmarkParams};
-use crate::params::Pipe;
-use crate::sensors::Feedback;
+use crate::control::design::reference_gain;
+use crate::control::law::{ControlLaw, ControlSpec, Weighting};
+use crate::control::sensors::Feedback;
+use crate::error::{shown, Error, Result};
+use crate::model::assembly::{Formulation, Model};
+use crate::model::params::Pipe;
+pub use crate::numerics::corrector::Corrector;
+pub use crate::numerics::cpu::Cpu;
+pub use crate::numerics::newmark::Integrator;
+use crate::numerics::newmark::NewmarkParams;
 use crate::statics::deflection_with_tip_w;
-use crate::stepper::{Stats, Stepper, Trajectory};
 
-/// Steps between two looks at the [`Monitor`] (progress count and cancel flag).
-pub const CHECK_EVERY: usize = 64;
 /// The largest number of steps a run accepts (N ≤ 2⁵³, exact in f64: t = k Δt).
 pub const MAX_STEPS: usize = 1 << 53;
 
@@ -92,103 +84,6 @@ impl FlowSpeed {
     }
 }
 
-/// The time integrator.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[non_exhaustive]
-pub enum Integrator {
-    /// Newmark (β, γ) = the paper's (α, δ), eqs. (5), (9).
-    Newmark(NewmarkParams),
-    /// Generalized-α (Chung & Hulbert 1993) with the spectral radius at infinity ρ∞.
-    GeneralizedAlpha(GeneralizedAlpha),
-}
-
-impl Integrator {
-    /// Accepted names, in the order the Python layer and the CLI list them.
-    pub const NAMES: [&'static str; 2] = ["newmark", "generalized_alpha"];
-    /// The name of this integrator.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Integrator::Newmark(_) => "newmark",
-            Integrator::GeneralizedAlpha(_) => "generalized_alpha",
-        }
-    }
-    /// Parses a name with its parameters (β, γ for Newmark; ρ∞ for generalized-α).
-    pub fn parse(name: &str, beta: f64, gamma: f64, rho_inf: f64) -> Result<Self> {
-        match name {
-            "newmark" => Ok(Integrator::Newmark(NewmarkParams { beta, gamma })),
-            "generalized_alpha" => Ok(Integrator::GeneralizedAlpha(GeneralizedAlpha::new(
-                rho_inf,
-            )?)),
-            _ => Err(Error::invalid(
-                "integrator",
-                format!("{name:?}"),
-                "\"newmark\" or \"generalized_alpha\"",
-            )),
-        }
-    }
-    /// The Newmark (β, γ) that the displacement and velocity updates use.
-    pub fn newmark(&self) -> NewmarkParams {
-        match self {
-            Integrator::Newmark(p) => *p,
-            Integrator::GeneralizedAlpha(g) => NewmarkParams {
-                beta: g.beta,
-                gamma: g.gamma,
-            },
-        }
-    }
-    /// (α_m, α_f): both zero for Newmark.
-    pub fn alphas(&self) -> (f64, f64) {
-        match self {
-            Integrator::Newmark(_) => (0.0, 0.0),
-            Integrator::GeneralizedAlpha(g) => (g.alpha_m, g.alpha_f),
-        }
-    }
-    /// The integration constants a0 … a7 for Δt (validated).
-    pub fn coeffs(&self, dt: f64) -> Result<NewmarkCoeffs> {
-        match self {
-            Integrator::Newmark(p) => NewmarkCoeffs::new(dt, *p),
-            Integrator::GeneralizedAlpha(g) => NewmarkCoeffs::compute(dt, g.beta, g.gamma),
-        }
-    }
-}
-
-/// The corrector of a step with `iterations` > 0.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Corrector {
-    /// Newton's method on the step residual with the tangent of the formulation (the
-    /// geometric terms included); stops when the increment, rotations scaled by the
-    /// element length, is below [`crate::stepper::NEWTON_RTOL`] of the state.
-    Newton,
-    /// The earlier fixed-point corrector: rebuild the geometry, K̂ and R_f from the latest
-    /// D and re-solve, until ‖ΔD‖∞ ≤ 1e-10 L (kept for the cross-check with the
-    /// independent NumPy reference).
-    FixedPoint,
-}
-
-impl Corrector {
-    /// Accepted names.
-    pub const NAMES: [&'static str; 2] = ["newton", "fixed_point"];
-    /// Parses a name.
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "newton" => Ok(Corrector::Newton),
-            "fixed_point" => Ok(Corrector::FixedPoint),
-            _ => Err(Error::invalid(
-                "corrector",
-                format!("{s:?}"),
-                "\"newton\" or \"fixed_point\"",
-            )),
-        }
-    }
-    /// The name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Corrector::Newton => "newton",
-            Corrector::FixedPoint => "fixed_point",
-        }
-    }
-}
-
 /// The initial state of a run (at rest; D̈⁰ from (1)).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Start {
@@ -216,7 +111,7 @@ pub struct Control {
     pub law: ControlLaw,
     /// How the state weight of (15) is built.
     pub weighting: Weighting,
-    /// Sensors and gain of the explicit laws (`Gain`, `External`; see [`crate::sensors`]).
+    /// Sensors and gain of the explicit laws (`Gain`, `External`; see [`crate::control::sensors`]).
     pub feedback: Feedback,
     /// First-order actuator lag τ [s] > 0 of the explicit laws, if any.
     pub lag: Option<f64>,
@@ -501,48 +396,8 @@ pub struct Simulation {
     pub record: Record,
     /// Resource limits.
     pub limits: Limits,
-}
-
-/// G_ref = (Q*/W)(1−α_f)(K̂_ref⁻¹ H_ref)ᵀ on the reference mesh (n_ref elements, Δt_ref, the
-/// straight pipe at `flow_speed`), r × 3 n_ref row-major (see [`Weighting::Reference`]).
-pub fn reference_gain(
-    pipe: &Pipe,
-    flow_speed: f64,
-    formulation: Formulation,
-    integrator: Integrator,
-    spec: &ControlSpec,
-) -> Result<Vec<f64>> {
-    use faer::linalg::solvers::Solve;
-    let n_ref = Weighting::N_REF as usize;
-    let mut p = pipe.clone();
-    p.n_elements = n_ref;
-    let model = Model::new(p.section(flow_speed), formulation);
-    let (m, c, k) = model.linear_matrices();
-    let co = integrator.coeffs(Weighting::DT_REF)?.a;
-    let (am, af) = integrator.alphas();
-    let (wm, wl) = (1.0 - am, 1.0 - af);
-    let khat = &k * faer::Scale(wl) + &m * faer::Scale(wm * co[0]) + &c * faer::Scale(wl * co[1]);
-    let n = khat.nrows();
-    let r = spec.r();
-    let stride = pipe.n_elements / n_ref;
-    let mut h = faer::Mat::<f64>::zeros(n, r);
-    for i in 0..r {
-        h[(3 * (spec.nodes[i] / stride) - 1, i)] = 1.0;
-    }
-    let z = khat.partial_piv_lu().solve(&h);
-    let scale = spec.kappa() * wl;
-    let mut g = vec![0.0; r * n];
-    for i in 0..r {
-        for kk in 0..n {
-            g[i * n + kk] = scale * z[(kk, i)];
-        }
-    }
-    if g.iter().any(|x| !x.is_finite()) {
-        return Err(Error::Eigen(
-            "non-finite reference gain (singular K̂_ref)".into(),
-        ));
-    }
-    Ok(g)
+    /// The CPU code path of the step (the same numbers on every path).
+    pub cpu: Cpu,
 }
 
 /// N = round(duration/Δt), the one step-count rule: an error unless duration/Δt is within
@@ -601,6 +456,7 @@ impl Simulation {
             limits: Limits {
                 max_record_bytes: 1 << 32,
             },
+            cpu: Cpu::Auto,
         }
     }
 
@@ -693,7 +549,7 @@ impl Simulation {
                      run, raise dt, record fewer channels (`record`), keep every k-th sample (`every`) or \
                      raise `max_record_bytes`",
                     self.limits.max_record_bytes as f64,
-                    crate::params::shown(self.dt),
+                    shown(self.dt),
                     self.pipe.n_elements,
                     self.record.names()
                 ),
@@ -731,205 +587,12 @@ impl Simulation {
     pub fn base_acceleration_at(&self, k: usize) -> f64 {
         self.base_acceleration.as_ref().map_or(0.0, |b| b[k])
     }
-
-    /// Runs the simulation from t = 0 to N Δt.
-    pub fn run(&self) -> std::result::Result<Outcome, Failure> {
-        self.run_monitored(&Monitor::new())
-    }
-
-    /// As [`Simulation::run`], reporting progress to `monitor` and stopping with
-    /// [`Error::Interrupted`] once it is cancelled.
-    pub fn run_monitored(&self, monitor: &Monitor) -> std::result::Result<Outcome, Failure> {
-        self.run_commanded(monitor, None)
-    }
-
-    /// As [`Simulation::run_monitored`], with the moments of an external controller:
-    /// before each step from t_k, `command(t_k, ỹ_k, u)` writes the commanded moments u_k
-    /// (r values [N·m]) from the measurement ỹ_k (see [`crate::sensors`]); they go through
-    /// the actuator model like the gain law's. An error from `command` ends the run.
-    pub fn run_commanded(
-        &self,
-        monitor: &Monitor,
-        mut command: Option<&mut Command<'_>>,
-    ) -> std::result::Result<Outcome, Failure> {
-        let mut s = Stepper::new(self).map_err(Failure::early)?;
-        let mut u = vec![0.0; s.control_input().len()];
-        let mut out = Trajectory::new(&s, &self.record, self.record.n_samples(self.n_steps))
-            .map_err(Failure::early)?;
-        out.record(&s);
-        let mut diag = Accumulator::new(&s, self.n_steps, self.base_acceleration_at(0));
-        let cost_scale = s.control().map_or(1.0, |c| c.q.cost_scale);
-        let mut cost_integral = 0.0;
-        let every = self.record.every;
-        let mut cost = 0.0;
-        let mut reported = 0;
-        for k in 1..=self.n_steps {
-            if k % CHECK_EVERY == 0 {
-                monitor.done.fetch_add(k - reported, Ordering::Relaxed);
-                reported = k;
-                if monitor.is_cancelled() {
-                    let error = Error::Interrupted {
-                        step: k - 1,
-                        time: s.t(),
-                    };
-                    return Err(Failure::late(error, out, (cost, cost_integral), &s, &diag));
-                }
-            }
-            let stepped = match command.as_mut() {
-                Some(cmd) => cmd(s.t(), s.measurement(), &mut u)
-                    .and_then(|_| s.step_with(self.base_acceleration_at(k), Some(&u))),
-                None => s.step(self.base_acceleration_at(k)),
-            };
-            if let Err(error) = stepped {
-                monitor.done.fetch_add(k - 1 - reported, Ordering::Relaxed);
-                if k % every != 0 {
-                    // keep the last finite sample
-                    out.record(&s);
-                }
-                return Err(Failure::late(error, out, (cost, cost_integral), &s, &diag));
-            }
-            diag.update(&s, self.base_acceleration_at(k));
-            let j = s.sample_cost();
-            cost += j * cost_scale;
-            cost_integral += j * self.dt;
-            if k % every == 0 {
-                out.record(&s);
-            }
-        }
-        monitor
-            .done
-            .fetch_add(self.n_steps - reported, Ordering::Relaxed);
-        Ok(Outcome {
-            trajectory: out,
-            stats: s.stats(),
-            initial_tip_force: s.initial_tip_force(),
-            cost,
-            cost_integral,
-            diagnostics: diag.finish(),
-        })
-    }
-}
-
-/// An external controller: `command(t_k, ỹ_k, u)` writes the commanded moments u_k.
-pub type Command<'a> = dyn FnMut(f64, &[f64], &mut [f64]) -> Result<()> + 'a;
-
-/// Progress and cancellation of runs on other threads.
-#[derive(Debug, Default)]
-pub struct Monitor {
-    done: AtomicUsize,
-    cancel: AtomicBool,
-}
-
-impl Monitor {
-    /// A fresh monitor (nothing done, not cancelled).
-    pub fn new() -> Self {
-        Self::default()
-    }
-    /// Steps completed so far over all runs watched (updated every [`CHECK_EVERY`] steps
-    /// and at the end of each run).
-    pub fn steps_done(&self) -> usize {
-        self.done.load(Ordering::Relaxed)
-    }
-    /// Asks every watched run to stop at its next check.
-    pub fn cancel(&self) {
-        self.cancel.store(true, Ordering::Relaxed);
-    }
-    /// Whether [`Monitor::cancel`] was called.
-    pub fn is_cancelled(&self) -> bool {
-        self.cancel.load(Ordering::Relaxed)
-    }
-}
-
-/// The outcome of one run.
-#[derive(Debug, Clone)]
-pub struct Outcome {
-    /// The recorded samples.
-    pub trajectory: Trajectory,
-    /// Counters.
-    pub stats: Stats,
-    /// Tip force of the static start shape [N] (0 for a given displacement).
-    pub initial_tip_force: f64,
-    /// Σ_{k=1..N} J^k of (15), summed at every step (whatever `every` is); with the
-    /// consistent weighting Σ J^k Δt/Δt_ref.
-    pub cost: f64,
-    /// The time integral Σ_{k=1..N} J^k Δt [cost units · s].
-    pub cost_integral: f64,
-    /// Diagnostics from the full-rate state.
-    pub diagnostics: Diagnostics,
-}
-
-/// A run that failed: the error and, when the run had started, what it had recorded up
-/// to its last finite sample.
-#[derive(Debug, Clone)]
-pub struct Failure {
-    /// What went wrong.
-    pub error: Error,
-    /// The samples up to the last finite one (None when the run could not start).
-    pub partial: Option<Box<Outcome>>,
-}
-
-impl Failure {
-    fn early(error: Error) -> Self {
-        Failure {
-            error,
-            partial: None,
-        }
-    }
-    /// `cost` is (Σ J scaled, Σ J Δt); the counters come from the stepper.
-    fn late(
-        error: Error,
-        trajectory: Trajectory,
-        cost: (f64, f64),
-        s: &Stepper,
-        diag: &Accumulator,
-    ) -> Self {
-        Failure {
-            error,
-            partial: Some(Box::new(Outcome {
-                trajectory,
-                stats: s.stats(),
-                initial_tip_force: s.initial_tip_force(),
-                cost: cost.0,
-                cost_integral: cost.1,
-                diagnostics: diag.finish(),
-            })),
-        }
-    }
-}
-
-impl From<Failure> for Error {
-    fn from(f: Failure) -> Self {
-        f.error
-    }
-}
-
-/// Runs every simulation on the rayon pool (feature `parallel`, on by default; without
-/// it, one after another). The results keep the order of `sims`; a failing run (bad
-/// input, divergence, cancellation) does not stop the others.
-pub fn run_many(
-    sims: &[Simulation],
-    monitor: &Monitor,
-) -> Vec<std::result::Result<Outcome, Failure>> {
-    #[cfg(feature = "parallel")]
-    {
-        use rayon::prelude::*;
-        sims.par_iter().map(|s| s.run_monitored(monitor)).collect()
-    }
-    #[cfg(not(feature = "parallel"))]
-    {
-        sims.iter().map(|s| s.run_monitored(monitor)).collect()
-    }
-}
-
-/// Checks that a count is ≥ 0 when it comes as a signed value (for bindings).
-pub fn check_count(name: &'static str, x: i64) -> Result<usize> {
-    check_non_negative(name, x as f64)?;
-    usize::try_from(x).map_err(|_| Error::invalid(name, x, "an integer >= 0"))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::monitor::Monitor;
 
     fn sim(n_steps: usize) -> Simulation {
         Simulation::paper(Pipe::lin_tsai_1997(), 22.0, n_steps)
@@ -1003,7 +666,7 @@ mod tests {
 #[cfg(test)]
 mod law_tests {
     use super::*;
-    use crate::stepper::Stepper;
+    use crate::step::Stepper;
 
     /// The instantaneous law for generalized-α minimises J = Q* DᵀD + w FᵀF over F on the
     /// step's own equation: fit the quadratic J(F) from (r+1)(r+2)/2 = 6 evaluations of the

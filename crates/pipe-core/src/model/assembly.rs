@@ -17,10 +17,10 @@
 //!   own T_j; fictitious load (A7) + $k_f\,d_{rigid}(\theta_j)$, so that a rigidly rotated
 //!   straight pipe carries no load. Both assemble to the same linear matrices at θ = 0.
 
-use crate::element::{self, axpy, matvec, Mat6, Vec6, ZERO6};
 use crate::error::{Error, Result};
-use crate::params::Section;
-use crate::transform::{congruence, to_global, to_local};
+use crate::model::element::{self, axpy, matvec, Mat6, Vec6, ZERO6};
+use crate::model::params::Section;
+use crate::model::transform::{congruence, to_global, to_local};
 use faer::Mat;
 
 /// How the fluid terms follow large rotations (see the module docs).
@@ -154,7 +154,7 @@ pub struct Model {
 }
 
 impl Model {
-    /// Builds the element matrices (A5)–(A6), with the terms of [`crate::params::Extras`]:
+    /// Builds the element matrices (A5)–(A6), with the terms of [`crate::model::params::Extras`]:
     /// c += (E*/E) k_p + (c_e/μ) m, the tip mass and rotary inertia on the tip node's
     /// (u, w) and θ, node springs on the (u, w) and θ of their node (isotropic, so the
     /// same in every rotated frame) and the fluid-acceleration stiffness
@@ -526,13 +526,13 @@ impl Model {
 
     /// Tᵀ a T (2a) for a local element matrix of this model (or a combination of them, as
     /// K̂): in closed form on the axial and bending blocks when every element matrix is
-    /// split ([`crate::transform::congruence_split`]).
+    /// split ([`crate::model::transform::congruence_split`]).
     #[inline]
     pub fn rotate(&self, c: f64, s: f64, a: &Mat6) -> Mat6 {
         if self.split {
-            crate::transform::congruence_split(c, s, a)
+            crate::model::transform::congruence_split(c, s, a)
         } else {
-            crate::transform::congruence(c, s, a)
+            crate::model::transform::congruence(c, s, a)
         }
     }
 
@@ -611,7 +611,7 @@ impl Model {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::Pipe;
+    use crate::model::params::Pipe;
 
     fn max_abs(m: &Mat<f64>) -> f64 {
         let mut s: f64 = 0.0;

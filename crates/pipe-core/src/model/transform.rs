@@ -11,7 +11,7 @@
 //! T maps global (u, w, θ) to the element's frame turned by its chord angle θ_j.
 //! T is orthogonal: its inverse is its transpose, and no inverse is ever formed.
 
-use crate::element::{Mat6, Vec6, ZERO6};
+use crate::model::element::{Mat6, Vec6, ZERO6};
 
 /// The matrix (2b) for cos θ = `c`, sin θ = `s`.
 pub fn rotation(c: f64, s: f64) -> Mat6 {
@@ -80,7 +80,7 @@ pub fn congruence(c: f64, s: f64, a: &Mat6) -> Mat6 {
 }
 
 /// The congruence `Tᵀ a T` for a matrix whose axial (0, 3) and bending (1, 2, 4, 5) DOFs
-/// are uncoupled ([`crate::element::is_split`]), as every element matrix in its own frame:
+/// are uncoupled ([`crate::model::element::is_split`]), as every element matrix in its own frame:
 /// per pair of nodes P, Q with axial a, transverse b_ww, b_wθ, b_θw, b_θθ,
 ///
 /// ```text
@@ -191,7 +191,7 @@ mod tests {
                 }
             }
         }
-        assert!(crate::element::is_split(&a));
+        assert!(crate::model::element::is_split(&a));
         for th in [-2.5, -0.4, 0.0, 0.77, 3.0] {
             let (s, c) = f64::sin_cos(th);
             let t = rotation(c, s);

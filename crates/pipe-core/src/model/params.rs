@@ -3,9 +3,9 @@
 //! Mass per unit length of pipe and fluid, $\mu_p = \rho_p A$ and
 //! $\mu_f = \rho_f \pi r_i^2$, bending stiffness $EI$, axial stiffness $EA$ and the
 //! mass ratio $\beta = \mu_f/(\mu_p+\mu_f)$ (Païdoussis), which must not be confused
-//! with Newmark's $\beta$ (the paper's $\alpha$, see [`crate::newmark`]).
+//! with Newmark's $\beta$ (the paper's $\alpha$, see [`crate::numerics::newmark`]).
 
-use crate::error::{check_non_negative, check_positive, Error, Result};
+use crate::error::{check_non_negative, check_positive, shown, Error, Result};
 use std::f64::consts::PI;
 
 /// Largest mesh accepted.
@@ -649,18 +649,6 @@ impl Section {
     /// Free DOFs.
     pub fn n_dof(&self) -> usize {
         3 * self.n_elements
-    }
-}
-
-/// A float as a message shows it: the shortest digits that read back to it, in
-/// exponent form outside 1e-4 ≤ |x| < 1e16 (as Python's `repr`), so that 1e100 is not
-/// printed with a hundred zeros.
-pub fn shown(x: f64) -> String {
-    let a = x.abs();
-    if a == 0.0 || !a.is_finite() || (1e-4..1e16).contains(&a) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
     }
 }
 

@@ -1,0 +1,132 @@
+//! The correctors of a step beyond the paper's single solve, and their one convergence
+//! test, which returns a typed status ([`Convergence`]).
+//!
+//! ```text
+//! fixed point   ‖D_{i+1} − D_i‖∞ ≤ CORRECTOR_TOL · L
+//! Newton        ‖S(D_{i+1} − D_i)‖∞ ≤ NEWTON_RTOL · max(‖S D_{i+1}‖∞, 1e-3 L)
+//!               (S scales the rotations by the element length l), or the round-off floor:
+//!               the increment stopped halving below NEWTON_FLOOR of the state
+//! ```
+
+use crate::error::{Error, Result};
+
+/// Fixed-point corrector convergence tolerance, relative to the pipe length.
+pub const CORRECTOR_TOL: f64 = 1e-10;
+/// Newton corrector tolerance: ‖ΔD‖∞ ≤ NEWTON_RTOL · max(‖D‖∞, 1e-3 L), with the rotation
+/// DOFs scaled by the element length so that one tolerance fits u, w and θ at any mesh.
+pub const NEWTON_RTOL: f64 = 1e-9;
+/// A Newton increment that stops shrinking (less than halved) below this share of the
+/// state has reached the round-off floor of the step (fine meshes): the step is converged.
+pub const NEWTON_FLOOR: f64 = 1e-6;
+
+/// The corrector of a step with `iterations` > 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Corrector {
+    /// Newton's method on the step residual with the tangent of the formulation (the
+    /// geometric terms included); stops when the increment, rotations scaled by the
+    /// element length, is below [`NEWTON_RTOL`] of the state.
+    Newton,
+    /// The earlier fixed-point corrector: rebuild the geometry, K̂ and R_f from the latest
+    /// D and re-solve, until ‖ΔD‖∞ ≤ 1e-10 L (kept for the cross-check with the
+    /// independent NumPy reference).
+    FixedPoint,
+}
+
+impl Corrector {
+    /// Accepted names.
+    pub const NAMES: [&'static str; 2] = ["newton", "fixed_point"];
+    /// Parses a name.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "newton" => Ok(Corrector::Newton),
+            "fixed_point" => Ok(Corrector::FixedPoint),
+            _ => Err(Error::invalid(
+                "corrector",
+                format!("{s:?}"),
+                "\"newton\" or \"fixed_point\"",
+            )),
+        }
+    }
+    /// The name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Corrector::Newton => "newton",
+            Corrector::FixedPoint => "fixed_point",
+        }
+    }
+}
+
+/// What a corrector pass says of the iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Convergence {
+    /// The increment met the tolerance (or the round-off floor): stop, the step is done.
+    Converged,
+    /// Not yet: another pass may be taken.
+    Continue,
+    /// The increment is not finite: stop; the step's state check reports the divergence.
+    Diverged,
+}
+
+/// The convergence test of one step's corrector passes (see the module docs): lengths
+/// fixed at construction, the previous increment kept between passes.
+#[derive(Debug, Clone, Copy)]
+pub struct ConvergenceTest {
+    corrector: Corrector,
+    /// Pipe length L [m].
+    length: f64,
+    /// Element length l [m] (the rotation scale of the Newton norm).
+    l: f64,
+    prev: f64,
+}
+
+impl ConvergenceTest {
+    /// A fresh test for one step of a pipe of length `length` meshed at element length `l`.
+    #[inline(always)]
+    pub fn new(corrector: Corrector, length: f64, l: f64) -> Self {
+        ConvergenceTest {
+            corrector,
+            length,
+            l,
+            prev: f64::INFINITY,
+        }
+    }
+
+    /// The status after a pass that moved the iterate from `old` to `new`.
+    #[inline(always)]
+    pub fn status(&mut self, new: &[f64], old: &[f64]) -> Convergence {
+        let (delta, tol, floor) = match self.corrector {
+            Corrector::FixedPoint => {
+                let delta = new
+                    .iter()
+                    .zip(old)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                (delta, CORRECTOR_TOL * self.length, 0.0)
+            }
+            Corrector::Newton => {
+                let l = self.l;
+                let mut delta: f64 = 0.0;
+                let mut size: f64 = 0.0;
+                for (i, (x, y)) in new.iter().zip(old).enumerate() {
+                    let s = if i % 3 == 2 { l } else { 1.0 };
+                    delta = delta.max(((x - y) * s).abs());
+                    size = size.max((x * s).abs());
+                }
+                let scale = size.max(1e-3 * self.length);
+                (delta, NEWTON_RTOL * scale, NEWTON_FLOOR * scale)
+            }
+        };
+        if !delta.is_finite() {
+            return Convergence::Diverged;
+        }
+        // converged, or (Newton) stalled at the round-off floor of a fine mesh, where
+        // cond(K̂) grows like n⁴: the increment no longer halves and is below the floor
+        let stalled = delta <= floor && delta > 0.5 * self.prev;
+        self.prev = delta;
+        if delta <= tol || stalled {
+            Convergence::Converged
+        } else {
+            Convergence::Continue
+        }
+    }
+}

@@ -1,0 +1,1236 @@
+//! The time step: equations of motion (1) with (2a) geometry updates, fictitious loads
+//! (A7), Newmark (3)–(9) and the control load (12), (21).
+//!
+//! One step from t to t+Δt (the paper's scheme, `iterations = 0`):
+//! ```text
+//! θ_j   from Dᵗ (chord angles), T_j (2b)
+//! K̂ᵗ   = Σ T_jᵀ (k_l + a0 m_l + a1 c_l) T_j                                  (3)
+//! R̂    = R_f(θᵗ) + H F − Mᵗ r a_g(t+Δt)
+//!        + Mᵗ(a0 Dᵗ + a2 Ḋᵗ + a3 D̈ᵗ) + Cᵗ(a1 Dᵗ + a4 Ḋᵗ + a5 D̈ᵗ)              (4), (12)
+//! D^{t+Δt} = K̂⁻¹ R̂  (with F from (21) solved together)                         (6)
+//! D̈^{t+Δt} = a0 (D^{t+Δt} − Dᵗ) − a2 Ḋᵗ − a3 D̈ᵗ                               (7)
+//! Ḋ^{t+Δt} = Ḋᵗ + a6 D̈ᵗ + a7 D̈^{t+Δt}                                         (8)
+//! ```
+//! R_f is lagged (taken at θᵗ): a deliberate reading of (12). K̂ is assembled and
+//! factorised in band storage ([`BandLu`]); M and C are never assembled, their products
+//! are formed element by element. The step allocates nothing.
+//!
+//! Beyond the paper, `iterations = k` adds at most k corrector passes that rebuild the
+//! geometry, K̂, R_f and the control force from the latest D^{t+Δt} and re-solve (the
+//! history terms keep Dᵗ, Ḋᵗ, D̈ᵗ), until ‖ΔD‖∞ ≤ 1e-10 L.
+//!
+//! Base excitation: a transverse base acceleration a_g enters as −Mᵗ r a_g with r the rigid
+//! transverse translation of every node, root included (fluid mass included, as M holds it);
+//! displacements are relative to the base. The weight of a vertical pipe enters the same
+//! way, −Mᵗ r_g with r_g = −g_x along the undeformed axis at every node
+//! ([`Model::rigid_load`]): a dead load that follows the rotated element masses.
+//!
+//! Unsteady flow ([`crate::spec::FlowSpeed::Sampled`]): before step k → k+1 the
+//! model and K̂'s element matrices are rebuilt for v_{k+1}, v̇_{k+1} (C, K and the
+//! fluid-acceleration stiffness μf v̇ ∫(L − x)NᵀN_xx), so that every term of the step,
+//! history included, is the one of equilibrium (1) at t_{k+1}; such a step allocates
+//! (one element set per element). The control law uses the step's K̂.
+//!
+//! The step is in layers: [`pass`] is the one element pass (chord angle → rotation →
+//! gather → local product → scatter) with the element operators it applies, and
+//! [`actuation`] the control law, sensors, actuator model and estimator. The corrector's
+//! convergence test is [`crate::numerics::corrector::ConvergenceTest`].
+//!
+//! Two invariants of the band are held by types: element blocks reach K̂ only through a
+//! [`crate::numerics::banded::Assembly`], which numbers them itself (element order, every
+//! element), and a band spent by a failed elimination without interchanges is assembled
+//! again by the same `Fn` kernel ([`pass::ElementPass::assemble_factored`]), which cannot
+//! change the state it reads: the refill reproduces the matrix (`BandLu::factor_in_place`
+//! refuses a spent band).
+
+pub mod actuation;
+pub mod pass;
+
+use crate::control::law::ControlSpec;
+use crate::diagnostics::EnergyParts;
+use crate::error::{Error, Result};
+use crate::model::assembly::{Angle, FluidBasis, Model};
+use crate::model::element::{rigid_rotation, Vec6};
+use crate::numerics::banded::{BandLu, Factored};
+use crate::numerics::corrector::{Convergence, ConvergenceTest, Corrector};
+use crate::numerics::cpu::Cpu;
+use crate::numerics::newmark::{Integrator, NewmarkCoeffs};
+use crate::spec::{FlowSpeed, Simulation};
+use actuation::Actuation;
+use pass::{perp, perp_t, rotation_scale, scale_rotations, ElementPass, ElementSets, Frame, Ops};
+
+/// A displacement beyond this multiple of L is a divergence.
+pub const DIVERGENCE_LIMIT: f64 = 10.0;
+
+/// Work counters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Stats {
+    /// Steps taken.
+    pub steps: usize,
+    /// Factorisations and solves of K̂ (one per pass).
+    pub solves: usize,
+    /// Corrector passes (beyond the first solve of each step).
+    pub iterations: usize,
+    /// Steps whose corrector did not converge within the allowed passes.
+    pub unconverged: usize,
+    /// Samples where the actuator saturation clipped a moment.
+    pub saturated: usize,
+}
+
+/// The scheme of a stepper: the integration constants, the generalized-α weights and the
+/// corrector.
+#[derive(Debug, Clone, Copy)]
+struct Scheme {
+    coeffs: NewmarkCoeffs,
+    /// α_m, α_f (0, 0 for Newmark) and the load weights 1 − α_m, 1 − α_f.
+    alpha_m: f64,
+    alpha_f: f64,
+    wm: f64,
+    wl: f64,
+    /// Maximum corrector passes per step (0: the paper's one solve).
+    iterations: usize,
+    corrector: Corrector,
+}
+
+impl Scheme {
+    fn new(
+        integrator: Integrator,
+        dt: f64,
+        iterations: usize,
+        corrector: Corrector,
+    ) -> Result<Self> {
+        let coeffs = integrator.coeffs(dt)?;
+        let (alpha_m, alpha_f) = integrator.alphas();
+        Ok(Scheme {
+            coeffs,
+            alpha_m,
+            alpha_f,
+            wm: 1.0 - alpha_m,
+            wl: 1.0 - alpha_f,
+            iterations,
+            corrector,
+        })
+    }
+    /// Whether the step carries the generalized-α history (α_m or α_f ≠ 0).
+    fn has_history(&self) -> bool {
+        self.alpha_m != 0.0 || self.alpha_f != 0.0
+    }
+}
+
+/// The state at the current level t_k.
+#[derive(Debug, Clone)]
+struct State {
+    t: f64,
+    d: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    /// Chord angles of `d` (the next step's first pass and the bending moments use them).
+    angles: Vec<Angle>,
+    /// a_g at the current level (for the generalized-α history and the sensors).
+    ag: f64,
+    /// Control moments F^k (empty without control).
+    force: Vec<f64>,
+}
+
+/// Scratch of one step.
+#[derive(Debug, Clone)]
+struct Work {
+    /// The iterate D^{k+1} and the pass's solution.
+    d_new: Vec<f64>,
+    d_try: Vec<f64>,
+    /// The history terms x, y of (4) at every DOF (formed once per DOF per step).
+    hx: Vec<f64>,
+    hy: Vec<f64>,
+    /// Chord angles of the iterate.
+    angles: Vec<Angle>,
+    force_try: Vec<f64>,
+    /// Generalized-α history −α_m M D̈ⁿ − α_f (f_int(Dⁿ, Ḋⁿ) − Rⁿ) (empty for Newmark).
+    hist: Vec<f64>,
+}
+
+/// An unsteady flow: the speed samples, μf and the fluid parts of the element matrices
+/// (the model's fluid terms are set anew each step).
+#[derive(Debug, Clone)]
+struct Unsteady {
+    speed: FlowSpeed,
+    mu_f: f64,
+    basis: Box<FluidBasis>,
+}
+
+/// The moments of a step's control load.
+#[derive(Clone, Copy)]
+enum Moments<'a> {
+    /// Computed by the law of (21) with the step's K̂ (or none without control).
+    Law,
+    /// Prescribed by the caller.
+    Prescribed(&'a [f64]),
+    /// Those of the explicit law's actuator model ([`actuation::Explicit::moments`]).
+    Commanded,
+}
+
+/// The state (D, Ḋ, D̈, t) of a pipe at one flow speed and its stepping workspace.
+#[derive(Debug, Clone)]
+pub struct Stepper {
+    model: Model,
+    scheme: Scheme,
+    sets: ElementSets,
+    /// Steps and diagnostics run on the AVX2 code path (chosen once, from [`Cpu`]).
+    wide: bool,
+    state: State,
+    work: Work,
+    lu: BandLu,
+    actuation: Option<Actuation>,
+    flow: Option<Unsteady>,
+    stats: Stats,
+    initial_tip_force: f64,
+}
+
+/// A checkpoint of a [`Stepper`]'s mutable state (see [`Stepper::snapshot`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    /// t, a_g, D, Ḋ, D̈, F and the sensor's delay line and measurement.
+    pub floats: Vec<f64>,
+    /// The counters, the sensor's sample count and its generator state.
+    pub ints: Vec<u64>,
+}
+
+impl Stepper {
+    /// The state of `sim` at t = 0: validates `sim` ([`Simulation::validate`]), builds the
+    /// start shape, and takes D̈⁰ from (1) (flow on, a_g(0) from the base record).
+    pub fn new(sim: &Simulation) -> Result<Self> {
+        sim.validate()?;
+        let (force, d0) = sim.initial_state()?;
+        let model = sim.model();
+        let actuation = match &sim.control {
+            Some(c) => {
+                let spec = c.resolve_for(
+                    &sim.pipe,
+                    sim.flow_speed.initial(),
+                    sim.formulation,
+                    sim.integrator,
+                    sim.dt,
+                )?;
+                Some(Actuation::new(spec, &model, sim.dt, sim.integrator)?)
+            }
+            None => None,
+        };
+        let scheme = Scheme::new(sim.integrator, sim.dt, sim.iterations, sim.corrector)?;
+        let mut s = Self::from_parts(
+            model,
+            scheme,
+            sim.cpu,
+            actuation,
+            &d0,
+            sim.base_acceleration_at(0),
+        )?;
+        s.initial_tip_force = force;
+        if sim.flow_speed.is_unsteady() {
+            s.flow = Some(Unsteady {
+                speed: sim.flow_speed.clone(),
+                mu_f: sim.pipe.mu_f(),
+                basis: Box::new(FluidBasis::new(&s.model)),
+            });
+        }
+        s.sample_sensor();
+        Ok(s)
+    }
+
+    /// A stepper of `model` starting from displacement `d0` at rest (Ḋ⁰ = 0), t = 0, with
+    /// D̈⁰ from (1) (the flow on, and the base acceleration `base_acc0` at t = 0).
+    fn from_parts(
+        model: Model,
+        scheme: Scheme,
+        cpu: Cpu,
+        actuation: Option<Actuation>,
+        d0: &[f64],
+        base_acc0: f64,
+    ) -> Result<Self> {
+        // the inputs were checked by `Simulation::validate`; the start shape is computed
+        let n = model.n_dof();
+        debug_assert_eq!(d0.len(), n);
+        if d0.iter().any(|x| !x.is_finite()) {
+            return Err(Error::NotConverged {
+                what: "static start shape",
+                detail: "non-finite displacements".into(),
+            });
+        }
+        let ne = model.n_elements();
+        let sets = ElementSets::new(&model, &scheme.coeffs, scheme.wm, scheme.wl);
+        let r = actuation.as_ref().map_or(0, |c| c.spec().r());
+        let mut s = Stepper {
+            wide: cpu.wide(),
+            state: State {
+                t: 0.0,
+                d: d0.to_vec(),
+                v: vec![0.0; n],
+                a: vec![0.0; n],
+                angles: vec![Angle::default(); ne],
+                ag: base_acc0,
+                force: vec![0.0; r],
+            },
+            work: Work {
+                d_new: vec![0.0; n],
+                d_try: vec![0.0; n],
+                hx: vec![0.0; n],
+                hy: vec![0.0; n],
+                angles: vec![Angle::default(); ne],
+                force_try: vec![0.0; r],
+                hist: vec![0.0; if scheme.has_history() { n } else { 0 }],
+            },
+            // rotations solved as l·θ (see `banded`): no row interchanges at any mesh
+            lu: BandLu::nodal(rotation_scale(n, model.l)),
+            scheme,
+            sets,
+            actuation,
+            flow: None,
+            stats: Stats::default(),
+            initial_tip_force: 0.0,
+            model,
+        };
+        s.initial_acceleration(base_acc0)?;
+        Ok(s)
+    }
+
+    /// D̈⁰ from (1): M⁰ D̈⁰ = R_f(θ⁰) − M⁰ r a_g(0) − C⁰ Ḋ⁰ − K⁰ D⁰ (F⁰ = 0).
+    fn initial_acceleration(&mut self, base_acc0: f64) -> Result<()> {
+        let model = &self.model;
+        let st = &mut self.state;
+        model.chord_angles(&st.d, &mut st.angles);
+        let inv_l = 1.0 / model.l;
+        let rl = model.rigid_load(base_acc0);
+        let (d, v) = (&st.d, &st.v);
+        let pass = ElementPass::new(model, &st.angles);
+        pass.assemble_band(&mut self.lu, &mut self.work.d_new, |fr| {
+            let e = model.element(fr.j);
+            let (c, s) = (fr.angle.cos, fr.angle.sin);
+            let g = scale_rotations(&model.rotate(c, s, &e.m), inv_l);
+            let (dl, vl, rg) = (fr.gather(d), fr.gather(v), fr.local(&rl));
+            let f = model.fictitious_load_local(fr.j, fr.angle);
+            let (kd, cv, mr) = (
+                model.mv(&e.k, &dl),
+                model.mv(&e.c, &vl),
+                model.mv(&e.m, &rg),
+            );
+            (g, std::array::from_fn(|i| f[i] - kd[i] - cv[i] - mr[i]))
+        });
+        if !self.lu.factor() {
+            return Err(Error::Divergence {
+                step: 0,
+                time: 0.0,
+                reason: "singular mass matrix".into(),
+            });
+        }
+        let rhs = &mut self.work.d_new;
+        self.lu.solve(rhs);
+        self.state.a.copy_from_slice(rhs);
+        check_state(self.model.section.length, 0, 0.0, &self.state.a)?;
+        Ok(())
+    }
+
+    /// Assembles K̂ (3) at the chord angles of the displacements `geom` into `lu` (band
+    /// storage, not factorised). For benchmarks and diagnostics; the step does the same.
+    /// The matrix is stored scaled as S K̂ S, as the step factorises it ([`BandLu::nodal`]).
+    pub fn effective_stiffness(&self, geom: &[f64], lu: &mut BandLu) {
+        let model = &self.model;
+        let mut angles = vec![Angle::default(); model.n_elements()];
+        model.chord_angles(geom, &mut angles);
+        let mut unused = vec![0.0; model.n_dof()];
+        ElementPass::new(model, &angles).assemble_band(lu, &mut unused, |fr| {
+            let (c, s) = (fr.angle.cos, fr.angle.sin);
+            (model.rotate(c, s, self.sets.scaled(fr.kind)), [0.0; 6])
+        });
+    }
+
+    /// An empty band matrix of K̂'s shape and scaling (for
+    /// [`Stepper::effective_stiffness`]).
+    pub fn band_workspace(&self) -> BandLu {
+        BandLu::nodal(rotation_scale(self.model.n_dof(), self.model.l))
+    }
+
+    /// The history terms x = (1−α_m)(a0 d + a2 v + a3 a) − (1−α_f) r a_g and
+    /// y = (1−α_f)(a1 d + a4 v + a5 a) of (4) at every DOF (Newmark: the weights are 1),
+    /// formed once per step (M and C multiply them element by element).
+    #[inline(always)]
+    fn history_terms(&mut self, rg: &Vec6) {
+        let c = &self.scheme.coeffs.a;
+        let (wm, wl) = (self.scheme.wm, self.scheme.wl);
+        let st = &self.state;
+        // the free DOFs start at node 1: DOF 3k + a is component a of node k + 1
+        for ((((hx, hy), d), v), a) in self
+            .work
+            .hx
+            .chunks_exact_mut(3)
+            .zip(self.work.hy.chunks_exact_mut(3))
+            .zip(st.d.chunks_exact(3))
+            .zip(st.v.chunks_exact(3))
+            .zip(st.a.chunks_exact(3))
+        {
+            for i in 0..3 {
+                hx[i] = wm * (c[0] * d[i] + c[2] * v[i] + c[3] * a[i]) - wl * rg[i];
+                hy[i] = wl * (c[1] * d[i] + c[4] * v[i] + c[5] * a[i]);
+            }
+        }
+    }
+
+    /// Assembles K̂ at the geometry of `d` (`use_new_geometry` = false) or of the iterate
+    /// (true), and R̂ without control ([`step_load`]) into the pass's solution, factorises
+    /// K̂ and solves, leaving D₀ = K̂⁻¹R̂ there.
+    ///
+    /// One element pass forms each element's rotated K̂ (on the axial and bending blocks
+    /// only where the element matrices are split: 20 of 36 non-zeros), writes it straight
+    /// into the band rows ([`BandLu::put_element`]: no clearing pass) and adds its part of
+    /// R̂ from the history terms formed once per DOF ([`Stepper::history_terms`]).
+    #[inline(always)]
+    fn solve_pass(
+        &mut self,
+        use_new_geometry: bool,
+        rg: &Vec6,
+        step: usize,
+        time: f64,
+    ) -> Result<()> {
+        let model = &self.model;
+        let work = &mut self.work;
+        let angles = if use_new_geometry {
+            model.chord_angles(&work.d_new, &mut work.angles);
+            &work.angles
+        } else {
+            &self.state.angles
+        };
+        let pass = ElementPass::new(model, angles);
+        let wl = self.scheme.wl;
+        let root = [-wl * rg[0], -wl * rg[1], -wl * rg[2]];
+        let sets = &self.sets;
+        let (hx, hy, hist) = (&work.hx, &work.hy, &work.hist);
+        let rhs = &mut work.d_try;
+        let done = pass.assemble_factored(&mut self.lu, rhs, |fr| {
+            let (c, s) = (fr.angle.cos, fr.angle.sin);
+            let g = model.rotate(c, s, sets.scaled(fr.kind));
+            let xl = fr.local(&fr.dofs_rooted(hx, root));
+            let yl = fr.local(&fr.dofs_rooted(hy, [0.0; 3]));
+            (
+                g,
+                step_load(model, &sets.ops(model, fr.kind), fr, &xl, &yl, wl),
+            )
+        });
+        for (r, h) in rhs.iter_mut().zip(hist) {
+            *r += h;
+        }
+        factored(done, step, time, "singular effective stiffness K̂")?;
+        self.stats.solves += 1;
+        self.lu.solve(rhs);
+        Ok(())
+    }
+
+    /// Generalized-α history at level n (geometry θⁿ):
+    /// h = −α_m Mⁿ D̈ⁿ − α_f (Kⁿ Dⁿ + Cⁿ Ḋⁿ − R_f(θⁿ) + Mⁿ r a_gⁿ − H Fⁿ).
+    #[inline(always)]
+    fn generalized_alpha_history(&mut self) {
+        let model = &self.model;
+        let st = &self.state;
+        let (am, af) = (self.scheme.alpha_m, self.scheme.alpha_f);
+        let rg = model.rigid_load(st.ag);
+        let sets = &self.sets;
+        let h = &mut self.work.hist;
+        ElementPass::new(model, &st.angles).assemble(h, |fr| {
+            let (dl, vl, al, rl) = (
+                fr.gather(&st.d),
+                fr.gather(&st.v),
+                fr.gather(&st.a),
+                fr.local(&rg),
+            );
+            // M (α_m D̈ + α_f r a_g) as one product
+            let w: Vec6 = std::array::from_fn(|i| am * al[i] + af * rl[i]);
+            let ops = sets.ops(model, fr.kind);
+            let (kd, cv, mw) = (ops.k(&dl), ops.c(&vl), ops.m(&w));
+            let f = model.fictitious_load_local(fr.j, fr.angle);
+            std::array::from_fn(|i| -mw[i] - af * (kd[i] + cv[i] - f[i]))
+        });
+        if let Some(act) = &self.actuation {
+            for (i, fi) in st.force.iter().enumerate() {
+                h[act.spec().dof(i)] += af * fi;
+            }
+        }
+    }
+
+    /// One Newton pass about the iterate D = `d_new`: assembles the step residual
+    /// r(D) = K̂ D − R̂(D) (R̂ of [`step_load`], no control load of this step) and its
+    /// tangent J = K̂ + (∂r/∂θ_j) ⊗ ∇θ_j (rotation of every element term and the
+    /// fictitious load differentiated in θ_j; the chord angle θ_j = atan2(Δw, l + Δu)
+    /// differentiated in the nodal u, w), factorises J and leaves D₀ = D − J⁻¹ r in the
+    /// pass's solution.
+    #[inline(always)]
+    fn newton_pass(&mut self, rg: &Vec6, step: usize, time: f64) -> Result<()> {
+        let model = &self.model;
+        let work = &mut self.work;
+        model.chord_angles(&work.d_new, &mut work.angles);
+        let pass = ElementPass::new(model, &work.angles);
+        let inv_l = 1.0 / model.l;
+        let l = model.l;
+        let wl = self.scheme.wl;
+        let root = [-wl * rg[0], -wl * rg[1], -wl * rg[2]];
+        let sets = &self.sets;
+        let (hx, hy, hist, d_new) = (&work.hx, &work.hy, &work.hist, &work.d_new);
+        let res = &mut work.d_try;
+        self.stats.solves += 1;
+        // the tangent is assembled straight into the nodal band and factorised in place
+        // (a pivot too small without interchanges: assemble again, then pivot)
+        let done = pass.assemble_factored(&mut self.lu, res, |fr| {
+            let ops = sets.ops(model, fr.kind);
+            let de = fr.dofs(d_new);
+            // (the history of the step's first pass: d, v, a and a_g do not change)
+            let (yd, yx, yy) = (
+                fr.local(&de),
+                fr.local(&fr.dofs_rooted(hx, root)),
+                fr.local(&fr.dofs_rooted(hy, [0.0; 3])),
+            );
+            let kd = ops.khat(&yd);
+            let load = step_load(model, &ops, fr, &yx, &yy, wl);
+            let q: Vec6 = std::array::from_fn(|i| kd[i] - load[i]);
+            // ∂q/∂θ: T' x = perp(T x), and the fictitious load's derivative
+            let kd1 = ops.khat(&perp(&yd));
+            let dload = step_load_dtheta(model, &ops, fr, &perp(&yx), &perp(&yy), wl);
+            let dq: Vec6 = std::array::from_fn(|i| kd1[i] - dload[i]);
+            let (qg, dqg) = (fr.global(&q), fr.global(&dq));
+            let pq = perp_t(&qg);
+            let drho: Vec6 = std::array::from_fn(|i| pq[i] + dqg[i]);
+            // ∇θ over (u1, w1, θ1, u2, w2, θ2)
+            let (dx, dz) = (l + de[3] - de[0], de[4] - de[1]);
+            let rho2 = dx * dx + dz * dz;
+            let grad = [dz / rho2, -dx / rho2, 0.0, -dz / rho2, dx / rho2, 0.0];
+            let mut jac = model.rotate(fr.angle.cos, fr.angle.sin, sets.khat(fr.kind));
+            for p in 0..6 {
+                for qq in 0..6 {
+                    jac[p][qq] += drho[p] * grad[qq];
+                }
+            }
+            (scale_rotations(&jac, inv_l), q)
+        });
+        for (r, h) in res.iter_mut().zip(hist) {
+            *r -= h;
+        }
+        factored(done, step, time, "singular step tangent")?;
+        self.lu.solve(res);
+        for (r, dn) in res.iter_mut().zip(d_new) {
+            *r = dn - *r;
+        }
+        Ok(())
+    }
+
+    /// Advances one step to t + Δt. `base_acc` is a_g(t+Δt) [m/s²] (0 without excitation).
+    /// On error (a non-finite state or |D| > 10 L) the state is left at t.
+    pub fn step(&mut self, base_acc: f64) -> Result<()> {
+        self.step_with(base_acc, None)
+    }
+
+    /// As [`Stepper::step`], with the control moments of this step prescribed (`applied`,
+    /// r values [N·m]) instead of computed by the law; they still enter the step's load
+    /// with the integrator's weight (1, or 1 − α_f for generalized-α).
+    ///
+    /// With an explicit law (`gain`, `external`) `applied` is the command u_k instead,
+    /// which goes through the actuator model (switch-on time, saturation, lag) to give
+    /// F^{k+1} (see [`crate::control::sensors`]); without it the gain law commands
+    /// u_k = −K ỹ_k and the external law is an error.
+    pub fn step_with(&mut self, base_acc: f64, applied: Option<&[f64]>) -> Result<()> {
+        let Some(Actuation {
+            controller,
+            explicit: Some(ex),
+        }) = self.actuation.as_mut()
+        else {
+            return self.step_inner(base_acc, applied.map_or(Moments::Law, Moments::Prescribed));
+        };
+        let dt = self.scheme.coeffs.dt;
+        let time = (self.stats.steps + 1) as f64 * dt;
+        ex.command(controller, applied, &self.state.force, time, dt)?;
+        self.step_inner(base_acc, Moments::Commanded)?;
+        if let Some(Actuation {
+            explicit: Some(ex), ..
+        }) = self.actuation.as_mut()
+        {
+            ex.commit();
+        }
+        self.sample_sensor();
+        Ok(())
+    }
+
+    /// Samples the sensor of an explicit law at the current level (see
+    /// [`crate::control::sensors`]).
+    fn sample_sensor(&mut self) {
+        if let Some(Actuation {
+            controller,
+            explicit: Some(ex),
+        }) = self.actuation.as_mut()
+        {
+            let st = &self.state;
+            let carries_f = self.scheme.alpha_f != 0.0;
+            ex.sample(
+                &controller.spec,
+                &self.model,
+                &st.d,
+                &st.v,
+                &st.a,
+                &st.force,
+                st.ag,
+                carries_f,
+            );
+        }
+    }
+
+    /// The measurement ỹ_k available at the current level to an explicit law (empty
+    /// without one): the sensed outputs or state, delayed and noisy.
+    pub fn measurement(&self) -> &[f64] {
+        match &self.actuation {
+            Some(Actuation {
+                explicit: Some(ex), ..
+            }) => &ex.sensor.measured,
+            _ => &[],
+        }
+    }
+
+    /// A checkpoint of the mutable state: restoring it into a stepper of the same
+    /// simulation ([`Stepper::restore`]) continues the run bit for bit.
+    pub fn snapshot(&self) -> Snapshot {
+        let st = &self.state;
+        let mut floats = vec![st.t, st.ag];
+        for x in [&st.d, &st.v, &st.a, &st.force] {
+            floats.extend_from_slice(x);
+        }
+        let s = self.stats;
+        let mut ints = vec![
+            s.steps as u64,
+            s.solves as u64,
+            s.iterations as u64,
+            s.unconverged as u64,
+            s.saturated as u64,
+        ];
+        if let Some(Actuation {
+            explicit: Some(ex), ..
+        }) = &self.actuation
+        {
+            floats.extend(ex.sensor.floats());
+            ints.extend([ex.sensor.count, ex.sensor.rng.0]);
+            if let Some(e) = &ex.estimator {
+                floats.extend_from_slice(&e.xhat);
+            }
+        }
+        Snapshot { floats, ints }
+    }
+
+    /// Restores a [`Stepper::snapshot`] of a stepper of the same simulation.
+    pub fn restore(&mut self, snap: &Snapshot) -> Result<()> {
+        let n = self.state.d.len();
+        let r = self.state.force.len();
+        let ex = match self.actuation.as_mut() {
+            Some(Actuation {
+                explicit: Some(ex), ..
+            }) => Some(ex),
+            _ => None,
+        };
+        let ns = ex.as_ref().map_or(0, |x| x.sensor.n_floats());
+        let ne = ex
+            .as_ref()
+            .and_then(|x| x.estimator.as_ref())
+            .map_or(0, |e| e.n_z);
+        let nf = 2 + 3 * n + r + ns + ne;
+        let ni = 5 + if ex.is_some() { 2 } else { 0 };
+        if snap.floats.len() != nf || snap.ints.len() != ni {
+            return Err(Error::DimensionMismatch {
+                name: "state",
+                expected: nf + ni,
+                found: snap.floats.len() + snap.ints.len(),
+            });
+        }
+        let f = &snap.floats;
+        let i = &snap.ints;
+        if let Some(ex) = ex {
+            ex.sensor
+                .restore(&f[2 + 3 * n + r..2 + 3 * n + r + ns], i[5], i[6])?;
+            if let Some(e) = ex.estimator.as_mut() {
+                e.xhat.copy_from_slice(&f[2 + 3 * n + r + ns..]);
+            }
+        }
+        let st = &mut self.state;
+        st.t = f[0];
+        st.ag = f[1];
+        st.d.copy_from_slice(&f[2..2 + n]);
+        st.v.copy_from_slice(&f[2 + n..2 + 2 * n]);
+        st.a.copy_from_slice(&f[2 + 2 * n..2 + 3 * n]);
+        st.force.copy_from_slice(&f[2 + 3 * n..2 + 3 * n + r]);
+        self.stats = Stats {
+            steps: i[0] as usize,
+            solves: i[1] as usize,
+            iterations: i[2] as usize,
+            unconverged: i[3] as usize,
+            saturated: i[4] as usize,
+        };
+        if let Some(act) = self.actuation.as_mut() {
+            act.controller.saturated = self.stats.saturated;
+        }
+        self.model.chord_angles(&st.d, &mut st.angles);
+        Ok(())
+    }
+
+    /// One step, on the AVX2 code path where the CPU has it and the [`Cpu`] option allows.
+    fn step_inner(&mut self, base_acc: f64, moments: Moments<'_>) -> Result<()> {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is set only where the CPU reports AVX2 and FMA ([`Cpu::wide`]).
+            return unsafe { self.step_avx2(base_acc, moments) };
+        }
+        self.step_body(base_acc, moments)
+    }
+
+    /// [`Stepper::step_body`] compiled for AVX2 and FMA: the hot callees are
+    /// `#[inline(always)]`, so that they are compiled into it for the wider instructions.
+    /// Rust never contracts a · b + c into an FMA, so both paths give the same numbers.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn step_avx2(&mut self, base_acc: f64, moments: Moments<'_>) -> Result<()> {
+        self.step_body(base_acc, moments)
+    }
+
+    #[inline(always)]
+    fn step_body(&mut self, base_acc: f64, moments: Moments<'_>) -> Result<()> {
+        let step = self.stats.steps + 1;
+        let dt = self.scheme.coeffs.dt;
+        // t = k Δt exactly (no accumulated round-off)
+        let time = step as f64 * dt;
+        if !base_acc.is_finite() {
+            return Err(Error::invalid(
+                "base_acceleration",
+                base_acc,
+                "finite values",
+            ));
+        }
+        let active = self
+            .actuation
+            .as_ref()
+            .is_some_and(|c| time >= c.spec().t_on - 1e-9 * dt);
+        if let (Moments::Prescribed(f), Some(act)) = (moments, &self.actuation) {
+            if f.len() != act.spec().r() {
+                return Err(Error::DimensionMismatch {
+                    name: "control_input",
+                    expected: act.spec().r(),
+                    found: f.len(),
+                });
+            }
+        }
+        if self.scheme.has_history() {
+            self.generalized_alpha_history();
+        }
+        if let Some(u) = &self.flow {
+            // the fluid terms of the new level t_{k+1}, and K̂'s element sets from them
+            let (v, vdot) = u.speed.at(step, dt);
+            let mu_f = u.mu_f;
+            self.model
+                .set_fluid(&u.basis, mu_f * v, mu_f * v * v, mu_f * vdot);
+            let sc = &self.scheme;
+            self.sets.refresh(&self.model, &sc.coeffs, sc.wm, sc.wl);
+        }
+        let rg = self.model.rigid_load(base_acc);
+        self.history_terms(&rg);
+        self.solve_pass(false, &rg, step, time)?;
+        self.apply_control(active, moments);
+        std::mem::swap(&mut self.work.d_new, &mut self.work.d_try);
+        std::mem::swap(&mut self.state.force, &mut self.work.force_try);
+        let length = self.model.section.length;
+        let mut test = ConvergenceTest::new(self.scheme.corrector, length, self.model.l);
+        let mut converged = self.scheme.iterations == 0;
+        for _ in 0..self.scheme.iterations {
+            match self.scheme.corrector {
+                Corrector::FixedPoint => self.solve_pass(true, &rg, step, time)?,
+                Corrector::Newton => self.newton_pass(&rg, step, time)?,
+            }
+            self.apply_control(active, moments);
+            self.stats.iterations += 1;
+            let status = test.status(&self.work.d_try, &self.work.d_new);
+            std::mem::swap(&mut self.work.d_new, &mut self.work.d_try);
+            std::mem::swap(&mut self.state.force, &mut self.work.force_try);
+            match status {
+                Convergence::Continue => continue,
+                Convergence::Converged => {
+                    converged = true;
+                    break;
+                }
+                // the state check below reports it
+                Convergence::Diverged => break,
+            }
+        }
+        check_state(length, step, time, &self.work.d_new)?;
+        if !converged {
+            self.stats.unconverged += 1;
+        }
+        // (7), (8)
+        let c = self.scheme.coeffs.a;
+        let st = &mut self.state;
+        for (((d, v), a), dn) in
+            st.d.iter_mut()
+                .zip(st.v.iter_mut())
+                .zip(st.a.iter_mut())
+                .zip(&self.work.d_new)
+        {
+            let an = c[0] * (dn - *d) - c[2] * *v - c[3] * *a;
+            *v += c[6] * *a + c[7] * an;
+            *a = an;
+            *d = *dn;
+        }
+        self.model.chord_angles(&st.d, &mut st.angles);
+        if let Some(x) = st.v.iter().chain(&st.a).find(|x| !x.is_finite()) {
+            return Err(Error::Divergence {
+                step,
+                time,
+                reason: format!("non-finite velocity or acceleration ({x})"),
+            });
+        }
+        st.t = time;
+        st.ag = base_acc;
+        self.stats.steps = step;
+        if let Some(act) = &self.actuation {
+            self.stats.saturated = act.controller.saturated;
+        }
+        Ok(())
+    }
+
+    /// The control load of this step's pass: F^{k+1} into `force_try` and the response
+    /// w_l K̂⁻¹ H F^{k+1} added to the pass's solution.
+    #[inline(always)]
+    fn apply_control(&mut self, active: bool, moments: Moments<'_>) {
+        let Some(Actuation {
+            controller,
+            explicit,
+        }) = self.actuation.as_mut()
+        else {
+            return;
+        };
+        let w = &mut self.work;
+        let wl = self.scheme.wl;
+        let prescribed = match moments {
+            Moments::Law => None,
+            Moments::Prescribed(f) => Some(f),
+            Moments::Commanded => explicit.as_ref().map(|ex| &ex.moments[..]),
+        };
+        match prescribed {
+            Some(f) => {
+                w.force_try.copy_from_slice(f);
+                controller.add_response(&self.lu, &mut w.d_try, f, wl);
+            }
+            None => controller.apply(
+                &self.lu,
+                &mut w.d_try,
+                &self.state.d,
+                active,
+                &mut w.force_try,
+                wl,
+            ),
+        }
+    }
+
+    /// Whether steps run on the AVX2 code path.
+    pub fn uses_avx2(&self) -> bool {
+        self.wide
+    }
+
+    /// Whether the last factorisation of K̂ needed row interchanges (the pivoted fallback
+    /// of [`BandLu::factor_in_place`]).
+    pub fn pivoted(&self) -> bool {
+        self.lu.pivoted()
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    /// Time t [s].
+    pub fn t(&self) -> f64 {
+        self.state.t
+    }
+    /// Time step Δt [s].
+    pub fn dt(&self) -> f64 {
+        self.scheme.coeffs.dt
+    }
+    /// Displacements D (global u, w, θ of nodes 1 … n).
+    pub fn displacement(&self) -> &[f64] {
+        &self.state.d
+    }
+    /// Velocities Ḋ.
+    pub fn velocity(&self) -> &[f64] {
+        &self.state.v
+    }
+    /// Accelerations D̈.
+    pub fn acceleration(&self) -> &[f64] {
+        &self.state.a
+    }
+    /// Control moments F at the current time [N·m] (empty without control).
+    pub fn control_input(&self) -> &[f64] {
+        &self.state.force
+    }
+    /// The control set-up, if any.
+    pub fn control(&self) -> Option<&ControlSpec> {
+        self.actuation.as_ref().map(|c| c.spec())
+    }
+    /// Tip force of the static start shape [N] (0 when started from a given shape).
+    pub fn initial_tip_force(&self) -> f64 {
+        self.initial_tip_force
+    }
+    /// Cost (15) of the current sample, J^k = Q* DᵀD + w FᵀF (0 without control).
+    pub fn sample_cost(&self) -> f64 {
+        self.control()
+            .map_or(0.0, |c| c.cost(&self.state.d, &self.state.force))
+    }
+    /// Bending moments at the nodes (n+1 values, root first) of the current sample [N·m].
+    pub fn bending_moments(&self, out: &mut [f64]) {
+        self.model
+            .bending_moments_at(&self.state.d, &self.state.angles, out);
+    }
+    /// Copies the state (t, D, Ḋ, D̈, F, counters) of `other`, a stepper of the same
+    /// model and options, without allocating (e.g. to restart a benchmark).
+    pub fn copy_state_from(&mut self, other: &Stepper) {
+        let (st, o) = (&mut self.state, &other.state);
+        st.t = o.t;
+        st.d.copy_from_slice(&o.d);
+        st.v.copy_from_slice(&o.v);
+        st.a.copy_from_slice(&o.a);
+        st.angles.copy_from_slice(&o.angles);
+        st.force.copy_from_slice(&o.force);
+        self.stats = other.stats;
+        if let (Some(c), Some(o)) = (self.actuation.as_mut(), other.actuation.as_ref()) {
+            c.controller.saturated = o.controller.saturated;
+        }
+    }
+    /// Counters.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    /// The energy split of the current state with its largest chord strains
+    /// ([`EnergyParts`]), and the power of the non-conservative loads on it [W]: the fluid
+    /// terms (−c v − k_f d, plus k_f d_rigid in the consistent formulation), the control
+    /// moments and the base excitation −M r a_g (`base_acc` = a_g now). With gravity
+    /// along the pipe, the axial energy and the mean stretch count the strain beyond the
+    /// straight pipe's static strain under its weight, ε_g = g_x (μ (L − x) + M_tip)/EA at
+    /// the element's middle (the weight's stretch is not a parasitic axial motion); the
+    /// bending energy keeps the rest, so that axial + bending is the strain energy.
+    ///
+    /// One element pass: each element's local displacements and velocities are formed
+    /// once, and m v serves the kinetic energy and the base-excitation power alike.
+    pub fn energy_and_power(&self, base_acc: f64) -> (EnergyParts, f64) {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is set only where the CPU reports AVX2 and FMA ([`Cpu::wide`]).
+            return unsafe { self.energy_and_power_avx2(base_acc) };
+        }
+        self.energy_and_power_body(base_acc)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn energy_and_power_avx2(&self, base_acc: f64) -> (EnergyParts, f64) {
+        self.energy_and_power_body(base_acc)
+    }
+
+    #[inline(always)]
+    fn energy_and_power_body(&self, base_acc: f64) -> (EnergyParts, f64) {
+        let model = &self.model;
+        let st = &self.state;
+        let (l, ea) = (model.l, model.section.ea);
+        let inv_l = 1.0 / l;
+        let sec = &model.section;
+        let g = sec.extras.gravity_axial;
+        // ε_g,j = g_x (μ (L − (j + ½) l) + M_tip) / EA, the straight pipe's static stretch
+        let (eg0, eg1) = (
+            g * (sec.mass * (sec.length - 0.5 * l) + sec.extras.tip_mass) / ea,
+            g * sec.mass * l / ea,
+        );
+        let rg = model.rigid_load(base_acc);
+        let moving_base = rg.iter().any(|&x| x != 0.0);
+        let mut out = EnergyParts::default();
+        let (mut e_s, mut p, mut stretch, mut shortening) = (0.0, 0.0, 0.0, 0.0);
+        let dot = |a: &Vec6, b: &Vec6| (0..6).map(|i| a[i] * b[i]).sum::<f64>();
+        for fr in ElementPass::new(model, &st.angles).frames() {
+            let (cs, sn) = (fr.angle.cos, fr.angle.sin);
+            let (dl, vl) = (fr.gather(&st.d), fr.gather(&st.v));
+            let rigid = rigid_rotation(l, fr.angle.theta, cs, sn);
+            // the deformational part d_def = T D − d_rigid (see `Model::deformation`)
+            let dd: Vec6 = std::array::from_fn(|i| dl[i] - rigid[i]);
+            // ddᵀ k_p dd, vᵀ m v, vᵀ c v and vᵀ (k − k_p) d
+            let (dkd, vmv, vcv, vkd) = self.sets.ops(model, fr.kind).forms(&dd, &vl, &dl);
+            e_s += dkd;
+            let eps = (dd[3] - dd[0]) * inv_l;
+            let eps_el = if g == 0.0 {
+                eps
+            } else {
+                eps - (eg0 - fr.j as f64 * eg1)
+            };
+            out.max_strain = out.max_strain.max(eps.abs());
+            stretch += eps_el.abs();
+            // An inextensible pipe keeps each chord's length l, so its projection on the
+            // undeformed axis shortens by Σ l(1 − cos θ_j): the kinematic scale that the
+            // stretch of a nearly inextensible pipe must stay far below.
+            shortening += 1.0 - cs;
+            out.axial += eps_el * eps_el;
+            out.kinetic += vmv;
+            // power: vᵀ(−c v − (k − k_p) d + k_f d_rigid − m r a_g)
+            p -= vcv + vkd;
+            let e = &model.kinds()[fr.kind];
+            if let Some(kf) = &e.kf_rigid {
+                p += dot(&vl, &model.mv(kf, &rigid));
+            }
+            if moving_base {
+                p -= dot(&vl, &model.mv(&e.m, &fr.local(&rg)));
+            }
+        }
+        let n = model.n_elements() as f64;
+        out.mean_stretch = stretch / n;
+        out.mean_shortening = shortening / n;
+        out.axial *= 0.5 * ea * l;
+        out.kinetic *= 0.5;
+        out.bending = 0.5 * e_s - out.axial;
+        if let Some(act) = &self.actuation {
+            for (i, f) in st.force.iter().enumerate() {
+                p += f * st.v[act.spec().dof(i)];
+            }
+        }
+        (out, p)
+    }
+
+    /// Total energy ½ ḊᵀMḊ + Σ ½ d_defᵀ k_p d_def [J].
+    pub fn energy(&self) -> f64 {
+        self.model.kinetic_energy(&self.state.d, &self.state.v)
+            + self.model.strain_energy(&self.state.d)
+    }
+}
+
+/// Element j's part of the step load R̂ (4), (12) without control, in its frame: m x +
+/// c y + (1−α_f) f_l(θ_j), with x, y the local history terms and f_l the fictitious load
+/// (A7). The one right-hand-side convention of the step: the paper's solve takes
+/// D = K̂⁻¹ R̂, and Newton's residual is K̂ D − R̂.
+#[inline(always)]
+fn step_load(model: &Model, ops: &Ops<'_>, fr: &Frame, x: &Vec6, y: &Vec6, wl: f64) -> Vec6 {
+    let (mx, cy) = (ops.m(x), ops.c(y));
+    let f = model.fictitious_load_local(fr.j, fr.angle);
+    std::array::from_fn(|i| mx[i] + cy[i] + wl * f[i])
+}
+
+/// ∂/∂θ_j of [`step_load`] at the rotated history terms x' = perp(x), y' = perp(y): m x'
+/// + c y' + (1−α_f) ∂f_l/∂θ.
+#[inline(always)]
+fn step_load_dtheta(model: &Model, ops: &Ops<'_>, fr: &Frame, x: &Vec6, y: &Vec6, wl: f64) -> Vec6 {
+    let (mx, cy) = (ops.m(x), ops.c(y));
+    let df = model.fictitious_load_local_dtheta(fr.j, fr.angle);
+    std::array::from_fn(|i| mx[i] + cy[i] + wl * df[i])
+}
+
+/// A state that is not finite, or a displacement beyond [`DIVERGENCE_LIMIT`] lengths
+/// (after step 0), is a divergence error.
+#[inline(always)]
+fn check_state(length: f64, step: usize, time: f64, x: &[f64]) -> Result<()> {
+    let lim = DIVERGENCE_LIMIT * length;
+    for node in x.chunks_exact(3) {
+        for (a, v) in node.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(Error::Divergence {
+                    step,
+                    time,
+                    reason: format!("non-finite state ({v})"),
+                });
+            }
+            if a != 2 && step > 0 && v.abs() > lim {
+                return Err(Error::Divergence {
+                    step,
+                    time,
+                    reason: format!("|displacement| = {} m exceeds 10 L = {lim} m", v.abs()),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The outcome of [`ElementPass::assemble_factored`] as a result: a divergence error
+/// (`reason`) when the matrix is singular.
+#[inline(always)]
+fn factored(done: Factored, step: usize, time: f64, reason: &str) -> Result<()> {
+    match done {
+        Factored::Singular => Err(Error::Divergence {
+            step,
+            time,
+            reason: reason.into(),
+        }),
+        _ => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::params::Pipe;
+    use crate::spec::Start;
+
+    fn sim(v: f64, start: Start) -> Simulation {
+        let mut s = Simulation::paper(Pipe::lin_tsai_1997(), v, 1);
+        s.start = start;
+        s
+    }
+
+    /// The AVX2 code path computes the same operations in the same order as the baseline
+    /// one (Rust never fuses a · b + c), so the two agree bit for bit: here over 300
+    /// controlled steps with the consistent weighting, and 50 steps of a 200-element mesh
+    /// with the Newton corrector. (Where the CPU lacks AVX2 both runs take the baseline path.)
+    #[test]
+    fn avx2_and_baseline_paths_agree_bit_for_bit() {
+        use crate::control::law::Weighting;
+        use crate::spec::{Control, Corrector};
+        let mut controlled = sim(22.0, Start::StaticTip(0.05));
+        controlled.control = Some(Control {
+            weighting: Weighting::Consistent,
+            ..Control::instantaneous(vec![0.5], 6.0, 1.0)
+        });
+        let mut p = Pipe::lin_tsai_1997();
+        p.n_elements = 200;
+        let mut fine = Simulation::paper(p.clone(), 22.0, 1);
+        fine.start = Start::Displacement(crate::statics::linear_tip_shape(&p, 1e-2));
+        fine.iterations = 4;
+        fine.corrector = Corrector::Newton;
+        for (spec, n) in [(controlled, 300), (fine, 50)] {
+            let mut runs = [Cpu::Baseline, Cpu::Auto].map(|cpu| {
+                let s = Stepper::new(&Simulation {
+                    cpu,
+                    ..spec.clone()
+                })
+                .unwrap();
+                assert!(cpu == Cpu::Auto || !s.uses_avx2());
+                (s, Vec::new())
+            });
+            for (s, energy) in runs.iter_mut() {
+                for _ in 0..n {
+                    s.step(0.0).unwrap();
+                    let (parts, p) = s.energy_and_power(0.0);
+                    energy.push([parts.kinetic, parts.bending, parts.axial, p]);
+                }
+            }
+            let [(a, ea), (b, eb)] = &runs;
+            assert!(a.displacement().iter().any(|&x| x != 0.0));
+            assert_eq!(a.displacement(), b.displacement());
+            assert_eq!(a.velocity(), b.velocity());
+            assert_eq!(a.acceleration(), b.acceleration());
+            assert_eq!(a.control_input(), b.control_input());
+            assert_eq!(ea, eb);
+        }
+    }
+
+    fn tip_amplitude(v: f64, t_end: f64) -> (f64, f64) {
+        let p = Pipe::lin_tsai_1997();
+        let start = Start::Displacement(crate::statics::linear_tip_shape(&p, 1e-3));
+        let mut s = Stepper::new(&sim(v, start)).unwrap();
+        let n = (t_end / 1e-3) as usize;
+        let mut early: f64 = 0.0;
+        let mut late: f64 = 0.0;
+        for k in 0..n {
+            s.step(0.0).unwrap();
+            let w = s.displacement()[3 * p.n_elements - 2].abs();
+            if k < n / 4 {
+                early = early.max(w);
+            }
+            if k > 3 * n / 4 {
+                late = late.max(w);
+            }
+        }
+        (early, late)
+    }
+
+    #[test]
+    fn stable_below_and_unstable_above_critical_speed() {
+        let (e18, l18) = tip_amplitude(18.0, 2.0);
+        assert!(l18 < 0.5 * e18, "18 m/s: {e18} → {l18}");
+        let (e22, l22) = tip_amplitude(22.0, 2.0);
+        assert!(l22 > 2.0 * e22, "22 m/s: {e22} → {l22}");
+    }
+
+    fn energy_drift(w: f64) -> f64 {
+        let mut s = Stepper::new(&sim(0.0, Start::StaticTip(w))).unwrap();
+        let e0 = s.energy();
+        let mut worst: f64 = 0.0;
+        for _ in 0..2000 {
+            s.step(0.0).unwrap();
+            worst = worst.max((s.energy() / e0 - 1.0).abs());
+        }
+        worst
+    }
+
+    /// v = 0, released from the non-linear static shape with tip w = 1 mm: the energy
+    /// ½ḊᵀMḊ + Σ½d_defᵀk_p d_def stays constant within 1e-6 over 2 s. What drift there is
+    /// comes from the non-linear terms (lagged R_f): it falls with the amplitude squared.
+    #[test]
+    fn energy_conserved_at_rest_small_amplitude() {
+        let (big, small) = (energy_drift(1e-3), energy_drift(1e-4));
+        assert!(big < 1e-6, "1 mm: relative energy drift {big}");
+        let ratio = big / small;
+        assert!(
+            (50.0..200.0).contains(&ratio),
+            "drift ratio 1 mm / 0.1 mm = {ratio} (expected ≈ 100)"
+        );
+    }
+
+    /// A gain law with noisy, delayed sensors and a lag, checkpointed after 40 steps and
+    /// restored into a fresh stepper of the same simulation, continues bit for bit.
+    #[test]
+    fn snapshot_restores_bit_for_bit() {
+        use crate::control::law::{ControlLaw, Weighting};
+        use crate::control::sensors::{Feedback, Gain, Output, Sensing};
+        let mut s = sim(22.0, Start::StaticTip(0.05));
+        s.control = Some(crate::spec::Control {
+            actuators: vec![0.5],
+            q_over_w: 1.0,
+            w: 1.0,
+            t_on: 0.0,
+            max_moment: Some(0.005),
+            law: ControlLaw::Gain,
+            weighting: Weighting::Nodal,
+            feedback: Feedback {
+                gain: Some(Gain {
+                    rows: 1,
+                    cols: 2,
+                    values: vec![0.3, 0.01],
+                }),
+                sensing: Sensing::Outputs(vec![
+                    Output::parse("tip_w").unwrap(),
+                    Output::parse("moment@0").unwrap(),
+                ]),
+                noise: vec![1e-5, 1e-3],
+                delay: 2,
+                seed: 4,
+                estimator: None,
+            },
+            lag: Some(3e-3),
+        });
+        let mut a = Stepper::new(&s).unwrap();
+        for _ in 0..40 {
+            a.step(0.0).unwrap();
+        }
+        let snap = a.snapshot();
+        let mut b = Stepper::new(&s).unwrap();
+        b.restore(&snap).unwrap();
+        for _ in 0..60 {
+            a.step(0.0).unwrap();
+            b.step(0.0).unwrap();
+        }
+        assert_eq!(a.displacement(), b.displacement());
+        assert_eq!(a.control_input(), b.control_input());
+        assert_eq!(a.measurement(), b.measurement());
+        assert_eq!(a.stats(), b.stats());
+        assert!(a.stats().saturated > 0);
+        // a snapshot of another shape is refused
+        let short = Snapshot {
+            floats: vec![0.0; 3],
+            ints: vec![],
+        };
+        assert!(b.restore(&short).is_err());
+    }
+
+    #[test]
+    fn divergence_is_an_error() {
+        let p = Pipe::lin_tsai_1997();
+        let mut d = vec![0.0; p.n_dof()];
+        d[1] = f64::NAN;
+        assert!(Stepper::new(&sim(0.0, Start::Displacement(d))).is_err());
+    }
+}
