@@ -104,10 +104,12 @@ def test_memory_a_sweep_keeps_its_good_cases_when_one_case_is_huge_or_overflows(
 # ======================================================================================
 
 _INTERRUPT_CALLS = {
-    # each runs for several seconds in Rust if not interrupted
+    # each runs for several seconds in Rust if not interrupted (the default scheme: the
+    # paper's undamped Newmark lets the 400-element pipe diverge at t = 5.2 s, which a fast
+    # machine reaches in 0.25 s, before the signal)
     "simulate without progress": "pf.simulate(pf.Pipe.lin_tsai_1997(n_elements=400), 22.0, 30.0, "
-                                 "progress=False, record=['tip'], scheme='paper')",
-    "sweep": "pf.sweep([dict(flow_speed=22.0, duration=30.0, record=['tip'], scheme='paper')] * 2, "
+                                 "progress=False, record=['tip'])",
+    "sweep": "pf.sweep([dict(flow_speed=22.0, duration=30.0, record=['tip'])] * 2, "
              "pipe=pf.Pipe.lin_tsai_1997(n_elements=400))",
     # the first array-making call of a fresh process: the NumPy C API must already be
     # loaded, or the pending Ctrl-C surfaces as a PanicException while it loads

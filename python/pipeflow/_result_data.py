@@ -59,7 +59,7 @@ def _require(module: str) -> Any:
 
 
 def _version() -> str:
-    from pipeflow import _core
+    import pipeflow._core as _core
 
     return _core.__version__
 

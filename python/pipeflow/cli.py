@@ -96,7 +96,7 @@ _EPILOG = ("Exit status: 0 success, 2 bad arguments or unwritable output (one li
 
 
 def _parser() -> argparse.ArgumentParser:
-    from pipeflow import _core
+    import pipeflow._core as _core
 
     fmt = argparse.RawDescriptionHelpFormatter
     parser = _Parser(
@@ -165,7 +165,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _pipe_options(p: argparse.ArgumentParser) -> None:
-    from pipeflow import _core
+    import pipeflow._core as _core
 
     g = p.add_argument_group("pipe", "The pipe: the paper's (§4) unless changed here; "
                                      "--n-elements and --inertia override the file.")

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from pipeflow import _core
+import pipeflow._core as _core
 from pipeflow.model import Control, Pipe, _real_tuple
 
 __all__ = ["dlqr", "dlqe", "lqr", "lqg", "Placement", "place_actuators", "h2_norm", "EXHAUSTIVE_MAX"]

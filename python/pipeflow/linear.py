@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from pipeflow import _core
+import pipeflow._core as _core
 from pipeflow.model import Control, Pipe
 
 if TYPE_CHECKING:

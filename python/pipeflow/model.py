@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from pipeflow import _core
+import pipeflow._core as _core
 
 __all__ = ["Pipe", "Control"]
 

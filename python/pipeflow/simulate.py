@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from pipeflow import _core
+import pipeflow._core as _core
 from pipeflow.model import Pipe
 from pipeflow.results import SimulationResult, Stats  # noqa: F401 -- Stats: importable from here as before
 from pipeflow.simulation import Simulation, Stepper

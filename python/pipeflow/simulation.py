@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from pipeflow import _core
+import pipeflow._core as _core
 from pipeflow._progress import progress as _progress
 from pipeflow.errors import NumericalWarning
 from pipeflow.model import Control, Pipe

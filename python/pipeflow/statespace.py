@@ -52,7 +52,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from pipeflow import _core
+import pipeflow._core as _core
 from pipeflow.model import Pipe, _real_tuple, _str_tuple
 
 __all__ = ["StateSpace", "DiscreteStateSpace", "state_space"]

@@ -81,6 +81,11 @@ impl Assembly<'_> {
         self.lu.put_element(self.next, g);
         self.next += 1;
     }
+    /// How many blocks were pushed so far.
+    #[inline(always)]
+    pub fn pushed(&self) -> usize {
+        self.next
+    }
 }
 
 impl Drop for Assembly<'_> {
@@ -169,6 +174,7 @@ impl BandLu {
 
     /// Writes element j's block; called by [`Assembly::push`] only, for j = 0, 1, … in
     /// order (element 0 starts an assembly).
+    #[inline(always)]
     fn put_element(&mut self, j: usize, g: &[[f64; 6]; 6]) {
         // entry (row b + p, column b + q) of rows b … b+5 lies at p·15 + q + 5 of their block
         if j == 0 {

@@ -57,7 +57,7 @@ use crate::numerics::cpu::Cpu;
 use crate::numerics::newmark::{Integrator, NewmarkCoeffs};
 use crate::spec::{FlowSpeed, Simulation};
 use actuation::Actuation;
-use pass::{perp, perp_t, rotation_scale, scale_rotations, ElementPass, ElementSets, Frame, Ops};
+use pass::{perp, perp_t, rotation_scale, scale_rotations, ElementPass, ElementSets};
 
 /// A displacement beyond this multiple of L is a divergence.
 pub const DIVERGENCE_LIMIT: f64 = 10.0;
@@ -300,19 +300,24 @@ impl Stepper {
         let rl = model.rigid_load(base_acc0);
         let (d, v) = (&st.d, &st.v);
         let pass = ElementPass::new(model, &st.angles);
-        pass.assemble_band(&mut self.lu, &mut self.work.d_new, |fr| {
-            let e = model.element(fr.j);
-            let (c, s) = (fr.angle.cos, fr.angle.sin);
-            let g = scale_rotations(&model.rotate(c, s, &e.m), inv_l);
-            let (dl, vl, rg) = (fr.gather(d), fr.gather(v), fr.local(&rl));
-            let f = model.fictitious_load_local(fr.j, fr.angle);
-            let (kd, cv, mr) = (
-                model.mv(&e.k, &dl),
-                model.mv(&e.c, &vl),
-                model.mv(&e.m, &rg),
-            );
-            (g, std::array::from_fn(|i| f[i] - kd[i] - cv[i] - mr[i]))
-        });
+        pass.assemble_band(
+            &mut self.lu,
+            &mut self.work.d_new,
+            #[inline(always)]
+            |fr, band| {
+                let e = model.element(fr.j);
+                let (c, s) = (fr.angle.cos, fr.angle.sin);
+                band.push(&scale_rotations(&model.rotate(c, s, &e.m), inv_l));
+                let (dl, vl, rg) = (fr.gather(d), fr.gather(v), fr.local(&rl));
+                let f = model.fictitious_load_local(fr.j, fr.angle);
+                let (kd, cv, mr) = (
+                    model.mv(&e.k, &dl),
+                    model.mv(&e.c, &vl),
+                    model.mv(&e.m, &rg),
+                );
+                std::array::from_fn(|i| f[i] - kd[i] - cv[i] - mr[i])
+            },
+        );
         if !self.lu.factor() {
             return Err(Error::Divergence {
                 step: 0,
@@ -335,9 +340,10 @@ impl Stepper {
         let mut angles = vec![Angle::default(); model.n_elements()];
         model.chord_angles(geom, &mut angles);
         let mut unused = vec![0.0; model.n_dof()];
-        ElementPass::new(model, &angles).assemble_band(lu, &mut unused, |fr| {
+        ElementPass::new(model, &angles).assemble_band(lu, &mut unused, |fr, band| {
             let (c, s) = (fr.angle.cos, fr.angle.sin);
-            (model.rotate(c, s, self.sets.scaled(fr.kind)), [0.0; 6])
+            band.push(&model.rotate(c, s, self.sets.scaled(fr.kind)));
+            [0.0; 6]
         });
     }
 
@@ -402,16 +408,19 @@ impl Stepper {
         let sets = &self.sets;
         let (hx, hy, hist) = (&work.hx, &work.hy, &work.hist);
         let rhs = &mut work.d_try;
-        let done = pass.assemble_factored(&mut self.lu, rhs, |fr| {
-            let (c, s) = (fr.angle.cos, fr.angle.sin);
-            let g = model.rotate(c, s, sets.scaled(fr.kind));
-            let xl = fr.local(&fr.dofs_rooted(hx, root));
-            let yl = fr.local(&fr.dofs_rooted(hy, [0.0; 3]));
-            (
-                g,
-                step_load(model, &sets.ops(model, fr.kind), fr, &xl, &yl, wl),
-            )
-        });
+        let done = pass.assemble_factored(
+            &mut self.lu,
+            rhs,
+            #[inline(always)]
+            |fr, band| {
+                let (c, s) = (fr.angle.cos, fr.angle.sin);
+                band.push(&model.rotate(c, s, sets.scaled(fr.kind)));
+                let (x, y) = fr.dofs_rooted2(hx, root, hy, [0.0; 3]);
+                let (xl, yl) = (fr.local(&x), fr.local(&y));
+                let (mx, cy) = sets.ops(model, fr.kind).mc(&xl, &yl);
+                step_load(&mx, &cy, &model.fictitious_load_local(fr.j, fr.angle), wl)
+            },
+        );
         for (r, h) in rhs.iter_mut().zip(hist) {
             *r += h;
         }
@@ -474,37 +483,42 @@ impl Stepper {
         self.stats.solves += 1;
         // the tangent is assembled straight into the nodal band and factorised in place
         // (a pivot too small without interchanges: assemble again, then pivot)
-        let done = pass.assemble_factored(&mut self.lu, res, |fr| {
-            let ops = sets.ops(model, fr.kind);
-            let de = fr.dofs(d_new);
-            // (the history of the step's first pass: d, v, a and a_g do not change)
-            let (yd, yx, yy) = (
-                fr.local(&de),
-                fr.local(&fr.dofs_rooted(hx, root)),
-                fr.local(&fr.dofs_rooted(hy, [0.0; 3])),
-            );
-            let kd = ops.khat(&yd);
-            let load = step_load(model, &ops, fr, &yx, &yy, wl);
-            let q: Vec6 = std::array::from_fn(|i| kd[i] - load[i]);
-            // ∂q/∂θ: T' x = perp(T x), and the fictitious load's derivative
-            let kd1 = ops.khat(&perp(&yd));
-            let dload = step_load_dtheta(model, &ops, fr, &perp(&yx), &perp(&yy), wl);
-            let dq: Vec6 = std::array::from_fn(|i| kd1[i] - dload[i]);
-            let (qg, dqg) = (fr.global(&q), fr.global(&dq));
-            let pq = perp_t(&qg);
-            let drho: Vec6 = std::array::from_fn(|i| pq[i] + dqg[i]);
-            // ∇θ over (u1, w1, θ1, u2, w2, θ2)
-            let (dx, dz) = (l + de[3] - de[0], de[4] - de[1]);
-            let rho2 = dx * dx + dz * dz;
-            let grad = [dz / rho2, -dx / rho2, 0.0, -dz / rho2, dx / rho2, 0.0];
-            let mut jac = model.rotate(fr.angle.cos, fr.angle.sin, sets.khat(fr.kind));
-            for p in 0..6 {
-                for qq in 0..6 {
-                    jac[p][qq] += drho[p] * grad[qq];
+        let done = pass.assemble_factored(
+            &mut self.lu,
+            res,
+            #[inline(always)]
+            |fr, band| {
+                let ops = sets.ops(model, fr.kind);
+                let de = fr.dofs(d_new);
+                // (the history of the step's first pass: d, v, a and a_g do not change)
+                let (x, y) = fr.dofs_rooted2(hx, root, hy, [0.0; 3]);
+                let (yd, yx, yy) = (fr.local(&de), fr.local(&x), fr.local(&y));
+                // q = k̂ y_d − R̂_j, and ∂q/∂θ: T' x = perp(T x) and the fictitious load's
+                // derivative
+                let (kd, mx, cy) = ops.khat_m_c(&yd, &yx, &yy);
+                let load = step_load(&mx, &cy, &model.fictitious_load_local(fr.j, fr.angle), wl);
+                let q: Vec6 = std::array::from_fn(|i| kd[i] - load[i]);
+                let (kd1, mx1, cy1) = ops.khat_m_c(&perp(&yd), &perp(&yx), &perp(&yy));
+                let df = model.fictitious_load_local_dtheta(fr.j, fr.angle);
+                let dload = step_load(&mx1, &cy1, &df, wl);
+                let dq: Vec6 = std::array::from_fn(|i| kd1[i] - dload[i]);
+                let (qg, dqg) = (fr.global(&q), fr.global(&dq));
+                let pq = perp_t(&qg);
+                let drho: Vec6 = std::array::from_fn(|i| pq[i] + dqg[i]);
+                // ∇θ over (u1, w1, θ1, u2, w2, θ2)
+                let (dx, dz) = (l + de[3] - de[0], de[4] - de[1]);
+                let rho2 = dx * dx + dz * dz;
+                let grad = [dz / rho2, -dx / rho2, 0.0, -dz / rho2, dx / rho2, 0.0];
+                let mut jac = model.rotate(fr.angle.cos, fr.angle.sin, sets.khat(fr.kind));
+                for p in 0..6 {
+                    for qq in 0..6 {
+                        jac[p][qq] += drho[p] * grad[qq];
+                    }
                 }
-            }
-            (scale_rotations(&jac, inv_l), q)
-        });
+                band.push(&scale_rotations(&jac, inv_l));
+                q
+            },
+        );
         for (r, h) in res.iter_mut().zip(hist) {
             *r -= h;
         }
@@ -999,24 +1013,14 @@ impl Stepper {
     }
 }
 
-/// Element j's part of the step load R̂ (4), (12) without control, in its frame: m x +
-/// c y + (1−α_f) f_l(θ_j), with x, y the local history terms and f_l the fictitious load
-/// (A7). The one right-hand-side convention of the step: the paper's solve takes
-/// D = K̂⁻¹ R̂, and Newton's residual is K̂ D − R̂.
+/// Element j's part of the step load R̂ (4), (12) without control, in its frame, from its
+/// products: m x + c y + (1−α_f) f, with x, y the local history terms and f the
+/// fictitious load f_l(θ_j) (A7) — or, for its derivative in θ_j, the products at
+/// perp(x), perp(y) and ∂f_l/∂θ. The one right-hand-side convention of the step: the
+/// paper's solve takes D = K̂⁻¹ R̂, and Newton's residual is K̂ D − R̂.
 #[inline(always)]
-fn step_load(model: &Model, ops: &Ops<'_>, fr: &Frame, x: &Vec6, y: &Vec6, wl: f64) -> Vec6 {
-    let (mx, cy) = (ops.m(x), ops.c(y));
-    let f = model.fictitious_load_local(fr.j, fr.angle);
+fn step_load(mx: &Vec6, cy: &Vec6, f: &Vec6, wl: f64) -> Vec6 {
     std::array::from_fn(|i| mx[i] + cy[i] + wl * f[i])
-}
-
-/// ∂/∂θ_j of [`step_load`] at the rotated history terms x' = perp(x), y' = perp(y): m x'
-/// + c y' + (1−α_f) ∂f_l/∂θ.
-#[inline(always)]
-fn step_load_dtheta(model: &Model, ops: &Ops<'_>, fr: &Frame, x: &Vec6, y: &Vec6, wl: f64) -> Vec6 {
-    let (mx, cy) = (ops.m(x), ops.c(y));
-    let df = model.fictitious_load_local_dtheta(fr.j, fr.angle);
-    std::array::from_fn(|i| mx[i] + cy[i] + wl * df[i])
 }
 
 /// A state that is not finite, or a displacement beyond [`DIVERGENCE_LIMIT`] lengths

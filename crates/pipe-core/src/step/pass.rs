@@ -24,7 +24,7 @@
 use crate::model::assembly::{Angle, ElementLocal, Model};
 use crate::model::element::{axpy, Mat6, Split, SplitQuad, Vec6};
 use crate::model::transform::{to_global, to_local};
-use crate::numerics::banded::{BandLu, Factored};
+use crate::numerics::banded::{Assembly, BandLu, Factored};
 use crate::numerics::newmark::NewmarkCoeffs;
 
 /// Element j of a pass in its current frame (2b).
@@ -64,6 +64,22 @@ impl Frame {
         } else {
             let b = 3 * self.j - 3;
             x[b..b + 6].try_into().unwrap()
+        }
+    }
+    /// [`Frame::dofs_rooted`] of two vectors at once (one branch on the root element).
+    #[inline(always)]
+    pub fn dofs_rooted2(&self, x: &[f64], rx: [f64; 3], y: &[f64], ry: [f64; 3]) -> (Vec6, Vec6) {
+        if self.j == 0 {
+            (
+                [rx[0], rx[1], rx[2], x[0], x[1], x[2]],
+                [ry[0], ry[1], ry[2], y[0], y[1], y[2]],
+            )
+        } else {
+            let b = 3 * self.j - 3;
+            (
+                x[b..b + 6].try_into().unwrap(),
+                y[b..b + 6].try_into().unwrap(),
+            )
         }
     }
     /// T_j D_j: the element's DOFs of a global vector in its frame.
@@ -125,10 +141,11 @@ impl<'a> ElementPass<'a> {
 }
 
 impl ElementPass<'_> {
-    /// The pass with a band matrix: each element's kernel returns its block g_j (global
-    /// components, scaled as `lu` stores it) and its local load q_j; g_j goes into `lu`
-    /// through an [`Assembly`](crate::numerics::banded::Assembly) (element order, every
-    /// element) and T_jᵀ q_j into `out` as by [`ElementPass::assemble`].
+    /// The pass with a band matrix: each element's kernel pushes its block g_j (global
+    /// components, scaled as `lu` stores it) into the band's
+    /// [`Assembly`] — exactly once, which the pass checks, so the blocks arrive in element
+    /// order and every element's is there — and returns its local load q_j, which goes
+    /// into `out` as T_jᵀ q_j as by [`ElementPass::assemble`].
     ///
     /// The kernel is an `Fn`: it cannot change what it reads, so assembling again
     /// ([`ElementPass::assemble_factored`]) reproduces the same matrix and load.
@@ -137,14 +154,30 @@ impl ElementPass<'_> {
         &self,
         lu: &mut BandLu,
         out: &mut [f64],
-        kernel: impl Fn(&Frame) -> (Mat6, Vec6),
+        kernel: impl Fn(&Frame, &mut Assembly<'_>) -> Vec6,
+    ) {
+        self.band_pass(lu, out, &kernel);
+    }
+
+    /// [`ElementPass::assemble_band`] with the kernel by reference (called directly, so
+    /// that it is inlined into the pass as a kernel of [`ElementPass::assemble`] is).
+    #[inline(always)]
+    fn band_pass<K: Fn(&Frame, &mut Assembly<'_>) -> Vec6>(
+        &self,
+        lu: &mut BandLu,
+        out: &mut [f64],
+        kernel: &K,
     ) {
         let mut band = lu.assembly();
-        self.assemble(out, |fr| {
-            let (g, q) = kernel(fr);
-            band.push(&g);
-            q
-        });
+        self.assemble(
+            out,
+            #[inline(always)]
+            |fr| {
+                let q = kernel(fr, &mut band);
+                assert_eq!(band.pushed(), fr.j + 1, "one block per element");
+                q
+            },
+        );
     }
 
     /// [`ElementPass::assemble_band`], then [`BandLu::factor_in_place`]; when the
@@ -156,10 +189,10 @@ impl ElementPass<'_> {
         &self,
         lu: &mut BandLu,
         out: &mut [f64],
-        kernel: impl Fn(&Frame) -> (Mat6, Vec6),
+        kernel: impl Fn(&Frame, &mut Assembly<'_>) -> Vec6,
     ) -> Factored {
         loop {
-            self.assemble_band(lu, out, &kernel);
+            self.band_pass(lu, out, &kernel);
             match lu.factor_in_place() {
                 Factored::Refill => continue,
                 done => return done,
@@ -305,6 +338,24 @@ impl Ops<'_> {
         match self {
             Ops::Packed(p) => p.c.mul(x),
             Ops::Dense { model, e, .. } => model.mv(&e.c, x),
+        }
+    }
+    /// (m x, c y) with one choice of the product.
+    #[inline(always)]
+    pub fn mc(&self, x: &Vec6, y: &Vec6) -> (Vec6, Vec6) {
+        match self {
+            Ops::Packed(p) => (p.m.mul(x), p.c.mul(y)),
+            Ops::Dense { model, e, .. } => (model.mv(&e.m, x), model.mv(&e.c, y)),
+        }
+    }
+    /// (k̂ x, m y, c z) with one choice of the product (the Newton residual's terms).
+    #[inline(always)]
+    pub fn khat_m_c(&self, x: &Vec6, y: &Vec6, z: &Vec6) -> (Vec6, Vec6, Vec6) {
+        match self {
+            Ops::Packed(p) => (p.khat.mul(x), p.m.mul(y), p.c.mul(z)),
+            Ops::Dense { model, e, khat, .. } => {
+                (model.mv(khat, x), model.mv(&e.m, y), model.mv(&e.c, z))
+            }
         }
     }
     /// k x.
