@@ -125,9 +125,12 @@ def test_bad_input_is_a_value_error_not_a_panic(call):
 
 
 def test_large_static_load_fails_cleanly():
+    """A tip force that is not a finite number is an argument outside its valid range:
+    InvalidParameterError (a ValueError) naming it, as for every argument (pipeflow.errors)."""
     pipe = pf.Pipe.lin_tsai_1997()
-    with pytest.raises((ValueError, RuntimeError)):
-        pf.static_deflection(pipe, float("inf"))
+    for force in (float("inf"), -float("inf"), float("nan")):
+        with pytest.raises(pf.InvalidParameterError, match="`tip_force`"):
+            pf.static_deflection(pipe, force)
 
 
 def test_import_loads_no_heavy_optional_modules():

@@ -192,7 +192,15 @@ def test_cost_history(pipe, positions, q_over_w, w):
     J = q_star * np.sum(D**2, axis=1) + w * np.sum(F**2, axis=1)
     assert r.cost_history.shape == (n,)
     assert np.abs(r.cost_history - J).max() <= 1e-12 * np.abs(J).max()
-    np.testing.assert_allclose(r.cost_history, J, rtol=1e-12, atol=0)
+    # (15) literally, J = Yᵀ Q Y + Fᵀ W F over the state Y = (D, Ḋ), with the paper's weights
+    # Q = diag(Q* I, 0) and W = w I (§4): the velocities are in the state and carry no weight
+    Dv = r.velocity[:, 1:, :].reshape(n, -1)
+    Y = np.hstack([D, Dv])
+    Q = np.diag(np.r_[np.full(D.shape[1], q_star), np.zeros(Dv.shape[1])])
+    W = w * np.eye(len(positions))
+    J15 = np.einsum("ki,ij,kj->k", Y, Q, Y) + np.einsum("ki,ij,kj->k", F, W, F)
+    np.testing.assert_allclose(r.cost_history, J15, rtol=1e-12, atol=0)
+    assert np.max(q_star * np.sum(Dv**2, axis=1) / J15) > 1.0  # a weight on Ḋ would have shown
     assert isinstance(r.cost, float)
     assert r.cost == pytest.approx(float(np.sum(r.cost_history[1:])), rel=1e-14)
     assert np.all(F[0] == 0.0)
