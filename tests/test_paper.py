@@ -120,10 +120,129 @@ def _claim(full, cid):
 
 
 @pytest.mark.parametrize("cid", [pytest.param(c, marks=_mark(c)) for c in ("a", "a6", "b", "c", "d", "e", "f", "g",
-                                                                            "g10", "h")])
+                                                                            "g10", "h", "lc", "m")])
 def test_claim_reproduced(full, cid):
+    """The package's own verdict (pipeflow.paper.claims). It is paired with a check of the
+    paper's own statement computed in this file from the runs' arrays (PAPER_CHECKS), so
+    the claim code does not judge itself alone."""
     claim = _claim(full, cid)
     assert claim.reproduced, claim.numbers
+
+
+# --------------------------------------------------------------------------------------
+# the paper's own numbers, checked directly (not through pipeflow.paper.claims)
+# --------------------------------------------------------------------------------------
+# Each statement of §4 that the report judges is checked here from the results' arrays, or
+# from runs of this file's own, against what the paper prints, with a tolerance from its
+# printed precision: "21·2 m/s" (three figures: the half-unit of the last, 0.05 m/s),
+# "less than 0.04 N m", "after 0.3 s", "around 10 Hz" (two figures: 0.5 Hz). Where the paper
+# states an ordering (cheapest, more, less) the check is that ordering.
+
+#: claim id -> the test of this file that checks its statement of §4 directly.
+PAPER_CHECKS = {
+    "vcr": "test_paper_critical_speed_21_2_with_the_thin_wall_I",
+    "a": "test_claim_a_midspan_cheapest_at_22",
+    "b": "test_claim_b_variation_larger_at_22",
+    "h": "test_claim_h_zero_crossing_travels",
+    "a6": "test_paper_fig6_midspan_actuator_gives_the_smallest_tip_response",
+    "lc": "test_paper_uncontrolled_vibration_grows_to_a_steady_amplitude",
+    "m": "test_paper_higher_weight_more_control_less_vibration",
+    "c": "test_claim_c_vibration_eliminated_after_0_3_s",
+    "d": "test_claim_d_peak_moment_below_0_04",
+    "e": "test_claim_e_less_control_first_more_later",
+    "f": "test_paper_spectrum_peak_around_10_hz",
+    "g": "test_paper_control_lowers_the_base_excited_response_over_0_9_s",
+    "g10": "test_control_lowers_tip_rms",
+}
+
+
+def test_every_statement_of_section_4_has_a_direct_check():
+    ids = {cid for st in paper.claims.STATEMENTS for cid in st.ids}
+    assert set(PAPER_CHECKS) == ids
+    assert all(callable(globals().get(name)) for name in PAPER_CHECKS.values())
+
+
+def test_paper_critical_speed_21_2_with_the_thin_wall_I():
+    """§4: "The critical flow speed can be shown to be 21·2 m/s" (the paper's 10 elements,
+    its thin-wall I = π r_m³ t); and 22 m/s, the speed of Figs 2, 4–13, is post-critical
+    while 18 m/s (Fig 3) is not, with either I."""
+    thin = pf.Pipe.lin_tsai_1997(inertia="thin_wall")
+    assert thin.n_elements == 10
+    assert pf.flutter(thin).flow_speed == pytest.approx(21.2, abs=0.05)
+    for inertia in ("thin_wall", "exact"):
+        assert 18.0 < pf.flutter(pf.Pipe.lin_tsai_1997(inertia=inertia)).flow_speed < 22.0
+
+
+def _rms(w):
+    return float(np.sqrt(np.mean(np.square(w))))
+
+
+def test_paper_fig6_midspan_actuator_gives_the_smallest_tip_response(full):
+    """Fig 6 (Q*/W = 6, 22 m/s): "the actuator located at the mid-point of the pipe performs
+    better than those located at other places" (x/L = 0.2, 0.4, 0.7): the smallest RMS tip w."""
+    runs = full["fig6"].data["runs"]
+    tip = {c.location: _rms(r.tip_displacement) for c, r in runs.items() if c.controlled}
+    assert sorted(tip) == [0.2, 0.4, 0.5, 0.7]
+    assert all(c.q_over_w == 6 for c in runs if c.controlled)
+    assert all(tip[0.5] < v for x, v in tip.items() if x != 0.5), tip
+
+
+def test_paper_uncontrolled_vibration_grows_to_a_steady_amplitude():
+    """Fig 6: without control "the pipe vibration, when subjected to disturbance, grows and
+    reaches a steady state amplitude, known as the limit cycle" (22 m/s, the paper's scheme,
+    Δt = 1 ms, from the 0.05 m start; 2 s, long enough to settle). Grows: the peaks of the
+    last 0.5 s exceed the 0.05 m disturbance by 10 % or more; steady: the largest |w| of each
+    of the last five 0.1 s windows (about one 10 Hz cycle each) agree within 1 %."""
+    r = pf.simulate(pf.Pipe.lin_tsai_1997(), 22.0, 2.0, dt=1e-3, scheme="paper", initial_tip_displacement=0.05,
+                    record=("tip",))
+    w = r.tip_displacement
+    assert abs(w[0]) == pytest.approx(0.05, rel=1e-9)
+    peaks = np.array([np.abs(w[(r.t > 1.5 + 0.1 * k + 1e-9) & (r.t <= 1.6 + 0.1 * k + 1e-9)]).max()
+                      for k in range(5)])
+    assert peaks.min() >= 1.1 * 0.05, peaks
+    assert np.ptp(peaks) < 0.01 * peaks.mean(), peaks
+
+
+def test_paper_higher_weight_more_control_less_vibration(full):
+    """Figs 8–9 (22 m/s, x/L = 0.5, Q*/W = 1, 2, 4, 5, 6): "For higher weighting parameter …
+    more control input is exerted on the system to further suppress vibration": the peak
+    |F| of the first 0.1 s rises and the RMS tip w falls with each step of Q*/W (the first
+    0.1 s because a small Q*/W needs a larger input afterwards, as the paper adds)."""
+    moments, tips = full["fig9"].data["runs"], full["fig8"].data["runs"]
+    qs = sorted(c.q_over_w for c in moments)
+    assert qs == [1, 2, 4, 5, 6]
+    early = [np.abs(moments[paper.Case(location=0.5, q_over_w=q)].control_input[
+        moments[paper.Case(location=0.5, q_over_w=q)].t <= 0.1 + 1e-9]).max() for q in qs]
+    tip = [_rms(tips[paper.Case(location=0.5, q_over_w=q)].tip_displacement) for q in qs]
+    assert all(a < b for a, b in zip(early, early[1:])), early
+    assert all(a > b for a, b in zip(tip, tip[1:])), tip
+
+
+def test_paper_spectrum_peak_around_10_hz(base_runs, full):
+    """Fig 13: "The peak at around 10 Hz corresponds to the second mode …, which dominates
+    vibration of the system as the flow speed exceeds the critical value": the uncontrolled
+    spectrum's peak, the frequency of the limit cycle of Figs 4–5 and that of the one mode
+    that grows at 22 m/s (linear model) are 10 ± 0.5 Hz."""
+    pipe, runs = base_runs
+    assert abs(peak_frequency(pf.spectrum(runs[None]), fmin=1.0) - 10.0) <= 0.5
+    assert abs(full["fig4"].data["frequency"] - 10.0) <= 0.5
+    eigenvalues = pf.modes(pipe, 22.0).bending.eigenvalues
+    growing = eigenvalues[eigenvalues.real > 0]
+    assert growing.size == 1
+    assert abs(abs(growing[0].imag) / (2 * np.pi) - 10.0) <= 0.5
+
+
+def test_paper_control_lowers_the_base_excited_response_over_0_9_s(full):
+    """Figs 11–12 (22 m/s, x/L = 0.5, Q*/W = 1, 2, 6, the 0.9 s record): "the control scheme is
+    also capable of mitigating excessive vibration of the pipe when it is subjected to a
+    random base excitation": each controlled RMS tip w (relative to the base) is below the
+    uncontrolled one."""
+    runs = full["fig11"].data["runs"]
+    free = [r for c, r in runs.items() if not c.controlled]
+    assert len(free) == 1
+    held = {c.q_over_w: _rms(r.tip_displacement) for c, r in runs.items() if c.controlled}
+    assert sorted(held) == [1, 2, 6]
+    assert all(v < _rms(free[0].tip_displacement) for v in held.values()), (held, _rms(free[0].tip_displacement))
 
 
 @pytest.mark.parametrize("_", [pytest.param(0, marks=_mark("a"))])
