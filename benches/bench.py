@@ -5,7 +5,7 @@ the same K̂, and a 100-case sweep on 1 and 2 rayon threads.
     python benches/bench.py [--repeat 7]
 
 Case: paper pipe, v = 22 m/s, Δt = 1e-3 s, 900 steps, "paper" formulation, actuator at
-x/L = 0.5 (node 5), Q*/W = 6, w = 1, from pipeflow.simulate.initial_state(pipe, 0.05).
+x/L = 0.5 (node 5), Q*/W = 6, w = 1, from pipeflow.simulation.initial_state(pipe, 0.05).
 Medians of ≥ 5 runs (after one warm-up run).
 """
 
@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pipeflow as pf
 import scipy.linalg as sla
-from pipeflow.simulate import initial_state
+from pipeflow.simulation import initial_state
 from pipeflow.sweep import FailedCase, sweep
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -52,7 +52,7 @@ from types import SimpleNamespace
 import numpy as np
 import pipeflow as pf
 from pipeflow.analysis import limit_cycle
-from pipeflow.simulate import initial_state
+from pipeflow.simulation import initial_state
 
 V, T, N_EL, W0 = 22.0, 5.0, 20, 0.05
 PIPE = pf.Pipe.lin_tsai_1997(n_elements=N_EL)

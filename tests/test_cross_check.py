@@ -1,6 +1,6 @@
 """Cross-check of the Rust core against the independent NumPy reference (a second implementation written from the paper).
 
-Both start from the same initial state (``pipeflow.simulate.initial_state``: the non-linear
+Both start from the same initial state (``pipeflow.simulation.initial_state``: the non-linear
 static shape under the tip force giving tip w = 0.05 m, at rest). Tolerances:
 global matrices within 1e-12 of max|entry|; 900-step trajectories within 1e-9 in
 max_t ‖D − D_ref‖∞ / max_t ‖D_ref‖∞; control input and cost within the same relative
@@ -23,7 +23,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import pipeflow as pf  # noqa: E402
-from pipeflow.simulate import initial_state  # noqa: E402
+from pipeflow.simulation import initial_state  # noqa: E402
 from reference import numpy_pipe as ref  # noqa: E402
 
 V = 22.0

@@ -1,4 +1,4 @@
-"""Results as data (pipeflow._data): labelled arrays, tables, short summaries, scalar
+"""Results as data (pipeflow._data, pipeflow.sweep.grid): labelled arrays, tables, short summaries, scalar
 metrics and grids.
 
 The labelled-data tests use a stand-in result built from closed-form signals (no
@@ -26,6 +26,7 @@ import numpy as np
 import pipeflow as pf
 import pytest
 from pipeflow import _data
+from pipeflow.sweep import GRID_RECORD, grid
 from scipy.optimize import brentq
 
 xr = pytest.importorskip("xarray")
@@ -130,7 +131,7 @@ def test_missing_xarray_or_pandas_raises_import_error_naming_the_extra(monkeypat
         with pytest.raises(ImportError, match=r'pip install "pipeflow-dynamics\[data\]"'):
             fn(r)
     with pytest.raises(ImportError, match=r'pip install "pipeflow-dynamics\[data\]"'):
-        _data.grid(None, [22.0], [0.5], [1.0], duration=0.1)
+        grid(None, [22.0], [0.5], [1.0], duration=0.1)
 
 
 # --------------------------------------------------------------------------------------
@@ -311,7 +312,7 @@ def test_real_result_summary_is_under_2_kb():
 @needs_spec
 def test_grid_dims_coords_and_failed_cases():
     # x/L = 0.55 is not a node of the 10-element mesh: those cases fail validation
-    ds = _data.grid(PIPE, [18.0, 22.0], [0.5, 0.55], [0.0, 6.0], duration=0.3)
+    ds = grid(PIPE, [18.0, 22.0], [0.5, 0.55], [0.0, 6.0], duration=0.3)
     assert dict(ds.sizes) == {"flow_speed": 2, "actuator": 2, "q_over_w": 2}
     np.testing.assert_array_equal(ds["actuator"].values, [0.5, 0.55])
     np.testing.assert_array_equal(ds["q_over_w"].values, [0.0, 6.0])
@@ -337,9 +338,9 @@ def test_grid_dims_coords_and_failed_cases():
 
 @needs_spec
 def test_grid_cell_equals_metrics_of_the_same_simulation():
-    ds = _data.grid(PIPE, [22.0], [0.5], [6.0], duration=0.9)
+    ds = grid(PIPE, [22.0], [0.5], [6.0], duration=0.9)
     r = pf.Simulation(PIPE, 22.0, 0.9, control=pf.Control(actuators=(0.5,), q_over_w=6.0),
-                      record=_data.GRID_RECORD).run()
+                      record=GRID_RECORD).run()
     m = _data.metrics(r)
     cell = ds.sel(flow_speed=22.0, actuator=0.5, q_over_w=6.0)
     for name in ("cost", "peak_moment", "limit_cycle_amplitude"):
@@ -368,7 +369,7 @@ class _RecordingExecutor(Executor):
 @needs_spec
 def test_grid_only_scalars_travel_back_from_the_executor():
     ex = _RecordingExecutor()
-    ds = _data.grid(PIPE, [22.0], [0.5, 1.0], [1.0], duration=0.3, executor=ex)
+    ds = grid(PIPE, [22.0], [0.5, 1.0], [1.0], duration=0.3, executor=ex)
     assert len(ex.returned) == 2
     for value in ex.returned:
         assert isinstance(value, dict) and all(isinstance(v, float) for v in value.values())

@@ -1,7 +1,7 @@
 """The static start on fine meshes (tip w exact, agreement with the elastica, bounded Newton work).
 
 Every run starts from the non-linear static shape at v = 0 under the transverse dead tip
-force that gives the requested tip w (``pipeflow.simulate.initial_state``). Before the
+force that gives the requested tip w (``pipeflow.simulation.initial_state``). Before the
 fix it failed from 400 elements up (``tip_force = NaN`` at 400, 600, 1000; "did not
 converge" at 500, 700, 800; every tip from 2000 up), though ``n_elements`` accepts 10 000.
 
@@ -38,7 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import analytic  # noqa: E402
 import pipeflow as pf  # noqa: E402
-from pipeflow.simulate import initial_state  # noqa: E402
+from pipeflow.simulation import initial_state  # noqa: E402
 
 PAPER = pf.Pipe.lin_tsai_1997()
 SLENDER = pf.Pipe.lin_tsai_1997(length=100 * PAPER.length)

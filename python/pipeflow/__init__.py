@@ -7,7 +7,6 @@ SI units throughout.
 """
 
 from pipeflow._core import __version__
-from pipeflow._data import grid
 from pipeflow.convergence import ConvergenceReport, check_convergence
 from pipeflow.design import Placement, dlqe, dlqr, h2_norm, lqg, lqr, place_actuators
 from pipeflow.errors import DivergenceError, InvalidParameterError, NoInstabilityError, NumericalWarning, SolverError
@@ -32,11 +31,10 @@ from pipeflow.linear import (
 )
 from pipeflow.model import Control, Pipe
 from pipeflow.results import Diagnostics, SimulationResult, Stats, load
-from pipeflow.simulate import Stepper, simulate, static_deflection
-from pipeflow.simulation import Simulation
+from pipeflow.simulation import Simulation, Stepper, simulate, static_deflection
 from pipeflow.spectral import Spectrum, random_base_acceleration, spectrum
 from pipeflow.statespace import DiscreteStateSpace, StateSpace, state_space
-from pipeflow.sweep import FailedCase, sweep
+from pipeflow.sweep import FailedCase, grid, sweep
 
 __all__ = [
     "__version__",

@@ -6,7 +6,11 @@ whether the flutter onset is a supercritical Hopf bifurcation (amplitude² growi
 linearly with v − v_cr).
 
 :func:`limit_cycle` is the one definition of the limit-cycle frequency in pipeflow
-(the report's bifurcation diagram and claim (f) of :mod:`pipeflow.paper` use it).
+(the report's bifurcation diagram and statement (11) of :mod:`pipeflow.paper.claims` use
+it); its amplitude and its default window are those of
+:func:`pipeflow._data.limit_cycle_amplitude` and :func:`pipeflow._data.limit_cycle_window`
+(the last second of the run, or its last 10 % when that is shorter), which
+:func:`pipeflow.grid` and ``SimulationResult`` summaries use too.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
+from pipeflow._data import limit_cycle_amplitude, limit_cycle_tail
 from pipeflow.errors import DivergenceError, SolverError
 from pipeflow.linear import critical_flow_speed
 from pipeflow.model import Pipe
@@ -86,33 +91,34 @@ class LimitCycle:
     window: float
 
 
-def limit_cycle(result: Any, *, window: float = 1.0) -> LimitCycle:
+def limit_cycle(result: Any, *, window: float | None = None) -> LimitCycle:
     """The limit cycle at the end of `result`: its last `window` seconds.
 
     Parameters
     ----------
     result : SimulationResult or object
         Anything with ``t`` (n,) [s] and ``tip_displacement`` (n,) [m].
-    window : float
-        Length of the final stretch analysed [s], 0 < window ≤ the run's duration.
+    window : float, optional
+        Length of the final stretch analysed [s], 0 < window ≤ the run's duration
+        (default: :func:`pipeflow._data.limit_cycle_window`, the last second, or the last
+        10 % of a run shorter than 10 s).
 
     Returns
     -------
     LimitCycle
-        Amplitude max |tip w| over the window [m], and frequency [Hz] from the
-        upward crossings of the window's mean (:func:`upward_crossings`):
-        (number of crossings − 1) / (time from the first to the last).
+        Amplitude max |tip w| over the window [m] (:func:`pipeflow._data.limit_cycle_amplitude`),
+        and frequency [Hz] from the upward crossings of the window's mean
+        (:func:`upward_crossings`): (number of crossings − 1) / (time from the first to the last).
 
     Raises
     ------
+    pipeflow.InvalidParameterError
+        `window` outside (0, duration] (a ``ValueError``).
     ValueError
-        `window` outside (0, duration], or fewer than two upward crossings in it (no
-        oscillation to measure).
+        Fewer than two upward crossings in the window (no oscillation to measure).
     """
-    t, w = np.asarray(result.t), np.asarray(result.tip_displacement)
-    if not (0 < window <= t[-1] - t[0]):
-        raise ValueError(f"`window` = {window!r} is invalid: expected 0 < window <= the run's duration {t[-1] - t[0]!r} s")
-    sel = t >= t[-1] - window
+    t, w = np.asarray(result.t, dtype=float), np.asarray(result.tip_displacement, dtype=float)
+    sel, window = limit_cycle_tail(t, window)
     ts, ws = t[sel], w[sel]
     tz = upward_crossings(ts, ws)
     if len(tz) < 2:
@@ -121,7 +127,7 @@ def limit_cycle(result: Any, *, window: float = 1.0) -> LimitCycle:
             f"`window` = {window!r} s"
         )
     freq = (len(tz) - 1) / (tz[-1] - tz[0])
-    return LimitCycle(float(np.max(np.abs(ws))), float(freq), float(window))
+    return LimitCycle(limit_cycle_amplitude(t, w, window), float(freq), window)
 
 
 @dataclass(frozen=True, eq=False)
@@ -225,7 +231,7 @@ def bifurcation_simulations(
     ]
 
 
-def bifurcation_diagram(results: Sequence[Any], *, window: float = 1.0) -> Bifurcation:
+def bifurcation_diagram(results: Sequence[Any], *, window: float | None = None) -> Bifurcation:
     """The bifurcation diagram of computed runs (see :func:`bifurcation`).
 
     Parameters
@@ -233,8 +239,9 @@ def bifurcation_diagram(results: Sequence[Any], *, window: float = 1.0) -> Bifur
     results : sequence of SimulationResult or FailedCase
         Uncontrolled runs of one pipe and formulation at increasing flow speeds, e.g.
         ``pipeflow.sweep(bifurcation_simulations(...))``.
-    window : float
-        Final stretch [s] over which :func:`limit_cycle` measures each run.
+    window : float, optional
+        Final stretch [s] over which :func:`limit_cycle` measures each run (default: its
+        default window, the last second of a run of 10 s or more).
 
     Returns
     -------
@@ -274,7 +281,7 @@ def bifurcation(
     flow_speeds: Sequence[float],
     *,
     duration: float = 10.0,
-    window: float = 1.0,
+    window: float | None = None,
     executor: Executor | None = None,
     **options: Any,
 ) -> Bifurcation:
@@ -288,8 +295,9 @@ def bifurcation(
         At least two flow speeds [m/s], all above the critical speed.
     duration : float
         Length of each run [s].
-    window : float
-        Final stretch [s] measured by :func:`limit_cycle`.
+    window : float, optional
+        Final stretch [s] measured by :func:`limit_cycle` (default: its default window,
+        the last second of a run of 10 s or more, the last 10 % of a shorter one).
     executor : concurrent.futures.Executor, optional
         Passed to :func:`pipeflow.sweep` (default: all cores, in Rust).
     **options

@@ -267,7 +267,7 @@ class SimulationResult:
     def settling_time(self) -> float:
         """The first time [s] after which |w_tip| stays below 2 % of the initial
         disturbance |w_tip(0)| (of max |w_tip| for a start at rest); NaN if it never does."""
-        from pipeflow._result_data import settling_time
+        from pipeflow._data import settling_time
 
         return settling_time(self.t, self.tip_displacement, SETTLING_THRESHOLD)
 
@@ -304,7 +304,7 @@ class SimulationResult:
         ImportError
             xarray is not installed (``pip install "pipeflow-dynamics[data]"``).
         """
-        from pipeflow._result_data import to_xarray
+        from pipeflow._data import to_xarray
 
         return to_xarray(self)
 
@@ -322,17 +322,17 @@ class SimulationResult:
         ImportError
             pandas is not installed (``pip install "pipeflow-dynamics[data]"``).
         """
-        from pipeflow._result_data import to_pandas
+        from pipeflow._data import to_pandas
 
         return to_pandas(self)
 
     def __repr__(self) -> str:
-        from pipeflow._result_data import summary_text
+        from pipeflow._data import summary_text
 
         return summary_text(self)
 
     def _repr_html_(self) -> str:
-        from pipeflow._result_data import summary_html
+        from pipeflow._data import summary_html
 
         return summary_html(self)
 

@@ -20,12 +20,18 @@ Adding an option
 :func:`pipeflow.simulate`, :func:`pipeflow.sweep`, :class:`pipeflow.Stepper` and the CLI
 take their options from here and need no change.
 
+What is here
+------------
+The spec (:class:`Simulation`) and its run: :func:`simulate` (``Simulation(...).run()``),
+:class:`Stepper` (step by step), :func:`run_all` (the one engine of whole runs), and the
+start shape and statics (:func:`initial_state`, :func:`static_deflection`,
+:func:`n_steps_for`).
+
 Layers
 ------
-The spec, :class:`Stepper` and :func:`run_all` (the one engine of whole runs) live here,
-above :mod:`pipeflow.results` (what a run returns) and below :mod:`pipeflow.simulate`,
-:mod:`pipeflow.sweep` and everything that runs simulations; no import goes back up
-(``tests/test_layers.py``). :func:`pipeflow.results.load` rebuilds a saved result's inputs
+This module sits above :mod:`pipeflow.results` (what a run returns) and
+:mod:`pipeflow._data` (a result as data) and below :mod:`pipeflow.sweep` and everything
+that runs simulations; no import goes back up (``tests/test_layers.py``). :func:`pipeflow.results.load` rebuilds a saved result's inputs
 with :meth:`Simulation.from_dict`, which this module hands to it.
 """
 
@@ -41,12 +47,14 @@ import numpy as np
 import numpy.typing as npt
 
 import pipeflow._core as _core
+from pipeflow._data import flow_speed_text
 from pipeflow._progress import progress as _progress
 from pipeflow.errors import NumericalWarning
 from pipeflow.model import Control, Pipe
 from pipeflow.results import Diagnostics, SimulationResult, Stats, _set_inputs_factory
 
-__all__ = ["Simulation", "DEFAULT_RECORD", "RECORD_CHANNELS", "PROGRESS_THRESHOLD", "run_all"]
+__all__ = ["Simulation", "Stepper", "simulate", "static_deflection", "initial_state", "n_steps_for", "run_all",
+           "DEFAULT_RECORD", "RECORD_CHANNELS", "PROGRESS_THRESHOLD"]
 
 #: Every output a run can record (``record=``), as the core names them.
 RECORD_CHANNELS: tuple[str, ...] = tuple(_core.RECORD_CHANNELS)
@@ -104,14 +112,6 @@ def _resolve_numerics(sim: Simulation) -> None:
                 f"`{name}` = {given!r} is invalid: it contradicts scheme={scheme!r} ({name}={base[name]!r}); leave it "
                 f"unset, or pass scheme=\"custom\" to choose the numerics freely"
             )
-
-
-def _speed_text(v: object) -> str:
-    """``v=22 m/s``, or the range of an unsteady flow."""
-    fs = np.asarray(v, dtype=float)
-    if fs.ndim:
-        return f"v={fs[0]:g}…{fs[-1]:g} m/s (unsteady)"
-    return f"v={fs.item():g} m/s"
 
 
 def _float_array(name: str, value: Any, shape: tuple[int, ...] | None = None) -> np.ndarray | None:
@@ -475,7 +475,7 @@ class Simulation:
         return (_simulation_from_kwargs, (kw,))
 
     def __repr__(self) -> str:
-        parts = [_speed_text(self.flow_speed), f"duration={self.duration:g} s", f"dt={self.dt:g} s",
+        parts = [f"v={flow_speed_text(self.flow_speed)}", f"duration={self.duration:g} s", f"dt={self.dt:g} s",
                  f"n_elements={self.pipe.n_elements}", f"formulation={self.formulation!r}"]
         if self.iterations:
             parts.append(f"iterations={self.iterations}")
@@ -499,7 +499,7 @@ _set_inputs_factory(Simulation.from_dict)
 
 
 # --------------------------------------------------------------------------------------
-# Step by step (pipeflow.simulate re-exports it: the spec's stepper() needs it here)
+# Step by step
 # --------------------------------------------------------------------------------------
 
 
@@ -741,7 +741,7 @@ def run_all(
     total = sum(s.n_steps for s in sims)
     show = total >= PROGRESS_THRESHOLD if progress is None else bool(progress)
     if desc is None:
-        desc = f"simulate {_speed_text(sims[0].flow_speed)}" if len(sims) == 1 else f"{len(sims)} simulations"
+        desc = f"simulate v={flow_speed_text(sims[0].flow_speed)}" if len(sims) == 1 else f"{len(sims)} simulations"
     bar = _progress(total=total, desc=desc, enabled=show)
     # a Python controller (law=callable) runs in this thread, one call per step
     external = [i for i, s in enumerate(sims) if s.control is not None and callable(s.control.law)]
@@ -769,3 +769,115 @@ def run_all(
         res = _result(sim, raw)
         out.append(res if on_result is None else on_result(i, res))
     return out
+
+
+# --------------------------------------------------------------------------------------
+# The run as a function, the start shape and the statics
+# --------------------------------------------------------------------------------------
+
+
+def n_steps_for(duration: float, dt: float) -> int:
+    """N = round(duration/dt), the one step-count rule (checked in the Rust core).
+
+    Parameters
+    ----------
+    duration : float
+        Simulated time [s].
+    dt : float
+        Time step [s], 0 < dt ≤ duration.
+
+    Returns
+    -------
+    int
+        The number of steps N.
+
+    Raises
+    ------
+    pipeflow.InvalidParameterError
+        duration/dt is not within 1e-9·N of an integer, or dt is out of range.
+    """
+    return _core.n_steps_for(duration, dt)
+
+
+def simulate(pipe: Pipe, flow_speed: float, duration: float, *, progress: bool | None = None,
+             **options: Any) -> SimulationResult:
+    """Simulates the non-linear pipe at ``flow_speed`` for ``duration`` seconds.
+
+    ``simulate(pipe, v, T, **options)`` is ``Simulation(pipe, v, T, **options).run()``:
+    see :class:`pipeflow.Simulation` for every option (Δt, start, formulation,
+    integrator, iterations, control, base excitation, what is recorded) and its default.
+
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe and its mesh.
+    flow_speed : float
+        Flow speed v ≥ 0 [m/s].
+    duration : float
+        Simulated time [s].
+    progress : bool or None
+        Progress bar on stderr (None: only for runs of ≥ 50 000 steps).
+    **options
+        Keyword arguments of :class:`pipeflow.Simulation`.
+
+    Returns
+    -------
+    SimulationResult
+        ``result.inputs`` is the :class:`pipeflow.Simulation`.
+
+    Raises
+    ------
+    ValueError
+        Bad input (the message names the argument, its value and the valid range).
+    TypeError
+        An unknown option.
+    pipeflow.DivergenceError
+        The state became non-finite or exceeded 10 L (the message names step and time;
+        ``err.result`` holds the samples up to the last finite step).
+    """
+    return Simulation(pipe, flow_speed, duration, **options).run(progress=progress)
+
+
+def initial_state(pipe: Pipe, initial_tip_displacement: float) -> tuple[float, np.ndarray]:
+    """The start shape of a run, at rest.
+
+    The non-linear static shape at v = 0 under the transverse tip dead force that gives
+    tip w = ``initial_tip_displacement`` (found to 1e-12 L).
+
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe and its mesh.
+    initial_tip_displacement : float
+        The tip w of the shape [m], |w| < L.
+
+    Returns
+    -------
+    force : float
+        The tip force [N].
+    displacement : ndarray (3n,)
+        D⁰ over the free DOFs (u, w, θ) of nodes 1 … n, flat.
+    """
+    return _core.deflection_with_tip_w(pipe._core_pipe, initial_tip_displacement)
+
+
+def static_deflection(pipe: Pipe, tip_force: float) -> np.ndarray:
+    """Large static deflection under a transverse dead tip force [N] at v = 0.
+
+    Solves K(θ)D = P + R_f(θ) (Kohnke's fictitious loads, (A7)) by Newton's method with
+    load stepping.
+
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe and its mesh.
+    tip_force : float
+        The transverse dead force at the free end [N].
+
+    Returns
+    -------
+    ndarray (n_nodes, 3)
+        (u, w, θ) of every node, root row (zeros) included [m, m, rad].
+    """
+    d = _core.static_deflection(pipe._core_pipe, tip_force)
+    return np.vstack([np.zeros((1, 3)), d.reshape(-1, 3)])

@@ -63,8 +63,8 @@ def _integer(name: str, value: Any) -> int:
 
 
 def _n_steps(duration: float, dt: float) -> int:
-    """N = duration/dt by the one step-count rule (:func:`pipeflow.simulate.n_steps_for`)."""
-    from pipeflow.simulate import n_steps_for
+    """N = duration/dt by the one step-count rule (:func:`pipeflow.simulation.n_steps_for`)."""
+    from pipeflow.simulation import n_steps_for
 
     return n_steps_for(duration, dt)
 

@@ -1,20 +1,33 @@
 """Many simulations at once: parameter sweeps in Rust over all cores, or on any
 :class:`concurrent.futures.Executor` (e.g. ``dask.distributed.Client.get_executor()``).
+
+- :func:`sweep`: a list of simulations (or dicts of their fields), each result in order
+  or, with ``reduce=``, what a function of it returns;
+- :func:`grid`: the scalar metrics (:func:`pipeflow._data.metrics`) over flow speed ×
+  actuator position × Q*/W, as an :class:`xarray.Dataset` (one :func:`sweep` with
+  ``reduce=metrics``, so only scalars travel back).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping
+import itertools
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
+from pipeflow._data import _METRICS, _dumps, _require, _version, metrics
 from pipeflow._progress import progress as _progress
-from pipeflow.model import Pipe
+from pipeflow.model import Control, Pipe
 from pipeflow.results import SimulationResult
 from pipeflow.simulation import Simulation, run_all
 
-__all__ = ["sweep", "FailedCase", "CASE_KEYS"]
+if TYPE_CHECKING:
+    import xarray
+
+__all__ = ["sweep", "FailedCase", "CASE_KEYS", "grid", "GRID_RECORD"]
 
 #: The keys a dict case may hold: the fields of :class:`pipeflow.Simulation`.
 CASE_KEYS: tuple[str, ...] = tuple(f.name for f in fields(Simulation) if f.init)
@@ -161,3 +174,113 @@ def sweep(
             out[i] = res
             bar.update(1)
     return out
+
+
+#: Control fields a :func:`grid` option may set (the rest go to the Simulation).
+_CONTROL_OPTIONS = ("w", "t_on", "max_moment", "law")
+
+#: Channels :func:`grid` records by default: all that :func:`~pipeflow._data.metrics` reads.
+GRID_RECORD = ("tip", "bending_moment", "control_input")
+
+
+def grid(
+    pipe: Pipe,
+    flow_speeds: Sequence[float],
+    actuators: Sequence[float],
+    q_over_w: Sequence[float],
+    *,
+    duration: float,
+    executor: Executor | None = None,
+    progress: bool = False,
+    **options: Any,
+) -> xarray.Dataset:
+    """Scalar metrics over flow speed × actuator position × Q*/W, as an :class:`xarray.Dataset`.
+
+    Every combination runs as one case of :func:`pipeflow.sweep` with ``reduce=``
+    :func:`~pipeflow._data.metrics`, so only the scalars come back (from a Dask worker, say). Each case
+    has one actuator, ``Control(actuators=(a,), q_over_w=q, ...)``.
+
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe of every case.
+    flow_speeds : sequence of float
+        Flow speeds v [m/s].
+    actuators : sequence of float
+        Actuator positions x/L, each in (0, 1] and on a node.
+    q_over_w : sequence of float
+        Q*/W ≥ 0.
+    duration : float
+        Simulated time of every case [s].
+    executor : concurrent.futures.Executor or None
+        Passed to :func:`pipeflow.sweep` (None: all cores in Rust).
+    progress : bool
+        Progress bar (per case).
+    **options
+        ``w``, ``t_on``, ``max_moment``, ``law`` go to every :class:`pipeflow.Control`;
+        anything else (``dt``, ``initial_tip_displacement``, ``formulation``, ``record``, …)
+        to every :class:`pipeflow.Simulation`. ``record`` defaults to
+        ``("tip", "bending_moment", "control_input")``.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dims ``flow_speed``, ``actuator``, ``q_over_w``; variables ``cost``,
+        ``peak_moment`` [N·m], ``peak_bending_moment`` [N·m], ``settling_time`` [s],
+        ``limit_cycle_amplitude`` [m] (see :func:`~pipeflow._data.metrics`), ``failed`` (bool: the case
+        raised, e.g. diverged, or did not succeed; its metrics are NaN) and ``error``
+        (``"ErrorType: message"``, empty for a successful case).
+
+    Raises
+    ------
+    ImportError
+        xarray is not installed (``pip install "pipeflow-dynamics[data]"``).
+    """
+    _require("xarray")
+    import xarray as xr
+
+    v = np.asarray(flow_speeds, dtype=float).reshape(-1)
+    a = np.asarray(actuators, dtype=float).reshape(-1)
+    q = np.asarray(q_over_w, dtype=float).reshape(-1)
+    control_opts = {k: options.pop(k) for k in _CONTROL_OPTIONS if k in options}
+    options.setdefault("record", GRID_RECORD)
+    cases = [
+        dict(flow_speed=float(vi), duration=duration,
+             control=Control(actuators=(float(ai),), q_over_w=float(qi), **control_opts), **options)
+        for vi, ai, qi in itertools.product(v, a, q)
+    ]
+    out = sweep(cases, pipe=pipe, executor=executor, progress=progress, reduce=metrics)
+    shape = (v.size, a.size, q.size)
+    values = {name: np.full(len(cases), np.nan) for name, _, _ in _METRICS}
+    failed = np.zeros(len(cases), dtype=bool)
+    errors = [""] * len(cases)
+    for i, item in enumerate(out):
+        if isinstance(item, dict) and item.get("success", 0.0) == 1.0:
+            for name in values:
+                values[name][i] = item[name]
+        else:
+            failed[i] = True
+            if isinstance(item, dict):
+                errors[i] = "unsuccessful: the run did not report success"
+            else:
+                errors[i] = f"{getattr(item, 'error_type', type(item).__name__)}: {getattr(item, 'message', item)}"
+    dims = ("flow_speed", "actuator", "q_over_w")
+    data = {
+        name: (dims, values[name].reshape(shape), {"units": units, "long_name": long_name})
+        for name, units, long_name in _METRICS
+    }
+    data["failed"] = (dims, failed.reshape(shape), {"long_name": "case raised or did not succeed (metrics NaN)"})
+    data["error"] = (dims, np.array(errors, dtype=str).reshape(shape), {"long_name": "ErrorType: message"})
+    coords = {
+        "flow_speed": ("flow_speed", v, {"units": "m/s", "long_name": "flow speed v"}),
+        "actuator": ("actuator", a, {"units": "1", "long_name": "actuator position x/L"}),
+        "q_over_w": ("q_over_w", q, {"units": "1", "long_name": "weighting parameter Q*/W"}),
+    }
+    attrs = {
+        "pipe": _dumps(pipe.to_dict()),
+        "duration": float(duration),
+        "control_options": _dumps(control_opts),
+        "options": _dumps(options),
+        "pipeflow_version": _version(),
+    }
+    return xr.Dataset(data, coords=coords, attrs=attrs)
