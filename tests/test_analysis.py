@@ -38,7 +38,7 @@ def test_bifurcation_is_supercritical_near_onset():
 
 
 def test_report_has_the_bifurcation_section(tmp_path):
-    from pipeflow.report import reproduce
+    from pipeflow.paper.reproduce import reproduce
 
     md = reproduce(tmp_path, only="fig2", progress=False, extras=True).read_text()
     assert "## Beyond the paper: the post-critical bifurcation" in md

@@ -22,7 +22,7 @@ import pipeflow as pf
 import pytest
 from matplotlib.figure import Figure
 from pipeflow import paper
-from pipeflow.report import reproduce, run_sets, select_figures
+from pipeflow.paper.reproduce import reproduce, run_sets, select_figures
 from pipeflow.spectral import peak_frequency
 
 #: claim id -> reason with its numbers, for claims pipeflow does not reproduce (strict xfail).

@@ -32,7 +32,9 @@ from pathlib import Path
 
 import analytic
 import pytest
-from pipeflow import paper, report
+from pipeflow import paper
+from pipeflow.paper import report
+from pipeflow.paper.reproduce import SENSITIVITY_TIPS, reproduce
 from pipeflow.paper.claims import CRITICAL_SPEED_PAPER, CRITICAL_SPEED_TOLERANCE, STATEMENTS
 
 PAPER = Path(os.environ.get("PIPEFLOW_PAPER", "/work/shared/paper/lin-tsai-1997.md"))
@@ -70,7 +72,7 @@ def paper_text():
 def _reproduce(out, **kwargs):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the run diagnostics of the paper's scheme are tested elsewhere
-        return report.reproduce(out, progress=False, **kwargs)
+        return reproduce(out, progress=False, **kwargs)
 
 
 @pytest.fixture(scope="module")
@@ -176,7 +178,7 @@ def test_headline_states_the_assumed_disturbance_and_the_sensitivity(full):
     # the peak-moment statement (9) holds up to 60 mm: the scan 20…100 mm passes 0.04 N·m between 60 and 70 mm
     assert re.search(r"\(9\)[^;]*only up to an initial tip of 60 mm", headline)
     assert "thin_wall I" in headline
-    for tip in report.SENSITIVITY_TIPS:
+    for tip in SENSITIVITY_TIPS:
         assert f"initial tip of {tip * 1e3:g} mm" in headline
 
 

@@ -462,7 +462,7 @@ def test_reproduce_interrupted_leaves_the_previous_report_untouched_and_no_tempo
 def test_reproduce_checks_its_folder_before_computing(tmp_path, monkeypatch):
     import tempfile as tempfile_module
 
-    from pipeflow.report import reproduce
+    from pipeflow.paper.reproduce import reproduce
 
     # a read-only folder (simulated: root may write anywhere) fails at once, naming it
     def refuse(*args, **kw):

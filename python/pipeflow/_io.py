@@ -30,6 +30,16 @@ that guess the format from the file name (matplotlib, Pillow) still work::
 A hard link to the target is not updated (the name gets a new file): an
 atomic replacement cannot write through a hard link.
 
+Several files that belong together (a report and its figures) are made in a **staging
+folder** and published together (:func:`staged_folder`): a hidden folder
+``<prefix><pid>-<random>`` inside the output folder takes every file; only when all are
+complete are they moved into place, each by :func:`publish`, in the order given (the file
+that describes the others last). Leaving the block in any other way (an exception,
+Ctrl-C, SIGTERM or SIGHUP, which raise :class:`SystemExit` while the block runs) removes
+the staging folder and leaves the output folder as it was. A staging folder left by a
+process killed beyond catching (SIGKILL) is removed by the next :func:`staged_folder` on
+that folder, once no process of its PID is alive.
+
 This module is pure Python and does not need the compiled extension.
 """
 
@@ -39,11 +49,16 @@ import contextlib
 import errno
 import os
 import secrets
+import shutil
 import stat
-from collections.abc import Iterator
+import tempfile
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Literal
 
-__all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "publish", "resolve_target"]
+__all__ = ["StagedFolder", "TerminationSignals", "atomic_path", "atomic_write_bytes", "atomic_write_text", "publish",
+           "remove_stale_staging", "resolve_target", "staged_folder"]
 
 
 def _temporary_name(path: Path) -> Path:
@@ -283,3 +298,159 @@ def atomic_write_text(path: str | os.PathLike[str], text: str, encoding: str = "
     atomic_write_bytes
     """
     atomic_write_bytes(path, text.encode(encoding))
+
+
+# --------------------------------------------------------------------------------------
+# Files that belong together: a staging folder, published at once
+# --------------------------------------------------------------------------------------
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True
+    return True
+
+
+def remove_stale_staging(out: Path, prefix: str) -> None:
+    """Remove the staging folders ``<prefix><pid>-…`` in `out` whose process is gone (runs
+    killed beyond catching, SIGKILL, leave them behind); those of live processes stay."""
+    for d in out.glob(f"{prefix}*"):
+        pid = d.name[len(prefix):].split("-", 1)[0]
+        if d.is_dir() and pid.isdigit() and int(pid) != os.getpid() and not _pid_alive(int(pid)):
+            shutil.rmtree(d, ignore_errors=True)
+
+
+class TerminationSignals:
+    """While active (main thread only), SIGTERM and SIGHUP raise SystemExit(128 + signal)
+    instead of killing the process, so that ``finally`` blocks remove temporary files.
+
+    A handler set by the program (anything but the default) is left alone.
+    """
+
+    def __enter__(self) -> TerminationSignals:
+        import signal
+        import threading
+
+        self.saved: dict[int, Any] = {}
+        if threading.current_thread() is not threading.main_thread():
+            return self
+        for name in ("SIGTERM", "SIGHUP"):
+            sig = getattr(signal, name, None)
+            if sig is None:
+                continue
+            try:
+                if signal.getsignal(sig) is signal.SIG_DFL:
+                    self.saved[sig] = signal.signal(sig, self._raise)
+            except (OSError, ValueError):
+                pass
+        return self
+
+    @staticmethod
+    def _raise(signum: int, frame: Any) -> None:
+        raise SystemExit(128 + signum)
+
+    def __exit__(self, *exc: object) -> Literal[False]:
+        import signal
+
+        for sig, handler in self.saved.items():
+            signal.signal(sig, handler)
+        return False
+
+
+@dataclass(frozen=True)
+class StagedFolder:
+    """The output folder of :func:`staged_folder` and its hidden staging folder.
+
+    Attributes
+    ----------
+    out : pathlib.Path
+        The output folder.
+    staging : pathlib.Path
+        Where the files are made (inside `out`, so that a rename moves them).
+    """
+
+    out: Path
+    staging: Path
+
+    def path(self, name: str) -> Path:
+        """Where to make the file `name` (a bare file name): inside the staging folder."""
+        return self.staging / name
+
+    def publish(self, *names: str) -> None:
+        """Move the complete staged files `names` into the output folder, in this order, each
+        atomically (:func:`publish`: fsynced, keeping the permissions of the file it replaces)."""
+        for name in names:
+            publish(self.staging / name, self.out / name)
+
+
+def _output_folder(out_dir: str | os.PathLike[str], name: str) -> tuple[Path, str]:
+    if not isinstance(out_dir, (str, os.PathLike)):
+        raise TypeError(f"`{name}` = {out_dir!r} is invalid: expected a folder path")
+    raw = os.fsdecode(os.fspath(out_dir))
+    if raw == "":
+        raise ValueError(f"`{name}` = '' is invalid: expected a folder name (\".\" for the current folder)")
+    out = Path(raw)
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, "exists and is not a folder", raw)
+    out.mkdir(parents=True, exist_ok=True)
+    return out, raw
+
+
+@contextlib.contextmanager
+def staged_folder(out_dir: str | os.PathLike[str], files: Sequence[str], *, prefix: str,
+                  name: str = "out_dir") -> Iterator[StagedFolder]:
+    """A staging folder inside `out_dir` for files that are published together.
+
+    Before the block runs, `out_dir` is created if missing, the stale staging folders of
+    dead processes are removed, every file of `files` that will be replaced is checked (none
+    may be a folder) and the staging folder ``<prefix><pid>-<random>`` is created: a folder
+    that cannot be written fails now, naming `out_dir`. The block makes its files in
+    :meth:`StagedFolder.path` and moves them in with :meth:`StagedFolder.publish`. Whatever
+    the block does not publish is removed with the staging folder when it ends, however it
+    ends; SIGTERM and SIGHUP raise :class:`SystemExit` meanwhile (:class:`TerminationSignals`).
+
+    Parameters
+    ----------
+    out_dir : str or os.PathLike
+        The output folder.
+    files : sequence of str
+        The file names the block may publish.
+    prefix : str
+        Start of the staging folder's name (hidden: it should begin with ``"."``).
+    name : str, default "out_dir"
+        The argument's name in error messages.
+
+    Yields
+    ------
+    StagedFolder
+        The output and staging folders.
+
+    Raises
+    ------
+    TypeError
+        `out_dir` is not a path.
+    ValueError
+        `out_dir` is empty.
+    NotADirectoryError
+        `out_dir` exists and is not a folder.
+    OSError
+        A file of `files` is a folder, or `out_dir` cannot be created or written (the error
+        names `out_dir` or the file).
+    """
+    out, raw = _output_folder(out_dir, name)
+    remove_stale_staging(out, prefix)
+    for file in files:
+        resolve_target(out / file, name)
+    try:
+        staging = Path(tempfile.mkdtemp(prefix=f"{prefix}{os.getpid()}-", dir=out))
+    except OSError as exc:
+        raise type(exc)(exc.errno, f"cannot write in the output folder: {exc.strerror}", raw) from None
+    try:
+        with TerminationSignals():
+            yield StagedFolder(out, staging)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)

@@ -4,7 +4,7 @@ Subcommands
 -----------
 ``pipeflow reproduce [--out DIR] [--only fig2,fig6] [--format png|pdf|svg] [--inertia exact|thin_wall]``
     Regenerate the figures of Lin & Tsai (1997) §4 and write ``DIR/report.md``
-    and ``DIR/report.html`` (see :func:`pipeflow.report.reproduce`).
+    and ``DIR/report.html`` (see :func:`pipeflow.paper.reproduce.reproduce`).
 ``pipeflow simulate --flow-speed 22 --actuator 0.5 --q-over-w 6 --duration 0.9 --out run.npz``
     One simulation, saved with every input and the pipeflow version
     (load it back with :func:`pipeflow.load`).
@@ -114,7 +114,8 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", default="pipeflow-paper", metavar="DIR",
                      help="output folder, created if missing (default ./pipeflow-paper)")
     rep.add_argument("--only", default=None, metavar="FIGS",
-                     help="comma-separated figures, e.g. fig2,fig6 (default: all)")
+                     help="comma-separated figures, e.g. fig2,fig6: fig2 … fig13 and, beyond the paper, "
+                          "bifurcation, controllers, gravity_map (default: all)")
     rep.add_argument("--format", dest="fmt", default="png", choices=("png", "pdf", "svg"),
                      help="figure file format (default png)")
     rep.add_argument("--inertia", default=_core.INERTIAS[0], choices=_core.INERTIAS,
@@ -254,7 +255,7 @@ def _control(args: argparse.Namespace) -> Control | None:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from pipeflow.report import reproduce, select_figures
+    from pipeflow.paper.reproduce import reproduce, select_figures
 
     select_figures(args.only)  # unknown names fail before any work
     out = Path(args.out)

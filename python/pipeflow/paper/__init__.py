@@ -14,11 +14,15 @@ The package keeps apart what is run, what is judged and what is drawn:
     Derived quantities, and the claims of §4 as pure functions of the runs.
 :mod:`~pipeflow.paper.figures`
     Drawing only, from precomputed data.
+:mod:`~pipeflow.paper.report`, :mod:`~pipeflow.paper.reproduce`
+    The report (what it states, written as Markdown and HTML) and ``pipeflow
+    reproduce`` (the runs of every selected figure, the figures and the report,
+    published together).
 
 ``figure_2`` … ``figure_13`` (:data:`FIGURES`) compute one figure's runs and
 return a :class:`FigureResult` holding the matplotlib figure, the data and the
-claims it supports; :func:`pipeflow.report.reproduce` computes the runs of all
-selected figures together and writes a report.
+claims it supports; :func:`pipeflow.paper.reproduce.reproduce` computes the runs
+of all selected figures together and writes a report (:mod:`pipeflow.paper.report`).
 
 All values are SI: m, s, m/s, N·m, Hz. Every Q*/W is quoted with its Δt (the
 control law (21) contains K̂⁻¹).

@@ -78,7 +78,8 @@ CLAIM_TEXT = {
     "fluttering second mode (Fig 13).",
     "g": "Control (Q*/W = 1, 2, 6, Δt = 1 ms, x/L = 0.5) lowers the RMS tip response under random "
     "base excitation (Figs 11, 13).",
-    "g10": "As (g), over the long record used for the spectra (Fig 13).",
+    "g10": "Control (Q*/W = 1, 2, 6, Δt = 1 ms, x/L = 0.5) lowers the RMS tip response under random base "
+    "excitation over the long record used for the spectra (Fig 13).",
     "h": "The pipe vibrates as a travelling wave: the zero crossing of w moves along the pipe "
     "during one cycle (Figs 4–5).",
     "vcr": "The linear critical flow speed is 21.2 m/s (to the paper's 3 figures: within 0.05 m/s).",
@@ -87,13 +88,13 @@ CLAIM_TEXT = {
     "within 1 % over the last 0.5 s (the 2 s uncontrolled run of Figs 4–5, from the same start as Fig 6).",
     "m": "A higher Q*/W exerts more control and suppresses the vibration more: the peak |F| of the first "
     "0.1 s rises and the RMS tip w falls with each step Q*/W = 1, 2, 4, 5, 6 (Figs 8–9, Δt = 1 ms; the "
-    "first 0.1 s because the paper adds that a small Q*/W needs a larger input afterwards, statement 10).",
+    "first 0.1 s because the paper adds that a small Q*/W needs a larger input afterwards, statement (10)).",
 }
 
 #: The paper's critical flow speed [m/s] (§4) and the half-unit of its last digit.
 CRITICAL_SPEED_PAPER = 21.2
 CRITICAL_SPEED_TOLERANCE = 0.05
-#: Claim (lc): least growth of the half-cycle peak over the first one, steadiness over the
+#: Statement (6), check ``lc``: least growth of the half-cycle peak over the first one, steadiness over the
 #: last stretch, and that stretch [s].
 LIMIT_CYCLE_GROWTH = 1.1
 LIMIT_CYCLE_STEADY = 0.01
@@ -158,15 +159,15 @@ def statement_of(cid: str) -> Statement:
             return st
     raise KeyError(f"claim {cid!r} checks no statement of STATEMENTS")
 
-#: Claim (c): time [s] after which the vibration counts as eliminated ("after 0.3 s").
+#: Statement (8), check ``c``: time [s] after which the vibration counts as eliminated ("after 0.3 s").
 ELIMINATED_AFTER = 0.3
-#: Claim (c): |tip w| / initial tip w below which the vibration counts as eliminated.
+#: Statement (8), check ``c``: |tip w| / initial tip w below which the vibration counts as eliminated.
 ELIMINATED_RATIO = 0.05
-#: Claim (e): the "at first" window [s] of the control moment.
+#: Statement (10), check ``e``: the "at first" window [s] of the control moment.
 EARLY_WINDOW = 0.1
-#: Claim (h): least range of the w zero crossing over one cycle, as a fraction of L.
+#: Statement (4), check ``h``: least range of the w zero crossing over one cycle, as a fraction of L.
 TRAVEL_FRACTION = 0.1
-#: Claim (f): greatest distance [Hz] of the spectral peak from the linear flutter frequency.
+#: Statement (11), check ``f``: greatest distance [Hz] of the spectral peak from the linear flutter frequency.
 FLUTTER_TOLERANCE = 0.5
 
 
@@ -266,7 +267,7 @@ def limit_cycle_frequency(result: Any, window: float = LIMIT_CYCLE_WINDOW) -> fl
 
 
 def claim_a(cost_22: Mapping[str, Any]) -> Claim:
-    """(a) Fig 2: the actuator at x/L = 0.5 has the lowest cost J (eq. 15) at 22 m/s.
+    """Statement (2) (check ``a``), Fig 2: the actuator at x/L = 0.5 has the lowest cost J (eq. 15) at 22 m/s.
 
     Parameters
     ----------
@@ -294,7 +295,7 @@ def claim_a(cost_22: Mapping[str, Any]) -> Claim:
 
 
 def claim_b(cost_18: Mapping[str, Any], cost_22: Mapping[str, Any]) -> Claim:
-    """(b) Figs 2–3: the cost varies more with location at 22 m/s than at 18 m/s (max/min)."""
+    """Statement (3) (check ``b``), Figs 2–3: the cost varies more with location at 22 m/s than at 18 m/s (max/min)."""
     c18, c22 = np.asarray(cost_18["cost"], dtype=float), np.asarray(cost_22["cost"], dtype=float)
     r18, r22 = _ratio(c18), _ratio(c22)
     locations = np.asarray(cost_18["locations"])
@@ -324,7 +325,7 @@ def claim_b(cost_18: Mapping[str, Any], cost_22: Mapping[str, Any]) -> Claim:
 
 
 def claim_critical_speed(critical_speeds: Mapping[str, float], inertia: str) -> Claim:
-    """(vcr) §4: the critical flow speed is 21.2 m/s, for the pipe with the `inertia` used.
+    """Statement (1) (check ``vcr``), §4: the critical flow speed is 21.2 m/s, for the pipe with the `inertia` used.
 
     Parameters
     ----------
@@ -351,7 +352,7 @@ def claim_critical_speed(critical_speeds: Mapping[str, float], inertia: str) -> 
 
 
 def claim_h(cycle: Mapping[str, Any]) -> Claim:
-    """(h) Figs 4–5: the w zero crossing travels over one cycle (range ≥ 0.1 L).
+    """Statement (4) (check ``h``), Figs 4–5: the w zero crossing travels over one cycle (range ≥ 0.1 L).
 
     Parameters
     ----------
@@ -379,7 +380,7 @@ def claim_h(cycle: Mapping[str, Any]) -> Claim:
 
 
 def claim_a6(runs: Mapping[Case, Any]) -> Claim:
-    """(a6) Fig 6: at Q*/W = 6 the mid-span actuator gives the smallest RMS tip w.
+    """Statement (5) (check ``a6``), Fig 6: at Q*/W = 6 the mid-span actuator gives the smallest RMS tip w.
 
     Parameters
     ----------
@@ -401,7 +402,7 @@ def claim_a6(runs: Mapping[Case, Any]) -> Claim:
 
 
 def claim_c(runs: Mapping[Case, Any]) -> Claim:
-    """(c) Fig 8: with Q*/W = 5 and 6, |tip w| < 5 % of its initial value for t ≥ 0.3 s.
+    """Statement (8) (check ``c``), Fig 8: with Q*/W = 5 and 6, |tip w| < 5 % of its initial value for t ≥ 0.3 s.
 
     Parameters
     ----------
@@ -426,7 +427,7 @@ def claim_c(runs: Mapping[Case, Any]) -> Claim:
 
 
 def claim_d(runs: Mapping[Case, Any], scan: Mapping[Case, Any]) -> Claim:
-    """(d) Fig 9: with Q*/W = 5 and 6 the peak |F| stays below 0.04 N·m; and up to
+    """Statement (9) (check ``d``), Fig 9: with Q*/W = 5 and 6 the peak |F| stays below 0.04 N·m; and up to
     which initial tip displacement that holds.
 
     Parameters
@@ -467,7 +468,7 @@ def claim_d(runs: Mapping[Case, Any], scan: Mapping[Case, Any]) -> Claim:
 
 
 def claim_e(runs: Mapping[Case, Any]) -> Claim:
-    """(e) Fig 9: Q*/W = 1 uses less control than 6 at first (max |F|, t ≤ 0.1 s) and more
+    """Statement (10) (check ``e``), Fig 9: Q*/W = 1 uses less control than 6 at first (max |F|, t ≤ 0.1 s) and more
     later (t > 0.3 s).
 
     Parameters
@@ -492,7 +493,7 @@ def claim_e(runs: Mapping[Case, Any]) -> Claim:
 
 
 def claim_limit_cycle(runs: Mapping[Case, Any]) -> Claim:
-    """(lc) Fig 6 text: without control the vibration grows and reaches a steady amplitude.
+    """Statement (6) (check ``lc``), Fig 6 text: without control the vibration grows and reaches a steady amplitude.
 
     Judged on the uncontrolled run of Figs 4–5 (2 s, the same start as Fig 6, whose 0.9 s
     end before the amplitude settles): the half-cycle peaks (:func:`peak_envelope`) over
@@ -524,7 +525,7 @@ def claim_limit_cycle(runs: Mapping[Case, Any]) -> Claim:
 
 
 def claim_more_control(runs: Mapping[Case, Any]) -> Claim:
-    """(m) Figs 8–9: a higher Q*/W exerts more control (peak |F|) and suppresses more (RMS tip w).
+    """Statement (7) (check ``m``), Figs 8–9: a higher Q*/W exerts more control (peak |F|) and suppresses more (RMS tip w).
 
     Parameters
     ----------
@@ -539,14 +540,16 @@ def claim_more_control(runs: Mapping[Case, Any]) -> Claim:
     more = all(early[a] < early[b] for a, b in zip(qs[:-1], qs[1:], strict=True))
     less = all(tip[a] > tip[b] for a, b in zip(qs[:-1], qs[1:], strict=True))
     complete = len(qs) == sum(1 for c in runs if c.controlled)
+    once = all(overall[q] == early[q] for q in qs)  # then the peaks of the whole record are those of 0.1 s
     why = ("As Q*/W goes " + " → ".join(f"{q:g}" for q in qs) + f", the peak |F| of the first {EARLY_WINDOW:g} s "
            "goes " + " → ".join(f"{early[q]:.3g}" for q in qs) + " N·m and the RMS tip w "
            + " → ".join(f"{1e3 * tip[q]:.3g}" for q in qs) + " mm"
            + ("" if more and less else f" ({'the moments' if not more else 'the tip RMS'} not monotonic)")
-           + "; over the whole record the peak |F| goes " + " → ".join(f"{overall[q]:.3g}" for q in qs) + " N·m.")
+           + ("; these are also the peaks over the whole record." if once else
+              "; over the whole record the peak |F| goes " + " → ".join(f"{overall[q]:.3g}" for q in qs) + " N·m."))
     return _claim("m", more and less and complete, why,
                   **{f"peak_moment_first_0_1s_Nm_q{q:g}": early[q] for q in qs},
-                  **{f"peak_moment_Nm_q{q:g}": overall[q] for q in qs},
+                  **({} if once else {f"peak_moment_Nm_q{q:g}": overall[q] for q in qs}),
                   **{f"tip_rms_m_q{q:g}": tip[q] for q in qs}, dt_s=DT, location_x_over_L=MID_SPAN)
 
 
@@ -557,7 +560,7 @@ def claim_more_control(runs: Mapping[Case, Any]) -> Claim:
 
 def claim_f(runs: Mapping[Case, Any], spectra: Mapping[Case, Any], peaks: Mapping[Case, float], *,
             flutter_frequency: float, duration: float) -> Claim:
-    """(f) Fig 13: the uncontrolled spectrum peaks near 10 Hz, the fluttering second mode.
+    """Statement (11) (check ``f``), Fig 13: the uncontrolled spectrum peaks near 10 Hz, the fluttering second mode.
 
     Criterion: the peak lies within one resolution bin of the run's own limit-cycle
     frequency (:func:`limit_cycle_frequency`, last :data:`LIMIT_CYCLE_WINDOW` s) and
@@ -592,7 +595,7 @@ def claim_f(runs: Mapping[Case, Any], spectra: Mapping[Case, Any], peaks: Mappin
 
 
 def claim_g(runs: Mapping[Case, Any], *, duration: float, cid: str = "g") -> Claim:
-    """(g) Figs 11, 13: control (Q*/W = 1, 2, 6 at x/L = 0.5) lowers the RMS tip response
+    """Statement (12) (check ``g``), Figs 11, 13: control (Q*/W = 1, 2, 6 at x/L = 0.5) lowers the RMS tip response
     under random base excitation.
 
     Parameters

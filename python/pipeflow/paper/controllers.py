@@ -17,8 +17,8 @@ Each is reported with the paper's cost (15) (the same weights for all three), th
 moment and the settling time (2 % band) of the 0.9 s run from the 0.05 m disturbance, and
 the RMS of the tip w under the paper's random base excitation
 (:func:`~pipeflow.paper.settings.base_acceleration`) over :data:`RMS_DURATION` from rest.
-Every number is computed from the runs of :func:`compare_controllers`; the figure only
-draws them.
+Every number is computed from the runs of :func:`compare_controllers`; the figure
+(:func:`pipeflow.paper.figures.draw_controllers`) only draws them.
 """
 
 from __future__ import annotations
@@ -191,41 +191,3 @@ def compare_controllers(pipe: Pipe, speeds: tuple[float, ...] = CONTROLLER_SPEED
                                       float(np.abs(res.control_input).max()), float(settling_time(res.t, w)), rms))
             responses[v, name] = (res.t, w)
     return ControllerComparison(rows, lqr_r, notes, responses)
-
-
-def draw_controllers(comparison: ControllerComparison, ax: Any = None) -> Any:
-    """The tip responses of the three controllers at each flow speed (drawing only).
-
-    Parameters
-    ----------
-    comparison : ControllerComparison
-        From :func:`compare_controllers`.
-    ax : sequence of matplotlib Axes or None, optional
-        One per flow speed (None: a new figure).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        The figure.
-    """
-    import matplotlib.pyplot as plt
-
-    speeds = sorted({v for v, _ in comparison.responses})
-    axes: list[Any]
-    if ax is None:
-        fig, grid = plt.subplots(len(speeds), 1, sharex=True, figsize=(6.4, 1.9 * len(speeds) + 0.6), squeeze=False)
-        axes = list(grid[:, 0])
-    else:
-        axes = list(ax)
-        fig = axes[0].figure
-    for a, v in zip(axes, speeds, strict=True):
-        for name in CONTROLLERS:
-            if (v, name) in comparison.responses:
-                t, w = comparison.responses[v, name]
-                a.plot(t, 1e3 * w, label=name, lw=1.2)
-        a.set_ylabel("tip w [mm]")
-        a.set_title(f"{v:g} m/s", fontsize=9, loc="left")
-    axes[0].legend(fontsize=8, ncol=3)
-    axes[-1].set_xlabel("t [s]")
-    fig.tight_layout()
-    return fig

@@ -1,4 +1,4 @@
-"""Drawing of Figs 2–13 of Lin & Tsai (1997) and of the bifurcation diagram, from precomputed data.
+"""Drawing of Figs 2–13 of Lin & Tsai (1997) and of the figures beyond the paper, from precomputed data.
 
 Each ``draw_figure_N(data, ax=None)`` draws the data of one figure (built
 by :mod:`pipeflow.paper.registry` from computed runs) with
@@ -17,14 +17,17 @@ One look for all figures
   Figs 8–9 and 11–13, and the run x/L = 0.5, Q*/W = 6 has the same colour in
   Figs 6–7 as in Figs 8–9. Flow speeds (Figs 2–3) and the two formulations
   (bifurcation diagram) have colours of their own.
-* The legend sits outside the axes, to the right, so it covers no data.
+* The legend sits outside the axes, to the right, so it covers no data; a figure of
+  several panels has one legend for all.
+* The figures beyond the paper (the bifurcation diagram, the comparison of
+  controllers, the stability map of a vertical pipe) follow the same rules.
 * Lengths of the tip response and of the pipe shapes in mm.
 """
 
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any, TypeVar
 
@@ -54,9 +57,13 @@ __all__ = [
     "STYLE",
     "UNCONTROLLED_COLOUR",
     "WEIGHT_COLOURS",
+    "CONTROLLER_COLOURS",
+    "GRAVITY_COLOURS",
     "axes",
     "case_colour",
     "draw_bifurcation",
+    "draw_controllers",
+    "draw_gravity_map",
     "draw_figure_2",
     "draw_figure_3",
     "draw_figure_4",
@@ -106,6 +113,11 @@ LOCATION_COLOURS: dict[float, str] = {0.2: "#D55E00", 0.4: "#882255", MID_SPAN: 
 FLOW_SPEED_COLOURS: dict[float, str] = {FLOW_SPEED: "#000000", FLOW_SPEED_STABLE: "#44AA99"}
 #: Formulation of the fluid terms -> colour, bifurcation diagram (both uncontrolled).
 FORMULATION_COLOURS: dict[str, str] = {"paper": UNCONTROLLED_COLOUR, "consistent": "#332288"}
+#: Controller -> colour, the comparison of controllers: the paper's law (21) at x/L = 0.5,
+#: Q*/W = 6 has the colour of that setting in Figs 6–9.
+CONTROLLER_COLOURS: dict[str, str] = {"paper (21)": WEIGHT_COLOURS[6.0], "LQR": "#CC3311", "two actuators": "#117733"}
+#: γ (gravity parameter) -> colour, the stability map of a vertical pipe.
+GRAVITY_COLOURS: dict[float, str] = {-10.0: "#D55E00", 0.0: "#000000", 10.0: "#56B4E9", 100.0: "#0072B2"}
 #: Colour of anything not listed above.
 _OTHER = "#AA4499"
 #: Colormap of the time within the cycle, Figs 4–5 (viridis without its pale yellow end).
@@ -460,6 +472,105 @@ def draw_bifurcation(data: Mapping[str, Any], ax: Axes | None = None) -> Axes:
     return ax
 
 
+# --------------------------------------------------------------------------------------
+# Beyond the paper: the comparison of controllers, the stability map of a vertical pipe
+# --------------------------------------------------------------------------------------
+
+
+def _actuator_text(actuators: Any) -> str:
+    return "x/L = " + ", ".join(f"{a:g}" for a in actuators)
+
+
+@_styled
+def draw_controllers(data: Mapping[str, Any], ax: Sequence[Axes] | None = None) -> Axes:
+    """The tip responses of the three controllers, one panel per flow speed, one legend for all.
+
+    `data`: ``panels``, flow speed [m/s] -> controller -> dict with ``t`` [s], ``w`` (the
+    tip w [m]) and ``actuators`` (x/L), as built by
+    :func:`pipeflow.paper.registry.controllers_data`.
+
+    Parameters
+    ----------
+    data : mapping
+        The responses to draw.
+    ax : sequence of matplotlib Axes, optional
+        One per flow speed (None: a new figure of :data:`FIGSIZE`'s width).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The top panel (its figure holds the others).
+    """
+    panels = data["panels"]
+    speeds = list(panels)
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        fig, grid = plt.subplots(len(speeds), 1, sharex=True, squeeze=False, layout="constrained",
+                                 figsize=(FIGSIZE[0], 1.6 * len(speeds) + 1.2))
+        panel_axes = list(grid[:, 0])
+    else:
+        panel_axes = list(ax)
+    for a, v in zip(panel_axes, speeds, strict=True):
+        for name, r in panels[v].items():
+            label = f"{name}, {_actuator_text(r['actuators'])}" if name != "two actuators" else name
+            a.plot(r["t"], 1e3 * np.asarray(r["w"]), color=CONTROLLER_COLOURS.get(name, _OTHER), label=label)
+        pair = panels[v].get("two actuators")
+        a.set_title(f"v = {v:g} m/s" + (f" (two actuators at {_actuator_text(pair['actuators'])})" if pair else ""),
+                    loc="left", fontsize=STYLE["font.size"])
+        a.set_ylabel("tip w [mm]")
+    for a in panel_axes[:-1]:
+        a.set_xlabel("")
+    panel_axes[-1].set_xlabel("time t [s]")
+    top = panel_axes[0]
+    fig = _figure(top)
+    fig.suptitle("Beyond the paper: the paper's law (21), LQR and two actuators", fontsize=STYLE["axes.titlesize"])
+    # one legend for all panels, beneath them (the suptitle holds the top): it covers no data
+    handles, labels = top.get_legend_handles_labels()
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+
+    if isinstance(fig.get_layout_engine(), ConstrainedLayoutEngine):
+        fig.legend(handles, labels, loc="outside lower center", ncols=len(handles), frameon=False)
+    else:
+        panel_axes[-1].legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.3), ncols=len(handles),
+                              frameon=False)
+    return top
+
+
+@_styled
+def draw_gravity_map(data: Mapping[str, Any], ax: Axes | None = None) -> Axes:
+    """The β–u stability map of a vertical pipe: for each γ the line u_cr(β) (the first loss
+    of stability), a filled marker where stability is lost and an open one where it is
+    regained; the markers off the lines are the further changes of stability.
+
+    `data`: ``curves``, γ -> dict with ``beta``, ``u_cr`` (one per β) and ``lost``,
+    ``regained`` ((k, 2) arrays of (β, u)), as built by
+    :func:`pipeflow.paper.registry.gravity_map_data`.
+    """
+    from matplotlib.lines import Line2D
+
+    ax = axes(ax)
+    marker = dict(linestyle="none", marker="o", markersize=4.5, markeredgewidth=1.1)
+    for g, c in data["curves"].items():
+        colour = GRAVITY_COLOURS.get(g, _OTHER)
+        side = " (standing)" if g < 0 else " (hanging)" if g > 0 else " (horizontal)"
+        ax.plot(c["beta"], c["u_cr"], color=colour, label=f"γ = {g:g}{side}".replace("-", "−"))
+        lost, regained = np.asarray(c["lost"]).reshape(-1, 2), np.asarray(c["regained"]).reshape(-1, 2)
+        ax.plot(lost[:, 0], lost[:, 1], color=colour, markerfacecolor=colour, label="_lost", **marker)
+        ax.plot(regained[:, 0], regained[:, 1], color=colour, markerfacecolor="none", label="_regained", **marker)
+    proxies = [Line2D([], [], color="0.3", markerfacecolor="0.3", label="stability lost", **marker),
+               Line2D([], [], color="0.3", markerfacecolor="none", label="stability regained", **marker),
+               Line2D([], [], linestyle="none", marker="none", label="markers off the lines:\nfurther changes at higher u")]
+    for p in proxies:
+        ax.add_line(p)  # empty lines: they only carry the legend entries of the markers
+    ax.set_xlabel("mass ratio β [–]")
+    ax.set_ylabel("dimensionless flow speed u [–]")
+    ax.set_ylim(bottom=0.0)
+    ax.set_title("Beyond the paper: stability of a vertical pipe, u_cr(β) for each γ")
+    _legend(ax, "γ = (μp + μf) g L³/EI")
+    return ax
+
+
 #: Figure name -> its drawing function.
 DRAW: dict[str, Callable[[Mapping[str, Any], Axes | None], Axes]] = {
     "fig2": draw_figure_2,
@@ -475,4 +586,5 @@ DRAW: dict[str, Callable[[Mapping[str, Any], Axes | None], Axes]] = {
     "fig12": draw_figure_12,
     "fig13": draw_figure_13,
     "bifurcation": draw_bifurcation,
+    "gravity_map": draw_gravity_map,
 }

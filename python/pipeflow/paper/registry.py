@@ -3,9 +3,11 @@
 :func:`figure_result` builds one :class:`FigureResult` from computed
 :class:`~pipeflow.paper.runs.Runs`; the ``figure_N`` functions compute the
 runs of one figure and call it; :data:`FIGURES` maps ``"fig2"`` …
-``"fig13"`` to them. :func:`pipeflow.report.reproduce` computes the runs of
-all selected figures in one :func:`~pipeflow.paper.run_scenarios` call and
-builds each figure from the shared runs.
+``"fig13"`` to them. :func:`pipeflow.paper.reproduce.reproduce` computes the
+runs of all selected figures in one :func:`~pipeflow.paper.run_scenarios` call
+and builds each figure from the shared runs. The figures beyond the paper are
+built from their computed results the same way: :func:`bifurcation_figure`,
+:func:`controllers_figure` and :func:`gravity_map_figure`.
 """
 
 from __future__ import annotations
@@ -22,7 +24,8 @@ from pipeflow.model import Pipe
 from pipeflow.paper import claims as _claims
 from pipeflow.paper import data as _data
 from pipeflow.paper.claims import Claim, peak_envelope
-from pipeflow.paper.figures import DRAW
+from pipeflow.paper.controllers import CONTROLLER_Q_OVER_W, CONTROLLER_SPEEDS, CONTROLLERS
+from pipeflow.paper.figures import DRAW, draw_controllers
 from pipeflow.paper.runs import Runs, ScenarioRuns, run_scenario, run_scenarios
 from pipeflow.paper.settings import (
     BASE_SEED,
@@ -38,6 +41,7 @@ from pipeflow.paper.settings import (
     FIGURE_DURATIONS,
     FLOW_SPEED,
     FLOW_SPEED_STABLE,
+    GRAVITY_GAMMAS,
     INITIAL_TIP,
     LIMIT_CYCLE_DURATION,
     LOCATIONS,
@@ -52,6 +56,9 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
+    from pipeflow.analysis import StabilityMap
+    from pipeflow.paper.controllers import ControllerComparison
+
 __all__ = [
     "CAPTIONS",
     "FIGURES",
@@ -59,6 +66,10 @@ __all__ = [
     "FigureResult",
     "bifurcation_data",
     "bifurcation_figure",
+    "controllers_data",
+    "controllers_figure",
+    "gravity_map_data",
+    "gravity_map_figure",
     "hermite_shapes",
     "peak_envelope",
     "figure_2",
@@ -160,6 +171,17 @@ CAPTIONS: dict[str, str] = {
              f"({SPECTRUM_NPERSEG}-sample Hann segments, no zero padding: {1.0 / (SPECTRUM_NPERSEG * DT):.2g} Hz bins).",
     "bifurcation": "Beyond the paper: squared limit-cycle amplitude A² against flow speed for both formulations, "
                    "with least-squares lines; A² linear in v − v_cr is a supercritical Hopf bifurcation.",
+    "controllers": f"Beyond the paper: tip response from the {INITIAL_TIP * 1e3:g} mm disturbance at "
+                   f"{', '.join(f'{v:g}' for v in CONTROLLER_SPEEDS)} m/s under the paper's law (21) at x/L = "
+                   f"{MID_SPAN:g} (Q*/W = {CONTROLLER_Q_OVER_W:g}), a discrete LQR at the same actuator with the same "
+                   f"peak moment, and law (21) at the pair of actuators of least cost (15), named in each panel "
+                   f"(the accurate default numerics, Δt = {DT * 1e3:g} ms, {DURATION:g} s).",
+    "gravity_map": "Beyond the paper: the β–u stability map of a vertical pipe for γ = "
+                   f"{', '.join(f'{g:g}'.replace('-', '−') for g in GRAVITY_GAMMAS)} (γ < 0 standing, γ > 0 hanging). Each line is "
+                   "u_cr(β), the first loss of stability; filled markers: stability lost, open markers: stability "
+                   "regained. Markers off the lines are the further changes of stability at higher u (a higher mode "
+                   "losing stability, or the pipe regaining it), and at γ = −10 below the line: the pipe, buckled by "
+                   "its weight at rest, restabilised by the flow.",
 }
 
 
@@ -236,6 +258,43 @@ def bifurcation_figure(bif: Mapping[str, Bifurcation], ax: Axes | None = None) -
     data = bifurcation_data(bif)
     ax = DRAW["bifurcation"](data, ax)
     return FigureResult(_root_figure(ax), data, [])
+
+
+def controllers_data(comparison: ControllerComparison) -> dict[str, Any]:
+    """What :func:`~pipeflow.paper.figures.draw_controllers` draws: the flow speeds, and per
+    speed each controller's tip response (t [s], w [m]) and actuator positions x/L."""
+    speeds = sorted({v for v, _ in comparison.responses})
+    actuators = {(r.flow_speed, r.controller): r.actuators for r in comparison.rows}
+    panels = {v: {name: dict(t=comparison.responses[v, name][0], w=comparison.responses[v, name][1],
+                             actuators=actuators.get((v, name), ()))
+                  for name in CONTROLLERS if (v, name) in comparison.responses} for v in speeds}
+    return dict(panels=panels)
+
+
+def controllers_figure(comparison: ControllerComparison, ax: Sequence[Axes] | None = None) -> FigureResult:
+    """The comparison of controllers (beyond the paper) drawn from
+    :func:`~pipeflow.paper.controllers.compare_controllers`: one panel per flow speed."""
+    data = controllers_data(comparison)
+    return FigureResult(_root_figure(draw_controllers(data, ax)), data, [])
+
+
+def gravity_map_data(smap: StabilityMap) -> dict[str, Any]:
+    """What :func:`~pipeflow.paper.figures.draw_gravity_map` draws: per γ the line u_cr(β)
+    (the first loss of stability) and every boundary (β, u) where stability is lost or regained."""
+    curves = {}
+    for g in smap.gammas:
+        points = {kind: [(float(b), float(u)) for b, bs in zip(smap.betas, smap.boundaries[g], strict=True)
+                         for u, k in bs if k == kind] for kind in ("lost", "regained")}
+        curves[float(g)] = dict(beta=np.asarray(smap.betas, dtype=float), u_cr=smap.first_loss(g),
+                                **{kind: np.asarray(pts, dtype=float).reshape(-1, 2) for kind, pts in points.items()})
+    return dict(curves=curves, u_max=smap.u_max)
+
+
+def gravity_map_figure(smap: StabilityMap, ax: Axes | None = None) -> FigureResult:
+    """The β–u stability map of a vertical pipe (beyond the paper) drawn from
+    :func:`pipeflow.analysis.stability_map`."""
+    data = gravity_map_data(smap)
+    return FigureResult(_root_figure(DRAW["gravity_map"](data, ax)), data, [])
 
 
 def _root_figure(ax: Axes) -> Figure:
@@ -371,7 +430,7 @@ def _figure(name: str, pipe: Pipe | None, duration: float, ax: Axes | None) -> F
 def figure_2(pipe: Pipe | None = None, *, duration: float = DURATION, ax: Axes | None = None) -> FigureResult:
     """Fig 2: control cost J against actuator location x/L at 22 m/s, Q*/W = 1, Δt = 1 ms.
 
-    Claim (a): x/L = 0.5 has the lowest cost.
+    Statement (2): x/L = 0.5 has the lowest cost.
     """
     return _figure("fig2", pipe, duration, ax)
 
@@ -379,7 +438,7 @@ def figure_2(pipe: Pipe | None = None, *, duration: float = DURATION, ax: Axes |
 def figure_3(pipe: Pipe | None = None, *, duration: float = DURATION, ax: Axes | None = None) -> FigureResult:
     """Fig 3: control cost J against actuator location at 18 m/s (Q*/W = 1, Δt = 1 ms).
 
-    The 22 m/s sweep of Fig 2 (shared, not drawn) serves claim (b): the cost varies
+    The 22 m/s sweep of Fig 2 (shared, not drawn) serves statement (3): the cost varies
     more with location at 22 than at 18 m/s (max/min ratio).
     """
     return _figure("fig3", pipe, duration, ax)
@@ -390,7 +449,7 @@ def figure_4(pipe: Pipe | None = None, *, duration: float = LIMIT_CYCLE_DURATION
     """Fig 4: w(x) at ten instants of the last limit cycle at 22 m/s (uncontrolled).
 
     Solid: moving downward (tip velocity < 0); dotted: upward. ``data`` records the
-    interior zero crossings of every snapshot. Claim (h): the zero crossing travels
+    interior zero crossings of every snapshot. Statement (4): the zero crossing travels
     (its range over the cycle is at least 0.1 L).
     """
     return _figure("fig4", pipe, duration, ax)
@@ -415,7 +474,7 @@ def figure_7(pipe: Pipe | None = None, *, duration: float = DURATION, ax: Axes |
 def figure_8(pipe: Pipe | None = None, *, duration: float = DURATION, ax: Axes | None = None) -> FigureResult:
     """Fig 8: tip response for Q*/W = 1, 2, 4, 5, 6 (Δt = 1 ms) at x/L = 0.5, 22 m/s.
 
-    Claim (c): with Q*/W = 5 and 6, |tip w| < 5 % of its initial value after 0.3 s.
+    Statement (8): with Q*/W = 5 and 6, |tip w| < 5 % of its initial value after 0.3 s.
     """
     return _figure("fig8", pipe, duration, ax)
 
@@ -439,7 +498,7 @@ def figure_10(pipe: Pipe | None = None, *, duration: float = DURATION, ax: Axes 
 def figure_11(pipe: Pipe | None = None, *, duration: float = DURATION, ax: Axes | None = None) -> FigureResult:
     """Fig 11: tip response relative to the base, uncontrolled and Q*/W = 1, 2, 6 (Δt = 1 ms), x/L = 0.5.
 
-    Starts at rest. Claim (g) over this record: control lowers the tip RMS.
+    Starts at rest. Statement (12) over this record: control lowers the tip RMS.
     """
     return _figure("fig11", pipe, duration, ax)
 
@@ -452,9 +511,9 @@ def figure_12(pipe: Pipe | None = None, *, duration: float = DURATION, ax: Axes 
 def figure_13(pipe: Pipe | None = None, *, duration: float = SPECTRUM_DURATION, ax: Axes | None = None) -> FigureResult:
     """Fig 13: Welch spectra of the base-excited tip response over records of `duration` s.
 
-    Claim (f): the uncontrolled spectrum peaks within one resolution bin of the run's
+    Statement (11): the uncontrolled spectrum peaks within one resolution bin of the run's
     own limit-cycle frequency (:func:`pipeflow.analysis.limit_cycle`, last 3 s) and
-    within 0.5 Hz of the linear flutter frequency. Claim (g) is re-checked over this
+    within 0.5 Hz of the linear flutter frequency. Statement (12) is re-checked over this
     longer record.
     """
     return _figure("fig13", pipe, duration, ax)

@@ -4,7 +4,7 @@
 of figures needs and drops the duplicates: Figs 2 and 3 share the 22 m/s cost
 sweep, Figs 4 and 5 their limit-cycle run, Figs 6–7 and 8–9 their runs;
 across scenarios, Figs 6 and 8 share the uncontrolled run and Q*/W = 6 at
-x/L = 0.5, Figs 2 and 8 the run Q*/W = 1 at x/L = 0.5, claim (d)'s scan its
+x/L = 0.5, Figs 2 and 8 the run Q*/W = 1 at x/L = 0.5, statement (9)'s scan its
 0.05 m runs with Fig 9, and Figs 11–13 their base-excited runs when their
 durations agree. What is left runs in one :func:`pipeflow.sweep` call, in
 parallel. A case that fails (a divergence) comes back as a
@@ -189,7 +189,7 @@ def run_scenarios(
     return Runs(pipe, computed, n)
 
 
-#: Scenarios whose cases carry their own initial disturbance (claim (d)'s scan): a changed
+#: Scenarios whose cases carry their own initial disturbance (statement (9)'s scan): a changed
 #: disturbance leaves them as they are.
 _OWN_DISTURBANCE = ("disturbances",)
 

@@ -70,7 +70,9 @@ __all__ = [
     "FLOW_SPEED",
     "FLOW_SPEED_STABLE",
     "FORMULATION",
+    "GRAVITY_GAMMAS",
     "SCHEME",
+    "SENSITIVITY_TIPS",
     "WEIGHTING",
     "INITIAL_TIP",
     "LIMIT_CYCLE_DURATION",
@@ -136,13 +138,16 @@ LIMIT_CYCLE_DURATION = 2.0
 #: Number of instants drawn in one cycle (Figs 4–5).
 CYCLE_INSTANTS = 10
 #: Final stretch [s] of the uncontrolled base-excited record whose zero crossings give
-#: the limit-cycle frequency of claim (f) (:func:`pipeflow.analysis.limit_cycle`).
+#: the limit-cycle frequency of statement (11) (:func:`pipeflow.analysis.limit_cycle`).
 LIMIT_CYCLE_WINDOW = 3.0
-#: Weighting parameters Q*/W of claims (c) and (d) ("Q*/W = 5 and 6", text of Figs 8–9).
+#: Weighting parameters Q*/W of statements (8) and (9) ("Q*/W = 5 and 6", text of Figs 8–9).
 DISTURBANCE_WEIGHTS = (5.0, 6.0)
-#: Initial tip displacements [m] scanned for claim (d).
+#: Initial tip displacements [m] scanned for statement (9).
 DISTURBANCES = (0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09, 0.10)
-#: Peak control moment of claim (d) [N·m].
+#: Initial tip displacements [m] of the report's sensitivity runs (the paper gives none; the
+#: figures use :data:`INITIAL_TIP`): the smallest and largest of statement (9)'s scan.
+SENSITIVITY_TIPS = (DISTURBANCES[0], DISTURBANCES[-1])
+#: Peak control moment of statement (9) [N·m].
 PEAK_MOMENT_LIMIT = 0.04
 #: The numerical scheme of every reproduction run: the paper's own ("paper"
 #: formulation, average-acceleration Newmark, one lagged solve per step), pinned here
@@ -166,6 +171,12 @@ BIFURCATION_SCHEME = "custom"
 BIFURCATION_ITERATIONS = SCHEMES["accurate"]["iterations"]
 #: Formulations compared in the bifurcation diagram.
 BIFURCATION_FORMULATIONS = ("paper", "consistent")
+
+# Beyond the paper: gravity.
+
+#: γ of the β–u stability map of a vertical pipe (Païdoussis 1998, Fig. 3.45): standing
+#: (γ < 0), horizontal (γ = 0) and hanging (γ > 0).
+GRAVITY_GAMMAS = (-10.0, 0.0, 10.0, 100.0)
 
 
 # --------------------------------------------------------------------------------------
@@ -279,7 +290,7 @@ def weight_scenario(pipe: Pipe, duration: float = DURATION) -> Scenario:
 
 
 def disturbance_scenario(pipe: Pipe, duration: float = DURATION) -> Scenario:
-    """Claim (d): Q*/W = 5 and 6 at x/L = 0.5 from each initial tip displacement of
+    """Statement (9): Q*/W = 5 and 6 at x/L = 0.5 from each initial tip displacement of
     :data:`DISTURBANCES` (22 m/s)."""
     cases = [Case(FLOW_SPEED, MID_SPAN, q, d) for d in DISTURBANCES for q in DISTURBANCE_WEIGHTS]
     return {c: simulation(pipe, c, duration) for c in cases}

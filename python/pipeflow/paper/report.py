@@ -1,76 +1,33 @@
-"""``pipeflow reproduce``: regenerate the figures of Lin & Tsai (1997) §4 and report on its claims.
+"""The report of ``pipeflow reproduce``: what it states and how it is written.
 
-:func:`reproduce` computes every run the selected figures need in one
-parallel sweep (:func:`pipeflow.paper.run_scenarios`), builds and saves each
-figure from those shared runs, and gathers everything the report states in
-one :class:`ReportData`. Two renderers write it: :func:`render_markdown`
-(``report.md``) and :func:`render_html` (``report.html``). Every file is
-made in a hidden staging folder and moved into place (atomic renames, the
-report last) only when all are complete, so an interrupted run never leaves
-a half-written file, a temporary file, or new figures beside an old report.
+:class:`ReportData` holds everything the report states (built by
+:func:`pipeflow.paper.reproduce.reproduce` from the runs); :data:`SECTIONS` turns it,
+section by section, into a small document model (headings, paragraphs, tables, lists,
+images); two renderers write that document: :func:`render_markdown` (``report.md``) and
+:func:`render_html` (``report.html``). Nothing here runs a simulation or draws.
+
+The paper's statements are cited by their numbers, ``(1)`` … ``(12)``
+(:data:`pipeflow.paper.claims.STATEMENTS`), everywhere in the report.
 """
 
 from __future__ import annotations
 
 import html
 import math
-import os
-import time
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Literal, NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from pipeflow import paper
-from pipeflow._progress import progress as _progress
-from pipeflow.analysis import Bifurcation, bifurcation_diagram
-from pipeflow.linear import closed_loop, flutter, modes
-from pipeflow.model import Control, Pipe
+from pipeflow.analysis import Bifurcation
+from pipeflow.model import Pipe
 from pipeflow.paper import claims as _claims
-from pipeflow.paper.data import cost_curve
-from pipeflow.paper.data import failures as _failures
-from pipeflow.paper.registry import CAPTIONS, SPECTRUM_NPERSEG, bifurcation_figure, figure_data
-from pipeflow.paper.runs import RunSet, run_scenario_sets
 
-__all__ = ["FORMATS", "SECTIONS", "ClosedLoopRow", "ReportData", "Section", "StabilityRow", "Variant",
-           "render_html", "render_markdown", "reproduce", "run_sets", "select_figures"]
-
-#: Flow speeds [m/s] of the bifurcation diagram (beyond the paper), all above v_cr.
-BIFURCATION_SPEEDS = paper.BIFURCATION_SPEEDS
-#: Its run length [s] and corrector passes (converged steps: amplitudes independent of Δt).
-BIFURCATION_DURATION = paper.BIFURCATION_DURATION
-BIFURCATION_ITERATIONS = paper.BIFURCATION_ITERATIONS
-
-#: Figure file formats accepted by :func:`reproduce`.
-FORMATS = ("png", "pdf", "svg")
-_INERTIAS = ("exact", "thin_wall")
-#: The scenarios of the cost table (Figs 2–3), run whichever figures are selected.
-_TABLE_SCENARIOS = ("cost_22", "cost_18")
-#: Initial tip displacements [m] of the sensitivity runs (the paper gives none; the figures use
-#: :data:`pipeflow.paper.INITIAL_TIP`): the smallest and largest of claim (d)'s scan.
-SENSITIVITY_TIPS = (paper.DISTURBANCES[0], paper.DISTURBANCES[-1])
-#: Figures whose runs start from the initial disturbance (Figs 10–13 start at rest).
-_DISTURBED = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9")
-
-
-def select_figures(only: Any = None) -> list[str]:
-    """The figure names to run: all of :data:`pipeflow.paper.FIGURES`, or those in `only`.
-
-    `only` is None, a comma-separated string (``"fig2,fig6"``) or a sequence
-    of names. Raises ``ValueError`` naming an unknown figure.
-    """
-    if only is None:
-        return list(paper.FIGURES)
-    names = [s.strip() for s in only.split(",")] if isinstance(only, str) else [str(s).strip() for s in only]
-    names = [n for n in names if n]
-    if not names:
-        raise ValueError("`only` is empty: expected figure names such as fig2,fig6")
-    unknown = [n for n in names if n not in paper.FIGURES]
-    if unknown:
-        raise ValueError(f"`only`: unknown figure {', '.join(unknown)}; expected names among {', '.join(paper.FIGURES)}")
-    return list(dict.fromkeys(names))
+__all__ = ["SECTIONS", "Block", "ClosedLoopRow", "ReportData", "Section", "StabilityRow", "Variant",
+           "render_html", "render_markdown"]
 
 
 # --------------------------------------------------------------------------------------
@@ -208,65 +165,6 @@ class ReportData:
     def n_statements_reproduced(self) -> int:
         """Statements of §4 whose every check is reproduced."""
         return sum(all(c.reproduced for _, c in checks) for _, checks in self.checked_statements)
-
-
-def _stability_rows() -> list[StabilityRow]:
-    rows = []
-    for inertia in _INERTIAS:
-        pipe = Pipe.lin_tsai_1997(inertia=inertia)
-        fl = flutter(pipe)
-        bending = np.sort(modes(pipe, 0.0).bending.frequency)[:3]
-        rows.append(StabilityRow(inertia, pipe.second_moment, fl.flow_speed, fl.frequency,
-                                 [float(f) for f in bending]))
-    return rows
-
-
-def _assumptions() -> list[str]:
-    return [
-        f"Initial disturbance (Figs 2–9): the non-linear static shape at v = 0 under a transverse tip force giving "
-        f"tip w = {paper.INITIAL_TIP:g} m, released at rest (the paper gives no disturbance).",
-        f"Base excitation (Figs 10–13): white Gaussian acceleration, standard deviation {paper.BASE_STD:g} m/s², "
-        f"seed {paper.BASE_SEED} (numpy default_rng), one sample per step; the pipe starts straight and at rest "
-        f"(the paper gives no level). Figs 10–12 use the paper's {paper.DURATION:g} s; the spectra of Fig 13 use a "
-        f"{paper.SPECTRUM_DURATION:g} s record (Welch, {SPECTRUM_NPERSEG}-sample Hann segments overlapping by half, "
-        f"an FFT of the segment's own length: no zero padding).",
-        "Cost scale: J of eq. (15) carries the units of Q* and W; the paper gives only Q*/W, so W = 1 "
-        "(Q* = Q*/W). Absolute costs are therefore not comparable to the paper's axis, only their variation.",
-        f"Fluid terms under large rotation: the \"{paper.FORMULATION}\" formulation ((A6) with its boundary terms, "
-        "fictitious load (A7) lagged), one solve per step.",
-        f"Δt with Q*/W: the controlled response depends on Δt at a fixed Q*/W (the law (21) contains K̂⁻¹); every "
-        f"Q*/W here is at Δt = {paper.DT * 1e3:g} ms, as in the paper.",
-        f"Figs 4–5: ten instants of the last full cycle of a {paper.LIMIT_CYCLE_DURATION:g} s uncontrolled run at "
-        f"{paper.FLOW_SPEED:g} m/s; the direction is the sign of the tip velocity.",
-        "Fig 8 adds Q*/W = 6 (discussed in the text) to the caption's 1, 2, 4, 5.",
-        f"Statement (6) (the limit cycle of the uncontrolled pipe of Fig 6) is judged on the "
-        f"{paper.LIMIT_CYCLE_DURATION:g} s uncontrolled run of Figs 4–5, from the same start: Fig 6's "
-        f"{paper.DURATION:g} s end before the amplitude settles.",
-        f"Sensitivity runs: the claims are recomputed with the other area moment of inertia and, for the figures "
-        f"that start from the disturbance, from initial tips of "
-        f"{' and '.join(f'{t * 1e3:g} mm' for t in SENSITIVITY_TIPS)}; the headline says which verdicts change.",
-    ]
-
-
-def _describe(case: paper.Case) -> str:
-    parts = [f"v = {case.flow_speed:g} m/s"]
-    if case.controlled:
-        parts.append(f"x/L = {case.location:g}, Q*/W = {case.q_over_w:g} (Δt = {paper.DT * 1e3:g} ms)")
-    else:
-        parts.append("uncontrolled")
-    parts.append(f"initial tip {case.initial_tip:g} m")
-    return ", ".join(parts)
-
-
-def _diverged(runs: paper.Runs, names: Sequence[str]) -> dict[str, list[tuple[str, str]]]:
-    out = {}
-    for name in names:
-        d = paper.FIGURE_DURATIONS[name]
-        rows = [(f"{scenario}: {_describe(c)}", msg) for scenario in paper.FIGURE_SCENARIOS[name]
-                for c, msg in _failures(runs[scenario, d]).items()]
-        if rows:
-            out[name] = rows
-    return out
 
 
 # --------------------------------------------------------------------------------------
@@ -440,7 +338,7 @@ def _claims_section(data: ReportData) -> list[Block]:
                     f"{len(data.checked_statements)} reproduced)"),
         _Para(("Each statement is numbered by its place in §4 and quoted from the paper; beneath it, each check: "
                "its verdict, the sentence that explains it with its numbers, the criterion tested and the "
-               "figure it belongs to.",)),
+               "figure it belongs to. The table after the list gives every quantity each check compared.",)),
     ]
     items: list[tuple[_Spans, tuple[_Spans, ...]]] = []
     for st, checks in data.statements:
@@ -451,10 +349,41 @@ def _claims_section(data: ReportData) -> list[Block]:
         subs: list[_Spans] = []
         for name, c in checks:
             subs.append((_Bold(_verdict(c)), f" [{name}]: {c.why} Criterion: {c.text}"))
-            subs.append(("numbers: " + "; ".join(f"{k} = {_fmt(v)}" for k, v in c.numbers.items()),))
         items.append((head, tuple(subs)))
     out.append(_Bullets(tuple(items)))
+    rows = tuple((_label(c), name, *_quantity(k, v)) for name, c in data.ordered_claims
+                 for k, v in c.numbers.items() if k not in _SETTINGS)
+    if rows:
+        out += [_Para(("The quantities behind the verdicts (SI units; the settings of each check are in its "
+                       "criterion):",)),
+                _Table(("statement", "figure", "quantity", "value"), rows)]
     return out
+
+
+#: Numbers of a check that repeat its settings (quoted in its criterion and the assumptions).
+_SETTINGS = frozenset(("dt_s", "q_over_w", "location_x_over_L", "duration_s", "record_s", "flow_speed_m_s",
+                       "initial_tip_m", "base_std_m_s2", "base_seed", "criterion", "paper_m_s", "tolerance_m_s",
+                       "limit_Nm", "inertia", "last_window_s", "instants"))
+#: Unit suffixes of the numbers' keys -> the unit as written.
+_UNITS = {"m_s2": "m/s²", "m_s": "m/s", "Nm": "N·m", "hz": "Hz", "m": "m", "s": "s"}
+_KEY = re.compile(r"^(?P<base>.*?)(?:_(?P<unit>m_s2|m_s|Nm|hz|m|s))?(?P<tail>_at_[0-9.]+)?$")
+
+
+def _quantity(key: str, value: Any) -> tuple[str, str]:
+    """(quantity in words, value with its unit) of one of a check's numbers, from its key
+    (``peak_moment_first_0_1s_Nm_q5`` -> ``peak moment first 0.1 s, Q*/W = 5``, ``0.027 N·m``)."""
+    weight = re.search(r"_q([0-9.]+)(?=_|$)", key)
+    if weight:
+        key = key[:weight.start()] + key[weight.end():]
+    m = _KEY.match(key)
+    base, unit, tail = (m.group("base"), m.group("unit"), m.group("tail")) if m else (key, None, None)
+    words = re.sub(r"(\d)_(\d)", r"\1.\2", base).replace("x_over_L", "x/L").replace("_", " ")
+    words = re.sub(r"(\d)s\b", r"\1 s", words)
+    if tail:
+        words += f" at x/L = {tail[len('_at_'):]}"
+    if weight:
+        words += f", Q*/W = {weight.group(1)}"
+    return words, _fmt(value) + (f" {_UNITS[unit]}" if unit else "")
 
 
 def _sensitivity_section(data: ReportData) -> list[Block]:
@@ -523,7 +452,7 @@ def _assumptions_section(data: ReportData) -> list[Block]:
 
 def _figures_section(data: ReportData) -> list[Block]:
     out: list[Block] = [_Heading(2, "Figures")]
-    shown = [n for n in [*data.figures, "bifurcation"] if n in data.files]
+    shown = [n for n in [*data.figures, *(n for n in data.files if n not in data.figures)] if n in data.files]
     if data.fmt == "pdf":
         if shown:
             out.append(_Links(tuple((n, data.files[n], data.titles[n]) for n in shown)))
@@ -599,30 +528,8 @@ def _controllers_blocks(data: ReportData) -> list[Block]:
     return out
 
 
-#: γ of the β–u stability map of the gravity section (Païdoussis 1998, Fig. 3.45).
-GRAVITY_GAMMAS = (-10.0, 0.0, 10.0, 100.0)
 #: β at which the gravity section tabulates u_cr.
 _GRAVITY_TABLE_BETAS = (0.1, 0.3, 0.5, 0.7, 0.9)
-
-
-def _gravity_extras(hanging: paper.Runs) -> dict[str, Any]:
-    """The β–u map for :data:`GRAVITY_GAMMAS` and the runs of the paper's pipe hanging,
-    5 % above its critical speed, with and without the paper's mid-span control (the
-    ``"hanging_control"`` scenario, computed in the sweep)."""
-    from pipeflow.analysis import stability_map
-
-    smap = stability_map(GRAVITY_GAMMAS)
-    scenario = hanging[("hanging_control", paper.DURATION)]
-    free = next(r for c, r in scenario.items() if not c.controlled)
-    case, ctrl = next((c, r) for c, r in scenario.items() if c.controlled)
-    for r in (free, ctrl):
-        if not getattr(r, "success", False):
-            raise RuntimeError(f"the hanging-pipe run at v = {case.flow_speed:g} m/s failed")
-    last = {name: float(np.abs(r.tip[r.t >= paper.DURATION * 2 / 3, 1]).max())
-            for name, r in (("uncontrolled", free), ("controlled", ctrl))}
-    return dict(map=smap, pipe=hanging.pipe, v_cr=flutter(hanging.pipe).flow_speed, v=case.flow_speed,
-                location=case.location, q_over_w=case.q_over_w, last=last,
-                peak_moment=float(np.abs(ctrl.control_input).max()))
 
 
 def _gravity_blocks(data: ReportData) -> list[Block]:
@@ -763,352 +670,3 @@ def render_html(data: ReportData) -> str:
             f"</title><style>{style}</style></head><body>\n" + body + "\n</body></html>\n")
 
 
-# --------------------------------------------------------------------------------------
-# reproduce
-# --------------------------------------------------------------------------------------
-
-
-def _save(fig: Any, target: Path, fmt: str) -> None:
-    import matplotlib.pyplot as plt
-
-    try:
-        fig.savefig(target, format=fmt, dpi=120)
-    finally:
-        plt.close(fig)
-
-
-#: Prefix of the hidden folder inside ``out_dir`` that holds a run's files until they are
-#: complete: ``.pipeflow-reproduce-<pid>-<random>``.
-STAGING_PREFIX = ".pipeflow-reproduce-"
-
-
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except (PermissionError, OSError):
-        return True
-    return True
-
-
-def _remove_stale_staging(out: Path) -> None:
-    """Remove the staging folders that runs killed beyond catching (SIGKILL) left behind."""
-    import shutil
-
-    for d in out.glob(f"{STAGING_PREFIX}*"):
-        pid = d.name[len(STAGING_PREFIX):].split("-", 1)[0]
-        if d.is_dir() and pid.isdigit() and int(pid) != os.getpid() and not _pid_alive(int(pid)):
-            shutil.rmtree(d, ignore_errors=True)
-
-
-def _prepare_output(out_dir: str | os.PathLike[str], names: Sequence[str], fmt: str) -> tuple[Path, Path]:
-    """Checks that `out_dir` can take the report before anything is computed: creates it,
-    and a hidden staging folder inside it (so a folder that cannot be written fails now,
-    naming `out_dir`); every file the run will replace must not be a folder."""
-    import errno
-    import tempfile
-
-    from pipeflow._io import resolve_target
-
-    if not isinstance(out_dir, (str, os.PathLike)):
-        raise TypeError(f"`out_dir` = {out_dir!r} is invalid: expected a folder path")
-    raw = os.fsdecode(os.fspath(out_dir))
-    if raw == "":
-        raise ValueError("`out_dir` = '' is invalid: expected a folder name (\".\" for the current folder)")
-    out = Path(raw)
-    if out.exists() and not out.is_dir():
-        raise NotADirectoryError(errno.ENOTDIR, "exists and is not a folder", raw)
-    out.mkdir(parents=True, exist_ok=True)
-    _remove_stale_staging(out)
-    for name in [*names, "bifurcation"]:
-        resolve_target(out / f"{name}.{fmt}", "out_dir")
-    resolve_target(out / "report.md", "out_dir")
-    resolve_target(out / "report.html", "out_dir")
-    try:
-        staging = Path(tempfile.mkdtemp(prefix=f"{STAGING_PREFIX}{os.getpid()}-", dir=out))
-    except OSError as exc:
-        raise type(exc)(exc.errno, f"cannot write in the output folder: {exc.strerror}", raw) from None
-    return out, staging
-
-
-class _TerminationSignals:
-    """While active (main thread only), SIGTERM and SIGHUP raise SystemExit(128 + signal)
-    instead of killing the process, so that ``finally`` blocks remove temporary files."""
-
-    def __enter__(self) -> _TerminationSignals:
-        import signal
-        import threading
-
-        self.saved: dict[int, Any] = {}
-        if threading.current_thread() is not threading.main_thread():
-            return self
-        for name in ("SIGTERM", "SIGHUP"):
-            sig = getattr(signal, name, None)
-            if sig is None:
-                continue
-            try:
-                if signal.getsignal(sig) is signal.SIG_DFL:
-                    self.saved[sig] = signal.signal(sig, self._raise)
-            except (OSError, ValueError):
-                pass
-        return self
-
-    @staticmethod
-    def _raise(signum: int, frame: Any) -> None:
-        raise SystemExit(128 + signum)
-
-    def __exit__(self, *exc: object) -> Literal[False]:
-        import signal
-
-        for sig, handler in self.saved.items():
-            signal.signal(sig, handler)
-        return False
-
-
-def reproduce(
-    out_dir: str | os.PathLike[str] = "pipeflow-paper",
-    only: Any = None,
-    fmt: str = "png",
-    inertia: str = "exact",
-    progress: bool = True,
-    extras: bool | None = None,
-) -> Path:
-    """Regenerate the figures of Lin & Tsai (1997) §4 and write a report.
-
-    Every run the selected figures, their claims and the cost table need is
-    computed once, in one parallel sweep (:func:`pipeflow.paper.run_scenarios`),
-    and shared between the figures.
-
-    Parameters
-    ----------
-    out_dir : path, default "pipeflow-paper"
-        Output folder, created if missing. It receives ``figN.<fmt>``,
-        ``report.md`` and ``report.html``.
-    only : str or sequence of str, optional
-        Figures to run, e.g. ``"fig2,fig6"`` (default: all of
-        :data:`pipeflow.paper.FIGURES`).
-    fmt : {"png", "pdf", "svg"}
-        Figure file format.
-    inertia : {"exact", "thin_wall"}
-        Area moment of inertia of the pipe used for every figure. The
-        critical speeds of both are always reported.
-    progress : bool, default True
-        Show progress bars on standard error.
-    extras : bool, optional
-        Also compute what goes beyond the paper (the bifurcation diagram of the limit
-        cycle for both formulations, and the paper's law against LQR and the best
-        two-actuator placement, :mod:`pipeflow.paper.controllers`). Default: only when
-        all figures are run.
-
-    Returns
-    -------
-    pathlib.Path
-        The path of ``report.md``.
-
-    Raises
-    ------
-    ValueError
-        Unknown figure, format or inertia, or an empty `out_dir`.
-    OSError
-        The output folder cannot be created or written (checked before anything is
-        computed; the error names `out_dir`).
-
-    Notes
-    -----
-    Every file is made in a hidden staging folder inside `out_dir`
-    (``.pipeflow-reproduce-<pid>-<random>``). Only when all of them are complete are
-    the figures moved into `out_dir` (each by an atomic rename that keeps the
-    permissions of the file it replaces) and then the report, last: an interrupted
-    run (Ctrl-C, an exception, SIGTERM or SIGHUP) removes the staging folder and leaves
-    the previous run's files as they were. A folder left by a run killed beyond
-    catching (SIGKILL) is removed by the next run. The report lists the figures this
-    run regenerated; files of figures not run stay from earlier runs.
-    """
-    names = select_figures(only)
-    if fmt not in FORMATS:
-        raise ValueError(f"`fmt` = {fmt!r} is invalid: expected one of {', '.join(FORMATS)}")
-    if inertia not in _INERTIAS:
-        raise ValueError(f"`inertia` = {inertia!r} is invalid: expected \"exact\" or \"thin_wall\"")
-    import shutil
-
-    out, staging = _prepare_output(out_dir, names, fmt)
-    try:
-        with _TerminationSignals():
-            return _reproduce_into(out, staging, names, fmt, inertia, progress, extras, only)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
-
-
-def run_sets(inertia: str, names: Sequence[str], *, extras: bool) -> dict[str, RunSet]:
-    """The run sets of one :func:`reproduce`, computed together in one sweep.
-
-    ``"main"``: the selected figures, the cost table and (with `extras`) the bifurcation
-    runs, for the pipe with `inertia`; the sensitivity sets: the same figures with the
-    other area moment of inertia (``"inertia"``), and the figures that start from the
-    initial disturbance from each of :data:`SENSITIVITY_TIPS` (``"tip_<mm>"``).
-    """
-    other = next(i for i in _INERTIAS if i != inertia)
-    bif = [f"bifurcation_{f}" for f in paper.BIFURCATION_FORMULATIONS] if extras else []
-    disturbed = tuple(n for n in names if n in _DISTURBED)
-    sets = {"main": RunSet(Pipe.lin_tsai_1997(inertia=inertia), (*names, *_TABLE_SCENARIOS, *bif)),
-            "inertia": RunSet(Pipe.lin_tsai_1997(inertia=other), tuple(names))}
-    if extras:
-        sets["hanging"] = RunSet(Pipe.lin_tsai_1997(inertia=inertia, orientation="hanging"), ("hanging_control",))
-    if disturbed:
-        for tip in SENSITIVITY_TIPS:
-            sets[f"tip_{tip * 1e3:g}"] = RunSet(Pipe.lin_tsai_1997(inertia=inertia), disturbed, initial_tip=tip)
-    return sets
-
-
-def _claims_of(names: Sequence[str], runs: paper.Runs) -> dict[str, paper.Claim]:
-    """Claim id -> claim of the figures `names` from `runs` (nothing drawn; a figure that
-    cannot be built contributes nothing)."""
-    out: dict[str, paper.Claim] = {}
-    for name in names:
-        try:
-            _, claims = figure_data(name, runs)
-        except Exception:  # noqa: BLE001 -- a variant that fails leaves its claims out
-            continue
-        out.update({c.id: c for c in claims})
-    return out
-
-
-def _variants(sets: dict[str, RunSet], computed: dict[str, paper.Runs], names: Sequence[str],
-              main: dict[str, paper.Claim], speeds: dict[str, float], inertia: str) -> list[Variant]:
-    out = []
-    other = computed["inertia"].pipe.inertia
-    claims = _claims_of(names, computed["inertia"])
-    if "vcr" in main:
-        claims = {"vcr": _claims.claim_critical_speed(speeds, other), **claims}
-    out.append(Variant(f"the {other} I ({speeds[other]:.2f} m/s critical speed)", claims))
-    for key, rs in sets.items():
-        if rs.initial_tip is None:
-            continue
-        # the disturbed figures' scenarios from the variant; the runs from rest (and claim (d)'s own
-        # scan) as in the main set
-        merged = paper.Runs(rs.pipe, {**computed["main"].scenarios, **computed[key].scenarios}, 0)
-        changed = _claims_of(rs.names, merged)
-        out.append(Variant(f"an initial tip of {rs.initial_tip * 1e3:g} mm", {**main, **changed}))
-    return out
-
-
-def _closed_loop_rows(pipe: Pipe) -> list[ClosedLoopRow]:
-    """The linearised closed loops of the controlled runs of Figs 6–9 under the paper's scheme."""
-    cases = [(x, paper.FIG6_Q_OVER_W) for x in paper.FIG6_LOCATIONS if x != paper.MID_SPAN]
-    cases += [(paper.MID_SPAN, q) for q in paper.FIG8_WEIGHTS]
-    rows = []
-    for x, q in sorted(cases):
-        control = Control(actuators=(x,), q_over_w=q, weighting=paper.settings.WEIGHTING)
-        cl = closed_loop(pipe, paper.FLOW_SPEED, control=control, dt=paper.DT, scheme=paper.settings.SCHEME)
-        numerical = cl.multipliers[~cl.physical]
-        f_num = (float(abs(np.angle(numerical[np.argmax(np.abs(numerical))]))) / (2 * math.pi * cl.dt)
-                 if numerical.size else math.nan)
-        rows.append(ClosedLoopRow(x, q, cl.growth_rate, cl.stable, cl.numerical_spectral_radius,
-                                  cl.numerical_growth_rate, f_num, cl.numerical_modes_barely_damped))
-    return rows
-
-
-def _reproduce_into(out: Path, staging: Path, names: list[str], fmt: str, inertia: str, progress: bool,
-                    extras: bool | None, only: Any) -> Path:
-    """The body of :func:`reproduce`: every file is made in `staging`, then the figures
-    are moved into `out` and the report is written last."""
-    from pipeflow._core import __version__
-    from pipeflow._io import publish
-
-    with_extras = extras if extras is not None else only is None
-    sets = run_sets(inertia, names, extras=with_extras)
-    start = time.perf_counter()
-    computed, n_simulations = run_scenario_sets(sets, progress=progress)
-    runs = computed["main"]
-    pipe = runs.pipe
-    results: dict[str, paper.FigureResult] = {}
-    files: dict[str, str] = {}
-    failures: dict[str, str] = {}
-    bar = _progress(names, desc="pipeflow reproduce", enabled=progress)
-    for name in bar:
-        bar.set_postfix_str(name)
-        try:
-            res = paper.figure_result(name, runs)
-        except Exception as exc:  # noqa: BLE001 -- one failing figure must not abort the others
-            failures[name] = f"{type(exc).__name__}: {exc}"
-            continue
-        results[name] = res
-        file = f"{name}.{fmt}"
-        _save(res.figure, staging / file, fmt)
-        files[name] = file
-    bif: dict[str, Bifurcation] = {}
-    if with_extras:
-        try:
-            for form in paper.BIFURCATION_FORMULATIONS:
-                scenario = runs[f"bifurcation_{form}", paper.BIFURCATION_DURATION]
-                bif[form] = bifurcation_diagram(list(scenario.values()))
-        except (RuntimeError, ValueError) as exc:
-            failures["bifurcation"] = f"{type(exc).__name__}: {exc}"
-            bif = {}
-    if bif:
-        file = f"bifurcation.{fmt}"
-        _save(bifurcation_figure(bif).figure, staging / file, fmt)
-        files["bifurcation"] = file
-    extras_data: dict[str, Any] = {}
-    if with_extras:
-        from pipeflow.paper.controllers import compare_controllers, draw_controllers
-
-        try:
-            extras_data["controllers"] = compare_controllers(pipe, progress=progress)
-        except (RuntimeError, ValueError) as exc:
-            failures["controllers"] = f"{type(exc).__name__}: {exc}"
-        else:
-            file = f"controllers.{fmt}"
-            _save(draw_controllers(extras_data["controllers"]), staging / file, fmt)
-            files["controllers"] = file
-        try:
-            extras_data["gravity"] = _gravity_extras(computed["hanging"])
-        except (RuntimeError, ValueError) as exc:
-            failures["gravity"] = f"{type(exc).__name__}: {exc}"
-    if "gravity" in extras_data:
-        import matplotlib.pyplot as plt
-
-        from pipeflow.plots import plot_stability_map
-
-        fig, ax = plt.subplots()
-        plot_stability_map(extras_data["gravity"]["map"], ax=ax)
-        file = f"gravity_map.{fmt}"
-        _save(fig, staging / file, fmt)
-        files["gravity_map"] = file
-    table = {s: cost_curve(runs[s, paper.DURATION], duration=paper.DURATION) for s in _TABLE_SCENARIOS}
-    stability = _stability_rows()
-    speeds = {r.inertia: r.critical_speed for r in stability}
-    claims = [("§4", _claims.claim_critical_speed(speeds, inertia))]
-    claims += [(name, c) for name, r in results.items() for c in r.claims]
-    data = ReportData(
-        version=__version__,
-        pipe=pipe,
-        figures=names,
-        fmt=fmt,
-        wall_time_s=time.perf_counter() - start,
-        n_simulations=n_simulations,
-        stability=stability,
-        cost_locations=table["cost_22"]["locations"],
-        cost_22=table["cost_22"]["cost"],
-        cost_18=table["cost_18"]["cost"],
-        claims=claims,
-        failures=failures,
-        diverged=_diverged(runs, names),
-        bifurcation=bif,
-        assumptions=_assumptions(),
-        files=files,
-        titles={n: CAPTIONS[n] for n in [*names, "bifurcation"]},
-        variants=_variants(sets, computed, names, {c.id: c for _, c in claims}, speeds, inertia),
-        closed_loop=_closed_loop_rows(pipe),
-        extras=extras_data,
-    )
-    (staging / "report.md").write_bytes(render_markdown(data).encode("utf-8"))
-    (staging / "report.html").write_bytes(render_html(data).encode("utf-8"))
-    # everything is complete: the figures move in, then the report that describes them
-    for file in files.values():
-        publish(staging / file, out / file)
-    publish(staging / "report.html", out / "report.html")
-    report = out / "report.md"
-    publish(staging / "report.md", report)
-    return report
