@@ -232,3 +232,103 @@ def test_peak_envelope_of_a_decaying_sinusoid_follows_its_exponential():
     np.testing.assert_allclose(peak[1:-1], amplitude * np.exp(-sigma * t_exact) * np.cos(np.arctan(sigma / omega)),
                                rtol=1e-4)  # sampled every 1e-4 s: within (ω·dt/2)²/2 of the true peak
     assert peak[0] == amplitude  # the start, t = 0
+
+
+# --------------------------------------------------------------------------------------
+# the figures beyond the paper: the stability map of a vertical pipe, the controllers
+# --------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def gravity_map():
+    from pipeflow.analysis import stability_map
+
+    smap = stability_map((-10.0, 0.0, 100.0), betas=(0.2, 0.5, 0.95))
+    res = registry.gravity_map_figure(smap)
+    res.figure.canvas.draw()
+    yield smap, res
+    plt.close(res.figure)
+
+
+def test_gravity_map_has_a_title_and_a_legend_for_its_markers(gravity_map):
+    smap, res = gravity_map
+    ax = res.figure.axes[0]
+    assert ax.get_title()
+    handles = {t.get_text(): h for lg in _legends(res.figure) for t, h in zip(lg.get_texts(), lg.legend_handles)}
+    lost = next(h for text, h in handles.items() if "lost" in text)
+    regained = next(h for text, h in handles.items() if "regained" in text)
+    assert lost.get_marker() == regained.get_marker() == "o"
+    assert lost.get_markerfacecolor() != "none" and regained.get_markerfacecolor() == "none"
+    assert any("off the lines" in text for text in handles)
+    assert sum(text.startswith("γ = ") for text in handles) == len(smap.gammas)
+
+
+def test_gravity_map_marks_every_boundary_filled_when_lost_and_open_when_regained(gravity_map):
+    """Every (β, u) of the map's boundaries is drawn once, filled where stability is lost and
+    open where it is regained, in its γ's colour; the lines are u_cr(β), the first loss."""
+    smap, res = gravity_map
+    ax = res.figure.axes[0]
+    drawn: dict = {"lost": [], "regained": []}
+    for line in ax.lines:
+        if line.get_marker() != "o" or len(line.get_xdata()) == 0:
+            continue
+        kind = "regained" if line.get_markerfacecolor() == "none" else "lost"
+        drawn[kind] += [(to_rgba(line.get_color()), x, y) for x, y in line.get_xydata()]
+    for kind in drawn:
+        expect = sorted((to_rgba(figures.GRAVITY_COLOURS[g]), float(b), float(u)) for g in smap.gammas
+                        for b, bs in zip(smap.betas, smap.boundaries[g], strict=True) for u, k in bs if k == kind)
+        assert sorted(drawn[kind]) == expect, kind
+    for g in smap.gammas:
+        line = next(ln for ln in ax.lines if ln.get_label().startswith(f"γ = {g:g}".replace("-", "−")))
+        np.testing.assert_array_equal(line.get_ydata(), smap.first_loss(g))
+
+
+def _comparison():
+    """A comparison of three controllers at two speeds, with decaying sinusoids as responses."""
+    from pipeflow.paper.controllers import ControllerComparison, ControllerRow
+
+    t = np.linspace(0.0, 0.9, 901)
+    rows, responses = [], {}
+    for v in (18.0, 22.0):
+        for k, (name, acts) in enumerate((("paper (21)", (0.5,)), ("LQR", (0.5,)), ("two actuators", (0.3, 0.6)))):
+            w = 0.05 * np.exp(-(3.0 + k) * t) * np.cos(2 * np.pi * 10.0 * t)
+            rows.append(ControllerRow(v, name, acts, 1.0, 0.03, 0.5, 1e-3))
+            responses[v, name] = (t, w)
+    return ControllerComparison(rows, {18.0: 1.0, 22.0: 1.0}, {}, responses)
+
+
+def test_controllers_figure_in_the_papers_style_with_one_legend_for_all_panels():
+    comp = _comparison()
+    res = registry.controllers_figure(comp)
+    fig = res.figure
+    fig.canvas.draw()
+    try:
+        panels = [ax for ax in fig.axes if ax.lines]
+        assert len(panels) == 2
+        assert fig.get_suptitle()
+        legends = _legends(fig)
+        assert len(legends) == 1  # once for all panels
+        labels = [t.get_text() for t in legends[0].get_texts()]
+        assert len(labels) == 3 and all(any(name in lab for lab in labels) for name in figures.CONTROLLER_COLOURS)
+        for ax, v in zip(panels, (18.0, 22.0), strict=True):
+            assert f"{v:g} m/s" in ax.get_title(loc="left") and "x/L = 0.3, 0.6" in ax.get_title(loc="left")
+            for line in ax.lines:
+                name = next(n for n in figures.CONTROLLER_COLOURS if line.get_label().startswith(n))
+                assert to_rgba(line.get_color()) == to_rgba(figures.CONTROLLER_COLOURS[name])  # the figures' palette
+                np.testing.assert_allclose(line.get_ydata(), 1e3 * comp.responses[v, name][1])  # in mm
+            assert ax.get_ylabel() and UNIT.search(ax.get_ylabel())
+            assert ax.xaxis.get_gridlines()[0].get_visible()  # the style of Figs 2–13: a grid
+            assert not ax.spines["top"].get_visible()
+        assert UNIT.search(panels[-1].get_xlabel())
+        # the paper's law at x/L = 0.5, Q*/W = 6 has the colour of that setting in Figs 6–9
+        assert figures.CONTROLLER_COLOURS["paper (21)"] == figures.WEIGHT_COLOURS[6.0]
+        box = legends[0].get_window_extent()
+        for ax in panels:  # the legend covers no panel
+            assert not box.overlaps(ax.get_window_extent())
+    finally:
+        plt.close(fig)
+
+
+def test_the_figures_beyond_the_paper_have_captions():
+    for name in ("bifurcation", "controllers", "gravity_map"):
+        assert registry.CAPTIONS[name].startswith("Beyond the paper")

@@ -33,8 +33,8 @@ from pathlib import Path
 import analytic
 import pytest
 from pipeflow import paper
-from pipeflow.paper import report
-from pipeflow.paper.reproduce import SENSITIVITY_TIPS, reproduce
+from pipeflow.paper import registry, report
+from pipeflow.paper.reproduce import SENSITIVITY_TIPS, reproduce, select_figures
 from pipeflow.paper.claims import CRITICAL_SPEED_PAPER, CRITICAL_SPEED_TOLERANCE, STATEMENTS
 
 PAPER = Path(os.environ.get("PIPEFLOW_PAPER", "/work/shared/paper/lin-tsai-1997.md"))
@@ -268,3 +268,43 @@ def test_report_has_the_gravity_map_and_a_controlled_hanging_pipe(full):
     amps = [float(x) for x in re.findall(r"is ([0-9.e+-]+) m uncontrolled and ([0-9.e+-]+) m under", block)[0]]
     assert amps[1] < 0.01 * amps[0]
     assert not _placeholders(block)
+
+
+def test_the_figures_section_captions_every_figure_written(full):
+    """Every figure of the run, the paper's and those beyond it, is shown with its caption."""
+    out, md, _ = full
+    section = _block(md, "Figures")
+    for png in sorted(out.glob("*.png")):
+        name = png.stem
+        part = section.split(f"### {name}\n", 1)
+        assert len(part) == 2, name
+        caption = part[1].strip().split("\n\n")[0]
+        assert caption == registry.CAPTIONS[name] and f"![{name}]({png.name})" in part[1].split("\n### ")[0]
+
+
+def test_only_accepts_every_figure_reproduce_writes(full):
+    out, _, _ = full
+    written = sorted(p.stem for p in out.glob("*.png"))
+    assert {"bifurcation", "controllers", "gravity_map"} <= set(written)
+    assert sorted(select_figures(",".join(written))) == written
+    assert sorted(select_figures(None)) == written
+
+
+def test_statements_are_cited_by_their_numbers_and_their_numbers_tabulated(full):
+    _, md, _ = full
+    # no claim letter such as "(g)" beside the statement numbers (1)–(12), no raw dump of keys
+    assert not re.search(r"\((?:a6|g10|lc|vcr|[a-h])\)", md)
+    assert "numbers: " not in md
+    section = _block(md, "Statements of §4")
+    table = [line for line in section.splitlines() if line.startswith("| (")]
+    assert {int(re.match(r"\| \((\d+)\)", line).group(1)) for line in table} == {st.number for st in STATEMENTS}
+
+
+def test_statement_7_states_each_peak_moment_once(full):
+    _, md, _ = full
+    item = _block(md, "Statements of §4").split("- **(7)**")[1].split("\n- **(8)**")[0]
+    sentence = item.split("\n  - ", 1)[1].split("\n\n")[0]
+    moments = re.search(r"the peak \|F\| of the first 0\.1 s goes ([^N]*) N·m", sentence).group(1).split(" → ")
+    assert len(moments) == 5
+    for m in moments:
+        assert sentence.count(m) == 1, m

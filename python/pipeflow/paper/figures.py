@@ -508,7 +508,7 @@ def draw_controllers(data: Mapping[str, Any], ax: Sequence[Axes] | None = None) 
 
         fig, grid = plt.subplots(len(speeds), 1, sharex=True, squeeze=False, layout="constrained",
                                  figsize=(FIGSIZE[0], 1.6 * len(speeds) + 1.2))
-        panel_axes = list(grid[:, 0])
+        panel_axes: list[Axes] = list(grid[:, 0])
     else:
         panel_axes = list(ax)
     for a, v in zip(panel_axes, speeds, strict=True):
@@ -550,7 +550,7 @@ def draw_gravity_map(data: Mapping[str, Any], ax: Axes | None = None) -> Axes:
     from matplotlib.lines import Line2D
 
     ax = axes(ax)
-    marker = dict(linestyle="none", marker="o", markersize=4.5, markeredgewidth=1.1)
+    marker: dict[str, Any] = dict(linestyle="none", marker="o", markersize=4.5, markeredgewidth=1.1)
     for g, c in data["curves"].items():
         colour = GRAVITY_COLOURS.get(g, _OTHER)
         side = " (standing)" if g < 0 else " (hanging)" if g > 0 else " (horizontal)"

@@ -351,12 +351,12 @@ def _claims_section(data: ReportData) -> list[Block]:
             subs.append((_Bold(_verdict(c)), f" [{name}]: {c.why} Criterion: {c.text}"))
         items.append((head, tuple(subs)))
     out.append(_Bullets(tuple(items)))
-    rows = tuple((_label(c), name, *_quantity(k, v)) for name, c in data.ordered_claims
+    rows = tuple((_label(c), name, *_quantity(k, v), k) for name, c in data.ordered_claims
                  for k, v in c.numbers.items() if k not in _SETTINGS)
     if rows:
-        out += [_Para(("The quantities behind the verdicts (SI units; the settings of each check are in its "
-                       "criterion):",)),
-                _Table(("statement", "figure", "quantity", "value"), rows)]
+        out += [_Para(("The quantities behind the verdicts, in SI units (the settings of each check are in its "
+                       "criterion; the key names the quantity in the check's numbers, pipeflow.paper.Claim.numbers):",)),
+                _Table(("statement", "figure", "quantity", "value", "key"), rows)]
     return out
 
 
