@@ -40,6 +40,7 @@ __all__ = [
     "__version__",
     "FORMULATIONS",
     "INERTIAS",
+    "ORIENTATIONS",
     "LAWS",
     "INTEGRATORS",
     "RECORD_CHANNELS",
@@ -50,6 +51,7 @@ __all__ = [
 __version__: str
 FORMULATIONS: tuple[str, ...]
 INERTIAS: tuple[str, ...]
+ORIENTATIONS: tuple[str, ...]
 LAWS: tuple[str, ...]
 INTEGRATORS: tuple[str, ...]
 RECORD_CHANNELS: tuple[str, ...]

@@ -27,6 +27,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
+import pipeflow._core as _core
+
 if TYPE_CHECKING:
     import pandas
     import xarray
@@ -210,7 +212,7 @@ def to_pandas(result: Any) -> pandas.DataFrame:
 # --------------------------------------------------------------------------------------
 # summaries
 # --------------------------------------------------------------------------------------
-_CHANNELS = ("displacement", "velocity", "acceleration", "bending_moment", "control_input", "tip")
+_CHANNELS: tuple[str, ...] = tuple(_core.RECORD_CHANNELS)
 
 
 def _recorded(result: Any) -> list[str]:

@@ -23,9 +23,11 @@ from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
+import pipeflow._core as _core
 from pipeflow import paper
 from pipeflow._progress import progress as _progress
 from pipeflow.analysis import Bifurcation, bifurcation_diagram
+from pipeflow.errors import InvalidParameterError
 from pipeflow.linear import closed_loop, flutter, modes
 from pipeflow.model import Control, Pipe
 from pipeflow.paper import claims as _claims
@@ -45,7 +47,7 @@ BIFURCATION_ITERATIONS = paper.BIFURCATION_ITERATIONS
 
 #: Figure file formats accepted by :func:`reproduce`.
 FORMATS = ("png", "pdf", "svg")
-_INERTIAS = ("exact", "thin_wall")
+_INERTIAS = _core.INERTIAS
 #: The scenarios of the cost table (Figs 2–3), run whichever figures are selected.
 _TABLE_SCENARIOS = ("cost_22", "cost_18")
 #: Initial tip displacements [m] of the sensitivity runs (the paper gives none; the figures use
@@ -929,7 +931,7 @@ def reproduce(
     if fmt not in FORMATS:
         raise ValueError(f"`fmt` = {fmt!r} is invalid: expected one of {', '.join(FORMATS)}")
     if inertia not in _INERTIAS:
-        raise ValueError(f"`inertia` = {inertia!r} is invalid: expected \"exact\" or \"thin_wall\"")
+        raise InvalidParameterError(f"`inertia` = {inertia!r} is invalid: expected one of {list(_INERTIAS)}")
     import shutil
 
     out, staging = _prepare_output(out_dir, names, fmt)

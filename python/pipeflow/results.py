@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+import pipeflow._core as _core
 from pipeflow._io import atomic_write_bytes
 
 if TYPE_CHECKING:
@@ -27,7 +28,7 @@ __all__ = ["SimulationResult", "Stats", "Diagnostics", "load", "ResultFileError"
            "SETTLING_THRESHOLD", "AXIAL_ENERGY_LIMIT", "HIGH_FREQUENCY_LIMIT"]
 
 #: The recorded channels (None when a run did not record them).
-_CHANNELS = ("displacement", "velocity", "acceleration", "bending_moment", "control_input", "tip")
+_CHANNELS: tuple[str, ...] = tuple(_core.RECORD_CHANNELS)
 _ARRAYS = ("t", "cost_history") + _CHANNELS
 #: Settling means |w_tip| stays below this share of the initial disturbance.
 SETTLING_THRESHOLD = 0.02

@@ -10,12 +10,13 @@ naming the argument, its value and the valid range before anything runs.
 
 Adding an option
 ----------------
-1. Rust: a field (or an enum variant) of ``pipe_core::spec::Simulation`` and its
-   check in ``Simulation::validate``.
-2. Binding: one keyword of ``pipeflow._core.Simulation`` (``crates/pipe-py/src/simulation.rs``)
-   and its line in ``_core.pyi``.
-3. Here: one dataclass field with its default and its docstring entry, passed on in
-   :meth:`Simulation._core_kwargs`.
+1. Rust: a field (or an enum variant) of ``pipe_core::spec::Simulation``, its value in
+   ``Simulation::paper`` and its check in ``Simulation::validate``.
+2. Binding: one line in the keyword list of ``pipeflow._core.Simulation``
+   (``simulation_keywords!`` in ``crates/pipe-py/src/simulation.rs``: the keyword, its
+   type and the spec field it makes) and its line in ``_core.pyi``.
+3. Here: one dataclass field with its default and its docstring entry;
+   :meth:`Simulation._core_kwargs` passes every field on under its own name.
 
 :func:`pipeflow.simulate`, :func:`pipeflow.sweep`, :class:`pipeflow.Stepper` and the CLI
 take their options from here and need no change.
@@ -76,6 +77,9 @@ _NUMERICS = ("formulation", "integrator", "beta", "gamma", "rho_inf", "iteration
 #: values handed to the core for parameters that the chosen integrator or corrector does
 #: not use (never defaults: the core ignores them)
 _INERT = dict(beta=0.25, gamma=0.5, rho_inf=1.0, corrector="newton")
+#: the fields that stay here: the core takes n_steps for `duration`, the resolved numerics
+#: for `scheme` (every other field goes to the core under its own name)
+_PYTHON_ONLY = ("duration", "scheme")
 
 
 def _resolve_numerics(sim: Simulation) -> None:
@@ -292,27 +296,19 @@ class Simulation:
             object.__setattr__(self, name, int(getattr(self, name)))
 
     def _core_kwargs(self, n_steps: int) -> dict[str, Any]:
+        """The keywords of ``pipeflow._core.Simulation``: every field under its own name
+        (but those of :data:`_PYTHON_ONLY`), converted where the core takes another value."""
+        kw = {f.name: getattr(self, f.name) for f in fields(self) if f.init and f.name not in _PYTHON_ONLY}
         d0 = self.initial_displacement
-        return dict(
+        kw.update(
             pipe=self.pipe._core_pipe,
-            flow_speed=self.flow_speed,
-            formulation=self.formulation,
-            dt=self.dt,
             n_steps=n_steps,
-            integrator=self.integrator,
-            beta=_INERT["beta"] if self.beta is None else self.beta,
-            gamma=_INERT["gamma"] if self.gamma is None else self.gamma,
-            rho_inf=_INERT["rho_inf"] if self.rho_inf is None else self.rho_inf,
-            iterations=self.iterations,
-            corrector=_INERT["corrector"] if self.corrector is None else self.corrector,
             control=None if self.control is None else self.control._core_control,
-            initial_tip_displacement=self.initial_tip_displacement,
             initial_displacement=None if d0 is None else np.ascontiguousarray(d0[1:].ravel()),
-            base_acceleration=self.base_acceleration,
             record=list(self.record),
-            every=self.every,
-            max_record_bytes=self.max_record_bytes,
+            **{name: value for name, value in _INERT.items() if kw[name] is None},
         )
+        return kw
 
     # ------------------------------------------------------------------------------
     @property

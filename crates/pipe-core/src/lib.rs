@@ -8,7 +8,7 @@
 //!
 //! | layer | modules | paper |
 //! |---|---|---|
-//! | errors, cancellation | [`error`], [`monitor`] | |
+//! | errors, names, cancellation | [`error`], [`names`], [`monitor`] | |
 //! | numerics | [`numerics::newmark`], [`numerics::corrector`], [`numerics::banded`], [`numerics::cpu`] | (5), (9); corrector convergence; band LU of K̂ (3); the CPU path |
 //! | model | [`model::params`], [`model::element`], [`model::transform`], [`model::assembly`] | §4; (A1)–(A7); (2a), (2b) |
 //! | analyses | [`statics`], [`linear`] | large static deflection (Kohnke); linear stability |
@@ -28,6 +28,7 @@ pub mod error;
 pub mod linear;
 pub mod model;
 pub mod monitor;
+pub mod names;
 pub mod numerics;
 pub mod run;
 pub mod spec;

@@ -251,64 +251,72 @@ impl Control {
     }
 }
 
-/// Which outputs a run records, and how often.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Record {
+/// Declares [`Record`] from the list of its channels: one `bool` field per channel, named
+/// as Python spells it, and `NAMES`, `parse`, `all` and `names` from the same list.
+macro_rules! record_channels {
+    ($( $(#[$doc:meta])* $channel:ident ),+ $(,)?) => {
+        /// Which outputs a run records, and how often.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub struct Record {
+            $( $(#[$doc])* pub $channel: bool, )+
+            /// Keep every `every`-th sample (k = 0, every, 2·every, … ≤ N); ≥ 1.
+            pub every: usize,
+        }
+
+        impl Record {
+            /// The channel names, as the Python layer spells them.
+            pub const NAMES: [&'static str; [$(stringify!($channel)),+].len()] =
+                [$(stringify!($channel)),+];
+
+            /// The record of every channel (`on`) or of none, every `every` steps.
+            fn uniform(on: bool, every: usize) -> Self {
+                Record { $( $channel: on, )+ every }
+            }
+            /// The flag of the channel `name`, if it is one.
+            fn flag_mut(&mut self, name: &str) -> Option<&mut bool> {
+                match name {
+                    $( stringify!($channel) => Some(&mut self.$channel), )+
+                    _ => None,
+                }
+            }
+            /// The flags, in the order of [`Record::NAMES`].
+            fn flags(&self) -> [bool; Self::NAMES.len()] {
+                [$( self.$channel ),+]
+            }
+        }
+    };
+}
+
+record_channels! {
     /// (u, w, θ) of every node.
-    pub displacement: bool,
+    displacement,
     /// Their rates.
-    pub velocity: bool,
+    velocity,
     /// Their accelerations.
-    pub acceleration: bool,
+    acceleration,
     /// EI × deformational curvature at every node.
-    pub bending_moment: bool,
+    bending_moment,
     /// The control moments F.
-    pub control_input: bool,
+    control_input,
     /// (u, w, θ) of the free end.
-    pub tip: bool,
-    /// Keep every `every`-th sample (k = 0, every, 2·every, … ≤ N); ≥ 1.
-    pub every: usize,
+    tip,
 }
 
 impl Record {
-    /// The channel names, as the Python layer spells them.
-    pub const NAMES: [&'static str; 6] = [
-        "displacement",
-        "velocity",
-        "acceleration",
-        "bending_moment",
-        "control_input",
-        "tip",
-    ];
-
     /// A record of the named channels every `every` steps.
     pub fn parse<S: AsRef<str>>(names: &[S], every: usize) -> Result<Self> {
-        let mut r = Record {
-            displacement: false,
-            velocity: false,
-            acceleration: false,
-            bending_moment: false,
-            control_input: false,
-            tip: false,
-            every,
-        };
+        let mut r = Record::uniform(false, every);
         for n in names {
-            let flag = match n.as_ref() {
-                "displacement" => &mut r.displacement,
-                "velocity" => &mut r.velocity,
-                "acceleration" => &mut r.acceleration,
-                "bending_moment" => &mut r.bending_moment,
-                "control_input" => &mut r.control_input,
-                "tip" => &mut r.tip,
-                other => {
+            match r.flag_mut(n.as_ref()) {
+                Some(flag) => *flag = true,
+                None => {
                     return Err(Error::invalid(
                         "record",
-                        format!("{other:?}"),
+                        format!("{:?}", n.as_ref()),
                         format!("channel names among {:?}", Self::NAMES),
                     ))
                 }
-            };
-            *flag = true;
+            }
         }
         if every == 0 {
             return Err(Error::invalid("every", every, "an integer >= 1"));
@@ -317,29 +325,13 @@ impl Record {
     }
     /// Every channel, every step.
     pub fn all() -> Self {
-        Record {
-            displacement: true,
-            velocity: true,
-            acceleration: true,
-            bending_moment: true,
-            control_input: true,
-            tip: true,
-            every: 1,
-        }
+        Record::uniform(true, 1)
     }
     /// The recorded channel names.
     pub fn names(&self) -> Vec<&'static str> {
-        let flags = [
-            self.displacement,
-            self.velocity,
-            self.acceleration,
-            self.bending_moment,
-            self.control_input,
-            self.tip,
-        ];
         Self::NAMES
             .iter()
-            .zip(flags)
+            .zip(self.flags())
             .filter_map(|(n, f)| f.then_some(*n))
             .collect()
     }

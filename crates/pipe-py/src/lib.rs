@@ -41,26 +41,29 @@ mod _core {
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
-        use pipe_core::control::ControlLaw;
-        use pipe_core::spec::{Integrator, Record};
-        use pipe_core::{Formulation, Inertia};
+        use pipe_core::control::law::{ControlLaw, Weighting};
+        use pipe_core::model::assembly::Formulation;
+        use pipe_core::model::params::{Inertia, Orientation};
+        use pipe_core::numerics::corrector::Corrector;
+        use pipe_core::numerics::newmark::Integrator;
+        use pipe_core::spec::Record;
+        use pyo3::types::PyTuple;
         super::conversion::init_numpy(m.py())?;
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-        use pyo3::types::PyTuple;
-        let py_ = m.py();
-        m.add("FORMULATIONS", PyTuple::new(py_, Formulation::NAMES)?)?;
-        m.add("INERTIAS", PyTuple::new(py_, Inertia::NAMES)?)?;
-        m.add("LAWS", PyTuple::new(py_, ControlLaw::NAMES)?)?;
-        m.add("INTEGRATORS", PyTuple::new(py_, Integrator::NAMES)?)?;
-        m.add("RECORD_CHANNELS", PyTuple::new(py_, Record::NAMES)?)?;
-        m.add(
-            "WEIGHTINGS",
-            PyTuple::new(py_, pipe_core::control::Weighting::NAMES)?,
-        )?;
-        m.add(
-            "CORRECTORS",
-            PyTuple::new(py_, pipe_core::spec::Corrector::NAMES)?,
-        )?;
+        // the names of each choice, as the core declares them (`named_enum!`)
+        let names: [(&str, &[&str]); 8] = [
+            ("FORMULATIONS", &Formulation::NAMES),
+            ("INERTIAS", &Inertia::NAMES),
+            ("ORIENTATIONS", &Orientation::NAMES),
+            ("LAWS", &ControlLaw::NAMES),
+            ("WEIGHTINGS", &Weighting::NAMES),
+            ("INTEGRATORS", &Integrator::NAMES),
+            ("CORRECTORS", &Corrector::NAMES),
+            ("RECORD_CHANNELS", &Record::NAMES),
+        ];
+        for (attr, list) in names {
+            m.add(attr, PyTuple::new(m.py(), list)?)?;
+        }
         Ok(())
     }
 }

@@ -29,114 +29,120 @@ pub struct Simulation {
     kwargs: Py<PyDict>,
 }
 
-#[pymethods]
-impl Simulation {
-    #[new]
-    #[pyo3(signature = (*, pipe, flow_speed, formulation, dt, n_steps, integrator, beta, gamma, rho_inf,
-        iterations, corrector, control, initial_tip_displacement, initial_displacement, base_acceleration, record, every,
-        max_record_bytes))]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        py_: Python<'_>,
-        pipe: PyRef<'_, CorePipe>,
-        flow_speed: &Bound<'_, PyAny>,
-        formulation: &str,
-        dt: &Bound<'_, PyAny>,
-        n_steps: &Bound<'_, PyAny>,
-        integrator: &str,
+/// The constructor of `Simulation` from one list of its keywords: each line is a keyword
+/// (all are keyword-only and required: `pipeflow.Simulation` holds the defaults) with the
+/// type it arrives as, and, after `=>`, the field of the core spec it makes (a keyword
+/// without one is read by another field's conversion); `core` lists the fields that no
+/// keyword gives. The macro writes the `#[pyo3(signature)]`, the parameters, the spec
+/// and the arguments kept for `__reduce__` from that list; `methods` are the other
+/// methods of the class (PyO3 takes one `#[pymethods]` block).
+macro_rules! simulation_keywords {
+    (
+        keywords { $( $kw:ident : $ty:ty $(=> $field:ident : $conv:expr)? ),+ $(,)? }
+        core { $( $core_field:ident : $core_conv:expr ),* $(,)? }
+        methods { $($methods:tt)* }
+    ) => {
+        #[pymethods]
+        impl Simulation {
+            #[new]
+            #[pyo3(signature = (*, $($kw),+))]
+            #[allow(clippy::too_many_arguments)]
+            fn new(py_: Python<'_>, $($kw: $ty),+) -> PyResult<Self> {
+                let inner = core::Simulation {
+                    $($( $field: $conv, )?)+
+                    $( $core_field: $core_conv, )*
+                };
+                py(inner.validate())?;
+                let kwargs = PyDict::new(py_);
+                $( kwargs.set_item(stringify!($kw), $kw)?; )+
+                Ok(Simulation {
+                    inner: Arc::new(inner),
+                    kwargs: kwargs.unbind(),
+                })
+            }
+            $($methods)*
+        }
+    };
+}
+
+simulation_keywords! {
+    keywords {
+        pipe: PyRef<'_, CorePipe> => pipe: pipe.inner.clone(),
+        flow_speed: &Bound<'_, PyAny> => flow_speed: flow_speed_arg(flow_speed)?,
+        formulation: &str => formulation: py(Formulation::parse(formulation))?,
+        dt: &Bound<'_, PyAny> => dt: f64_arg("dt", dt)?,
+        n_steps: &Bound<'_, PyAny> => n_steps: usize_arg("n_steps", n_steps)?,
+        integrator: &str => integrator: py(Integrator::parse(
+            integrator,
+            f64_arg("beta", beta)?,
+            f64_arg("gamma", gamma)?,
+            f64_arg("rho_inf", rho_inf)?,
+        ))?,
         beta: &Bound<'_, PyAny>,
         gamma: &Bound<'_, PyAny>,
         rho_inf: &Bound<'_, PyAny>,
-        iterations: &Bound<'_, PyAny>,
-        corrector: &str,
-        control: Option<PyRef<'_, CoreControl>>,
+        iterations: &Bound<'_, PyAny> => iterations: usize_arg("iterations", iterations)?,
+        corrector: &str => corrector: py(Corrector::parse(corrector))?,
+        control: Option<PyRef<'_, CoreControl>> => control: control.as_ref().map(|c| c.inner.clone()),
         initial_tip_displacement: &Bound<'_, PyAny>,
-        initial_displacement: Option<Bound<'_, PyAny>>,
-        base_acceleration: Option<Bound<'_, PyAny>>,
-        record: Vec<String>,
+        initial_displacement: Option<Bound<'_, PyAny>>
+            => start: start_arg(initial_tip_displacement, initial_displacement.as_ref())?,
+        base_acceleration: Option<Bound<'_, PyAny>> => base_acceleration: match &base_acceleration {
+            Some(b) => Some(f64_array_arg("base_acceleration", b)?),
+            None => None,
+        },
+        record: Vec<String> => record: py(Record::parse(&record, usize_arg("every", every)?))?,
         every: &Bound<'_, PyAny>,
-        max_record_bytes: &Bound<'_, PyAny>,
-    ) -> PyResult<Self> {
-        let start = match &initial_displacement {
-            Some(d) => Start::Displacement(f64_array_arg("initial_displacement", d)?),
-            None => Start::StaticTip(f64_arg(
-                "initial_tip_displacement",
-                initial_tip_displacement,
-            )?),
-        };
-        let inner = core::Simulation {
-            pipe: pipe.inner.clone(),
-            flow_speed: if flow_speed.is_instance_of::<numpy::PyArray1<f64>>() {
-                FlowSpeed::Sampled(f64_array_arg("flow_speed", flow_speed)?)
-            } else {
-                FlowSpeed::Constant(f64_arg("flow_speed", flow_speed)?)
-            },
-            formulation: py(Formulation::parse(formulation))?,
-            dt: f64_arg("dt", dt)?,
-            n_steps: usize_arg("n_steps", n_steps)?,
-            integrator: py(Integrator::parse(
-                integrator,
-                f64_arg("beta", beta)?,
-                f64_arg("gamma", gamma)?,
-                f64_arg("rho_inf", rho_inf)?,
-            ))?,
-            iterations: usize_arg("iterations", iterations)?,
-            corrector: py(Corrector::parse(corrector))?,
-            control: control.as_ref().map(|c| c.inner.clone()),
-            start,
-            base_acceleration: match &base_acceleration {
-                Some(b) => Some(f64_array_arg("base_acceleration", b)?),
-                None => None,
-            },
-            record: py(Record::parse(&record, usize_arg("every", every)?))?,
-            limits: Limits {
-                max_record_bytes: usize_arg("max_record_bytes", max_record_bytes)?,
-            },
-            cpu: cpu_from_env()?,
-        };
-        py(inner.validate())?;
-        let kwargs = PyDict::new(py_);
-        kwargs.set_item("pipe", pipe)?;
-        kwargs.set_item("flow_speed", flow_speed)?;
-        kwargs.set_item("formulation", formulation)?;
-        kwargs.set_item("dt", dt)?;
-        kwargs.set_item("n_steps", n_steps)?;
-        kwargs.set_item("integrator", integrator)?;
-        kwargs.set_item("beta", beta)?;
-        kwargs.set_item("gamma", gamma)?;
-        kwargs.set_item("rho_inf", rho_inf)?;
-        kwargs.set_item("iterations", iterations)?;
-        kwargs.set_item("corrector", corrector)?;
-        kwargs.set_item("control", control)?;
-        kwargs.set_item("initial_tip_displacement", initial_tip_displacement)?;
-        kwargs.set_item("initial_displacement", initial_displacement)?;
-        kwargs.set_item("base_acceleration", base_acceleration)?;
-        kwargs.set_item("record", record)?;
-        kwargs.set_item("every", every)?;
-        kwargs.set_item("max_record_bytes", max_record_bytes)?;
-        Ok(Simulation {
-            inner: Arc::new(inner),
-            kwargs: kwargs.unbind(),
-        })
+        max_record_bytes: &Bound<'_, PyAny> => limits: Limits {
+            max_record_bytes: usize_arg("max_record_bytes", max_record_bytes)?,
+        },
     }
-    /// Number of steps N.
-    #[getter]
-    fn n_steps(&self) -> usize {
-        self.inner.n_steps
+    core {
+        cpu: cpu_from_env()?,
     }
-    /// Number of samples kept (t = 0 included).
-    #[getter]
-    fn n_samples(&self) -> usize {
-        self.inner.record.n_samples(self.inner.n_steps)
+    methods {
+        /// Number of steps N.
+        #[getter]
+        fn n_steps(&self) -> usize {
+            self.inner.n_steps
+        }
+        /// Number of samples kept (t = 0 included).
+        #[getter]
+        fn n_samples(&self) -> usize {
+            self.inner.record.n_samples(self.inner.n_steps)
+        }
+        /// Bytes the record allocates.
+        #[getter]
+        fn record_bytes(&self) -> f64 {
+            self.inner.record_bytes()
+        }
+        fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+            reduce_with(slf.as_any(), slf.get().kwargs.bind(slf.py()).clone())
+        }
     }
-    /// Bytes the record allocates.
-    #[getter]
-    fn record_bytes(&self) -> f64 {
-        self.inner.record_bytes()
-    }
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
-        reduce_with(slf.as_any(), slf.get().kwargs.bind(slf.py()).clone())
-    }
+}
+
+/// A constant flow speed, or its samples (a float64 array).
+fn flow_speed_arg(obj: &Bound<'_, PyAny>) -> PyResult<FlowSpeed> {
+    Ok(if obj.is_instance_of::<numpy::PyArray1<f64>>() {
+        FlowSpeed::Sampled(f64_array_arg("flow_speed", obj)?)
+    } else {
+        FlowSpeed::Constant(f64_arg("flow_speed", obj)?)
+    })
+}
+
+/// The start: the given displacement, else the static shape of the given tip w.
+fn start_arg(
+    initial_tip_displacement: &Bound<'_, PyAny>,
+    initial_displacement: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Start> {
+    Ok(match initial_displacement {
+        Some(d) => Start::Displacement(f64_array_arg("initial_displacement", d)?),
+        None => Start::StaticTip(f64_arg(
+            "initial_tip_displacement",
+            initial_tip_displacement,
+        )?),
+    })
 }
 
 /// N = round(duration/dt), the one step-count rule (an error unless duration/dt is within

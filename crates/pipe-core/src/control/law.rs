@@ -13,49 +13,27 @@
 //! The `Lagged` law uses the previous displacement instead: F = −κ Zᵀ Dᵗ.
 
 use crate::error::{check_non_negative, Error, Result};
+use crate::names::named_enum;
 use crate::numerics::banded::BandLu;
 
-/// Which displacement the feedback uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ControlLaw {
-    /// (21) with D^{t+Δt}, solved together with the Newmark step.
-    #[default]
-    Instantaneous,
-    /// F^{t+Δt} = −κ Hᵀ K̂⁻ᵀ Dᵗ (the previous state), for comparison.
-    Lagged,
-    /// Explicit linear feedback u_k = −K ỹ_k from the sensors (see [`crate::control::sensors`]).
-    Gain,
-    /// Explicit moments commanded by the caller at every step (a controller outside the
-    /// core, e.g. a Python callable), through the same sensors and actuator model.
-    External,
+named_enum! {
+    /// Which displacement the feedback uses.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    pub enum ControlLaw("law", " (a callable in Python)") {
+        /// (21) with D^{t+Δt}, solved together with the Newmark step.
+        #[default]
+        Instantaneous = "instantaneous",
+        /// F^{t+Δt} = −κ Hᵀ K̂⁻ᵀ Dᵗ (the previous state), for comparison.
+        Lagged = "lagged",
+        /// Explicit linear feedback u_k = −K ỹ_k from the sensors (see [`crate::control::sensors`]).
+        Gain = "gain",
+        /// Explicit moments commanded by the caller at every step (a controller outside the
+        /// core, e.g. a Python callable), through the same sensors and actuator model.
+        External = "external",
+    }
 }
 
 impl ControlLaw {
-    /// Parses `"instantaneous"` or `"lagged"`.
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "instantaneous" => Ok(ControlLaw::Instantaneous),
-            "lagged" => Ok(ControlLaw::Lagged),
-            "gain" => Ok(ControlLaw::Gain),
-            "external" => Ok(ControlLaw::External),
-            _ => Err(Error::invalid(
-                "law",
-                format!("{s:?}"),
-                "\"instantaneous\", \"lagged\", \"gain\" or \"external\" (a callable in Python)",
-            )),
-        }
-    }
-    /// Accepted names, in the order the Python layer and the CLI list them.
-    pub const NAMES: [&'static str; 4] = ["instantaneous", "lagged", "gain", "external"];
-    /// The accepted name.
-    pub fn name(self) -> &'static str {
-        match self {
-            ControlLaw::Instantaneous => "instantaneous",
-            ControlLaw::Lagged => "lagged",
-            ControlLaw::Gain => "gain",
-            ControlLaw::External => "external",
-        }
-    }
     /// Whether the law is explicit (a command from the measurements of t_k, applied over
     /// the step to t_{k+1}) rather than solved with the step.
     pub fn is_explicit(self) -> bool {
@@ -63,63 +41,42 @@ impl ControlLaw {
     }
 }
 
-/// How the state weight Q of the cost (15) is built.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Weighting {
-    /// The paper's (15): Q = Q* I over every nodal DOF (u, w, θ). Its effect grows with
-    /// the number of nodes and, through K̂⁻¹ ≈ βΔt² M⁻¹ in the law, fades as Δt².
-    #[default]
-    Nodal,
-    /// Q = Q* (n_ref/L) ∫ (u² + w² + w'²) dx over the fields: per element
-    /// Q_e = Q* (n_ref/L) (m₁ + ∫N_xᵀN_x), m₁ the consistent mass of unit density, scaled
-    /// by (Δt_ref/Δt)² in the law, with n_ref = 10 elements and Δt_ref = 1 ms. The law's
-    /// gain Hᵀ K̂⁻¹ Q D is then the one-step rotation at the actuator under the smooth load
-    /// field Q D, which the mesh resolves and which scales as Δt²: it converges under mesh
-    /// and time-step refinement. It is not the paper's controller at the paper's mesh: the
-    /// nodal weight also acts through the mesh-scale part of K̂⁻¹H (the one-step Green's
-    /// function of a moment, of width (EIβΔt²/μ)^¼ ≈ 2.4 cm at 1 ms, is not resolved by
-    /// 10 elements), so at the same Q*/W this weighting is several times weaker. The
-    /// reported cost uses Q without the Δt factor and sums J Δt/Δt_ref.
-    Consistent,
-    /// The paper's law designed on the reference discretisation (n_ref = 10 elements,
-    /// Δt_ref = 1 ms, nodal weights, the straight pipe at the run's flow speed) and applied
-    /// to any mesh and Δt through the reference nodes: F = −G_ref P D, G_ref = (Q*/W)(1−α_f)
-    /// (K̂_ref⁻¹ H_ref)ᵀ, P the sampling of (u, w, θ) at the reference nodes. It is the
-    /// paper's controller at the paper's discretisation (to first order in the rotations),
-    /// and its results converge under mesh and time-step refinement, because the
-    /// controller no longer changes with them. The mesh must be a multiple of n_ref and the
-    /// actuators on reference nodes. Its cost is Σ (Q*|P D|² + W|F|²) Δt/Δt_ref.
-    Reference,
+named_enum! {
+    /// How the state weight Q of the cost (15) is built.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    pub enum Weighting("weighting") {
+        /// The paper's (15): Q = Q* I over every nodal DOF (u, w, θ). Its effect grows with
+        /// the number of nodes and, through K̂⁻¹ ≈ βΔt² M⁻¹ in the law, fades as Δt².
+        #[default]
+        Nodal = "nodal",
+        /// Q = Q* (n_ref/L) ∫ (u² + w² + w'²) dx over the fields: per element
+        /// Q_e = Q* (n_ref/L) (m₁ + ∫N_xᵀN_x), m₁ the consistent mass of unit density, scaled
+        /// by (Δt_ref/Δt)² in the law, with n_ref = 10 elements and Δt_ref = 1 ms. The law's
+        /// gain Hᵀ K̂⁻¹ Q D is then the one-step rotation at the actuator under the smooth load
+        /// field Q D, which the mesh resolves and which scales as Δt²: it converges under mesh
+        /// and time-step refinement. It is not the paper's controller at the paper's mesh: the
+        /// nodal weight also acts through the mesh-scale part of K̂⁻¹H (the one-step Green's
+        /// function of a moment, of width (EIβΔt²/μ)^¼ ≈ 2.4 cm at 1 ms, is not resolved by
+        /// 10 elements), so at the same Q*/W this weighting is several times weaker. The
+        /// reported cost uses Q without the Δt factor and sums J Δt/Δt_ref.
+        Consistent = "consistent",
+        /// The paper's law designed on the reference discretisation (n_ref = 10 elements,
+        /// Δt_ref = 1 ms, nodal weights, the straight pipe at the run's flow speed) and applied
+        /// to any mesh and Δt through the reference nodes: F = −G_ref P D, G_ref = (Q*/W)(1−α_f)
+        /// (K̂_ref⁻¹ H_ref)ᵀ, P the sampling of (u, w, θ) at the reference nodes. It is the
+        /// paper's controller at the paper's discretisation (to first order in the rotations),
+        /// and its results converge under mesh and time-step refinement, because the
+        /// controller no longer changes with them. The mesh must be a multiple of n_ref and the
+        /// actuators on reference nodes. Its cost is Σ (Q*|P D|² + W|F|²) Δt/Δt_ref.
+        Reference = "reference",
+    }
 }
 
 impl Weighting {
-    /// Accepted names.
-    pub const NAMES: [&'static str; 3] = ["nodal", "consistent", "reference"];
     /// Reference mesh of the consistent weighting.
     pub const N_REF: f64 = 10.0;
     /// Reference time step of the consistent weighting [s].
     pub const DT_REF: f64 = 1e-3;
-    /// Parses a name.
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "nodal" => Ok(Weighting::Nodal),
-            "consistent" => Ok(Weighting::Consistent),
-            "reference" => Ok(Weighting::Reference),
-            _ => Err(Error::invalid(
-                "weighting",
-                format!("{s:?}"),
-                "\"nodal\", \"consistent\" or \"reference\"",
-            )),
-        }
-    }
-    /// The name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Weighting::Nodal => "nodal",
-            Weighting::Consistent => "consistent",
-            Weighting::Reference => "reference",
-        }
-    }
 }
 
 /// The state weight of a spec on its mesh: Q = Q* I (nodal) or per-element matrices.

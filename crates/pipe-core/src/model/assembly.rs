@@ -17,43 +17,22 @@
 //!   own T_j; fictitious load (A7) + $k_f\,d_{rigid}(\theta_j)$, so that a rigidly rotated
 //!   straight pipe carries no load. Both assemble to the same linear matrices at θ = 0.
 
-use crate::error::{Error, Result};
+use crate::error::Error;
 use crate::model::element::{self, axpy, matvec, Mat6, Vec6, ZERO6};
 use crate::model::params::Section;
 use crate::model::transform::{congruence, to_global, to_local};
+use crate::names::named_enum;
 use faer::Mat;
 
-/// How the fluid terms follow large rotations (see the module docs).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Formulation {
-    /// The paper's scheme: (A6) with inflow/outflow and free-end terms, (A7) loads.
-    #[default]
-    Paper,
-    /// Fluid matrices without boundary terms; fictitious load includes k_f d_rigid.
-    Consistent,
-}
-
-impl Formulation {
-    /// Accepted names, in the order the Python layer and the CLI list them.
-    pub const NAMES: [&'static str; 2] = ["paper", "consistent"];
-    /// Parses `"paper"` or `"consistent"`.
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "paper" => Ok(Formulation::Paper),
-            "consistent" => Ok(Formulation::Consistent),
-            _ => Err(Error::invalid(
-                "formulation",
-                format!("{s:?}"),
-                "\"paper\" or \"consistent\"",
-            )),
-        }
-    }
-    /// The name accepted by [`Formulation::parse`].
-    pub fn name(self) -> &'static str {
-        match self {
-            Formulation::Paper => "paper",
-            Formulation::Consistent => "consistent",
-        }
+named_enum! {
+    /// How the fluid terms follow large rotations (see the module docs).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    pub enum Formulation("formulation") {
+        /// The paper's scheme: (A6) with inflow/outflow and free-end terms, (A7) loads.
+        #[default]
+        Paper = "paper",
+        /// Fluid matrices without boundary terms; fictitious load includes k_f d_rigid.
+        Consistent = "consistent",
     }
 }
 

@@ -6,82 +6,40 @@
 //! with Newmark's $\beta$ (the paper's $\alpha$, see [`crate::numerics::newmark`]).
 
 use crate::error::{check_non_negative, check_positive, shown, Error, Result};
+use crate::names::named_enum;
 use std::f64::consts::PI;
 
 /// Largest mesh accepted.
 pub const MAX_ELEMENTS: usize = 10_000;
 
-/// Which area moment of inertia to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Inertia {
-    /// Exact annulus, $I = \pi (D^4 - D_i^4)/64$.
-    #[default]
-    Exact,
-    /// Thin-wall approximation $I = \pi r_m^3 t$ with the mean radius $r_m = (D-t)/2$;
-    /// with it the paper's data give the paper's critical speed of 21.2 m/s.
-    ThinWall,
-}
-
-impl Inertia {
-    /// Accepted names, in the order the Python layer and the CLI list them.
-    pub const NAMES: [&'static str; 2] = ["exact", "thin_wall"];
-    /// Parses `"exact"` or `"thin_wall"`.
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "exact" => Ok(Inertia::Exact),
-            "thin_wall" => Ok(Inertia::ThinWall),
-            _ => Err(Error::invalid(
-                "inertia",
-                format!("{s:?}"),
-                "\"exact\" or \"thin_wall\"",
-            )),
-        }
-    }
-    /// The name accepted by [`Inertia::parse`].
-    pub fn name(self) -> &'static str {
-        match self {
-            Inertia::Exact => "exact",
-            Inertia::ThinWall => "thin_wall",
-        }
+named_enum! {
+    /// Which area moment of inertia to use.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    pub enum Inertia("inertia") {
+        /// Exact annulus, $I = \pi (D^4 - D_i^4)/64$.
+        #[default]
+        Exact = "exact",
+        /// Thin-wall approximation $I = \pi r_m^3 t$ with the mean radius $r_m = (D-t)/2$;
+        /// with it the paper's data give the paper's critical speed of 21.2 m/s.
+        ThinWall = "thin_wall",
     }
 }
 
-/// Orientation of the pipe with respect to gravity.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Orientation {
-    /// Gravity acts out of the plane of motion: no effect (the paper's pipe).
-    #[default]
-    Horizontal,
-    /// The free end hangs below the clamp: the weight puts the pipe in tension.
-    Hanging,
-    /// The free end stands above the clamp: the weight compresses the pipe.
-    Standing,
+named_enum! {
+    /// Orientation of the pipe with respect to gravity.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    pub enum Orientation("orientation") {
+        /// Gravity acts out of the plane of motion: no effect (the paper's pipe).
+        #[default]
+        Horizontal = "horizontal",
+        /// The free end hangs below the clamp: the weight puts the pipe in tension.
+        Hanging = "hanging",
+        /// The free end stands above the clamp: the weight compresses the pipe.
+        Standing = "standing",
+    }
 }
 
 impl Orientation {
-    /// Accepted names, in the order the Python layer lists them.
-    pub const NAMES: [&'static str; 3] = ["horizontal", "hanging", "standing"];
-    /// Parses `"horizontal"`, `"hanging"` or `"standing"`.
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "horizontal" => Ok(Orientation::Horizontal),
-            "hanging" => Ok(Orientation::Hanging),
-            "standing" => Ok(Orientation::Standing),
-            _ => Err(Error::invalid(
-                "orientation",
-                format!("{s:?}"),
-                "\"horizontal\", \"hanging\" or \"standing\"",
-            )),
-        }
-    }
-    /// The name accepted by [`Orientation::parse`].
-    pub fn name(self) -> &'static str {
-        match self {
-            Orientation::Horizontal => "horizontal",
-            Orientation::Hanging => "hanging",
-            Orientation::Standing => "standing",
-        }
-    }
     /// Sign of the gravity component along the undeformed pipe axis (root → tip):
     /// +1 hanging, −1 standing, 0 horizontal.
     pub fn sign(self) -> f64 {

@@ -8,7 +8,7 @@
 //!               the increment stopped halving below NEWTON_FLOOR of the state
 //! ```
 
-use crate::error::{Error, Result};
+use crate::names::named_enum;
 
 /// Fixed-point corrector convergence tolerance, relative to the pipe length.
 pub const CORRECTOR_TOL: f64 = 1e-10;
@@ -19,40 +19,18 @@ pub const NEWTON_RTOL: f64 = 1e-9;
 /// state has reached the round-off floor of the step (fine meshes): the step is converged.
 pub const NEWTON_FLOOR: f64 = 1e-6;
 
-/// The corrector of a step with `iterations` > 0.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Corrector {
-    /// Newton's method on the step residual with the tangent of the formulation (the
-    /// geometric terms included); stops when the increment, rotations scaled by the
-    /// element length, is below [`NEWTON_RTOL`] of the state.
-    Newton,
-    /// The earlier fixed-point corrector: rebuild the geometry, K̂ and R_f from the latest
-    /// D and re-solve, until ‖ΔD‖∞ ≤ 1e-10 L (kept for the cross-check with the
-    /// independent NumPy reference).
-    FixedPoint,
-}
-
-impl Corrector {
-    /// Accepted names.
-    pub const NAMES: [&'static str; 2] = ["newton", "fixed_point"];
-    /// Parses a name.
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "newton" => Ok(Corrector::Newton),
-            "fixed_point" => Ok(Corrector::FixedPoint),
-            _ => Err(Error::invalid(
-                "corrector",
-                format!("{s:?}"),
-                "\"newton\" or \"fixed_point\"",
-            )),
-        }
-    }
-    /// The name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Corrector::Newton => "newton",
-            Corrector::FixedPoint => "fixed_point",
-        }
+named_enum! {
+    /// The corrector of a step with `iterations` > 0.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Corrector("corrector") {
+        /// Newton's method on the step residual with the tangent of the formulation (the
+        /// geometric terms included); stops when the increment, rotations scaled by the
+        /// element length, is below [`NEWTON_RTOL`] of the state.
+        Newton = "newton",
+        /// The earlier fixed-point corrector: rebuild the geometry, K̂ and R_f from the latest
+        /// D and re-solve, until ‖ΔD‖∞ ≤ 1e-10 L (kept for the cross-check with the
+        /// independent NumPy reference).
+        FixedPoint = "fixed_point",
     }
 }
 

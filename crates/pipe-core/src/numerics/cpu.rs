@@ -3,34 +3,30 @@
 //! instruction-counting example) turn `PIPEFLOW_CPU` into a [`Cpu`] with [`Cpu::parse`].
 
 use crate::error::{Error, Result};
+use crate::names::{choices, named_enum};
 
-/// Which code path the step may take.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Cpu {
-    /// The AVX2 and FMA path where the CPU has them (x86-64), the baseline path otherwise.
-    #[default]
-    Auto,
-    /// Baseline x86-64 only (for tools such as valgrind 3.19 that do not decode every
-    /// AVX2 instruction, and for comparisons). Both paths give the same numbers.
-    Baseline,
+named_enum! {
+    /// Which code path the step may take.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    pub enum Cpu {
+        /// The AVX2 and FMA path where the CPU has them (x86-64), the baseline path otherwise.
+        #[default]
+        Auto = "auto",
+        /// Baseline x86-64 only (for tools such as valgrind 3.19 that do not decode every
+        /// AVX2 instruction, and for comparisons). Both paths give the same numbers.
+        Baseline = "baseline",
+    }
 }
 
 impl Cpu {
-    /// Accepted names.
-    pub const NAMES: [&'static str; 2] = ["auto", "baseline"];
-
     /// Parses the value of the setting `name` (for example the environment variable
-    /// `PIPEFLOW_CPU`): empty or "auto", or "baseline".
+    /// `PIPEFLOW_CPU`): empty (the default, [`Cpu::Auto`]) or one of [`Cpu::NAMES`].
     pub fn parse(name: &'static str, value: &str) -> Result<Self> {
-        match value {
-            "" | "auto" => Ok(Cpu::Auto),
-            "baseline" => Ok(Cpu::Baseline),
-            _ => Err(Error::invalid(
-                name,
-                format!("{value:?}"),
-                "'auto' or 'baseline'",
-            )),
+        if value.is_empty() {
+            return Ok(Cpu::default());
         }
+        Cpu::from_name(value)
+            .ok_or_else(|| Error::invalid(name, format!("{value:?}"), choices(&Cpu::NAMES, '\'')))
     }
 
     /// Whether the AVX2 path runs: `Auto` on a CPU that reports AVX2 and FMA.

@@ -17,4 +17,4 @@ pub mod newmark;
 pub use banded::{BandLu, Factored};
 pub use corrector::{Convergence, ConvergenceTest, Corrector};
 pub use cpu::Cpu;
-pub use newmark::{GeneralizedAlpha, Integrator, NewmarkCoeffs, NewmarkParams};
+pub use newmark::{GeneralizedAlpha, Integrator, IntegratorKind, NewmarkCoeffs, NewmarkParams};

@@ -10,6 +10,7 @@
 //! adds numerical damping. Here β is Newmark's, not the mass ratio of [`crate::model::params`].
 
 use crate::error::{check_positive, Error, Result};
+use crate::names::named_enum;
 
 /// Newmark parameters (β, γ) = the paper's (α, δ).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -143,6 +144,18 @@ impl GeneralizedAlpha {
     }
 }
 
+named_enum! {
+    /// Which time integrator, by name: what [`Integrator::parse`] reads and
+    /// [`Integrator::name`] gives.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum IntegratorKind("integrator") {
+        /// [`Integrator::Newmark`].
+        Newmark = "newmark",
+        /// [`Integrator::GeneralizedAlpha`].
+        GeneralizedAlpha = "generalized_alpha",
+    }
+}
+
 /// The time integrator.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
@@ -155,27 +168,26 @@ pub enum Integrator {
 
 impl Integrator {
     /// Accepted names, in the order the Python layer and the CLI list them.
-    pub const NAMES: [&'static str; 2] = ["newmark", "generalized_alpha"];
+    pub const NAMES: [&'static str; IntegratorKind::NAMES.len()] = IntegratorKind::NAMES;
+    /// Which integrator this is.
+    pub fn kind(&self) -> IntegratorKind {
+        match self {
+            Integrator::Newmark(_) => IntegratorKind::Newmark,
+            Integrator::GeneralizedAlpha(_) => IntegratorKind::GeneralizedAlpha,
+        }
+    }
     /// The name of this integrator.
     pub fn name(&self) -> &'static str {
-        match self {
-            Integrator::Newmark(_) => "newmark",
-            Integrator::GeneralizedAlpha(_) => "generalized_alpha",
-        }
+        self.kind().name()
     }
     /// Parses a name with its parameters (β, γ for Newmark; ρ∞ for generalized-α).
     pub fn parse(name: &str, beta: f64, gamma: f64, rho_inf: f64) -> Result<Self> {
-        match name {
-            "newmark" => Ok(Integrator::Newmark(NewmarkParams { beta, gamma })),
-            "generalized_alpha" => Ok(Integrator::GeneralizedAlpha(GeneralizedAlpha::new(
-                rho_inf,
-            )?)),
-            _ => Err(Error::invalid(
-                "integrator",
-                format!("{name:?}"),
-                "\"newmark\" or \"generalized_alpha\"",
-            )),
-        }
+        Ok(match IntegratorKind::parse(name)? {
+            IntegratorKind::Newmark => Integrator::Newmark(NewmarkParams { beta, gamma }),
+            IntegratorKind::GeneralizedAlpha => {
+                Integrator::GeneralizedAlpha(GeneralizedAlpha::new(rho_inf)?)
+            }
+        })
     }
     /// The Newmark (β, γ) that the displacement and velocity updates use.
     pub fn newmark(&self) -> NewmarkParams {
