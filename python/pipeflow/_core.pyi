@@ -153,7 +153,6 @@ class Simulation:
         record: list[str],
         every: int,
         max_record_bytes: int,
-        label: str,
     ) -> Simulation: ...
     @property
     def n_steps(self) -> int: ...

@@ -212,8 +212,6 @@ class Simulation:
     max_record_bytes : int, default 4 GiB
         The largest record a run may allocate; a larger request is refused before
         anything is allocated (record fewer channels, use ``every``, or raise it).
-    label : str, default ""
-        A free text naming the run (at most 200 characters).
 
     Examples
     --------
@@ -244,7 +242,6 @@ class Simulation:
     record: Sequence[str] = DEFAULT_RECORD
     every: int = 1
     max_record_bytes: int = 4 * 2**30
-    label: str = ""
     _core: Any = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

@@ -390,8 +390,6 @@ pub struct Simulation {
     pub limits: Limits,
     /// The CPU code path of the step (the same numbers on every path).
     pub cpu: Cpu,
-    /// A free text naming the run (kept, never used).
-    pub label: String,
 }
 
 /// N = round(duration/Δt), the one step-count rule: an error unless duration/Δt is within
@@ -451,7 +449,6 @@ impl Simulation {
                 max_record_bytes: 1 << 32,
             },
             cpu: Cpu::Auto,
-            label: String::new(),
         }
     }
 
@@ -459,13 +456,6 @@ impl Simulation {
     /// the mesh, the base record's length, the start shape's size, the record's size).
     pub fn validate(&self) -> Result<()> {
         self.pipe.validate()?;
-        if self.label.chars().count() > 200 {
-            return Err(Error::invalid(
-                "label",
-                format!("{:?}", self.label),
-                "at most 200 characters",
-            ));
-        }
         match &self.flow_speed {
             FlowSpeed::Constant(v) => self.pipe.check_flow_speed(*v)?,
             FlowSpeed::Sampled(v) => {

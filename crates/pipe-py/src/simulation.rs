@@ -96,7 +96,6 @@ simulation_keywords! {
         max_record_bytes: &Bound<'_, PyAny> => limits: Limits {
             max_record_bytes: usize_arg("max_record_bytes", max_record_bytes)?,
         },
-        label: &str => label: label.to_owned(),
     }
     core {
         cpu: cpu_from_env()?,
