@@ -35,7 +35,9 @@ pub struct Simulation {
 /// without one is read by another field's conversion); `core` lists the fields that no
 /// keyword gives. The macro writes the `#[pyo3(signature)]`, the parameters, the spec
 /// and the arguments kept for `__reduce__` from that list; `methods` are the other
-/// methods of the class (PyO3 takes one `#[pymethods]` block).
+/// methods of the class (PyO3 takes one `#[pymethods]` block). A spec field missing here
+/// does not compile; `_core.pyi` lists the keywords in this order (stubtest and
+/// `tests/test_api.py` compare them with the compiled signature).
 macro_rules! simulation_keywords {
     (
         keywords { $( $kw:ident : $ty:ty $(=> $field:ident : $conv:expr)? ),+ $(,)? }
