@@ -148,9 +148,14 @@ def _interrupt(code: str, delay: float) -> tuple[int, str, float]:
             p.communicate()
 
 
+#: Seconds from "ready" to the signal: 0.3 s, but less for a call that is shorter than that
+#: on a fast machine (the 150-element closed loop, the largest allowed, takes 0.28 s of CPU).
+_INTERRUPT_DELAYS = {"closed loop": 0.05}
+
+
 @pytest.mark.parametrize("name", list(_INTERRUPT_CALLS))
 def test_interrupt_ctrl_c_stops_a_rust_only_call_within_two_seconds(name):
-    rc, err, elapsed = _interrupt(_INTERRUPT_CALLS[name], delay=0.3)
+    rc, err, elapsed = _interrupt(_INTERRUPT_CALLS[name], delay=_INTERRUPT_DELAYS.get(name, 0.3))
     assert "PanicException" not in err, err[-2000:]
     assert "KeyboardInterrupt" in err, err[-2000:]
     assert rc != 0

@@ -21,7 +21,7 @@ TOPICS: dict[str, tuple[str, tuple[str, ...], str]] = {
     "model": ("Pipe and control", ("pipeflow.model",), "The pipe's data and the control law's settings."),
     "simulation": (
         "Simulations",
-        ("pipeflow.simulation", "pipeflow.simulate"),
+        ("pipeflow.simulation",),
         "One run of the non-linear model: its spec, the driver and the step-by-step interface.",
     ),
     "results": ("Results", ("pipeflow.results",), "What a run returns, its counters and diagnostics."),
@@ -36,7 +36,7 @@ TOPICS: dict[str, tuple[str, tuple[str, ...], str]] = {
         ("pipeflow.statespace", "pipeflow.design"),
         "The linear plant in state-space form, discrete LQR and actuator placement.",
     ),
-    "sweeps": ("Sweeps and grids", ("pipeflow.sweep", "pipeflow._data"), "Many runs at once, in Rust or on an executor."),
+    "sweeps": ("Sweeps and grids", ("pipeflow.sweep",), "Many runs at once, in Rust or on an executor."),
     "convergence": ("Convergence", ("pipeflow.convergence",), "Is a mesh and a time step fine enough?"),
     "spectral": ("Base excitation and spectra", ("pipeflow.spectral",), "Random base acceleration and Welch spectra."),
     "errors": ("Errors and warnings", ("pipeflow.errors", "pipeflow._core"), "What pipeflow raises and warns."),

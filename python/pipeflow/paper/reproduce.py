@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+import pipeflow._core as _core
 from pipeflow import paper
 from pipeflow._io import StagedFolder, staged_folder
 from pipeflow._progress import progress as _progress
@@ -53,7 +54,7 @@ __all__ = ["EXTRA_FIGURES", "FORMATS", "GRAVITY_GAMMAS", "SENSITIVITY_TIPS", "ST
 
 #: Figure file formats accepted by :func:`reproduce`.
 FORMATS = ("png", "pdf", "svg")
-_INERTIAS = ("exact", "thin_wall")
+_INERTIAS: tuple[str, ...] = tuple(_core.INERTIAS)
 #: The figures beyond the paper, after Figs 2–13: the bifurcation diagram of the limit cycle,
 #: the paper's law against LQR and two actuators, the β–u stability map of a vertical pipe.
 EXTRA_FIGURES = ("bifurcation", "controllers", "gravity_map")
@@ -254,9 +255,9 @@ def reproduce(
     extra = _extras_of(selected, only, extras)
     names = [n for n in selected if n in paper.FIGURES]
     if fmt not in FORMATS:
-        raise ValueError(f"`fmt` = {fmt!r} is invalid: expected one of {', '.join(FORMATS)}")
+        raise InvalidParameterError(f"`fmt` = {fmt!r} is invalid: expected one of {', '.join(FORMATS)}")
     if inertia not in _INERTIAS:
-        raise ValueError(f"`inertia` = {inertia!r} is invalid: expected \"exact\" or \"thin_wall\"")
+        raise InvalidParameterError(f"`inertia` = {inertia!r} is invalid: expected one of {list(_INERTIAS)}")
     files = [*(f"{n}.{fmt}" for n in [*names, *extra]), "report.md", "report.html"]
     with staged_folder(out_dir, files, prefix=STAGING_PREFIX) as folder:
         return _reproduce_into(folder, names, extra, fmt, inertia, progress)

@@ -317,7 +317,7 @@ def bifurcation_scenario(pipe: Pipe, duration: float = BIFURCATION_DURATION, *,
 
 
 def hanging_control_scenario(pipe: Pipe, duration: float = DURATION) -> Scenario:
-    """Beyond the paper: `pipe` (the paper's pipe hanging, in :func:`pipeflow.report.reproduce`)
+    """Beyond the paper: `pipe` (the paper's pipe hanging, in :func:`pipeflow.paper.reproduce.reproduce`)
     5 % above its own critical speed, uncontrolled and under the control of Figs 6–7
     (x/L = 0.5, Q*/W = 6, the paper's nodal weights), with the accurate default numerics as
     every "beyond the paper" run; the static start carries the weight."""
