@@ -180,9 +180,9 @@ def modes(pipe: Pipe, flow_speed: float) -> Modes:
     return Modes(float(flow_speed), lam[keep], axial[keep], full[keep])
 
 
-def eigenvalues(pipe: Pipe, flow_speed: float) -> npt.NDArray[np.complex128]:
+def eigenvalues(pipe: Pipe, flow_speed: float, *, n_modes: int | None = None) -> npt.NDArray[np.complex128]:
     """Complex eigenvalues λ [1/s], one per mode, sorted by frequency: 3n values (n
-    elements) at every flow speed.
+    elements) at every flow speed, or only the ``n_modes`` slowest bending ones.
 
     A mode is a conjugate pair, given by its root with Im λ > 0, or, once overdamped, a
     pair of real roots, given by the larger (which decides stability). The axial modes
@@ -195,15 +195,30 @@ def eigenvalues(pipe: Pipe, flow_speed: float) -> npt.NDArray[np.complex128]:
         The pipe and its mesh.
     flow_speed : float
         Flow speed v ≥ 0 [m/s].
+    n_modes : int or None, optional
+        None (default): every eigenvalue, by a dense eigensolver (meshes of at most 400
+        elements). An integer k in [1, min(2n, 200)]: the k bending eigenvalues with
+        Im λ ≥ 0 nearest the origin (for the pipe's lightly damped spectrum the k of
+        lowest frequency, the modes that lose stability first; each root of an
+        overdamped pair counts), by shift-invert Arnoldi on the band matrices and Newton
+        on each eigenpair: O(n) per iteration, meshes up to 100 000 elements.
 
     Returns
     -------
-    ndarray, complex, (3n,)
+    ndarray, complex, (3n,) or (n_modes,)
         λ of D = φ e^{λt}; Re λ > 0 is a growing mode.
     """
-    lam, _ = _core.eigenvalues(pipe._core_pipe, _speed(flow_speed))
-    out: npt.NDArray[np.complex128] = lam[_one_per_mode(lam)]
-    return out
+    if n_modes is None:
+        lam, _ = _core.eigenvalues(pipe._core_pipe, _speed(flow_speed))
+        out: npt.NDArray[np.complex128] = lam[_one_per_mode(lam)]
+        return out
+    if isinstance(n_modes, (bool, np.bool_)) or not isinstance(n_modes, (int, np.integer)):
+        raise _core.InvalidParameterError(
+            f"`n_modes` = {n_modes!r} is invalid: expected an integer in [1, {min(2 * pipe.n_elements, 200)}] "
+            "or None (every eigenvalue)")
+    lam, _ = _core.eigenvalues(pipe._core_pipe, _speed(flow_speed), max(min(int(n_modes), 2**62), -(2**62)))
+    slow: npt.NDArray[np.complex128] = lam
+    return slow
 
 
 def axial_flags(pipe: Pipe, flow_speed: float) -> npt.NDArray[np.bool_]:

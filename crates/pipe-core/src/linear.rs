@@ -49,6 +49,10 @@
 //! parts vary smoothly (quadratically) on the scale of the step; narrower windows are
 //! found when a tracked eigenvalue signals them.
 
+pub mod arnoldi;
+pub mod band;
+pub mod pencil;
+
 use crate::error::{check_positive, Error, Result};
 use crate::model::assembly::{Formulation, Model};
 use crate::model::params::{Pipe, Section};
@@ -68,6 +72,61 @@ fn check_size(section: &Section) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// Largest mesh of the band (O(n)) eigen-analyses: 2n bending DOFs, Krylov spaces of a
+/// few tens of vectors of 4n complex numbers (a 100 000-element pipe with 20 modes needs
+/// about 0.6 GB).
+pub const MAX_BAND_ELEMENTS: usize = 100_000;
+/// Most modes one band eigen-analysis returns.
+pub const MAX_BAND_MODES: usize = 200;
+/// Memory budget of one band eigen-analysis [bytes] (Krylov basis and eigenvectors).
+pub const MAX_BAND_BYTES: f64 = 1.0e9;
+
+/// The memory guard of the band path: `n_modes` in [1, min(2n, 200)], the mesh at most
+/// [`MAX_BAND_ELEMENTS`], the Krylov basis within [`MAX_BAND_BYTES`].
+pub fn check_band_size(n_elements: usize, n_modes: usize) -> Result<()> {
+    if n_elements > MAX_BAND_ELEMENTS {
+        return Err(Error::invalid(
+            "n_elements",
+            n_elements,
+            format!("at most {MAX_BAND_ELEMENTS} elements for a (band) eigen-analysis"),
+        ));
+    }
+    let top = (2 * n_elements).min(MAX_BAND_MODES);
+    if !(1..=top).contains(&n_modes) {
+        return Err(Error::invalid(
+            "n_modes",
+            n_modes,
+            format!("an integer in [1, {top}] (the bending modes of {n_elements} elements, at most {MAX_BAND_MODES})"),
+        ));
+    }
+    let bytes = ((4 * n_modes + 21) * 4 * n_elements * 16) as f64;
+    if bytes > MAX_BAND_BYTES {
+        return Err(Error::invalid(
+            "n_modes",
+            n_modes,
+            format!(
+                "fewer modes for {n_elements} elements: the Krylov basis would need {:.1} GB (at most {:.1})",
+                bytes / 1e9,
+                MAX_BAND_BYTES / 1e9
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The `n_modes` bending eigenvalues (Im λ ≥ 0) nearest the origin, the slowest modes,
+/// by shift-invert Arnoldi on the band pencil and Newton ([`arnoldi`]), O(n) per
+/// iteration; sorted by Im λ, then Re λ. The dense [`bending_eigenvalues`] gives all.
+pub fn slowest_bending_eigenvalues(section: &Section, n_modes: usize) -> Result<Vec<c64>> {
+    check_band_size(section.n_elements, n_modes)?;
+    let q = pencil::BandPencil::new(section, section.mu_f_v, section.mu_f_v2).at(1.0);
+    let mut cost = arnoldi::Cost::default();
+    Ok(arnoldi::slowest(&q, n_modes, &mut cost)?
+        .into_iter()
+        .map(|e| e.lambda)
+        .collect())
 }
 
 /// Relative growth-rate threshold: unstable when Re λ > `GROWTH_TOL` · |λ|.

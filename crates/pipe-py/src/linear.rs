@@ -74,17 +74,40 @@ pub fn modes<'py>(
     )
 }
 
-/// Eigenvalues λ (Im ≥ 0, by frequency) and axial flags, without mode shapes.
+/// Eigenvalues λ (Im ≥ 0, by frequency) and axial flags, without mode shapes: all of
+/// them (dense), or with `n_modes` the bending eigenvalues nearest the origin (the
+/// slowest, by shift-invert Arnoldi on the band pencil, O(n); every flag false).
 #[pyfunction]
+#[pyo3(signature = (pipe, flow_speed, n_modes=None))]
 pub fn eigenvalues<'py>(
     py_: Python<'py>,
     pipe: &CorePipe,
     flow_speed: f64,
+    n_modes: Option<i64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let s = section(pipe, flow_speed)?;
-    let (lam, axial) = py(interruptible_detached(py_, move || {
-        linear::eigenvalues(&s)
-    })?)?;
+    let (lam, axial) = match n_modes {
+        None => py(interruptible_detached(py_, move || {
+            linear::eigenvalues(&s)
+        })?)?,
+        Some(k) => {
+            let k = usize::try_from(k).map_err(|_| {
+                error::CoreError(pipe_core::Error::invalid(
+                    "n_modes",
+                    k,
+                    format!(
+                        "an integer in [1, {}] (or None: every eigenvalue)",
+                        (2 * s.n_elements).min(linear::MAX_BAND_MODES)
+                    ),
+                ))
+            })?;
+            let lam = py(interruptible_detached(py_, move || {
+                linear::slowest_bending_eigenvalues(&s, k)
+            })?)?;
+            let n = lam.len();
+            (lam, vec![false; n])
+        }
+    };
     let lam: Vec<Complex64> = lam.iter().map(|z| Complex64::new(z.re, z.im)).collect();
     Ok((lam.into_pyarray(py_), axial.into_pyarray(py_))
         .into_pyobject(py_)?
