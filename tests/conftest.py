@@ -47,6 +47,7 @@ TIME_BUDGETS: dict[str, float] = {
     "tests/test_analytic_reference.py": 15,
     "tests/test_analysis.py": 15,
     "tests/test_linear.py": 15,
+    "tests/test_band_eigenvalues.py": 10,  # shift-invert on the band against QZ, the beam and the paper
     "tests/test_dynamics.py": 15,
     "tests/test_sweep.py": 10,
     "tests/test_simulation.py": 10,

@@ -11,7 +11,7 @@
 //! | errors, names, cancellation | [`error`], [`names`], [`monitor`] | |
 //! | numerics | [`numerics::newmark`], [`numerics::corrector`], [`numerics::banded`], [`numerics::cpu`] | (5), (9); corrector convergence; band LU of K̂ (3); the CPU path |
 //! | model | [`model::params`], [`model::element`], [`model::transform`], [`model::assembly`] | §4; (A1)–(A7); (2a), (2b) |
-//! | analyses | [`statics`], [`linear`] | large static deflection (Kohnke); linear stability |
+//! | analyses | [`statics`], [`linear`] (with [`linear::band`], [`linear::pencil`], [`linear::arnoldi`]) | large static deflection (Kohnke); linear stability (dense, and the slowest eigenvalues by shift-invert on the band) |
 //! | control | [`control::law`], [`control::sensors`], [`control::design`] | §3, (15)–(21); sensors; the discrete plant |
 //! | diagnostics | [`diagnostics`] | axial strain, energy balance, high-frequency share |
 //! | spec | [`spec`] | the typed description of a run and its one validator |
