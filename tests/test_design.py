@@ -130,6 +130,63 @@ def test_h2_norm_equals_the_energy_of_a_simulated_base_pulse():
     assert pf.h2_norm(PIPE, 22.0, unstable, scheme="paper") == math.inf
 
 
+def test_placement_defaults_work_on_meshes_finer_than_the_reference():
+    """With every default (weighting="reference", whose gain lives on the 10-element mesh),
+    the candidates are the nodes the mesh shares with that mesh, x/L = 0.1 … 1, on any
+    multiple of 10 elements: the paper's x/L = 0.5 at 22 m/s on 20 and 100 elements, by
+    the cost (15) and by the growth rate, and the values converge under refinement (the
+    reference weighting's controller does not change with the mesh)."""
+    reference_nodes = {(k / 10,) for k in range(1, 11)}
+    found = {}
+    for n in (20, 100):
+        for objective in ("cost", "growth_rate"):
+            best = pf.place_actuators(pf.Pipe.lin_tsai_1997(n_elements=n), 22.0, 1, objective=objective)
+            assert best.actuators == (0.5,) and best.method == "exhaustive", (n, objective)
+            assert {tuple(round(x, 12) for x in s) for s in best.evaluated} == reference_nodes
+            assert all(math.isfinite(v) for v in best.evaluated.values())
+            found[n, objective] = best.value
+    assert found[100, "cost"] == pytest.approx(found[20, "cost"], rel=1e-2)
+    assert found[100, "growth_rate"] == pytest.approx(found[20, "growth_rate"], rel=3e-2)
+    assert found[20, "growth_rate"] < 0  # the loop is stable beyond flutter
+    # a weighting on the run's own mesh keeps every node as a candidate
+    nodal = pf.place_actuators(pf.Pipe.lin_tsai_1997(n_elements=20), 22.0, 1, objective="growth_rate",
+                               control=pf.Control(q_over_w=6.0, weighting="nodal"))
+    assert len(nodal.evaluated) == 20
+
+
+def test_h2_norm_of_a_marginally_stable_loop_is_infinite_not_nan():
+    """The undamped pipe at rest without effective control (Q*/W = 0) has its multipliers
+    on the unit circle: Σ Φᵏ Γ_g Γ_gᵀ Φᵏᵀ diverges, so ‖G‖₂ = inf (analytic), never NaN,
+    with the default integrator and with the paper's undamped Newmark."""
+    pipe = pf.Pipe.lin_tsai_1997(n_elements=4)
+    idle = pf.Control([0.25, 1.0], q_over_w=0.0, weighting="nodal")
+    # independent check that the loop is marginal: its spectral radius is 1 to rounding
+    assert abs(pf.closed_loop(pipe, 0.0, control=idle).spectral_radius - 1.0) < 1e-11
+    assert pf.h2_norm(pipe, 0.0, idle) == math.inf
+    assert pf.h2_norm(pipe, 0.0, idle, scheme="paper") == math.inf
+    # law (21) with the nodal weighting at rest, in the undamped Newmark, damps nothing
+    # (every multiplier on the circle): still inf
+    strong = pf.Control([0.25, 1.0], q_over_w=1e4, weighting="nodal")
+    assert pf.h2_norm(pipe, 0.0, strong, scheme="paper") == math.inf
+    # with generalized-α's dissipation the same law leaves a margin of 5e-11, 40 times
+    # the rounding of the multipliers: a finite norm
+    assert 0 < pf.h2_norm(pipe, 0.0, strong) < math.inf
+
+
+def test_lqr_refuses_a_gain_that_does_not_stabilise():
+    """The Riccati solver's answer on a badly scaled plant (fluid density 1.8e19 kg/m³) is
+    not stabilising (closed-loop multiplier 1.028): SolverError, never a returned gain; and
+    every returned LQR/LQG gain has a spectral radius below 1."""
+    bad = pf.Pipe.lin_tsai_1997(n_elements=2, fluid_density=float(2**64 - 2))
+    with pytest.raises(pf.SolverError, match=r"spectral radius is 1\.02\d*, not below 1"):
+        pf.lqr(bad, 22.0, [0.5], 1.0, 1e7, 1e-3)
+    with pytest.raises(pf.SolverError, match="spectral radius"):
+        pf.lqg(bad, 22.0, [0.5], 1.0, 1e7, 1e-3, noise=1e-3)
+    good = pf.lqg(PIPE, 22.0, [0.5], q=1.0, r=1.0, dt=1e-3, noise=1e-4)
+    K, L, k_poles, l_poles = good.lqg
+    assert np.max(np.abs(k_poles)) < 1 and np.max(np.abs(l_poles)) < 1
+
+
 def test_placement_bad_input_names_the_argument():
     with pytest.raises(ValueError, match="objective"):
         pf.place_actuators(PIPE, 22.0, 1, objective="energy")

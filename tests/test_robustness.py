@@ -4,8 +4,9 @@ test_fuzz.py).
 
 Requirements checked (each test names its own):
 
-- R-memory: a request whose record would not fit is refused before anything is
-  allocated, naming the argument and the bytes; no input reaches a Rust panic or abort.
+- R-memory: a request whose record, or a dense analysis whose matrices, would not fit
+  is refused before anything is allocated, naming the argument and the bytes (or the
+  largest mesh); no input reaches a Rust panic or abort.
 - R-interrupt: Ctrl-C stops a Rust-only call promptly with KeyboardInterrupt (never a
   PanicException), the first call of a fresh process included.
 - R-derived: a pipe whose section or element values overflow or underflow (A, I, EI,
@@ -30,6 +31,7 @@ import io
 import math
 import os
 import pickle
+import re
 import signal
 import subprocess
 import sys
@@ -78,6 +80,58 @@ def test_memory_a_reservation_the_system_refuses_is_a_memory_error():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.startswith("MemoryError: could not reserve") and "`every`" in out.stdout
+
+
+_DENSE_CALLS = {
+    # each would form dense matrices of a 10 000-element mesh (7.2 GB per 30 000² matrix)
+    "global_matrices": "pf.global_matrices(p, 0.0)",
+    "global_matrices at a displacement": "pf.global_matrices(p, 0.0, displacement=np.zeros(3 * p.n_elements))",
+    "state_space": "pf.state_space(p, 22.0, [0.5])",
+    "state_space on every DOF": "pf.state_space(p, 22.0, [0.5], dofs='all')",
+    "lqr": "pf.lqr(p, 22.0, [0.5], 1.0, 1.0, 1e-3)",
+    "lqg": "pf.lqg(p, 22.0, [0.5], 1.0, 1.0, 1e-3, noise=1e-3)",
+    "eigenvalues": "pf.eigenvalues(p, 1.0)",
+    "closed_loop": "pf.closed_loop(p, 22.0, control=pf.Control([0.5]))",
+    "h2_norm": "pf.h2_norm(p, 22.0, pf.Control([0.5]))",
+}
+
+
+def test_memory_dense_analyses_of_a_huge_mesh_are_refused_at_once_naming_n_elements():
+    """Every dense linear-algebra path goes through the core's one dense-size guard: the
+    10 000-element mesh (which the model accepts, and the time stepping handles in band
+    storage) is refused as InvalidParameterError naming `n_elements`, its value and the
+    largest mesh, before anything is allocated — in a child capped at 2 GiB of address
+    space, so that a regression fails here instead of filling the machine."""
+    code = ("import resource; resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))\n"
+            "import json, time\nimport numpy as np\nimport pipeflow as pf\n"
+            "p = pf.Pipe.lin_tsai_1997(n_elements=10000)\n"
+            f"calls = {_DENSE_CALLS!r}\n"
+            "for name, call in calls.items():\n"
+            "    t = time.perf_counter()\n"
+            "    try:\n"
+            "        eval(call)\n"
+            "        out = ('returned', '')\n"
+            "    except BaseException as e:\n"
+            "        out = (type(e).__name__, str(e))\n"
+            "    print(json.dumps([name, time.perf_counter() - t, *out]), flush=True)\n")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    import json
+
+    seen = {name: (elapsed, kind, msg) for name, elapsed, kind, msg in map(json.loads, run.stdout.splitlines())}
+    assert set(seen) == set(_DENSE_CALLS)
+    for name, (elapsed, kind, msg) in seen.items():
+        assert kind == "InvalidParameterError", (name, kind, msg)
+        assert re.match(r"`n_elements` = 10000 is invalid: expected at most \d+ elements for ", msg), (name, msg)
+        assert elapsed < 0.1, (name, elapsed)
+    # the bounds: 128 MiB for the largest dense matrix, and the older time caps kept
+    assert "at most 1365 elements for the dense global matrices" in seen["global_matrices"][2]
+    assert "7.200e9 bytes, above the bound of 134217728 bytes" in seen["global_matrices"][2]
+    assert "at most 1024 elements for a dense state-space plant" in seen["state_space"][2]
+    assert "at most 682 elements" in seen["state_space on every DOF"][2]
+    assert "at most 400 elements for a (dense) eigen-analysis" in seen["eigenvalues"][2]
+    for name in ("lqr", "lqg", "closed_loop", "h2_norm"):
+        assert "at most 150 elements for the (dense) closed-loop map" in seen[name][2]
 
 
 @pytest.mark.parametrize(

@@ -1,7 +1,7 @@
 """Type stubs of the compiled extension ``pipeflow._core`` (private; use ``pipeflow``)."""
 
 from collections.abc import Callable, Sequence
-from typing import Any, final
+from typing import Any, Literal, final
 
 import numpy as np
 import numpy.typing as npt
@@ -35,6 +35,7 @@ __all__ = [
     "base_inertia",
     "discrete_plant",
     "closed_loop_base",
+    "dense_guard",
     "Simulation",
     "Stepper",
     "__version__",
@@ -222,6 +223,11 @@ def output_matrix(
     pipe: CorePipe, outputs: list[str]
 ) -> tuple[npt.NDArray[np.float64], list[str], list[str]]:
     """(C_D (m, n_dof), names, units): y = C_D D on the straight pipe."""
+    ...
+def dense_guard(
+    pipe: CorePipe, analysis: Literal["global_matrices", "state_space", "state_space_all", "discrete_plant"]
+) -> None:
+    """Refuses (InvalidParameterError naming ``n_elements``) a mesh too large for the dense ``analysis``."""
     ...
 def actuator_matrix(pipe: CorePipe, actuators: list[float]) -> npt.NDArray[np.float64]:
     """H (n_dof, r) of (12)."""

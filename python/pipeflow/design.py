@@ -40,7 +40,18 @@ import numpy.typing as npt
 import pipeflow._core as _core
 from pipeflow.model import Control, Pipe, _real_tuple
 
-__all__ = ["dlqr", "dlqe", "lqr", "lqg", "Placement", "place_actuators", "h2_norm", "EXHAUSTIVE_MAX"]
+__all__ = ["dlqr", "dlqe", "lqr", "lqg", "Placement", "place_actuators", "h2_norm", "EXHAUSTIVE_MAX", "H2_MARGIN", "H2_MAX_MARGIN"]
+
+#: How many times its own rounding error a multiplier must stay inside the unit circle
+#: for :func:`h2_norm` to be finite. The norm grows as (1 − ρ)^(−½), so a computed 1 − |μ|
+#: no larger than ``H2_MARGIN`` times the accuracy of |μ| (ε ‖Φ‖_F κ(μ), κ its eigenvalue
+#: condition number) leaves the norm undetermined by more than ~5 %: such a loop is
+#: marginally stable (as the undamped, uncontrolled pipe, whose multipliers lie on the
+#: unit circle up to that rounding, ~1e-12 at Δt = 1 ms) and its norm is ``inf``.
+H2_MARGIN = 10.0
+#: The largest margin 1 − |μ| ever treated as marginal (a badly conditioned multiplier far
+#: inside the circle still gives a finite norm).
+H2_MAX_MARGIN = 1e-6
 
 #: The largest number of subsets :func:`place_actuators` evaluates exhaustively; beyond
 #: it (``method="auto"``) the search is greedy.
@@ -127,6 +138,24 @@ def _weight(name: str, value: npt.ArrayLike, n: int) -> npt.NDArray[np.float64]:
     return a
 
 
+def _dense_guard(pipe: Pipe) -> None:
+    """The core's one dense-size guard for the designs on the discrete plant: a mesh too
+    large for its dense map is refused before the state-space plant is formed."""
+    if isinstance(pipe, Pipe):
+        _core.dense_guard(pipe._core_pipe, "discrete_plant")
+
+
+def _check_stable(poles: npt.NDArray[np.complex128], what: str, remedy: str) -> None:
+    """A `SolverError` unless every closed-loop multiplier lies strictly inside the unit
+    circle: a Riccati solution that is not stabilising (the solver's answer on a badly
+    scaled plant) must not be returned as a design."""
+    rho = float(np.max(np.abs(poles))) if np.size(poles) else 0.0
+    if not rho < 1.0:  # NaN included
+        raise _core.SolverError(
+            f"{what}: its closed loop's spectral radius is {rho:.6g}, not below 1 (the Riccati solver's answer is "
+            f"not stabilising, as happens on a badly scaled plant: check the pipe's parameters and {remedy})")
+
+
 def lqr(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: npt.ArrayLike, r: npt.ArrayLike,
         dt: float, *, scheme: str | None = None,
         integrator: str | None = None, beta: float | None = None, gamma: float | None = None,
@@ -162,9 +191,20 @@ def lqr(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
     Control
         ``law="gain"``, ``sensors="state"``, ``gain=K``. ``control.lqr`` holds
         (K, P, closed-loop multipliers).
+
+    Raises
+    ------
+    InvalidParameterError
+        A mesh too large for the dense discrete plant (more than 150 elements), refused
+        before anything is formed; bad weights.
+    SolverError
+        The Riccati equation has no stabilising solution, or the solver's gain does not
+        stabilise the plant: the spectral radius of Φ − ΓK is not below 1 (checked on
+        every design, so a returned gain always stabilises the linear plant).
     """
     from pipeflow.statespace import state_space
 
+    _dense_guard(pipe)
     numerics: dict[str, Any] = {k: v for k, v in dict(scheme=scheme, integrator=integrator, beta=beta,
                                                        gamma=gamma, rho_inf=rho_inf).items() if v is not None}
     plant = state_space(pipe, flow_speed, actuators).discretize(dt, **numerics)
@@ -183,6 +223,7 @@ def lqr(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
         K, P, poles = dlqr(plant.Phi, plant.Gamma, Q, R)
     except (np.linalg.LinAlgError, ValueError) as e:
         raise _core.SolverError(f"the discrete Riccati equation has no stabilising solution: {e}") from None
+    _check_stable(poles, "the LQR gain does not stabilise the plant (Φ − ΓK)", "`q`, `r` and `dt`")
     acts = (actuators,) if isinstance(actuators, (int, float)) else tuple(actuators)
     control.setdefault("sensors", "state")
     ctl = Control(acts, law="gain", gain=K, **control)
@@ -221,7 +262,17 @@ def h2_norm(pipe: Pipe, flow_speed: float, control: Control, *, dt: float | None
     Returns
     -------
     float
-        ‖G‖₂ [output unit · s^½ per m/s²]; ``inf`` when the closed loop is unstable.
+        ‖G‖₂ [output unit · s^½ per m/s²]; ``inf`` when the closed loop is unstable *or
+        marginally stable*: the sum P = Σ Φ_clᵏ Γ_g Γ_gᵀ Φ_clᵏᵀ diverges when the spectral
+        radius ρ(Φ_cl) is 1 (an undamped pipe without effective control, whose multipliers
+        lie on the unit circle), so a loop with a multiplier whose distance 1 − |μ| to the
+        unit circle is within :data:`H2_MARGIN` (10) times its rounding error (at most
+        :data:`H2_MAX_MARGIN`) is ``inf``. Never NaN.
+
+    Raises
+    ------
+    SolverError
+        The Lyapunov solution of a loop with ρ below that margin is not finite.
     """
     from pipeflow.linear import _speed
     from pipeflow.simulation import Simulation
@@ -232,8 +283,6 @@ def h2_norm(pipe: Pipe, flow_speed: float, control: Control, *, dt: float | None
                                            formulation=kw["formulation"], integrator=kw["integrator"],
                                            beta=kw["beta"], gamma=kw["gamma"], rho_inf=kw["rho_inf"],
                                            control=control._core_control)
-    if np.max(np.abs(np.linalg.eigvals(phi))) >= 1.0:
-        return math.inf
     c_dof, _, _ = _core.output_matrix(pipe._core_pipe, [output])
     keep = np.flatnonzero(np.arange(c_dof.shape[1]) % 3 != 0)
     c = np.zeros((1, phi.shape[0]))
@@ -246,8 +295,31 @@ def h2_norm(pipe: Pipe, flow_speed: float, control: Control, *, dt: float | None
     phi_s, g_s = phi * s[:, None] / s[None, :], gam_g * s[:, None]
     import scipy.linalg
 
+    if _marginal(phi_s):
+        return math.inf
+
     P = scipy.linalg.solve_discrete_lyapunov(phi_s, g_s @ g_s.T)
-    return float(np.sqrt(np.trace(c @ P @ c.T) / sim.dt))
+    var = float(np.trace(c @ P @ c.T))
+    if not np.isfinite(var):
+        raise _core.SolverError(f"the H2 norm's Lyapunov equation gave a non-finite variance ({var})")
+    # P is a covariance (≥ 0): a negative trace is rounding of a zero one
+    return float(np.sqrt(max(var, 0.0) / sim.dt))
+
+
+def _marginal(phi: npt.NDArray[np.float64]) -> bool:
+    """Whether a multiplier of `phi` is on or outside the unit circle within
+    :data:`H2_MARGIN` times its rounding error (or is not finite)."""
+    import scipy.linalg
+
+    if not np.all(np.isfinite(phi)):
+        return True
+    mu, left, right = scipy.linalg.eig(phi, left=True, right=True)
+    # eigenvalue condition numbers 1/|yᴴx| (unit left and right vectors; 0 for a defective one)
+    overlap = np.abs(np.sum(left.conj() * right, axis=0))
+    with np.errstate(divide="ignore"):
+        kappa = 1.0 / overlap
+    margin = np.minimum(H2_MARGIN * np.finfo(float).eps * np.linalg.norm(phi) * kappa, H2_MAX_MARGIN)
+    return bool(np.any(~(np.abs(mu) < 1.0 - margin)))  # NaN included
 
 
 @dataclass(frozen=True)
@@ -273,6 +345,16 @@ class Placement:
 
 OBJECTIVES = ("cost", "growth_rate", "h2")
 
+#: Elements of the reference mesh of ``weighting="reference"`` (the core's ``Weighting::N_REF``).
+REFERENCE_ELEMENTS = 10
+
+
+def _default_candidates(n_elements: int, weighting: str) -> list[float]:
+    """Every node x/L = k/n of the mesh, or for the reference weighting the nodes it
+    shares with the reference mesh (x/L = k/g, g = gcd(n, 10))."""
+    n = math.gcd(n_elements, REFERENCE_ELEMENTS) if weighting == "reference" else n_elements
+    return [k / n for k in range(1, n + 1)]
+
 
 def place_actuators(pipe: Pipe, flow_speed: float, n_actuators: int, *, objective: str = "cost",
                     candidates: Sequence[float] | None = None, control: Control | None = None,
@@ -296,7 +378,11 @@ def place_actuators(pipe: Pipe, flow_speed: float, n_actuators: int, *, objectiv
         loop (:func:`pipeflow.closed_loop`). ``"h2"``: the H2 norm from a_g to the tip w
         of the linearised closed loop (:func:`h2_norm`). Lower is better for all three.
     candidates : sequence of float or None
-        Allowed positions x/L (None: every node x/L = 1/n … 1).
+        Allowed positions x/L. None: the nodes the law can use — every node x/L = 1/n … 1,
+        except with ``weighting="reference"`` (the default of :class:`pipeflow.Control`),
+        whose gain lives on the 10-element reference mesh and so needs its actuators on
+        nodes of that mesh: then the nodes the mesh shares with it, x/L = 0.1, 0.2, … 1
+        on a mesh of a multiple of 10 elements (the only meshes that weighting accepts).
     control : Control or None
         The law's settings (``q_over_w``, ``w``, ``weighting``, …); its ``actuators`` are
         replaced. None: ``Control()``'s defaults.
@@ -326,15 +412,15 @@ def place_actuators(pipe: Pipe, flow_speed: float, n_actuators: int, *, objectiv
         raise _core.InvalidParameterError(f"`objective` = {objective!r} is invalid: expected one of {list(OBJECTIVES)}")
     if method not in ("auto", "exhaustive", "greedy"):
         raise _core.InvalidParameterError(f"`method` = {method!r} is invalid: expected 'auto', 'exhaustive' or 'greedy'")
+    template = Control() if control is None else control
+    if template.is_explicit:
+        raise _core.InvalidParameterError("`control` is invalid: placement uses law (21) (instantaneous or lagged)")
     if candidates is None:
-        candidates = [k / pipe.n_elements for k in range(1, pipe.n_elements + 1)]
+        candidates = _default_candidates(pipe.n_elements, template.weighting)
     cands = tuple(sorted(set(_real_tuple("candidates", candidates, "actuator positions x/L"))))
     if not (isinstance(n_actuators, (int, np.integer)) and 1 <= n_actuators <= len(cands)):
         raise _core.InvalidParameterError(
             f"`n_actuators` = {n_actuators!r} is invalid: expected an integer in [1, {len(cands)}] (the candidates)")
-    template = Control() if control is None else control
-    if template.is_explicit:
-        raise _core.InvalidParameterError("`control` is invalid: placement uses law (21) (instantaneous or lagged)")
 
     def controls(subsets: list[tuple[float, ...]]) -> list[Control]:
         return [Control(**{**template.to_dict(), "actuators": list(s)}) for s in subsets]
@@ -410,11 +496,18 @@ def lqg(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
     Control
         ``law="gain"`` with ``gain=K`` (one column per state) and ``estimator=L``;
         ``control.lqg`` holds (K, L, controller poles, estimator poles).
+
+    Raises
+    ------
+    SolverError
+        As :func:`lqr`, for the regulator (Φ − ΓK) and for the estimator (Φ − LC): each
+        spectral radius must be below 1.
     """
     from pipeflow.statespace import state_space
 
     numerics: dict[str, Any] = {k: v for k, v in dict(scheme=scheme, integrator=integrator, beta=beta,
                                                        gamma=gamma, rho_inf=rho_inf).items() if v is not None}
+    _dense_guard(pipe)
     sens = (sensors,) if isinstance(sensors, str) else tuple(sensors)
     plant = state_space(pipe, flow_speed, actuators, outputs=sens).discretize(dt, **numerics)
     try:
@@ -438,6 +531,8 @@ def lqg(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
         L, _, l_poles = dlqe(plant.Phi, plant.E, plant.C, [[process_noise**2]], np.diag(sigma**2))
     except (np.linalg.LinAlgError, ValueError) as e:
         raise _core.SolverError(f"the Kalman filter's Riccati equation has no stabilising solution: {e}") from None
+    _check_stable(l_poles, "the Kalman filter gain does not stabilise the estimator (Φ − LC)",
+                  "`noise`, `process_noise` and `dt`")
     out = Control(**{**ctl.to_dict(), "gain": K, "estimator": L})
     object.__setattr__(out, "lqg", (K, L, k_poles, l_poles))
     return out

@@ -325,6 +325,8 @@ def state_space(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float
     v = _speed(flow_speed)
     if dofs not in ("bending", "all"):
         raise _core.InvalidParameterError(f"`dofs` = {dofs!r} is invalid: expected 'bending' or 'all'")
+    # the core's one dense-size guard, before any matrix is formed (A is 4n × 4n or 6n × 6n)
+    _core.dense_guard(pipe._core_pipe, "state_space" if dofs == "bending" else "state_space_all")
     h_full = _core.actuator_matrix(pipe._core_pipe, list(actuators))
     c_dof, names, units = _core.output_matrix(pipe._core_pipe, list(outputs))
     m_full, c_full, k_full = global_matrices(pipe, v)

@@ -8,7 +8,7 @@
 //!
 //! | layer | modules | paper |
 //! |---|---|---|
-//! | errors, names, cancellation | [`error`], [`names`], [`monitor`] | |
+//! | errors, names, cancellation, the dense-size guard | [`error`], [`names`], [`monitor`], [`dense`] | |
 //! | numerics | [`numerics::newmark`], [`numerics::corrector`], [`numerics::banded`], [`numerics::cpu`] | (5), (9); corrector convergence; band LU of K̂ (3); the CPU path |
 //! | model | [`model::params`], [`model::element`], [`model::transform`], [`model::assembly`] | §4; (A1)–(A7); (2a), (2b) |
 //! | analyses | [`statics`], [`linear`] | large static deflection (Kohnke); linear stability |
@@ -23,6 +23,7 @@
 #![warn(missing_docs)]
 
 pub mod control;
+pub mod dense;
 pub mod diagnostics;
 pub mod error;
 pub mod linear;

@@ -59,15 +59,12 @@ use faer::{c64, Mat};
 /// 2400², about 46 MB and a few seconds; beyond that the memory grows as n²).
 pub const MAX_EIGEN_ELEMENTS: usize = 400;
 
+/// The eigen-analyses' kind for the one dense-size guard ([`crate::dense`]).
+pub const EIGEN: crate::dense::Dense =
+    crate::dense::Dense::new("a (dense) eigen-analysis", 6, MAX_EIGEN_ELEMENTS);
+
 fn check_size(section: &Section) -> Result<()> {
-    if section.n_elements > MAX_EIGEN_ELEMENTS {
-        return Err(Error::invalid(
-            "n_elements",
-            section.n_elements,
-            format!("at most {MAX_EIGEN_ELEMENTS} elements for a (dense) eigen-analysis"),
-        ));
-    }
-    Ok(())
+    EIGEN.check(section.n_elements)
 }
 
 /// Relative growth-rate threshold: unstable when Re λ > `GROWTH_TOL` · |λ|.

@@ -4,6 +4,11 @@
 //! (`InvalidParameterError` for the first two); a diverging state → `DivergenceError`
 //! (a `RuntimeError`); a solver that fails → `SolverError` (a `RuntimeError`); a cancelled
 //! run → `KeyboardInterrupt`; a reservation the system refuses → `MemoryError`.
+//!
+//! A panic inside a dense computation (an allocation that faer cannot make) never
+//! reaches Python as a `PanicException`: [`no_panic`] and [`from_panic`] make it a
+//! `MemoryError` (allocation) or a `SolverError` (anything else). The sizes themselves
+//! are bounded before allocating by the core's one dense-size guard (`pipe_core::dense`).
 
 use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -65,4 +70,26 @@ impl From<CoreError> for PyErr {
 /// `Result` of the core as a `PyResult`.
 pub fn py<T>(r: pipe_core::Result<T>) -> PyResult<T> {
     r.map_err(|e| CoreError(e).into())
+}
+
+/// A caught panic as a typed error: `MemoryError` when it reports a failed allocation
+/// (faer's, or a capacity overflow), otherwise `SolverError`; both name `what`.
+pub fn from_panic(what: &str, payload: Box<dyn std::any::Any + Send>) -> PyErr {
+    let msg = payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown failure".into());
+    let lower = msg.to_lowercase();
+    if lower.contains("alloc") || lower.contains("capacity") || lower.contains("memory") {
+        PyMemoryError::new_err(format!("{what} could not reserve its memory: {msg}"))
+    } else {
+        SolverError::new_err(format!("{what} failed: {msg}"))
+    }
+}
+
+/// Runs `f`, turning a panic inside it into the typed error of [`from_panic`].
+pub fn no_panic<T>(what: &str, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f))
+        .unwrap_or_else(|panic| Err(from_panic(what, panic)))
 }

@@ -33,10 +33,11 @@ pub fn global_matrices<'py>(
         section(pipe, flow_speed)?,
         py(Formulation::parse(formulation))?,
     );
-    let (mm, cc, kk) = match &displacement {
-        Some(d) => py(m.matrices_at(d.as_slice()?))?,
-        None => m.linear_matrices(),
-    };
+    py(pipe_core::model::assembly::GLOBAL_MATRICES.check(m.n_elements()))?;
+    let (mm, cc, kk) = error::no_panic("the global matrices", || match &displacement {
+        Some(d) => py(m.matrices_at(d.as_slice()?)),
+        None => Ok(m.linear_matrices()),
+    })?;
     Ok((
         faer_to_numpy(py_, &mm)?,
         faer_to_numpy(py_, &cc)?,
@@ -44,6 +45,26 @@ pub fn global_matrices<'py>(
     )
         .into_pyobject(py_)?
         .into_any())
+}
+
+/// Refuses, before anything is allocated, a mesh too large for the dense `analysis`
+/// ("global_matrices", "state_space", "state_space_all", "discrete_plant"): the one
+/// dense-size guard of the core (`pipe_core::dense`) for the paths that Python assembles.
+#[pyfunction]
+pub fn dense_guard(pipe: &CorePipe, analysis: &str) -> PyResult<()> {
+    use pipe_core::control::design;
+    let kind = match analysis {
+        "global_matrices" => pipe_core::model::assembly::GLOBAL_MATRICES,
+        "state_space" => design::STATE_SPACE,
+        "state_space_all" => design::STATE_SPACE_ALL_DOFS,
+        "discrete_plant" => design::CLOSED_LOOP_MAP,
+        _ => return py(Err(pipe_core::Error::invalid(
+            "analysis",
+            format!("{analysis:?}"),
+            "one of \"global_matrices\", \"state_space\", \"state_space_all\", \"discrete_plant\"",
+        ))),
+    };
+    py(kind.check(pipe.inner.n_elements))
 }
 
 /// Eigenvalues λ (Im ≥ 0, by frequency), displacement mode shapes (m, n_dof), axial flags.
@@ -132,7 +153,9 @@ fn interruptible_detached<T: Send + 'static>(
     std::thread::Builder::new()
         .name("pipeflow-linear".into())
         .spawn(move || {
-            let _ = tx.send(work());
+            // a panic (an allocation the system refuses inside faer) is sent as an error
+            let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work));
+            let _ = tx.send(out);
         })
         .map_err(|e| {
             pyo3::exceptions::PyRuntimeError::new_err(format!("could not start a worker: {e}"))
@@ -145,7 +168,8 @@ fn interruptible_detached<T: Send + 'static>(
             Err(_) => Err(std::sync::mpsc::RecvTimeoutError::Disconnected),
         });
         match got {
-            Ok(out) => return Ok(out),
+            Ok(Ok(out)) => return Ok(out),
+            Ok(Err(panic)) => return Err(error::from_panic("the linear analysis", panic)),
             Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
             Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
                 return Err(pyo3::exceptions::PyRuntimeError::new_err(
@@ -412,10 +436,11 @@ pub fn discrete_plant<'py>(
     let integrator = py(Integrator::parse(integrator, beta, gamma, rho_inf))?;
     py(integrator.coeffs(dt))?;
     let nodes = nodes_of(pipe, &actuators)?;
-    let p =
+    let p = error::no_panic("the discrete plant", || {
         py(py_.detach(|| {
             pipe_core::control::design::discrete_plant(&s, form, dt, integrator, &nodes)
-        }))?;
+        }))
+    })?;
     Ok((
         faer_to_numpy(py_, &p.phi)?,
         faer_to_numpy(py_, &p.gamma)?,
@@ -447,9 +472,11 @@ pub fn closed_loop_base<'py>(
     let spec = py(control
         .inner
         .resolve_for(&pipe.inner, flow_speed, form, integrator, dt))?;
-    let p = py(py_.detach(|| {
-        pipe_core::control::design::closed_loop_with_base(&s, form, dt, integrator, &spec)
-    }))?;
+    let p = error::no_panic("the closed loop", || {
+        py(py_.detach(|| {
+            pipe_core::control::design::closed_loop_with_base(&s, form, dt, integrator, &spec)
+        }))
+    })?;
     Ok((
         faer_to_numpy(py_, &p.phi)?,
         faer_to_numpy(py_, &p.gamma_g)?,

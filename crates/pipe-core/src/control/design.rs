@@ -26,6 +26,7 @@
 
 use crate::control::law::{ControlLaw, ControlSpec, Weighting};
 use crate::control::sensors::{output_rows, Estimator, Gain, Output};
+use crate::dense::Dense;
 use crate::error::{Error, Result};
 use crate::model::assembly::{Formulation, Model};
 use crate::model::params::{Pipe, Section};
@@ -35,6 +36,21 @@ use faer::{c64, Mat};
 
 /// Largest mesh for the (dense, 9n × 9n) closed-loop map.
 pub const MAX_MAP_ELEMENTS: usize = 150;
+
+/// The closed-loop map's kind for the one dense-size guard ([`crate::dense`]): the map,
+/// the discrete plant and their estimator (9n + r + 1 ≤ 10n per side).
+pub const CLOSED_LOOP_MAP: Dense = Dense::new("the (dense) closed-loop map", 10, MAX_MAP_ELEMENTS);
+
+/// The continuous state-space plant on the bending DOFs (A: 4n × 4n), formed from the
+/// global matrices by `pipeflow.state_space`.
+pub const STATE_SPACE: Dense = Dense::new("a dense state-space plant (4n × 4n)", 4, usize::MAX);
+
+/// The continuous state-space plant on every DOF (A: 6n × 6n).
+pub const STATE_SPACE_ALL_DOFS: Dense = Dense::new(
+    "a dense state-space plant on every DOF (6n × 6n)",
+    6,
+    usize::MAX,
+);
 
 /// A multiplier beyond 1 + `MULTIPLIER_TOL` is growing.
 pub const MULTIPLIER_TOL: f64 = 1e-9;
@@ -203,13 +219,7 @@ fn build_map(
     inputs: &[usize],
     with_base: bool,
 ) -> Result<Map> {
-    if section.n_elements > MAX_MAP_ELEMENTS {
-        return Err(Error::invalid(
-            "n_elements",
-            section.n_elements,
-            format!("at most {MAX_MAP_ELEMENTS} elements for the (dense) closed-loop map"),
-        ));
-    }
+    CLOSED_LOOP_MAP.check(section.n_elements)?;
     let c = integrator.coeffs(dt)?.a;
     let (am, af) = integrator.alphas();
     let (wm, wl) = (1.0 - am, 1.0 - af);

@@ -17,12 +17,21 @@
 //!   own T_j; fictitious load (A7) + $k_f\,d_{rigid}(\theta_j)$, so that a rigidly rotated
 //!   straight pipe carries no load. Both assemble to the same linear matrices at θ = 0.
 
+use crate::dense::Dense;
 use crate::error::Error;
 use crate::model::element::{self, axpy, matvec, Mat6, Vec6, ZERO6};
 use crate::model::params::Section;
 use crate::model::transform::{congruence, to_global, to_local};
 use crate::names::named_enum;
 use faer::Mat;
+
+/// The global matrices' kind for the one dense-size guard ([`crate::dense`]): M, C and
+/// K over the free DOFs, 3n × 3n each ([`Model::matrices_at`], `pipeflow.global_matrices`).
+pub const GLOBAL_MATRICES: Dense = Dense::new(
+    "the dense global matrices (M, C, K: 3n × 3n each)",
+    3,
+    usize::MAX,
+);
 
 named_enum! {
     /// How the fluid terms follow large rotations (see the module docs).
@@ -477,6 +486,7 @@ impl Model {
         if let Some(x) = d.iter().find(|x| !x.is_finite()) {
             return Err(Error::invalid("displacement", x, "finite values"));
         }
+        GLOBAL_MATRICES.check(self.n_elements())?;
         let mut angles = vec![Angle::default(); self.n_elements()];
         self.chord_angles(d, &mut angles);
         Ok(self.assemble_dense(&angles))
