@@ -313,7 +313,8 @@ def _marginal(phi: npt.NDArray[np.float64]) -> bool:
 
     if not np.all(np.isfinite(phi)):
         return True
-    mu, left, right = scipy.linalg.eig(phi, left=True, right=True)
+    eig: Any = scipy.linalg.eig(phi, left=True, right=True)  # (w, vl, vr); the stubs know only two
+    mu, left, right = eig
     # eigenvalue condition numbers 1/|yᴴx| (unit left and right vectors; 0 for a defective one)
     overlap = np.abs(np.sum(left.conj() * right, axis=0))
     with np.errstate(divide="ignore"):

@@ -90,6 +90,12 @@ def global_matrices(
     -------
     M, C, K : ndarray (3n, 3n)
         Over the free DOFs (u, w, θ) of nodes 1 … n (root clamped), SI units.
+
+    Raises
+    ------
+    InvalidParameterError
+        A mesh whose dense matrices would exceed 128 MiB each (more than 1365 elements),
+        refused before anything is allocated (the core's one dense-size guard).
     """
     d = None
     if displacement is not None:

@@ -311,6 +311,12 @@ def state_space(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float
     StateSpace
         A's eigenvalues are those of :func:`pipeflow.eigenvalues` (both conjugates).
 
+    Raises
+    ------
+    InvalidParameterError
+        A mesh whose dense A would exceed 128 MiB (more than 1024 elements on the bending
+        DOFs, 682 on all), refused before anything is formed.
+
     Examples
     --------
     >>> import pipeflow as pf
