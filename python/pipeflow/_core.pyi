@@ -26,6 +26,11 @@ __all__ = [
     "CoreControl",
     "CorePipe",
     "_rebuild",
+    "_real",
+    "_integer",
+    "_text",
+    "_flag",
+    "_reals",
     "_stepper_from_snapshot",
     "n_steps_for",
     "run_simulations",
@@ -169,6 +174,23 @@ def _rebuild(cls: type[Any], kwargs: dict[str, Any]) -> Any:
     """Rebuilds a pyclass from its constructor's keyword arguments (pickling)."""
     ...
 
+def _real(name: str, value: object) -> float:
+    """``value`` as a float (int, float, NumPy scalar or 0-d array; not a bool, complex, string or array), or an
+    ``InvalidParameterError`` naming ``name``."""
+    ...
+def _integer(name: str, value: object) -> int:
+    """``value`` as an int >= 0 (not a bool or a float), or an ``InvalidParameterError`` naming ``name``."""
+    ...
+def _text(name: str, value: object, expected: str) -> str:
+    """``value`` as a str, or an ``InvalidParameterError`` naming ``name`` and ``expected``."""
+    ...
+def _flag(name: str, value: object) -> bool:
+    """``value`` as a bool (a bool or ``numpy.bool_``), or an ``InvalidParameterError`` naming ``name``."""
+    ...
+def _reals(name: str, value: object) -> list[float]:
+    """``value`` as a list of floats (a sequence of real numbers), or an ``InvalidParameterError`` naming ``name``."""
+    ...
+
 def lin_tsai_1997() -> dict[str, Any]: ...
 def n_steps_for(duration: float, dt: float) -> int: ...
 def run_simulations(
@@ -261,12 +283,20 @@ def closed_loop_base(
 @final
 class Stepper:
     def __new__(cls, simulation: Simulation) -> Stepper: ...
-    def step(self, base_acceleration: float | None = None, moment: Sequence[float] | None = None) -> None: ...
+    def step(
+        self,
+        base_acceleration: float | None = None,
+        moment: Sequence[float] | None = None,
+        law: Callable[[float, npt.NDArray[np.float64]], Any] | None = None,
+    ) -> None: ...
     @property
     def measurement(self) -> npt.NDArray[np.float64]: ...
     def __copy__(self) -> Stepper: ...
     def __deepcopy__(self, _memo: Any) -> Stepper: ...
     def __reduce__(self) -> tuple[Any, ...]: ...
+    def check_steps(self, n_steps: int) -> int:
+        """``n_steps`` as a count whose samples fit in the simulation's ``max_record_bytes``."""
+        ...
     def run(self, n_steps: int) -> dict[str, Any]:
         """Samples after each step: t (k,), cost_history (k,) and the simulation's recorded channels."""
         ...

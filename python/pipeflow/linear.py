@@ -55,16 +55,9 @@ def _simulation_default(name: str) -> Any:
 
 def _speed(flow_speed: float) -> float:
     """``flow_speed`` as a float: a real number (numpy scalars too; not a bool, a complex
-    or a string), or the error naming it (the core checks the range)."""
-    bad = isinstance(flow_speed, (bool, np.bool_, complex, np.complexfloating, str, bytes))
-    try:
-        v = None if bad else float(flow_speed)
-    except (TypeError, ValueError, OverflowError):
-        v = None
-    if v is None:
-        raise _core.InvalidParameterError(
-            f"`flow_speed` = {flow_speed!r:.80} is invalid: expected a finite speed >= 0 m/s")
-    return v
+    or a string), or the error naming it (the binding's one converter; the core checks
+    the range)."""
+    return _core._real("flow_speed", flow_speed)
 
 
 def global_matrices(
@@ -93,7 +86,12 @@ def global_matrices(
     """
     d = None
     if displacement is not None:
-        d = np.asarray(displacement, dtype=float)
+        try:
+            d = np.asarray(displacement, dtype=float)
+        except (TypeError, ValueError, OverflowError):
+            raise _core.InvalidParameterError(
+                f"`displacement` = {displacement!r:.80} is invalid: expected an array of real numbers, "
+                f"({pipe.n_nodes}, 3) or ({3 * pipe.n_elements},)") from None
         if d.ndim == 2 and d.shape == (pipe.n_nodes, 3):
             d = d[1:].ravel()
         d = np.ascontiguousarray(d.ravel() if d.ndim == 2 else d)
@@ -274,11 +272,10 @@ _MAX_SCAN_STEPS = 1_000_000  # pipe_core::linear::MAX_SCAN_STEPS
 
 
 def _number(name: str, value: Any) -> float:
-    """``float(value)``, or the error naming the argument (the core checks the range)."""
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise _core.InvalidParameterError(f"`{name}` = {value!r} is invalid: expected a finite number > 0") from None
+    """``value`` as a float (a real number; not a bool, a complex, a string or an array),
+    or the error naming the argument (the binding's one converter; the core checks the
+    range)."""
+    return _core._real(name, value)
 
 
 def _n_scan(n_scan: Any) -> int | None:
@@ -507,7 +504,7 @@ def dimensionless_critical_speed(beta: float | Pipe, *, u_max: float = 20.0, n_e
         fl = flutter(beta, v_max=_number("u_max", u_max) / per_v, resolution=resolution)
         return Flutter(fl.dimensionless_speed, fl.frequency * t0, fl.dimensionless_speed)
     n_elements = 20 if n_elements is None else n_elements
-    u, _, om = _core.dimensionless_critical_speed(float(beta), n_elements, _number("u_max", u_max),
+    u, _, om = _core.dimensionless_critical_speed(_number("beta", beta), n_elements, _number("u_max", u_max),
                                                   _number("resolution", resolution))
     return Flutter(u, om / (2 * math.pi), u)
 
@@ -548,7 +545,7 @@ def dimensionless_stability_boundaries(beta: float | Pipe, *, u_max: float = 20.
                                      n_scan=n_scan)
         return [StabilityBoundary(b.flow_speed * per_v, b.kind, b.frequency * t0) for b in found]
     n_elements = 20 if n_elements is None else n_elements
-    out = _core.dimensionless_stability_boundaries(float(beta), n_elements, _number("u_max", u_max),
+    out = _core.dimensionless_stability_boundaries(_number("beta", beta), n_elements, _number("u_max", u_max),
                                                    _number("resolution", resolution), _n_scan(n_scan))
     return _boundaries(out)
 

@@ -326,11 +326,10 @@ class Pipe:
 
 
 def _core_real(name: str, value: Any) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise _core.InvalidParameterError(f"`{name}` = {value!r} is invalid: expected a finite real number") from None
-    if isinstance(value, bool) or not math.isfinite(x):
+    """A finite real number, converted by the binding's one converter (bools, complex,
+    strings and arrays refused, naming the argument)."""
+    x = _core._real(name, value)
+    if not math.isfinite(x):
         raise _core.InvalidParameterError(f"`{name}` = {value!r} is invalid: expected a finite real number")
     return x
 
@@ -499,7 +498,9 @@ class Control:
         return callable(self.law) or self.law == "gain"
 
     def __reduce__(self) -> tuple[Any, ...]:
-        return (_control_from_dict, (self.to_dict(),))
+        d = self.to_dict()
+        d.update(gain=self.gain, estimator=self.estimator)  # the arrays themselves: their shapes exactly
+        return (_control_from_dict, (d,))
 
     @property
     def q_star(self) -> float:

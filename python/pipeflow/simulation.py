@@ -88,12 +88,15 @@ _INERT = dict(beta=0.25, gamma=0.5, rho_inf=1.0, corrector="newton")
 #: the fields that stay here: the core takes n_steps for `duration`, the resolved numerics
 #: for `scheme` (every other field goes to the core under its own name)
 _PYTHON_ONLY = ("duration", "scheme")
+#: the numerics chosen by name, with their names as the core declares them
+_NUMERIC_CHOICES = {"formulation": _core.FORMULATIONS, "integrator": _core.INTEGRATORS,
+                    "corrector": _core.CORRECTORS}
 
 
 def _resolve_numerics(sim: Simulation) -> None:
     """Fills the numerics fields left None from ``sim.scheme``; an explicit value that
     contradicts the scheme, or one it does not use, is an error."""
-    scheme = sim.scheme
+    scheme = _core._text("scheme", sim.scheme, f"one of {[*SCHEMES, 'custom']}")
     if scheme not in (*SCHEMES, "custom"):
         raise _core.InvalidParameterError(
             f"`scheme` = {scheme!r} is invalid: expected one of {[*SCHEMES, 'custom']}"
@@ -104,6 +107,14 @@ def _resolve_numerics(sim: Simulation) -> None:
         if given is None:
             object.__setattr__(sim, name, base.get(name))
             continue
+        # the binding's converters, so that the comparison below is of plain values (the
+        # core checks each against its choices or range)
+        if name in _NUMERIC_CHOICES:
+            _core._text(name, given, f"one of {list(_NUMERIC_CHOICES[name])}")
+        elif name == "iterations":
+            _core._integer(name, given)
+        else:
+            _core._real(name, given)
         if scheme == "custom":
             continue
         if name not in base:
@@ -543,9 +554,9 @@ class Stepper:
             None: the law decides (a callable law is called here with (t_k, ỹ_k)).
         """
         control = self.simulation.control
-        if moment is None and control is not None and callable(control.law):
-            moment = control.law(self.t, self.measurement)
-        self._s.step(base_acceleration, moment)
+        law = control.law if moment is None and control is not None and callable(control.law) else None
+        # the binding calls the law (t_k, ỹ_k) and checks what it returns, naming it
+        self._s.step(base_acceleration, moment, law)
 
     @property
     def measurement(self) -> npt.NDArray[np.float64]:
@@ -595,10 +606,9 @@ class Stepper:
         control = self.simulation.control
         if control is None or not callable(control.law):
             return self._s.run(n_steps)
-        if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 0:
-            raise _core.InvalidParameterError(f"`n_steps` = {n_steps!r} is invalid: expected an integer >= 0")
+        n = self._s.check_steps(n_steps)  # a count whose samples fit in max_record_bytes
         samples = []
-        for _ in range(int(n_steps)):
+        for _ in range(n):
             self.step()
             samples.append(self._s.sample())
         if not samples:
@@ -735,7 +745,7 @@ def run_all(
     """
     sims = list(simulations)
     total = sum(s.n_steps for s in sims)
-    show = total >= PROGRESS_THRESHOLD if progress is None else bool(progress)
+    show = total >= PROGRESS_THRESHOLD if progress is None else _core._flag("progress", progress)
     if desc is None:
         desc = f"simulate v={flow_speed_text(sims[0].flow_speed)}" if len(sims) == 1 else f"{len(sims)} simulations"
     bar = _progress(total=total, desc=desc, enabled=show)

@@ -278,8 +278,8 @@ class DiscreteStateSpace:
 
 def _positive(name: str, x: Any) -> float:
     try:
-        v = float(x)
-    except (TypeError, ValueError):
+        v = _core._real(name, x)  # the binding's one converter (bools, complex, strings refused)
+    except _core.InvalidParameterError:
         v = float("nan")
     if not (np.isfinite(v) and v > 0):
         raise _core.InvalidParameterError(f"`{name}` = {x!r} is invalid: expected a finite time step > 0 s")

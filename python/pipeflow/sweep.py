@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+import pipeflow._core as _core
 from pipeflow._data import _METRICS, _dumps, _require, _version, metrics
 from pipeflow._progress import progress as _progress
 from pipeflow.model import Control, Pipe
@@ -239,9 +240,9 @@ def grid(
     _require("xarray")
     import xarray as xr
 
-    v = np.asarray(flow_speeds, dtype=float).reshape(-1)
-    a = np.asarray(actuators, dtype=float).reshape(-1)
-    q = np.asarray(q_over_w, dtype=float).reshape(-1)
+    # the binding's one converter: real numbers (not bools, complex or strings), naming the argument
+    v, a, q = (np.array(_core._reals(name, np.ravel(x) if isinstance(x, np.ndarray) or np.isscalar(x) else x), dtype=float)
+               for name, x in (("flow_speeds", flow_speeds), ("actuators", actuators), ("q_over_w", q_over_w)))
     control_opts = {k: options.pop(k) for k in _CONTROL_OPTIONS if k in options}
     options.setdefault("record", GRID_RECORD)
     cases = [

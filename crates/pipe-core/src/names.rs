@@ -18,6 +18,18 @@ pub fn choices(names: &[&str], quote: char) -> String {
     }
 }
 
+/// A choice made by name under an argument name: what [`named_enum!`] with an argument
+/// name gives, so that a binding converts every such argument with one generic function.
+pub trait Named: Sized {
+    /// The argument name (the Python keyword).
+    const ARG: &'static str;
+    /// Parses a name (an unknown one is an error naming [`Self::ARG`], the value and the
+    /// choices).
+    fn parse(s: &str) -> crate::error::Result<Self>;
+    /// The choices, as the error of [`Self::parse`] states them.
+    fn expected() -> String;
+}
+
 /// Declares a fieldless enum with the name of each variant:
 ///
 /// ```text
@@ -64,6 +76,16 @@ macro_rules! named_enum {
                 let mut text = $crate::names::choices(&Self::NAMES, '"');
                 $(text.push_str($note);)?
                 text
+            }
+        }
+
+        impl $crate::names::Named for $Enum {
+            const ARG: &'static str = $arg;
+            fn parse(s: &str) -> $crate::error::Result<Self> {
+                $Enum::parse(s)
+            }
+            fn expected() -> String {
+                $Enum::expected()
             }
         }
     };

@@ -154,6 +154,7 @@ impl Control {
             }
         }
         self.feedback.check_values()?;
+        self.check_gain_shapes()?;
         if self.law == ControlLaw::Gain && self.feedback.gain.is_none() {
             return Err(Error::invalid(
                 "gain",
@@ -178,6 +179,36 @@ impl Control {
                         "None (or 0) with law={:?}: sensors, gains and actuator lag belong to the explicit laws \"gain\" and \"external\"",
                         self.law.name()
                     ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The mesh-independent part of the shape checks of `gain` and `estimator`: a gain
+    /// has one row per actuator, and each matrix has at least one column (one per
+    /// measured value) and holds rows × cols values (the full (r, m) and (n_z, m) checks
+    /// need the mesh: [`Control::check_feedback`]).
+    fn check_gain_shapes(&self) -> Result<()> {
+        let r = self.actuators.len();
+        let fb = &self.feedback;
+        for (name, g, rows) in [
+            ("gain", &fb.gain, Some(r)),
+            ("estimator", &fb.estimator, None),
+        ] {
+            let Some(g) = g else { continue };
+            let rows_ok = rows.map_or(g.rows >= 1, |r| g.rows == r);
+            if !rows_ok || g.cols == 0 || g.values.len() != g.rows * g.cols {
+                let what = match rows {
+                    Some(r) => format!(
+                        "an array of shape ({r}, m), m >= 1: one row per actuator ({r} given), one column per measured value"
+                    ),
+                    None => "an array of shape (n_z, m), n_z >= 1, m >= 1: one row per state of the integrator's map, one column per output".into(),
+                };
+                return Err(Error::invalid(
+                    name,
+                    format!("an array of shape ({}, {})", g.rows, g.cols),
+                    what,
                 ));
             }
         }
@@ -552,9 +583,38 @@ impl Simulation {
 
     /// Bytes the record of this run allocates (as f64, to stay exact for huge requests).
     pub fn record_bytes(&self) -> f64 {
+        self.samples_bytes(self.record.n_samples(self.n_steps))
+    }
+
+    /// Bytes `n_samples` samples of this run's channels take (as f64, to stay exact for
+    /// huge requests).
+    pub fn samples_bytes(&self, n_samples: usize) -> f64 {
         let r = self.control.as_ref().map_or(0, |c| c.actuators.len());
         let per = self.record.values_per_sample(self.pipe.n_elements + 1, r);
-        8.0 * per as f64 * self.record.n_samples(self.n_steps) as f64
+        8.0 * per as f64 * n_samples as f64
+    }
+
+    /// Checks that a record of `n_samples` samples of this run's channels (a stepper's
+    /// `run(n)`, one sample per step) fits in `max_record_bytes`, before anything is
+    /// allocated: an error names the argument `name` that asked for them.
+    pub fn check_samples(&self, name: &'static str, n_samples: usize) -> Result<()> {
+        let bytes = self.samples_bytes(n_samples);
+        let max = self.limits.max_record_bytes as f64;
+        if bytes > max {
+            let per = self.samples_bytes(1).max(1.0);
+            return Err(Error::invalid(
+                name,
+                n_samples,
+                format!(
+                    "at most {} steps at a time: their samples of {:?} would take {bytes:.4e} bytes, more than \
+                     `max_record_bytes` = {max:.4e} bytes; run fewer steps per call, record fewer channels \
+                     (`record`) or raise `max_record_bytes`",
+                    (max / per).floor(),
+                    self.record.names()
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// The initial displacement and the tip force of the static start [N] (0 for a

@@ -1,11 +1,31 @@
 //! Conversions between Python objects and core values: typed argument extraction with
 //! errors that name the argument (range checks stay in the core), and arrays out.
 //!
+//! The one argument-conversion layer: every argument of the binding arrives as a Python
+//! object and goes through one converter of its kind, each of which refuses what is not
+//! of that kind with an `InvalidParameterError` naming the argument, its value and what
+//! was expected ([`type_error`]):
+//!
+//! | kind | converter | accepts |
+//! |---|---|---|
+//! | real number | [`f64_arg`], [`opt_f64_arg`] | int, float, NumPy integer/float scalars and 0-d arrays (not a bool, complex, string or array) |
+//! | count | [`usize_arg`] | int, NumPy integers and 0-d integer arrays (anything with `__index__`; not a bool) |
+//! | text | [`text_arg`] | a str |
+//! | a choice by name | [`choice_arg`] | a str among the names of a `named_enum!` (argument name and choices from its one declaration) |
+//! | flag | [`bool_arg`] | a bool or `numpy.bool_` |
+//! | sequences | [`f64_vec_arg`], [`text_vec_arg`] | an iterable (not a string) of the above |
+//! | arrays | [`f64_array_arg`] | a one-dimensional float64 array |
+//!
+//! The Python package converts its own arguments with the same functions (`_core._real`,
+//! `_core._integer`, `_core._text`, `_core._flag`, `_core._reals`).
+//!
 //! Arrays cross as flat slices; shapes are (time, …) with time first.
 
 use numpy::{Complex64, IntoPyArray, PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyComplex, PyDict, PyFloat, PyInt, PyString, PyTuple};
+
+use pipe_core::names::Named;
 
 use crate::error::py;
 use pipe_core::run::{Outcome, Trajectory};
@@ -14,6 +34,11 @@ use pipe_core::step::Stats;
 /// An `InvalidParameterError` (a `ValueError`) naming `name`, the value's (shortened) repr and
 /// what was expected.
 pub(crate) fn type_error(name: &'static str, obj: &Bound<'_, PyAny>, expected: &str) -> PyErr {
+    py::<()>(Err(pipe_core::Error::invalid(name, shown(obj), expected))).unwrap_err()
+}
+
+/// The repr of `obj`, shortened to 80 characters.
+pub(crate) fn shown(obj: &Bound<'_, PyAny>) -> String {
     let mut shown = obj
         .repr()
         .map(|r| r.to_string())
@@ -21,7 +46,7 @@ pub(crate) fn type_error(name: &'static str, obj: &Bound<'_, PyAny>, expected: &
     if shown.chars().count() > 80 {
         shown = shown.chars().take(77).collect::<String>() + "...";
     }
-    py::<()>(Err(pipe_core::Error::invalid(name, shown, expected))).unwrap_err()
+    shown
 }
 
 /// Loads NumPy's C API and rust-numpy's borrow checker once, at import. They are
@@ -76,8 +101,27 @@ fn is_numpy(obj: &Bound<'_, PyAny>, names: &[&str]) -> bool {
             .unwrap_or(false)
 }
 
-/// A real number (int, float or a NumPy integer or float scalar; not a bool, a string or
-/// a complex, which would silently lose its imaginary part).
+/// The `(ndim, dtype.kind)` of a NumPy array or scalar (None for anything else).
+fn numpy_kind(obj: &Bound<'_, PyAny>) -> Option<(usize, char)> {
+    let ty = obj.get_type();
+    let module = ty.module().map(|m| m.to_string()).unwrap_or_default();
+    if module != "numpy" {
+        return None;
+    }
+    let ndim = obj.getattr("ndim").ok()?.extract::<usize>().ok()?;
+    let kind = obj
+        .getattr("dtype")
+        .ok()?
+        .getattr("kind")
+        .ok()?
+        .extract::<String>()
+        .ok()?;
+    Some((ndim, kind.chars().next().unwrap_or('?')))
+}
+
+/// A real number (int, float, a NumPy integer or float scalar or a 0-d array of one; not
+/// a bool, a string, an array of one or more dimensions, or a complex, which would
+/// silently lose its imaginary part).
 pub fn f64_arg(name: &'static str, obj: &Bound<'_, PyAny>) -> PyResult<f64> {
     if obj.is_instance_of::<PyFloat>() {
         return obj.extract::<f64>();
@@ -94,6 +138,25 @@ pub fn f64_arg(name: &'static str, obj: &Bound<'_, PyAny>) -> PyResult<f64> {
     }
     if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBytes>() {
         return Err(type_error(name, obj, "a real number (not a string)"));
+    }
+    match numpy_kind(obj) {
+        Some((ndim, _)) if ndim > 0 => {
+            return Err(type_error(
+                name,
+                obj,
+                "a real number (not an array: pass one value)",
+            ))
+        }
+        Some((_, 'b')) => return Err(type_error(name, obj, "a real number (not a bool)")),
+        Some((_, 'c')) => {
+            return Err(type_error(
+                name,
+                obj,
+                "a real number (not a complex number)",
+            ))
+        }
+        Some((_, 'i' | 'u' | 'f')) | None => {}
+        Some(_) => return Err(type_error(name, obj, "a real number")),
     }
     match obj.extract::<f64>() {
         Ok(x) => Ok(x),
@@ -116,13 +179,21 @@ pub fn opt_f64_arg(name: &'static str, obj: &Bound<'_, PyAny>) -> PyResult<Optio
     }
 }
 
-/// A non-negative integer (int or NumPy integer; not a bool, a float or a string).
+/// A non-negative integer (int, a NumPy integer or a 0-d integer array; not a bool, a
+/// float or a string).
 pub fn usize_arg(name: &'static str, obj: &Bound<'_, PyAny>) -> PyResult<usize> {
-    if is_bool(obj) {
+    if is_bool(obj) || matches!(numpy_kind(obj), Some((_, 'b'))) {
         return Err(type_error(name, obj, "an integer >= 0 (not a bool)"));
     }
     if obj.is_instance_of::<PyFloat>() || is_complex(obj) || obj.is_instance_of::<PyString>() {
         return Err(type_error(name, obj, "an integer >= 0"));
+    }
+    if matches!(numpy_kind(obj), Some((n, _)) if n > 0) {
+        return Err(type_error(
+            name,
+            obj,
+            "an integer >= 0 (not an array: pass one value)",
+        ));
     }
     // int, NumPy integers and anything with __index__
     let index = obj
@@ -132,6 +203,55 @@ pub fn usize_arg(name: &'static str, obj: &Bound<'_, PyAny>) -> PyResult<usize> 
         .extract()
         .map_err(|_| type_error(name, obj, "an integer >= 0 that fits in 64 bits"))?;
     usize::try_from(v).map_err(|_| type_error(name, obj, "an integer >= 0 that fits in 64 bits"))
+}
+
+/// A text (a str, or a subclass such as `numpy.str_`); `expected` says what it should be.
+pub fn text_arg(name: &'static str, obj: &Bound<'_, PyAny>, expected: &str) -> PyResult<String> {
+    match obj.cast::<PyString>() {
+        Ok(s) => Ok(s.to_str()?.to_owned()),
+        Err(_) => Err(type_error(name, obj, expected)),
+    }
+}
+
+/// A choice by name (a str among the names of a `named_enum!`): the argument name and the
+/// choices come from the enum's one declaration; anything but a str is refused with the
+/// same message as an unknown name.
+pub fn choice_arg<T: Named>(obj: &Bound<'_, PyAny>) -> PyResult<T> {
+    let s = text_arg(T::ARG, obj, &T::expected())?;
+    py(T::parse(&s))
+}
+
+/// A flag (a bool or `numpy.bool_`; not an int, which may be a count given by mistake).
+pub fn bool_arg(name: &'static str, obj: &Bound<'_, PyAny>) -> PyResult<bool> {
+    if obj.is_instance_of::<PyBool>() {
+        return obj.extract::<bool>();
+    }
+    if is_bool(obj) || matches!(numpy_kind(obj), Some((0, 'b'))) {
+        return obj.is_truthy();
+    }
+    Err(type_error(name, obj, "True or False"))
+}
+
+/// A sequence of texts (not a str itself), of at most [`MAX_SEQUENCE`] items;
+/// `expected` says what each should be.
+pub fn text_vec_arg(
+    name: &'static str,
+    obj: &Bound<'_, PyAny>,
+    expected: &str,
+) -> PyResult<Vec<String>> {
+    let whole = || type_error(name, obj, &format!("a sequence of {expected}"));
+    if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBytes>() {
+        return Err(whole());
+    }
+    let mut out = Vec::new();
+    for item in obj.try_iter().map_err(|_| whole())? {
+        if out.len() == MAX_SEQUENCE {
+            return Err(whole());
+        }
+        let item = item?;
+        out.push(text_arg(name, &item, expected)?);
+    }
+    Ok(out)
 }
 
 /// At most this many values in a sequence argument (actuator positions lie on distinct
@@ -164,7 +284,8 @@ pub fn f64_vec_arg(name: &'static str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f
     Ok(out)
 }
 
-/// A one-dimensional float64 NumPy array, copied.
+/// A one-dimensional float64 NumPy array, copied (the Python layer makes one from any
+/// array-like, naming the argument).
 pub fn f64_array_arg(name: &'static str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     let a: numpy::PyReadonlyArray1<'_, f64> = obj
         .extract()
@@ -285,4 +406,59 @@ pub fn _rebuild<'py>(
     kwargs: &Bound<'py, PyDict>,
 ) -> PyResult<Bound<'py, PyAny>> {
     cls.call((), Some(kwargs))
+}
+
+// --------------------------------------------------------------------------------------
+// The same converters for the Python package's own arguments
+// --------------------------------------------------------------------------------------
+
+/// An argument name from Python as a `&'static str` (the core's errors hold static
+/// names): each distinct name is kept once, for the life of the process (the names are
+/// those written in the package's code, a bounded set).
+fn static_name(name: &str) -> &'static str {
+    use std::collections::HashSet;
+    use std::sync::{Mutex, OnceLock};
+    static NAMES: OnceLock<Mutex<HashSet<&'static str>>> = OnceLock::new();
+    let mut set = NAMES
+        .get_or_init(|| Mutex::new(HashSet::new()))
+        .lock()
+        .unwrap_or_else(|e| e.into_inner());
+    if let Some(s) = set.get(name) {
+        return s;
+    }
+    let s: &'static str = Box::leak(name.to_owned().into_boxed_str());
+    set.insert(s);
+    s
+}
+
+/// `value` as a float by [`f64_arg`], or an `InvalidParameterError` naming `name`.
+#[pyfunction]
+pub fn _real(name: &str, value: &Bound<'_, PyAny>) -> PyResult<f64> {
+    f64_arg(static_name(name), value)
+}
+
+/// `value` as an int >= 0 by [`usize_arg`], or an `InvalidParameterError` naming `name`.
+#[pyfunction]
+pub fn _integer(name: &str, value: &Bound<'_, PyAny>) -> PyResult<usize> {
+    usize_arg(static_name(name), value)
+}
+
+/// `value` as a str by [`text_arg`] (`expected`: what it should be), or an
+/// `InvalidParameterError` naming `name`.
+#[pyfunction]
+pub fn _text(name: &str, value: &Bound<'_, PyAny>, expected: &str) -> PyResult<String> {
+    text_arg(static_name(name), value, expected)
+}
+
+/// `value` as a bool by [`bool_arg`], or an `InvalidParameterError` naming `name`.
+#[pyfunction]
+pub fn _flag(name: &str, value: &Bound<'_, PyAny>) -> PyResult<bool> {
+    bool_arg(static_name(name), value)
+}
+
+/// `value` as a list of floats by [`f64_vec_arg`] (a 1-D array or sequence; at most
+/// [`MAX_SEQUENCE`] values), or an `InvalidParameterError` naming `name`.
+#[pyfunction]
+pub fn _reals(name: &str, value: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    f64_vec_arg(static_name(name), value)
 }

@@ -21,7 +21,7 @@ mod stepper;
 #[pyo3::pymodule]
 mod _core {
     #[pymodule_export]
-    use super::conversion::_rebuild;
+    use super::conversion::{_flag, _integer, _real, _reals, _rebuild, _text};
     #[pymodule_export]
     use super::error::{DivergenceError, InvalidParameterError, NoInstabilityError, SolverError};
     #[pymodule_export]

@@ -1,14 +1,18 @@
 //! The linear model (Appendix (A5)–(A6)): global matrices, eigenvalues and modes,
 //! stability boundaries, the static start, and the linearised closed loop (§3, (21)).
 
-use numpy::{Complex64, IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
+use numpy::{Complex64, IntoPyArray, PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 
-use crate::conversion::{complex_array, faer_to_numpy};
+use crate::conversion::{
+    choice_arg, complex_array, f64_arg, f64_array_arg, f64_vec_arg, faer_to_numpy, text_arg,
+    text_vec_arg, type_error, usize_arg,
+};
 use crate::error::{self, py};
 use crate::pipe::{CoreControl, CorePipe};
 use pipe_core::linear;
 use pipe_core::model::params::Section;
+use pipe_core::numerics::newmark::IntegratorKind;
 use pipe_core::spec::Integrator;
 use pipe_core::Monitor;
 use pipe_core::{Formulation, Model};
@@ -25,16 +29,16 @@ fn section(p: &CorePipe, v: f64) -> PyResult<Section> {
 pub fn global_matrices<'py>(
     py_: Python<'py>,
     pipe: &CorePipe,
-    flow_speed: f64,
-    formulation: &str,
-    displacement: Option<PyReadonlyArray1<'py, f64>>,
+    flow_speed: &Bound<'py, PyAny>,
+    formulation: &Bound<'py, PyAny>,
+    displacement: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let m = Model::new(
-        section(pipe, flow_speed)?,
-        py(Formulation::parse(formulation))?,
+        section(pipe, f64_arg("flow_speed", flow_speed)?)?,
+        choice_arg::<Formulation>(formulation)?,
     );
     let (mm, cc, kk) = match &displacement {
-        Some(d) => py(m.matrices_at(d.as_slice()?))?,
+        Some(d) => py(m.matrices_at(&f64_array_arg("displacement", d)?))?,
         None => m.linear_matrices(),
     };
     Ok((
@@ -51,9 +55,9 @@ pub fn global_matrices<'py>(
 pub fn modes<'py>(
     py_: Python<'py>,
     pipe: &CorePipe,
-    flow_speed: f64,
+    flow_speed: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let s = section(pipe, flow_speed)?;
+    let s = section(pipe, f64_arg("flow_speed", flow_speed)?)?;
     let md = interruptible_detached(py_, move || linear::modes(&s))?.map_err(error::CoreError)?;
     let n = pipe.inner.n_dof();
     let lam: Vec<Complex64> = md
@@ -79,9 +83,9 @@ pub fn modes<'py>(
 pub fn eigenvalues<'py>(
     py_: Python<'py>,
     pipe: &CorePipe,
-    flow_speed: f64,
+    flow_speed: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let s = section(pipe, flow_speed)?;
+    let s = section(pipe, f64_arg("flow_speed", flow_speed)?)?;
     let (lam, axial) = py(interruptible_detached(py_, move || {
         linear::eigenvalues(&s)
     })?)?;
@@ -158,22 +162,42 @@ fn interruptible_detached<T: Send + 'static>(
     }
 }
 
+/// The integrator by name with its parameters (β, γ for Newmark; ρ∞ for generalized-α).
+fn integrator_arg(
+    name: &Bound<'_, PyAny>,
+    beta: &Bound<'_, PyAny>,
+    gamma: &Bound<'_, PyAny>,
+    rho_inf: &Bound<'_, PyAny>,
+) -> PyResult<Integrator> {
+    py(Integrator::parse(
+        &text_arg("integrator", name, &IntegratorKind::expected())?,
+        f64_arg("beta", beta)?,
+        f64_arg("gamma", gamma)?,
+        f64_arg("rho_inf", rho_inf)?,
+    ))
+}
+
 fn boundary_tuple(b: linear::Boundary) -> (f64, bool, f64) {
     (b.speed, b.lost, b.omega)
 }
 
-/// The search options; a negative `n_scan` is refused with its own value.
-fn search(resolution: f64, n_scan: Option<i64>) -> PyResult<linear::Search> {
+/// The search options: `resolution` a real number, `n_scan` None or an integer (one
+/// that is negative or beyond 64 bits is refused with its own value; the core checks
+/// the range).
+fn search(
+    resolution: &Bound<'_, PyAny>,
+    n_scan: Option<&Bound<'_, PyAny>>,
+) -> PyResult<linear::Search> {
+    let resolution = f64_arg("resolution", resolution)?;
     let n_scan = match n_scan {
-        None => None,
-        Some(n) if n < 0 => {
-            return py(Err(pipe_core::Error::invalid(
+        Some(n) if !n.is_none() => Some(usize_arg("n_scan", n).map_err(|_| {
+            type_error(
                 "n_scan",
                 n,
-                format!("an integer in [2, {}] (or None)", linear::MAX_SCAN_STEPS),
-            )))
-        }
-        Some(n) => Some(usize::try_from(n).unwrap_or(usize::MAX)),
+                &format!("an integer in [2, {}] (or None)", linear::MAX_SCAN_STEPS),
+            )
+        })?),
+        _ => None,
     };
     Ok(linear::Search { resolution, n_scan })
 }
@@ -182,13 +206,14 @@ fn search(resolution: f64, n_scan: Option<i64>) -> PyResult<linear::Search> {
 /// resolution Δu = `resolution` (see `pipe_core::linear`).
 #[pyfunction]
 #[pyo3(signature = (pipe, v_max, resolution))]
-pub fn critical_flow_speed(
-    py_: Python<'_>,
+pub fn critical_flow_speed<'py>(
+    py_: Python<'py>,
     pipe: &CorePipe,
-    v_max: f64,
-    resolution: f64,
+    v_max: &Bound<'py, PyAny>,
+    resolution: &Bound<'py, PyAny>,
 ) -> PyResult<(f64, bool, f64)> {
     let family = linear::SpeedFamily::pipe(&pipe.inner);
+    let v_max = f64_arg("v_max", v_max)?;
     let opts = search(resolution, None)?;
     let b = interruptible(py_, |monitor| {
         linear::critical_speed(&family, v_max, "v_max", "flow_speed", &opts, monitor)
@@ -199,15 +224,16 @@ pub fn critical_flow_speed(
 /// Every (v, lost, ω) where stability changes in (0, v_max].
 #[pyfunction]
 #[pyo3(signature = (pipe, v_max, resolution, n_scan))]
-pub fn stability_boundaries(
-    py_: Python<'_>,
+pub fn stability_boundaries<'py>(
+    py_: Python<'py>,
     pipe: &CorePipe,
-    v_max: f64,
-    resolution: f64,
-    n_scan: Option<i64>,
+    v_max: &Bound<'py, PyAny>,
+    resolution: &Bound<'py, PyAny>,
+    n_scan: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Vec<(f64, bool, f64)>> {
     let family = linear::SpeedFamily::pipe(&pipe.inner);
-    let opts = search(resolution, n_scan)?;
+    let v_max = f64_arg("v_max", v_max)?;
+    let opts = search(resolution, n_scan.as_ref())?;
     let b = interruptible(py_, |monitor| {
         linear::stability_boundaries(&family, v_max, "v_max", &opts, monitor)
     })?;
@@ -217,14 +243,18 @@ pub fn stability_boundaries(
 /// Dimensionless form (EI = L = μp + μf = 1): first loss of stability in u, (u, lost, ω).
 #[pyfunction]
 #[pyo3(signature = (beta, n_elements, u_max, resolution))]
-pub fn dimensionless_critical_speed(
-    py_: Python<'_>,
-    beta: f64,
-    n_elements: usize,
-    u_max: f64,
-    resolution: f64,
+pub fn dimensionless_critical_speed<'py>(
+    py_: Python<'py>,
+    beta: &Bound<'py, PyAny>,
+    n_elements: &Bound<'py, PyAny>,
+    u_max: &Bound<'py, PyAny>,
+    resolution: &Bound<'py, PyAny>,
 ) -> PyResult<(f64, bool, f64)> {
-    let family = py(linear::SpeedFamily::dimensionless(beta, n_elements))?;
+    let family = py(linear::SpeedFamily::dimensionless(
+        f64_arg("beta", beta)?,
+        usize_arg("n_elements", n_elements)?,
+    ))?;
+    let u_max = f64_arg("u_max", u_max)?;
     let opts = search(resolution, None)?;
     let b = interruptible(py_, |monitor| {
         linear::critical_speed(&family, u_max, "u_max", "u", &opts, monitor)
@@ -235,16 +265,20 @@ pub fn dimensionless_critical_speed(
 /// Dimensionless form: every (u, lost, ω) in (0, u_max].
 #[pyfunction]
 #[pyo3(signature = (beta, n_elements, u_max, resolution, n_scan))]
-pub fn dimensionless_stability_boundaries(
-    py_: Python<'_>,
-    beta: f64,
-    n_elements: usize,
-    u_max: f64,
-    resolution: f64,
-    n_scan: Option<i64>,
+pub fn dimensionless_stability_boundaries<'py>(
+    py_: Python<'py>,
+    beta: &Bound<'py, PyAny>,
+    n_elements: &Bound<'py, PyAny>,
+    u_max: &Bound<'py, PyAny>,
+    resolution: &Bound<'py, PyAny>,
+    n_scan: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Vec<(f64, bool, f64)>> {
-    let family = py(linear::SpeedFamily::dimensionless(beta, n_elements))?;
-    let opts = search(resolution, n_scan)?;
+    let family = py(linear::SpeedFamily::dimensionless(
+        f64_arg("beta", beta)?,
+        usize_arg("n_elements", n_elements)?,
+    ))?;
+    let u_max = f64_arg("u_max", u_max)?;
+    let opts = search(resolution, n_scan.as_ref())?;
     let b = interruptible(py_, |monitor| {
         linear::stability_boundaries(&family, u_max, "u_max", &opts, monitor)
     })?;
@@ -255,11 +289,15 @@ pub fn dimensionless_stability_boundaries(
 #[pyfunction]
 pub fn dimensionless_eigenvalues<'py>(
     py_: Python<'py>,
-    u: f64,
-    beta: f64,
-    n_elements: usize,
+    u: &Bound<'py, PyAny>,
+    beta: &Bound<'py, PyAny>,
+    n_elements: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
-    let s = py(Section::dimensionless(u, beta, n_elements))?;
+    let s = py(Section::dimensionless(
+        f64_arg("u", u)?,
+        f64_arg("beta", beta)?,
+        usize_arg("n_elements", n_elements)?,
+    ))?;
     let lam = py(linear::bending_eigenvalues(&s))?;
     Ok(lam
         .iter()
@@ -298,6 +336,14 @@ pub fn deflection_with_tip_w<'py>(
     Ok((f, d.into_pyarray(py_)))
 }
 
+/// (multipliers, spectral radius, continuous-time eigenvalues, physical flags).
+type ClosedLoop<'py> = (
+    Bound<'py, PyArray1<Complex64>>,
+    f64,
+    Bound<'py, PyArray1<Complex64>>,
+    Bound<'py, PyArray1<bool>>,
+);
+
 /// Multipliers (complex, by decreasing modulus) and spectral radius of the linearised
 /// closed-loop step map about the straight state.
 #[pyfunction]
@@ -306,23 +352,20 @@ pub fn deflection_with_tip_w<'py>(
 pub fn closed_loop<'py>(
     py_: Python<'py>,
     pipe: &CorePipe,
-    flow_speed: f64,
-    dt: f64,
-    formulation: &str,
-    integrator: &str,
-    beta: f64,
-    gamma: f64,
-    rho_inf: f64,
+    flow_speed: &Bound<'py, PyAny>,
+    dt: &Bound<'py, PyAny>,
+    formulation: &Bound<'py, PyAny>,
+    integrator: &Bound<'py, PyAny>,
+    beta: &Bound<'py, PyAny>,
+    gamma: &Bound<'py, PyAny>,
+    rho_inf: &Bound<'py, PyAny>,
     control: Option<PyRef<'py, CoreControl>>,
-) -> PyResult<(
-    Bound<'py, PyArray1<Complex64>>,
-    f64,
-    Bound<'py, PyArray1<Complex64>>,
-    Bound<'py, PyArray1<bool>>,
-)> {
+) -> PyResult<ClosedLoop<'py>> {
+    let flow_speed = f64_arg("flow_speed", flow_speed)?;
+    let dt = f64_arg("dt", dt)?;
     let s = section(pipe, flow_speed)?;
-    let form = py(Formulation::parse(formulation))?;
-    let integrator = py(Integrator::parse(integrator, beta, gamma, rho_inf))?;
+    let form = choice_arg::<Formulation>(formulation)?;
+    let integrator = integrator_arg(integrator, beta, gamma, rho_inf)?;
     let spec = match &control {
         Some(c) => Some(py(c.inner.resolve_for(
             &pipe.inner,
@@ -351,9 +394,10 @@ pub fn closed_loop<'py>(
 pub fn output_matrix<'py>(
     py_: Python<'py>,
     pipe: &CorePipe,
-    outputs: Vec<String>,
+    outputs: &Bound<'py, PyAny>,
 ) -> PyResult<(Bound<'py, PyAny>, Vec<String>, Vec<&'static str>)> {
     use pipe_core::control::sensors::{output_rows, Output};
+    let outputs = text_vec_arg("outputs", outputs, Output::FORMS)?;
     let outs = outputs
         .iter()
         .map(|s| py(Output::parse(s)))
@@ -398,20 +442,22 @@ type Plant<'py> = (
 pub fn discrete_plant<'py>(
     py_: Python<'py>,
     pipe: &CorePipe,
-    flow_speed: f64,
-    dt: f64,
-    formulation: &str,
-    integrator: &str,
-    beta: f64,
-    gamma: f64,
-    rho_inf: f64,
-    actuators: Vec<f64>,
+    flow_speed: &Bound<'py, PyAny>,
+    dt: &Bound<'py, PyAny>,
+    formulation: &Bound<'py, PyAny>,
+    integrator: &Bound<'py, PyAny>,
+    beta: &Bound<'py, PyAny>,
+    gamma: &Bound<'py, PyAny>,
+    rho_inf: &Bound<'py, PyAny>,
+    actuators: &Bound<'py, PyAny>,
 ) -> PyResult<Plant<'py>> {
+    let flow_speed = f64_arg("flow_speed", flow_speed)?;
+    let dt = f64_arg("dt", dt)?;
     let s = section(pipe, flow_speed)?;
-    let form = py(Formulation::parse(formulation))?;
-    let integrator = py(Integrator::parse(integrator, beta, gamma, rho_inf))?;
+    let form = choice_arg::<Formulation>(formulation)?;
+    let integrator = integrator_arg(integrator, beta, gamma, rho_inf)?;
     py(integrator.coeffs(dt))?;
-    let nodes = nodes_of(pipe, &actuators)?;
+    let nodes = nodes_of(pipe, &f64_vec_arg("actuators", actuators)?)?;
     let p =
         py(py_.detach(|| {
             pipe_core::control::design::discrete_plant(&s, form, dt, integrator, &nodes)
@@ -432,18 +478,20 @@ pub fn discrete_plant<'py>(
 pub fn closed_loop_base<'py>(
     py_: Python<'py>,
     pipe: &CorePipe,
-    flow_speed: f64,
-    dt: f64,
-    formulation: &str,
-    integrator: &str,
-    beta: f64,
-    gamma: f64,
-    rho_inf: f64,
+    flow_speed: &Bound<'py, PyAny>,
+    dt: &Bound<'py, PyAny>,
+    formulation: &Bound<'py, PyAny>,
+    integrator: &Bound<'py, PyAny>,
+    beta: &Bound<'py, PyAny>,
+    gamma: &Bound<'py, PyAny>,
+    rho_inf: &Bound<'py, PyAny>,
     control: PyRef<'py, CoreControl>,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, bool)> {
+    let flow_speed = f64_arg("flow_speed", flow_speed)?;
+    let dt = f64_arg("dt", dt)?;
     let s = section(pipe, flow_speed)?;
-    let form = py(Formulation::parse(formulation))?;
-    let integrator = py(Integrator::parse(integrator, beta, gamma, rho_inf))?;
+    let form = choice_arg::<Formulation>(formulation)?;
+    let integrator = integrator_arg(integrator, beta, gamma, rho_inf)?;
     let spec = py(control
         .inner
         .resolve_for(&pipe.inner, flow_speed, form, integrator, dt))?;
@@ -463,9 +511,9 @@ pub fn closed_loop_base<'py>(
 pub fn actuator_matrix<'py>(
     py_: Python<'py>,
     pipe: &CorePipe,
-    actuators: Vec<f64>,
+    actuators: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let nodes = nodes_of(pipe, &actuators)?;
+    let nodes = nodes_of(pipe, &f64_vec_arg("actuators", actuators)?)?;
     let (n, r) = (pipe.inner.n_dof(), nodes.len());
     let mut h = vec![0.0; n * r];
     for (i, k) in nodes.iter().enumerate() {

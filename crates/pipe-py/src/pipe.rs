@@ -4,7 +4,9 @@
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::conversion::{f64_arg, f64_vec_arg, opt_f64_arg, reduce_with, usize_arg};
+use crate::conversion::{
+    choice_arg, f64_arg, f64_vec_arg, opt_f64_arg, reduce_with, text_vec_arg, usize_arg,
+};
 use crate::error::py;
 use pipe_core::control::sensors::{Feedback, Gain, Output, Sensing};
 use pipe_core::control::{ControlLaw, Weighting};
@@ -32,8 +34,8 @@ impl CorePipe {
         pipe_density: &Bound<'_, PyAny>,
         fluid_density: &Bound<'_, PyAny>,
         n_elements: &Bound<'_, PyAny>,
-        inertia: &str,
-        orientation: &str,
+        inertia: &Bound<'_, PyAny>,
+        orientation: &Bound<'_, PyAny>,
         gravity: &Bound<'_, PyAny>,
         internal_damping: &Bound<'_, PyAny>,
         external_damping: &Bound<'_, PyAny>,
@@ -60,8 +62,8 @@ impl CorePipe {
             pipe_density: f64_arg("pipe_density", pipe_density)?,
             fluid_density: f64_arg("fluid_density", fluid_density)?,
             n_elements: n,
-            inertia: py(Inertia::parse(inertia))?,
-            orientation: py(Orientation::parse(orientation))?,
+            inertia: choice_arg::<Inertia>(inertia)?,
+            orientation: choice_arg::<Orientation>(orientation)?,
             gravity: f64_arg("gravity", gravity)?,
             internal_damping: f64_arg("internal_damping", internal_damping)?,
             external_damping: f64_arg("external_damping", external_damping)?,
@@ -199,10 +201,10 @@ impl CoreControl {
         w: &Bound<'_, PyAny>,
         t_on: &Bound<'_, PyAny>,
         max_moment: &Bound<'_, PyAny>,
-        law: &str,
-        weighting: &str,
+        law: &Bound<'_, PyAny>,
+        weighting: &Bound<'_, PyAny>,
         gain: Option<Bound<'_, PyAny>>,
-        sensors: Vec<String>,
+        sensors: &Bound<'_, PyAny>,
         noise: &Bound<'_, PyAny>,
         delay: &Bound<'_, PyAny>,
         seed: &Bound<'_, PyAny>,
@@ -210,6 +212,11 @@ impl CoreControl {
         estimator: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let gain = matrix_arg("gain", gain.as_ref(), "(r, m)")?;
+        let sensors = text_vec_arg(
+            "sensors",
+            sensors,
+            &format!("{} or \"state\"", Output::FORMS),
+        )?;
         let estimator = matrix_arg("estimator", estimator.as_ref(), "(n_z, m)")?;
         let sensing = if sensors.len() == 1 && sensors[0] == "state" {
             Sensing::State
@@ -235,8 +242,8 @@ impl CoreControl {
             w: f64_arg("w", w)?,
             t_on: f64_arg("t_on", t_on)?,
             max_moment: opt_f64_arg("max_moment", max_moment)?,
-            law: py(ControlLaw::parse(law))?,
-            weighting: py(Weighting::parse(weighting))?,
+            law: choice_arg::<ControlLaw>(law)?,
+            weighting: choice_arg::<Weighting>(weighting)?,
             feedback,
             lag: opt_f64_arg("lag", lag)?,
         };

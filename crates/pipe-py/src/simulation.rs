@@ -11,10 +11,14 @@ use std::time::Duration;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::conversion::{f64_arg, f64_array_arg, outcome_dict, reduce_with, usize_arg};
+use crate::conversion::{
+    choice_arg, f64_arg, f64_array_arg, outcome_dict, reduce_with, text_arg, text_vec_arg,
+    usize_arg,
+};
 use crate::error::{py, CoreError};
 use crate::pipe::{CoreControl, CorePipe};
 use pipe_core::model::assembly::Formulation;
+use pipe_core::numerics::newmark::IntegratorKind;
 use pipe_core::run::{run_many, Failure, Monitor, Outcome, CHECK_EVERY};
 use pipe_core::spec::{self as core, Corrector, Cpu, FlowSpeed, Integrator, Limits, Record, Start};
 
@@ -71,11 +75,11 @@ simulation_keywords! {
     keywords {
         pipe: PyRef<'_, CorePipe> => pipe: pipe.inner.clone(),
         flow_speed: &Bound<'_, PyAny> => flow_speed: flow_speed_arg(flow_speed)?,
-        formulation: &str => formulation: py(Formulation::parse(formulation))?,
+        formulation: &Bound<'_, PyAny> => formulation: choice_arg::<Formulation>(formulation)?,
         dt: &Bound<'_, PyAny> => dt: f64_arg("dt", dt)?,
         n_steps: &Bound<'_, PyAny> => n_steps: usize_arg("n_steps", n_steps)?,
-        integrator: &str => integrator: py(Integrator::parse(
-            integrator,
+        integrator: &Bound<'_, PyAny> => integrator: py(Integrator::parse(
+            &text_arg("integrator", integrator, &IntegratorKind::expected())?,
             f64_arg("beta", beta)?,
             f64_arg("gamma", gamma)?,
             f64_arg("rho_inf", rho_inf)?,
@@ -84,7 +88,7 @@ simulation_keywords! {
         gamma: &Bound<'_, PyAny>,
         rho_inf: &Bound<'_, PyAny>,
         iterations: &Bound<'_, PyAny> => iterations: usize_arg("iterations", iterations)?,
-        corrector: &str => corrector: py(Corrector::parse(corrector))?,
+        corrector: &Bound<'_, PyAny> => corrector: choice_arg::<Corrector>(corrector)?,
         control: Option<PyRef<'_, CoreControl>> => control: control.as_ref().map(|c| c.inner.clone()),
         initial_tip_displacement: &Bound<'_, PyAny>,
         initial_displacement: Option<Bound<'_, PyAny>>
@@ -93,7 +97,10 @@ simulation_keywords! {
             Some(b) => Some(f64_array_arg("base_acceleration", b)?),
             None => None,
         },
-        record: Vec<String> => record: py(Record::parse(&record, usize_arg("every", every)?))?,
+        record: &Bound<'_, PyAny> => record: py(Record::parse(
+            &text_vec_arg("record", record, &format!("channel names among {:?}", Record::NAMES))?,
+            usize_arg("every", every)?,
+        ))?,
         every: &Bound<'_, PyAny>,
         max_record_bytes: &Bound<'_, PyAny> => limits: Limits {
             max_record_bytes: usize_arg("max_record_bytes", max_record_bytes)?,
@@ -257,18 +264,13 @@ pub fn run_external<'py>(
                 py_.check_signals()?;
             }
             let out = law.call1((t, numpy::PyArray1::from_slice(py_, y)))?;
-            crate::conversion::f64_vec_arg("moment", &out)
+            law_moments(&law, &out, u.len(), t)
         };
         match call() {
-            Ok(f) if f.len() == u.len() => {
+            Ok(f) => {
                 u.copy_from_slice(&f);
                 Ok(())
             }
-            Ok(f) => Err(pipe_core::Error::DimensionMismatch {
-                name: "moment",
-                expected: u.len(),
-                found: f.len(),
-            }),
             Err(e) => {
                 raised = Some(e);
                 Err(pipe_core::Error::Interrupted {
@@ -283,6 +285,33 @@ pub fn run_external<'py>(
         return Err(e);
     }
     outcome_object(py_, res)
+}
+
+/// The moments a Python controller `law` returned (`out`, at time `t`) for `r`
+/// actuators: r finite real numbers, or an `InvalidParameterError` naming the law and
+/// showing its return value (not an argument the user never passed).
+pub fn law_moments(
+    law: &Bound<'_, PyAny>,
+    out: &Bound<'_, PyAny>,
+    r: usize,
+    t: f64,
+) -> PyResult<Vec<f64>> {
+    let f = crate::conversion::f64_vec_arg("law", out).ok();
+    match f {
+        Some(f) if f.len() == r && f.iter().all(|x| x.is_finite()) => Ok(f),
+        _ => py(Err(pipe_core::Error::invalid(
+            "law",
+            format!(
+                "{} (the control law's return value at t = {t} s: {})",
+                crate::conversion::shown(law),
+                crate::conversion::shown(out)
+            ),
+            format!(
+                "a callable (t, y) that returns {r} finite moment{} [N·m], one per actuator",
+                if r == 1 { "" } else { "s" }
+            ),
+        ))),
+    }
 }
 
 /// A run's result as Python sees it: the outcome dict, or (exception, partial outcome dict
