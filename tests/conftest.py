@@ -39,6 +39,7 @@ def _close_figures():
 TIME_BUDGETS: dict[str, float] = {
     "tests/test_robustness.py": 90,  # regression cases, Ctrl-C in subprocesses
     "tests/test_fuzz.py": 30,  # ~1 600 generated inputs in a memory-limited worker
+    "tests/test_arguments.py": 10,  # the argument conversion; Stepper.run under RLIMIT_AS and Ctrl-C
     "tests/test_paper.py": 60,  # the paper's claims on short horizons, the report
     "tests/test_numerics.py": 40,
     "tests/test_cli.py": 30,

@@ -238,6 +238,53 @@ def probe_design(kw):
         return []
     return check_result(res, sim)
 
+HOSTILE = dict(
+    numpy=lambda v: {"f8": np.float64(v), "f4": np.float32(v), "0d": np.array(v), "1el": np.array([v]),
+                     "2d": np.array([[v]]), "i8": np.int64(int(v)) if float(v).is_integer() else np.float64(v)},
+)
+
+def hostile(x):
+    """A value of the argument tree: ("np", kind, v) builds a NumPy value in the worker."""
+    if isinstance(x, tuple) and len(x) == 3 and x[0] == "np":
+        return HOSTILE["numpy"](x[2])[x[1]]
+    if isinstance(x, dict):
+        return {k: hostile(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [hostile(v) for v in x]
+    return x
+
+def probe_args(kw):
+    """One call of the API with hostile argument types (wrong-typed text, bools, NumPy
+    scalars and arrays, huge counts); a result passes cheap checks."""
+    what, a = kw["what"], hostile(kw["args"])
+    p = pf.Pipe.lin_tsai_1997(n_elements=2)
+    if what == "pipe":
+        pf.Pipe.lin_tsai_1997(**a)
+    elif what == "control":
+        pf.Control(**a)
+    elif what == "simulation":
+        sim = pf.Simulation(p, a.pop("flow_speed", 22.0), a.pop("duration", 0.004), **a)
+        assert sim.n_steps >= 1
+    elif what == "step":
+        s = pf.Simulation(p, 22.0, 0.004, record=["tip"]).stepper()
+        s.step(*a.get("args", ()), **a.get("kwargs", {}))
+        if not finite(s.displacement):
+            return ["a non-finite state after a step"]
+    elif what == "run":
+        s = pf.Simulation(p, 22.0, 0.004, **a["options"]).stepper()
+        out = s.run(a["n"])
+        if out["t"].shape != (int(a["n"]),):
+            return [f"run({a['n']!r}) gave {out['t'].shape[0]} samples"]
+    elif what == "linear":
+        fn = dict(eigenvalues=pf.eigenvalues, global_matrices=pf.global_matrices, closed_loop=pf.closed_loop,
+                  critical_flow_speed=pf.critical_flow_speed, stability_boundaries=pf.stability_boundaries,
+                  dimensionless_critical_speed=pf.dimensionless_critical_speed)[a.pop("fn")]
+        args = a.pop("args", ())
+        fn(*((p,) if fn is not pf.dimensionless_critical_speed else ()), *args, **a)
+    else:
+        raise AssertionError(what)
+    return []
+
 PROBES = {k[6:]: v for k, v in globals().items() if k.startswith("probe_")}
 
 def send(obj):
@@ -363,6 +410,7 @@ _ALLOWED = {
     "static": _VALUE + ("SolverError",), "linear": _VALUE + ("SolverError",), "sweep": _VALUE,
     "base": _VALUE + ("TypeError",), "spectrum": _VALUE + ("TypeError",), "load": ("ResultFileError",),
     "design": _VALUE + ("SolverError", "TypeError"),
+    "args": _VALUE + ("NoInstabilityError",),
 }
 
 
@@ -409,6 +457,8 @@ def run_probe(worker, probe, kw, *, names=None):
     assert any(c in mro for c in allowed), f"{probe}({kw!r:.500}): {qualname} is not documented: {message}"
     if any(c in mro for c in ("ValueError", "TypeError")) and "ResultFileError" not in mro:
         wanted = (names if names is not None else _names(kw)) | _API_NAMES
+        if not any(f"`{n}`" in message for n in wanted):
+            COUNTS["errors not naming the argument"] += 1
         assert any(f"`{n}`" in message for n in wanted), \
             f"{probe}({kw!r:.500}): {short} does not name its argument: {message}"
     elif "ResultFileError" in mro:
@@ -666,6 +716,101 @@ def test_fuzz_load_of_a_mutated_file_is_a_checked_result_or_a_result_file_error(
     run_probe(worker, "load", dict(data=blob))
 
 
+# --------------------------------------------------------------------------------------
+# R-fuzz: hostile argument types (the one conversion layer)
+# --------------------------------------------------------------------------------------
+
+#: Values for a text option that are not a str (and a str subclass, which is accepted).
+_NOT_TEXT = [1.0, None, 1j, 1, True, b"exact", ["exact"], ("np", "f8", 1.0), ("np", "1el", 1.0), {"a": 1},
+             np.str_("paper")]
+
+
+def numpy_number(v):
+    """A NumPy form of the number v: a scalar, a 0-d array, a 1-element or 2-D array."""
+    return st.sampled_from(["f8", "f4", "0d", "1el", "2d", "i8"]).map(lambda kind: ("np", kind, v))
+
+
+_BOOLS = [True, False, np.bool_(True), ("np", "0d", True)]
+
+
+def number(typical):
+    """A number option: typical, a NumPy form of it, a bool, a complex or a string."""
+    return st.one_of(typical, typical.flatmap(numpy_number), st.sampled_from(_BOOLS + [1j, "1.0", None]))
+
+
+_TEXT_OPTIONS = {"pipe": ["inertia", "orientation"], "control": ["weighting", "law"],
+                 "simulation": ["formulation", "integrator", "corrector", "scheme"]}
+
+
+@settings(max_examples=120, **_FUZZ)
+@given(data=st.data(), what=st.sampled_from(["pipe", "control", "simulation"]))
+def test_fuzz_args_wrong_typed_text_options_are_refused_naming_them(worker, data, what):
+    name = data.draw(st.sampled_from(_TEXT_OPTIONS[what]))
+    args = {name: data.draw(st.sampled_from(_NOT_TEXT))}
+    if what == "simulation" and name != "scheme":
+        args["scheme"] = "custom"
+    if what == "simulation" and data.draw(st.booleans()):
+        args["record"] = data.draw(st.sampled_from([[1], "tip", ["tip", None], [("np", "f8", 1.0)]]))
+    run_probe(worker, "args", dict(what=what, args=args), names=set(args))
+
+
+_NUMBER_OPTIONS = {
+    "pipe": {"length": real(0.3, 1.0), "n_elements": st.integers(1, 4), "tip_mass": real(0.0, 0.1)},
+    "control": {"q_over_w": real(0.0, 10.0), "w": real(0.1, 2.0), "t_on": real(0.0, 0.01), "delay": st.integers(0, 2),
+                "actuators": st.just(0.5)},
+    "simulation": {"flow_speed": real(0.0, 30.0), "dt": st.just(1e-3), "initial_tip_displacement": real(0.0, 0.05),
+                   "every": st.integers(1, 3), "max_record_bytes": st.just(2**30)},
+}
+
+
+@settings(max_examples=150, **_FUZZ)
+@given(data=st.data(), what=st.sampled_from(["pipe", "control", "simulation"]))
+def test_fuzz_args_numpy_scalars_arrays_and_bools_are_numbers_or_refused_naming_them(worker, data, what):
+    name = data.draw(st.sampled_from(sorted(_NUMBER_OPTIONS[what])))
+    args = {name: data.draw(number(_NUMBER_OPTIONS[what][name]))}
+    run_probe(worker, "args", dict(what=what, args=args), names=set(args))
+
+
+@settings(max_examples=80, **_FUZZ)
+@given(fn=st.sampled_from(["eigenvalues", "global_matrices", "closed_loop", "critical_flow_speed",
+                           "stability_boundaries", "dimensionless_critical_speed", "step"]),
+       value=number(real(0.0, 25.0)), res=number(st.sampled_from([0.01, 0.05, 0.2])),
+       text=st.sampled_from(_NOT_TEXT + ["paper"]))
+def test_fuzz_args_linear_analyses_and_step_convert_numbers_and_texts_naming_them(worker, fn, value, res, text):
+    if fn == "step":
+        kw = dict(what="step", args={"args": [value]})
+        names = {"base_acceleration"}
+    elif fn in ("eigenvalues", "closed_loop"):
+        kw = dict(what="linear", args={"fn": fn, "args": [value]})
+        names = {"flow_speed"}
+    elif fn == "global_matrices":
+        kw = dict(what="linear", args={"fn": fn, "args": [value], "formulation": text})
+        names = {"flow_speed", "formulation"}
+    elif fn == "dimensionless_critical_speed":
+        kw = dict(what="linear", args={"fn": fn, "args": [value], "u_max": 5.0})
+        names = {"beta"}
+    else:
+        kw = dict(what="linear", args={"fn": fn, "v_max": 30.0, "resolution": res})
+        names = {"resolution", "v_max"}
+    run_probe(worker, "args", kw, names=names)
+
+
+_HUGE_COUNTS = [0, 1, 7, 2**31, 10**9, 4 * 10**9, 2**63, 2**64, 10**30, -1, True, 1.0, "5",
+                ("np", "i8", 10**12), ("np", "1el", 3), ("np", "0d", 3)]
+
+
+@settings(max_examples=60, **_FUZZ)
+@given(n=st.sampled_from(_HUGE_COUNTS),
+       record=st.sampled_from([["tip"], ["displacement", "velocity", "acceleration", "bending_moment", "tip"], []]),
+       max_bytes=st.sampled_from([None, 2**20, 2**40]))
+def test_fuzz_args_huge_counts_on_stepper_run_are_refused_before_allocating(worker, n, record, max_bytes):
+    options = {"record": record}
+    if max_bytes is not None and max_bytes < 2**40:  # a raised limit is the RLIMIT's to refuse: MemoryError
+        options["max_record_bytes"] = max_bytes
+    run_probe(worker, "args", dict(what="run", args={"n": n, "options": options}),
+              names={"n_steps", "max_record_bytes"})
+
+
 def test_fuzz_totals_and_no_worker_deaths(worker):
     """The fuzz run as a whole: enough inputs, every outcome classified, no restarts."""
     if COUNTS["inputs"] == 0:
@@ -673,6 +818,8 @@ def test_fuzz_totals_and_no_worker_deaths(worker):
     print(f"\nfuzz: {COUNTS['inputs']} inputs, {COUNTS['results']} results, {COUNTS['clean errors']} clean errors "
           f"({dict(_ERRORS_BY_TYPE.most_common())}), worker restarts {worker.restarts}")
     print("by probe:", {k: v for k, v in sorted(COUNTS.items()) if ":" in k})
+    print(f"errors not naming the argument: {COUNTS['errors not naming the argument']} of "
+          f"{COUNTS['clean errors']}")
     assert COUNTS["results"] + COUNTS["clean errors"] == COUNTS["inputs"]
     if COUNTS["inputs"] >= 1500:  # the whole suite ran
         assert COUNTS["results"] > 100 and COUNTS["clean errors"] > 100

@@ -442,7 +442,7 @@ class Control:
 
     def __post_init__(self) -> None:
         acts: Any = self.actuators  # a bare number is accepted too
-        if isinstance(acts, (int, float)) and not isinstance(acts, bool):
+        if isinstance(acts, numbers.Real) and not isinstance(acts, (bool, np.bool_)):
             acts = (acts,)
         law = self.law
         if isinstance(law, str) and law.startswith(_SAVED_PREFIX):
