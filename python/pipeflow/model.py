@@ -442,7 +442,7 @@ class Control:
 
     def __post_init__(self) -> None:
         acts: Any = self.actuators  # a bare number is accepted too
-        if isinstance(acts, numbers.Real) and not isinstance(acts, (bool, np.bool_)):
+        if isinstance(acts, (int, float, np.integer, np.floating)) and not isinstance(acts, bool):
             acts = (acts,)
         law = self.law
         if isinstance(law, str) and law.startswith(_SAVED_PREFIX):

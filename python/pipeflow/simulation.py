@@ -517,7 +517,8 @@ class Stepper:
     The simulation's ``duration`` does not limit the stepper, except that its base
     acceleration record (if any) must cover the steps taken. A stepper can be copied
     (:meth:`copy`, :func:`copy.copy`) and pickled: a checkpoint that continues bit for
-    bit.
+    bit. It may be shared between threads: a call made while another thread's
+    :meth:`run` holds the state waits for that run to finish (Ctrl-C still honoured).
 
     Parameters
     ----------
@@ -597,6 +598,13 @@ class Stepper:
         dict of str to ndarray
             The samples after each step: ``t`` (k,), ``cost_history`` (k,) and the
             simulation's recorded channels, time first.
+
+        Raises
+        ------
+        pipeflow.InvalidParameterError
+            ``n_steps`` is not an integer >= 0, its samples would exceed the simulation's
+            ``max_record_bytes`` (checked before anything is allocated), or the steps go
+            beyond the simulation's base-acceleration record.
 
         Notes
         -----

@@ -17,6 +17,7 @@ from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 import pipeflow._core as _core
 from pipeflow._data import _METRICS, _dumps, _require, _version, metrics
@@ -184,6 +185,13 @@ _CONTROL_OPTIONS = ("w", "t_on", "max_moment", "law")
 GRID_RECORD = ("tip", "bending_moment", "control_input")
 
 
+def _axis(name: str, values: Any) -> npt.NDArray[np.float64]:
+    """A grid axis: real numbers (one, a sequence or an array of any shape, flattened), by
+    the binding's one converter (not bools, complex or strings), naming the argument."""
+    items: Any = np.ravel(values) if isinstance(values, np.ndarray) or np.isscalar(values) else values
+    return np.asarray(_core._reals(name, items), dtype=float)
+
+
 def grid(
     pipe: Pipe,
     flow_speeds: Sequence[float],
@@ -240,9 +248,8 @@ def grid(
     _require("xarray")
     import xarray as xr
 
-    # the binding's one converter: real numbers (not bools, complex or strings), naming the argument
-    v, a, q = (np.array(_core._reals(name, np.ravel(x) if isinstance(x, np.ndarray) or np.isscalar(x) else x), dtype=float)
-               for name, x in (("flow_speeds", flow_speeds), ("actuators", actuators), ("q_over_w", q_over_w)))
+    v, a, q = (_axis(name, x) for name, x in (("flow_speeds", flow_speeds), ("actuators", actuators),
+                                               ("q_over_w", q_over_w)))
     control_opts = {k: options.pop(k) for k in _CONTROL_OPTIONS if k in options}
     options.setdefault("record", GRID_RECORD)
     cases = [

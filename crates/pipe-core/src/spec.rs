@@ -651,6 +651,47 @@ mod tests {
     }
 
     #[test]
+    fn a_gain_has_one_row_per_actuator_and_a_column_at_least() {
+        use crate::control::sensors::Gain;
+        let gain = |rows: usize, cols: usize| {
+            let mut c = Control::instantaneous(vec![0.8], 1.0, 1.0);
+            c.law = ControlLaw::Gain;
+            c.feedback.gain = Some(Gain {
+                rows,
+                cols,
+                values: vec![0.0; rows * cols],
+            });
+            c.check()
+        };
+        assert!(gain(1, 1).is_ok());
+        for (rows, cols) in [(0, 64), (1, 0), (2, 1)] {
+            match gain(rows, cols) {
+                Err(Error::InvalidParameter { name: "gain", .. }) => {}
+                other => panic!("({rows}, {cols}): {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn samples_beyond_max_record_bytes_are_refused_naming_the_argument() {
+        let s = sim(10);
+        let per = s.samples_bytes(1);
+        let fit = (s.limits.max_record_bytes as f64 / per) as usize;
+        assert!(s.check_samples("n_steps", fit).is_ok());
+        match s.check_samples("n_steps", fit + 1) {
+            Err(Error::InvalidParameter {
+                name: "n_steps",
+                expected,
+                ..
+            }) => {
+                assert!(expected.contains("max_record_bytes"), "{expected}")
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(s.check_samples("n_steps", usize::MAX).is_err());
+    }
+
+    #[test]
     fn step_count_rule() {
         assert_eq!(n_steps_for(0.9, 1e-3).unwrap(), 900);
         assert!(n_steps_for(0.1, 0.03).is_err());
