@@ -326,11 +326,10 @@ class Pipe:
 
 
 def _core_real(name: str, value: Any) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise _core.InvalidParameterError(f"`{name}` = {value!r} is invalid: expected a finite real number") from None
-    if isinstance(value, bool) or not math.isfinite(x):
+    """A finite real number, converted by the binding's one converter (bools, complex,
+    strings and arrays refused, naming the argument)."""
+    x = _core._real(name, value)
+    if not math.isfinite(x):
         raise _core.InvalidParameterError(f"`{name}` = {value!r} is invalid: expected a finite real number")
     return x
 
@@ -443,7 +442,7 @@ class Control:
 
     def __post_init__(self) -> None:
         acts: Any = self.actuators  # a bare number is accepted too
-        if isinstance(acts, (int, float)) and not isinstance(acts, bool):
+        if isinstance(acts, (int, float, np.integer, np.floating)) and not isinstance(acts, bool):
             acts = (acts,)
         law = self.law
         if isinstance(law, str) and law.startswith(_SAVED_PREFIX):
@@ -499,7 +498,9 @@ class Control:
         return callable(self.law) or self.law == "gain"
 
     def __reduce__(self) -> tuple[Any, ...]:
-        return (_control_from_dict, (self.to_dict(),))
+        d = self.to_dict()
+        d.update(gain=self.gain, estimator=self.estimator)  # the arrays themselves: their shapes exactly
+        return (_control_from_dict, (d,))
 
     @property
     def q_star(self) -> float:
