@@ -7,7 +7,14 @@ Requirements checked (each test names its own):
 - R-memory: a request whose record would not fit is refused before anything is
   allocated, naming the argument and the bytes; no input reaches a Rust panic or abort.
 - R-interrupt: Ctrl-C stops a Rust-only call promptly with KeyboardInterrupt (never a
-  PanicException), the first call of a fresh process included.
+  PanicException), the first call of a fresh process included; a sweep on a thread or
+  process pool cancels its pending cases and stops its running ones, and the process ends,
+  within 2 s.
+- R-law: a Python controller that raises is its run's error (its own type, with a note
+  naming the law) and, in a sweep, that case's FailedCase naming the law; the other cases
+  keep their results.
+- R-base: the random base-acceleration record is bounded by the record limit of a run, and
+  a bad seed is named.
 - R-derived: a pipe whose section or element values overflow or underflow (A, I, EI,
   EA, μ, EI/l³ …) is refused with a ValueError naming the input; a thin wall is exact.
 - R-types: numpy integers and floats are accepted as Python ones; bools and complex
@@ -16,9 +23,16 @@ Requirements checked (each test names its own):
   and refuse sizes they cannot deliver; the spectrum bounds its FFT.
 - R-load: :func:`pipeflow.load` checks a file against the schema (members, dtypes,
   shapes, metadata types, JSON depth, sizes before allocation) and raises one
-  ResultFileError (a ValueError) naming the problem; pickles stay refused.
+  ResultFileError (a ValueError) naming the problem; pickles stay refused. A crafted
+  compressed file (a small file that decompresses to gigabytes, or whose zip directory
+  lies about its sizes) is refused quickly, before it is decompressed, in a process whose
+  address space is capped; so is a FIFO, without waiting for a writer.
 - R-save: saving follows symbolic links, keeps the file's permissions, and names the
-  target, never the hidden temporary file, in errors.
+  target, never the hidden temporary file, in errors; it writes only regular files: a
+  FIFO or a socket at the target is never replaced.
+- R-staging: a staging folder left by a killed run (SIGKILL, or a PID that no longer
+  exists, or whose PID another process has now) is removed by the next run; one in use
+  stays.
 - R-reproduce: ``reproduce`` checks its folder before computing, leaves no temporary
   file and no new figure beside an old report when interrupted (SIGINT, SIGTERM), and
   writes the report last.
@@ -27,6 +41,7 @@ Requirements checked (each test names its own):
 from __future__ import annotations
 
 import io
+import json
 import math
 import os
 import pickle
@@ -160,6 +175,148 @@ def test_interrupt_ctrl_c_stops_a_rust_only_call_within_two_seconds(name):
     assert "KeyboardInterrupt" in err, err[-2000:]
     assert rc != 0
     assert elapsed < 2.0, f"{name}: exited {elapsed:.2f} s after SIGINT"
+
+
+_EXECUTOR_SWEEPS = {
+    # four cases of ~5 s each on two workers (the default scheme: the 400-element pipe does
+    # not diverge), ~10 s if not interrupted
+    "thread pool": ("ThreadPoolExecutor", "dict(flow_speed=22.0, duration=30.0, record=['tip'])"),
+    "process pool": ("ProcessPoolExecutor", "dict(flow_speed=22.0, duration=30.0, record=['tip'])"),
+    # a Python controller runs with the GIL, on the pool thread
+    "thread pool, Python controller": (
+        "ThreadPoolExecutor",
+        "dict(flow_speed=22.0, duration=30.0, record=['tip'], "
+        "control=pf.Control([0.5], law=lambda t, y: [0.0], weighting='nodal'))"),
+}
+
+
+def _children(pid):
+    """The PIDs whose parent is `pid` (Linux /proc)."""
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as fh:
+                    fields = fh.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(entry))
+    return out
+
+
+def _running(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"  # a zombie has ended
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="lists the pool's processes from /proc")
+@pytest.mark.parametrize("name", list(_EXECUTOR_SWEEPS))
+def test_interrupt_ctrl_c_stops_a_sweep_on_an_executor_and_the_process_ends_within_two_seconds(name):
+    pool, case = _EXECUTOR_SWEEPS[name]
+    script = (f"import pipeflow as pf, sys\nfrom concurrent.futures import {pool}\n"
+              "p = pf.Pipe.lin_tsai_1997(n_elements=400)\n"
+              f"ex = {pool}(2)\n"
+              "ex.submit(int).result()\n"  # the workers exist before 'ready'
+              "sys.stdout.write('ready\\n'); sys.stdout.flush()\n"
+              f"pf.sweep([{case}] * 4, pipe=p, executor=ex)\n"
+              "print('finished')\n")
+    p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=_default_sigint)
+    try:
+        assert p.stdout.readline().strip() == "ready"
+        time.sleep(0.5)  # both workers are running a case
+        workers = _children(p.pid)
+        t0 = time.monotonic()
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=30)
+        elapsed = time.monotonic() - t0
+        while any(map(_running, workers)) and time.monotonic() - t0 < 2.0:
+            time.sleep(0.02)
+        left = [w for w in workers if _running(w)]
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.communicate()
+    assert "KeyboardInterrupt" in err and "finished" not in out, err[-2000:]
+    assert p.returncode != 0
+    assert elapsed < 2.0, f"{name}: exited {elapsed:.2f} s after SIGINT"
+    assert left == [], f"{name}: pool processes {left} still running 2 s after SIGINT"
+
+
+# ======================================================================================
+# R-law: a Python controller that raises
+# ======================================================================================
+
+
+def _divides_by_zero(t, y):
+    return [1.0 / 0.0]
+
+
+def _fails_at_step_3(t, y):
+    if t > 2.5e-3:
+        raise KeyError("sensor 7")
+    return [0.0]
+
+
+@pytest.mark.parametrize("executor", [None, "threads"])
+def test_law_a_raising_controller_is_its_cases_failed_case_naming_the_law_the_others_intact(executor):
+    from concurrent.futures import ThreadPoolExecutor
+
+    law = pf.Control([0.5], law=_divides_by_zero, weighting="nodal")
+    cases = [dict(flow_speed=22.0, duration=0.01), dict(flow_speed=22.0, duration=0.01, control=law),
+             dict(flow_speed=18.0, duration=0.01, control=pf.Control([0.5], law=_fails_at_step_3, weighting="nodal")),
+             dict(flow_speed=18.0, duration=0.01)]
+    pool = None if executor is None else ThreadPoolExecutor(2)
+    try:
+        out = pf.sweep(cases, pipe=PAPER, executor=pool)
+    finally:
+        if pool is not None:
+            pool.shutdown()
+    assert [type(r).__name__ for r in out] == ["SimulationResult", "FailedCase", "FailedCase", "SimulationResult"]
+    assert out[0] == pf.Simulation(PAPER, 22.0, 0.01).run(progress=False)
+    assert out[3] == pf.Simulation(PAPER, 18.0, 0.01).run(progress=False)
+    assert out[1].index == 1 and out[1].error_type == "ZeroDivisionError"
+    assert "division by zero" in out[1].message and "_divides_by_zero" in out[1].message
+    assert out[2].error_type == "KeyError" and "sensor 7" in out[2].message and "_fails_at_step_3" in out[2].message
+    assert "t = 0.003 s" in out[2].message
+
+
+def test_law_a_raising_controller_is_the_runs_error_with_a_note_naming_the_law():
+    sim = pf.Simulation(PAPER, 22.0, 0.01, control=pf.Control([0.5], law=_fails_at_step_3, weighting="nodal"))
+    with pytest.raises(KeyError, match="sensor 7") as err:
+        sim.run(progress=False)
+    notes = getattr(err.value, "__notes__", [])
+    assert any("_fails_at_step_3" in n and "t = 0.003 s" in n for n in notes), notes
+
+
+# ======================================================================================
+# R-base: the random base-acceleration record
+# ======================================================================================
+
+
+def test_base_a_record_beyond_the_record_limit_is_refused_before_allocation_naming_it():
+    from pipeflow.simulation import MAX_RECORD_BYTES
+
+    t0 = time.monotonic()
+    with pytest.raises(pf.InvalidParameterError,
+                       match=r"`duration` = 4000000\.0 s .*4000000001 samples, 3\.2e\+10 bytes.*`max_record_bytes` = "
+                             + str(MAX_RECORD_BYTES)):
+        pf.random_base_acceleration(4e6, 1e-3)
+    assert time.monotonic() - t0 < 1.0
+    assert MAX_RECORD_BYTES == pf.Simulation(PAPER, 22.0, 1.0).max_record_bytes  # the one bound
+    with pytest.raises(pf.InvalidParameterError, match="`max_record_bytes` = 800"):
+        pf.random_base_acceleration(0.1, 1e-3, max_record_bytes=800)
+    assert pf.random_base_acceleration(0.1, 1e-3, seed=1, max_record_bytes=808).shape == (101,)
+
+
+@pytest.mark.parametrize("seed", [-3, 2.5, "abc", True, [-1]])
+def test_base_a_bad_seed_is_refused_naming_seed(seed):
+    with pytest.raises(pf.InvalidParameterError, match=r"`seed` = .* is invalid: expected an integer >= 0"):
+        pf.random_base_acceleration(0.01, 1e-3, seed=seed)
 
 
 # ======================================================================================
@@ -372,6 +529,78 @@ def test_load_refuses_a_small_file_that_asks_for_a_huge_array_before_allocating(
         pf.load(path, max_bytes=100)
 
 
+def _crafted_files(tmp_path, saved):
+    """Small crafted archives that decompress to gigabytes or lie about their sizes, each
+    with the words its refusal must contain."""
+    from _archive import npy_header, write_crafted
+
+    res, _ = saved
+    small = _quiet_sim(PAPER, 22.0, 0.005, record=())  # t and cost_history only
+    path = tmp_path / "small.npz"
+    small.save(path)
+    meta = _meta(_members(path))
+    meta["inputs"]["duration"] = 1e5  # 10⁸ steps: t and cost_history 0.8 GB each (< max_bytes)
+    n = 10**8 + 1
+    text = json.dumps(meta).encode()
+    meta_member = (npy_header((len(text),), "|u1") + text, 0)
+    head = npy_header((n,))
+    first = np.arange(2**16) * 1e-3  # the first chunk of t is right, the rest zeros
+    files = {
+        "zeros": ({"meta.npy": meta_member, "t.npy": (head, 8 * n), "cost_history.npy": (head, 8 * n)},
+                  None, "`t` must start at 0 and increase"),
+        "zeros after a right first chunk": (
+            {"meta.npy": meta_member, "t.npy": (head + first.tobytes(), 8 * (n - first.size)),
+             "cost_history.npy": (head, 8 * n)}, None, "`t` must start at 0 and increase"),
+        # the zip directory says 3 GiB for a member of 800 kB: refused before decompression
+        "declared larger": ({"meta.npy": meta_member, "t.npy": (npy_header((10**5,)), 8 * 10**5)},
+                            {"t.npy": 3 * 2**30}, "declares 3221225472 bytes, but its header"),
+        # ... or 100 bytes for what its header makes 0.8 GB (zipfile stops there: damaged)
+        "declared smaller": ({"meta.npy": meta_member, "t.npy": (head, 8 * n)}, {"t.npy": 100},
+                             "member 't.npy' is not a readable .npy array"),
+    }
+    out = {}
+    for name, (members, declared, words) in files.items():
+        out[name] = (str(write_crafted(tmp_path / f"{name}.npz", members, declared)), words)
+    # 40 MB of honest zeros, loaded with max_bytes = 10 MB
+    out["beyond max_bytes"] = (str(write_crafted(tmp_path / "big.npz", {"t.npy": (npy_header((5 * 10**6,)),
+                                                                                   4 * 10**7)})),
+                               "would decompress to more than max_bytes = 10000000")
+    fifo = tmp_path / "fifo.npz"
+    os.mkfifo(fifo)
+    out["a FIFO"] = (str(fifo), "is not a regular file")
+    return out
+
+
+def test_load_refuses_crafted_compressed_files_quickly_in_a_capped_address_space(tmp_path, saved):
+    files = _crafted_files(tmp_path, saved)
+    for path, _ in files.values():
+        assert os.stat(path).st_size < 3 * 2**20  # a few MB at most on disk
+    # each load in a process whose address space is capped at 2 GiB: a regression that
+    # decompresses it all fails there (MemoryError, a slow refusal) instead of filling the
+    # machine; a FIFO would block the reading process until a writer came
+    code = ("import json, resource, sys, time\n"
+            "resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))\n"
+            "import pipeflow as pf\n"
+            "out = {}\n"
+            "for name, path in json.loads(sys.argv[1]).items():\n"
+            "    t0 = time.monotonic()\n"
+            "    try:\n"
+            "        pf.load(path, **({'max_bytes': 10**7} if name == 'beyond max_bytes' else {}))\n"
+            "        what = 'loaded'\n"
+            "    except BaseException as e:\n"
+            "        what = f'{type(e).__name__}: {e}'\n"
+            "    out[name] = (what, time.monotonic() - t0)\n"
+            "print(json.dumps(out))\n")
+    arg = json.dumps({name: path for name, (path, _) in files.items()})
+    run = subprocess.run([sys.executable, "-c", code, arg], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr[-2000:]
+    outcome = json.loads(run.stdout.splitlines()[-1])
+    for name, (_, words) in files.items():
+        what, seconds = outcome[name]
+        assert what.startswith("ResultFileError: ") and words in what, (name, what)
+        assert seconds < 1.0, f"{name}: refused after {seconds:.2f} s"
+
+
 # ======================================================================================
 # R-save: metadata of the target
 # ======================================================================================
@@ -421,6 +650,102 @@ def test_save_errors_name_the_target_not_the_temporary_file(saved, tmp_path, mon
     assert err.value.filename == str(target) and ".tmp-" not in str(err.value)
     monkeypatch.undo()
     assert os.listdir(tmp_path) == [] or all(".tmp-" not in n for n in os.listdir(tmp_path))
+
+
+def test_save_writes_only_regular_files_a_fifo_or_a_socket_is_never_replaced(saved, tmp_path, monkeypatch):
+    import socket
+    import stat
+
+    from pipeflow._io import atomic_write_text, staged_folder
+
+    res, _ = saved
+    monkeypatch.chdir(tmp_path)  # a short socket path (at most 108 bytes)
+    fifo = tmp_path / "fifo.npz"
+    os.mkfifo(fifo)
+    sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    sock.bind("sock.npz")
+    link = tmp_path / "link.npz"
+    link.symlink_to(fifo)
+    try:
+        for target, kind in ((fifo, "a FIFO"), (tmp_path / "sock.npz", "a socket"), (link, "a FIFO")):
+            with pytest.raises(FileExistsError, match=f"is {kind}.*not a regular file") as err:
+                res.save(target)
+            assert err.value.filename == str(target)
+            with pytest.raises(FileExistsError):
+                atomic_write_text(target, "text")  # figures, reports: the same rule
+        with pytest.raises(FileExistsError) as err:  # a report's files, checked before the block
+            with staged_folder(tmp_path, ["fifo.npz"], prefix=".pipeflow-test-"):
+                raise AssertionError("the block ran")
+        assert err.value.filename == str(tmp_path / "fifo.npz")
+        assert stat.S_ISFIFO(os.stat(fifo).st_mode) and stat.S_ISSOCK(os.stat(tmp_path / "sock.npz").st_mode)
+        assert sorted(os.listdir(tmp_path)) == ["fifo.npz", "link.npz", "sock.npz"]  # no temporary left
+    finally:
+        sock.close()
+
+
+# ======================================================================================
+# R-staging: stale staging folders
+# ======================================================================================
+
+_PREFIX = ".pipeflow-reproduce-"
+
+
+def _dead_pid():
+    pid = 4_000_000  # above any pid_max (2²²)
+    while True:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return pid
+        except PermissionError:
+            pass
+        pid += 1
+
+
+def test_staging_folders_of_dead_or_reused_pids_are_removed_by_the_next_run_live_ones_stay(tmp_path):
+    from pipeflow._io import staged_folder
+
+    dead = tmp_path / f"{_PREFIX}{_dead_pid()}-abc"  # a PID that does not exist
+    reused = tmp_path / f"{_PREFIX}1-def"  # PID 1 is alive, but its lock is free: not ours
+    for d in (dead, reused):
+        d.mkdir()
+        (d / "fig2.png").write_bytes(b"half")
+    old = time.time() - 60
+    os.utime(reused, (old, old))
+    unrelated = tmp_path / ".pipeflow-reproducer-1-x"
+    unrelated.mkdir()
+    with staged_folder(tmp_path, ["fig2.png"], prefix=_PREFIX) as live:
+        assert not dead.exists() and not reused.exists() and unrelated.exists()
+        with staged_folder(tmp_path, ["fig2.png"], prefix=_PREFIX) as other:  # this process's live one stays
+            assert live.staging.exists() and other.staging != live.staging
+    assert sorted(p.name for p in tmp_path.iterdir()) == [unrelated.name]
+
+
+def test_staging_a_folder_left_by_a_killed_run_is_removed_by_the_next_run(tmp_path):
+    from pipeflow._io import staged_folder
+
+    code = ("import sys, time\nfrom pipeflow._io import staged_folder\n"
+            f"with staged_folder(sys.argv[1], ['report.md'], prefix={_PREFIX!r}) as f:\n"
+            "    f.path('report.md').write_text('half')\n"
+            "    print(f.staging, flush=True)\n"
+            "    time.sleep(60)\n")
+    p = subprocess.Popen([sys.executable, "-c", code, str(tmp_path)], stdout=subprocess.PIPE, text=True)
+    try:
+        staging = p.stdout.readline().strip()
+        assert os.path.isdir(staging)
+        with staged_folder(tmp_path, ["report.md"], prefix=_PREFIX):
+            assert os.path.isdir(staging)  # its process is alive and holds it
+        p.kill()  # SIGKILL: no finally runs
+        p.wait()
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+        p.stdout.close()
+    assert os.path.isdir(staging)
+    with staged_folder(tmp_path, ["report.md"], prefix=_PREFIX):
+        assert not os.path.exists(staging)
+    assert list(tmp_path.iterdir()) == []
 
 
 # ======================================================================================

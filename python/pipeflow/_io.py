@@ -14,6 +14,10 @@ What a user sees of the target is kept:
 * an existing file **keeps its permission bits** (and, where the process
   may set them, its owner and group); a new file gets the usual
   ``0o666 & ~umask``;
+* **only regular files are written**: a target that exists and is anything
+  else (a FIFO, a socket, a device) is refused, not replaced (the rename
+  would put a regular file in its place), as a :class:`FileExistsError`
+  naming it;
 * **errors name the target**, never the hidden temporary file: a folder
   that does not exist or cannot be written is reported before the body of
   the block runs, as an :class:`OSError` whose ``filename`` is the target.
@@ -38,7 +42,9 @@ that describes the others last). Leaving the block in any other way (an exceptio
 Ctrl-C, SIGTERM or SIGHUP, which raise :class:`SystemExit` while the block runs) removes
 the staging folder and leaves the output folder as it was. A staging folder left by a
 process killed beyond catching (SIGKILL) is removed by the next :func:`staged_folder` on
-that folder, once no process of its PID is alive.
+that folder: its maker holds a lock on it (:func:`fcntl.flock`, which the system releases
+when the process dies), so a free lock with no process of its PID alive, or a free lock on
+a folder older than 10 s (its PID reused, as in a container), marks it stale.
 
 This module is pure Python and does not need the compiled extension.
 """
@@ -52,6 +58,7 @@ import secrets
 import shutil
 import stat
 import tempfile
+import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -93,6 +100,28 @@ def _fsync_directory(directory: Path) -> None:
         os.close(fd)
 
 
+#: What a target that is not a regular file is, by the test of :mod:`stat` that finds it.
+_SPECIAL_FILES = (("S_ISFIFO", "a FIFO (named pipe)"), ("S_ISSOCK", "a socket"), ("S_ISCHR", "a character device"),
+                  ("S_ISBLK", "a block device"), ("S_ISDOOR", "a door"), ("S_ISPORT", "an event port"),
+                  ("S_ISWHT", "a whiteout"))
+
+
+def _refuse_special(target: Path, shown: str) -> None:
+    """Raise FileExistsError naming `shown` when `target` exists and is not a regular file
+    or a folder (a folder is :func:`resolve_target`'s IsADirectoryError)."""
+    try:
+        mode = os.stat(target).st_mode
+    except FileNotFoundError:
+        return
+    except OSError:
+        return  # an unreadable target: the write itself reports it, naming the target
+    if stat.S_ISREG(mode) or stat.S_ISDIR(mode):
+        return
+    kind = next((what for test, what in _SPECIAL_FILES if getattr(stat, test)(mode)), "not a regular file")
+    raise FileExistsError(errno.EEXIST, f"is {kind}, not a regular file: pipeflow writes only regular files and "
+                                        f"does not replace it (choose another file name)", shown)
+
+
 def resolve_target(path: str | os.PathLike[str], name: str = "path") -> Path:
     """The file that writing `path` replaces: `path` with every symbolic link resolved.
 
@@ -104,6 +133,9 @@ def resolve_target(path: str | os.PathLike[str], name: str = "path") -> Path:
         `path` is not a str or os.PathLike.
     IsADirectoryError
         `path` is an existing folder.
+    FileExistsError
+        `path` exists and is not a regular file (a FIFO, a socket, a device): it is never
+        replaced.
     FileNotFoundError
         The folder that would hold the file does not exist.
     NotADirectoryError
@@ -117,6 +149,7 @@ def resolve_target(path: str | os.PathLike[str], name: str = "path") -> Path:
     target = Path(os.path.realpath(raw))
     if target.is_dir():
         raise IsADirectoryError(errno.EISDIR, "is a folder, expected a file name", raw)
+    _refuse_special(target, raw)
     parent = target.parent
     if not parent.exists():
         raise FileNotFoundError(errno.ENOENT, f"the folder {str(parent)!r} does not exist", raw)
@@ -171,6 +204,7 @@ def publish(src: str | os.PathLike[str], path: str | os.PathLike[str]) -> None:
     try:
         _fsync_file(src)
         _keep_metadata(src, old)
+        _refuse_special(target, shown)  # made meanwhile: still never replaced
         os.replace(src, target)
     except OSError as exc:
         renamed = _named(exc, src, shown)
@@ -209,8 +243,9 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
         `path` is empty.
     OSError
         The target cannot be written (its folder is missing or read-only, or
-        it is a folder); ``filename`` is `path`, never the temporary file.
-        Raised before the body runs.
+        it is a folder, or it exists and is not a regular file: a
+        :class:`FileExistsError`); ``filename`` is `path`, never the temporary
+        file. Raised before the body runs.
     FileNotFoundError
         If the body of the block did not create the temporary file.
 
@@ -246,6 +281,7 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
                 )
             _fsync_file(tmp)
             _keep_metadata(tmp, old)
+            _refuse_special(target, shown)  # made while the body ran: still never replaced
             os.replace(tmp, target)
         except OSError as exc:
             renamed = _named(exc, tmp, shown)
@@ -315,12 +351,87 @@ def _pid_alive(pid: int) -> bool:
     return True
 
 
+#: A staging folder younger than this [s] whose lock is free may be one whose process
+#: has made it and is about to lock it: it is left alone (unless its PID is gone).
+_FRESH_STAGING = 10.0
+
+
+def _lock_staging(staging: Path) -> int | None:
+    """Hold an exclusive :func:`fcntl.flock` on the folder `staging` for as long as the
+    returned descriptor is open: the system releases it when the process ends, however it
+    ends (SIGKILL too), so a free lock means that its maker is gone even when another
+    process has its PID meanwhile. None where locks are not available (Windows, some
+    network file systems)."""
+    try:
+        import fcntl
+    except ImportError:
+        return None
+    try:
+        fd = os.open(staging, os.O_RDONLY)
+    except OSError:
+        return None
+    try:
+        # blocking: another process's probe (:func:`_lock_held`) holds it only a moment
+        fcntl.flock(fd, fcntl.LOCK_EX)
+    except OSError:
+        os.close(fd)
+        return None
+    return fd
+
+
+def _lock_held(folder: Path) -> bool | None:
+    """Whether a live process holds the :func:`_lock_staging` lock of `folder` (None: not
+    known, locks being unavailable there)."""
+    try:
+        import fcntl
+    except ImportError:
+        return None
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    except OSError:
+        return None
+    finally:
+        os.close(fd)  # also releases the lock just taken
+    return False
+
+
+def _staging_is_stale(folder: Path, pid: int) -> bool:
+    """Whether the process that made the staging folder `folder` (PID `pid`) is gone: its
+    lock is free and its PID is not alive, or its lock is free and the folder is older than
+    :data:`_FRESH_STAGING` (the PID was reused: in a container every run may have the same
+    one). A held lock is a live run, never stale; where locks are unavailable, the PID
+    alone decides."""
+    held = _lock_held(folder)
+    if held:
+        return False
+    if pid != os.getpid() and not _pid_alive(pid):
+        return True
+    if held is None:
+        return False
+    try:
+        age = time.time() - folder.stat().st_mtime
+    except OSError:
+        return False
+    return age > _FRESH_STAGING
+
+
 def remove_stale_staging(out: Path, prefix: str) -> None:
     """Remove the staging folders ``<prefix><pid>-…`` in `out` whose process is gone (runs
-    killed beyond catching, SIGKILL, leave them behind); those of live processes stay."""
+    killed beyond catching, SIGKILL, leave them behind); those of live processes stay.
+
+    A process is gone when the lock that :func:`staged_folder` holds on its folder is free
+    and either no process has its PID or the folder is older than 10 s (another process
+    has its PID now); where locks are unavailable, when no process has its PID.
+    """
     for d in out.glob(f"{prefix}*"):
         pid = d.name[len(prefix):].split("-", 1)[0]
-        if d.is_dir() and pid.isdigit() and int(pid) != os.getpid() and not _pid_alive(int(pid)):
+        if d.is_dir() and not d.is_symlink() and pid.isdigit() and _staging_is_stale(d, int(pid)):
             shutil.rmtree(d, ignore_errors=True)
 
 
@@ -449,8 +560,11 @@ def staged_folder(out_dir: str | os.PathLike[str], files: Sequence[str], *, pref
         staging = Path(tempfile.mkdtemp(prefix=f"{prefix}{os.getpid()}-", dir=out))
     except OSError as exc:
         raise type(exc)(exc.errno, f"cannot write in the output folder: {exc.strerror}", raw) from None
+    lock = _lock_staging(staging)  # released by the system if this process is killed
     try:
         with TerminationSignals():
             yield StagedFolder(out, staging)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
+        if lock is not None:
+            os.close(lock)

@@ -361,7 +361,8 @@ class SimulationResult:
 
         The file at `path` is replaced only once the new one is complete on disk (see
         :mod:`pipeflow._io`): a symbolic link is followed and stays a link, an existing
-        file keeps its permissions, and an error names `path`. :func:`load` reads it back.
+        file keeps its permissions, only a regular file is ever written or replaced, and
+        an error names `path`. :func:`load` reads it back.
 
         Parameters
         ----------
@@ -379,7 +380,9 @@ class SimulationResult:
             `path` is empty.
         OSError
             `path` cannot be written (its folder is missing or read-only, or it is a
-            folder), raised before anything is written.
+            folder), raised before anything is written. A `path` that exists and is not
+            a regular file (a FIFO, a socket, a device) is never replaced: a
+            :class:`FileExistsError` names it.
         """
         from pipeflow._io import resolve_target
 
@@ -463,49 +466,60 @@ def _json_depth(text: str) -> int:
     return int(np.cumsum(step).max(initial=0))
 
 
+#: Elements decompressed and checked at a time by :meth:`_Archive.read` (512 KiB of float64).
+_CHUNK = 2**16
+
+
 class _Archive:
-    """The members of an ``.npz`` read one by one, each header checked before its data
-    is allocated."""
+    """The members of an ``.npz`` read one by one: every header is checked, and the sizes
+    declared by the zip directory matched with it, before any data is decompressed; the
+    data is then decompressed a chunk at a time and checked as it arrives, so that a file
+    is refused at its first bad chunk, however much more it would decompress to."""
 
     def __init__(self, path: str | Path, max_bytes: int):
+        import stat
         import zipfile
 
         self.path, self.max_bytes = path, max_bytes
-        size = os.stat(path).st_size  # FileNotFoundError, PermissionError: ordinary OSErrors
-        if size > max_bytes:
-            raise self.error(f"the file has {size} bytes, more than max_bytes = {max_bytes}")
+        st = os.stat(path)  # FileNotFoundError, PermissionError: ordinary OSErrors
+        if not stat.S_ISREG(st.st_mode):
+            # a FIFO would block the read until a writer came; a device never ends
+            raise self.error("is not a regular file (a FIFO, socket, device or folder): expected a result file")
+        if st.st_size > max_bytes:
+            raise self.error(f"the file has {st.st_size} bytes, more than max_bytes = {max_bytes}")
         try:
             self.zip = zipfile.ZipFile(path)
             infos = self.zip.infolist()
         except (zipfile.BadZipFile, EOFError, ValueError, OSError, NotImplementedError) as exc:
             raise self.error(f"not a pipeflow result file (not a readable .npz archive: {exc})") from None
-        self.headers: dict[str, tuple[tuple[int, ...], np.dtype, Any]] = {}
-        total = 0
-        for info in infos:
-            stem = info.filename[:-4] if info.filename.endswith(".npy") else None
-            if stem not in _MEMBERS:
-                self.zip.close()
-                raise self.error(f"unexpected member {info.filename!r}: expected members among "
-                                 f"{[m + '.npy' for m in _MEMBERS]}")
-            if stem in self.headers:
-                self.zip.close()
-                raise self.error(f"member {info.filename!r} appears twice")
-            shape, dtype = self._header(info, stem)
-            nbytes = math.prod(shape) * dtype.itemsize
-            if stem == "meta" and nbytes > _MAX_META_BYTES:
-                self.zip.close()
-                raise self.error(f"the metadata has {nbytes} bytes, more than {_MAX_META_BYTES}")
-            total += nbytes
-            if total > max_bytes:
-                self.zip.close()
-                raise self.error(f"its arrays would take more than max_bytes = {max_bytes} bytes in memory "
-                                 f"({info.filename!r} alone asks for {nbytes})")
-            self.headers[stem] = (shape, dtype, info)
+        self.headers: dict[str, tuple[tuple[int, ...], np.dtype, bool, Any]] = {}
+        declared = 0
+        try:
+            for info in infos:
+                stem = info.filename[:-4] if info.filename.endswith(".npy") else None
+                if stem not in _MEMBERS:
+                    raise self.error(f"unexpected member {info.filename!r}: expected members among "
+                                     f"{[m + '.npy' for m in _MEMBERS]}")
+                if stem in self.headers:
+                    raise self.error(f"member {info.filename!r} appears twice")
+                if info.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
+                    raise self.error(f"member {info.filename!r} is compressed with method {info.compress_type}; "
+                                     f"expected stored or deflated, as numpy.savez writes")
+                # the decompressed size, as the zip directory declares it: bounded before
+                # anything is decompressed (zipfile never inflates a member past it)
+                declared += info.file_size
+                if declared > max_bytes:
+                    raise self.error(f"its members would decompress to more than max_bytes = {max_bytes} bytes "
+                                     f"({info.filename!r} alone declares {info.file_size})")
+                self.headers[stem] = self._header(info, stem)
+        except BaseException:
+            self.zip.close()
+            raise
 
     def error(self, what: str) -> ResultFileError:
         return ResultFileError(f"{os.fspath(self.path)}: {what}")
 
-    def _header(self, info: Any, stem: str) -> tuple[tuple[int, ...], np.dtype]:
+    def _header(self, info: Any, stem: str) -> tuple[tuple[int, ...], np.dtype, bool, Any]:
         fmt = np.lib.format
         try:
             with self.zip.open(info) as fh:
@@ -516,32 +530,89 @@ class _Archive:
                     shape, fortran, dtype = fmt.read_array_header_2_0(fh, max_header_size=_MAX_HEADER)
                 else:
                     raise ValueError(f"unsupported .npy version {version}")
+                header_bytes = fh.tell()
         except Exception as exc:  # noqa: BLE001 -- any damage to a header is a damaged file
-            self.zip.close()
             raise self.error(f"member {info.filename!r} is not a readable .npy array ({exc})") from None
         expected = np.dtype(np.uint8) if stem == "meta" else np.dtype(np.float64)
         if dtype.hasobject or dtype.kind != expected.kind or dtype.itemsize != expected.itemsize:
-            self.zip.close()
             raise self.error(f"array `{stem}` has dtype {dtype}, expected {expected}"
                              + (" (pickled objects are refused)" if dtype.hasobject else ""))
-        return tuple(int(n) for n in shape), dtype
+        shape = tuple(int(n) for n in shape)
+        nbytes = math.prod(shape) * dtype.itemsize
+        if stem == "meta" and nbytes > _MAX_META_BYTES:
+            raise self.error(f"the metadata has {nbytes} bytes, more than {_MAX_META_BYTES}")
+        if nbytes > self.max_bytes:
+            raise self.error(f"its arrays would take more than max_bytes = {self.max_bytes} bytes in memory "
+                             f"({info.filename!r} alone asks for {nbytes})")
+        if info.file_size != header_bytes + nbytes:
+            raise self.error(f"member {info.filename!r} declares {info.file_size} bytes, but its header "
+                             f"{shape} of {dtype} makes {header_bytes + nbytes}")
+        return shape, dtype, bool(fortran), info
 
     def shape(self, stem: str) -> tuple[int, ...]:
         """The shape of member `stem` (which must be present)."""
         shape: tuple[int, ...] = self.headers[stem][0]
         return shape
 
-    def read(self, stem: str) -> np.ndarray:
-        _, dtype, info = self.headers[stem]
+    def read(self, stem: str, check: Callable[[np.ndarray, int], None] | None = None) -> np.ndarray:
+        """Member `stem`, decompressed :data:`_CHUNK` elements at a time; every chunk of a
+        float array must be finite, and ``check(chunk, start)`` (which raises) sees it
+        before the next is decompressed."""
+        shape, dtype, fortran, info = self.headers[stem]
+        count = math.prod(shape)
+        native = np.dtype(dtype.kind + str(dtype.itemsize))
+        try:
+            flat = np.empty(count, dtype=native)
+        except MemoryError:
+            raise MemoryError(f"{os.fspath(self.path)}: cannot allocate {count * native.itemsize} bytes for "
+                              f"array `{stem}`") from None
         try:
             with self.zip.open(info) as fh:
-                a = np.lib.format.read_array(fh, allow_pickle=False, max_header_size=_MAX_HEADER)
+                fmt = np.lib.format
+                version = fmt.read_magic(fh)
+                read_header = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+                read_header(fh, max_header_size=_MAX_HEADER)
+                for start in range(0, count, _CHUNK):
+                    n = min(_CHUNK, count - start)
+                    data = fh.read(n * dtype.itemsize)
+                    if len(data) != n * dtype.itemsize:
+                        raise EOFError(f"the data ends after {start * dtype.itemsize + len(data)} of "
+                                       f"{count * dtype.itemsize} bytes")
+                    chunk = flat[start:start + n]
+                    chunk[...] = np.frombuffer(data, dtype=dtype, count=n)
+                    if native.kind == "f" and not np.isfinite(chunk).all():
+                        raise _BadValues(f"array `{stem}` holds non-finite values (from element {start})")
+                    if check is not None:
+                        check(chunk, start)
+        except _BadValues as exc:
+            raise self.error(str(exc)) from None
+        except ResultFileError:
+            raise
         except Exception as exc:  # noqa: BLE001 -- truncated or corrupt data
             raise self.error(f"member {info.filename!r} is damaged ({type(exc).__name__}: {exc})") from None
-        return np.ascontiguousarray(a, dtype=np.dtype(dtype.kind + str(dtype.itemsize)).newbyteorder("="))
+        if len(shape) > 1 and fortran:
+            return np.ascontiguousarray(flat.reshape(shape[::-1]).T)
+        return flat.reshape(shape)
 
     def close(self) -> None:
         self.zip.close()
+
+
+class _BadValues(Exception):
+    """A chunk of an array that a run cannot have written (turned into a ResultFileError)."""
+
+
+def _times_check(ar: _Archive) -> Callable[[np.ndarray, int], None]:
+    """The check of `t` as it is read: it starts at 0 and increases, across chunks too."""
+    last = [-math.inf]
+
+    def check(chunk: np.ndarray, start: int) -> None:
+        if (start == 0 and chunk[0] != 0.0) or chunk[0] <= last[0] or (chunk.size > 1 and
+                                                                        not np.all(np.diff(chunk) > 0.0)):
+            raise ar.error("array `t` must start at 0 and increase")
+        last[0] = float(chunk[-1])
+
+    return check
 
 
 def _check_meta(ar: _Archive, raw: np.ndarray) -> dict[str, Any]:
@@ -624,15 +695,24 @@ def load(path: str | Path, *, max_bytes: int = MAX_LOAD_BYTES) -> SimulationResu
     (n, r), (n, 3), exactly the channels of ``inputs.record``, n no more than the
     inputs' samples (equal when ``success``), ``t`` starting at 0 and increasing, every
     value finite. The metadata JSON (≤ 1 MiB, nested ≤ 32 deep) must have the keys and
-    types ``save`` writes; the inputs are validated as a new :class:`Simulation`. Every
-    header is checked before its array is allocated. Pickled objects are refused.
+    types ``save`` writes; the inputs are validated as a new :class:`Simulation`. Pickled
+    objects are refused.
+
+    Nothing is decompressed before every header has been checked: the file's size, and
+    the decompressed size that the zip directory declares for its members, are at most
+    `max_bytes`, and each member's declared size is what its ``.npy`` header implies.
+    The data is then decompressed a chunk at a time, ``t`` first, and checked as it
+    arrives (finite values; ``t`` starting at 0 and increasing), so a file that declares
+    more samples than it holds (zeros compress about a thousandfold) is refused at its
+    first bad chunk rather than after its whole decompression.
 
     Parameters
     ----------
     path : str or os.PathLike
         The ``.npz`` file.
     max_bytes : int, default 8 GiB
-        The largest file, and the most memory its arrays may take, that is read.
+        The largest file, and the most its members may decompress to (the memory its
+        arrays take), that is read.
 
     Returns
     -------
@@ -644,8 +724,12 @@ def load(path: str | Path, *, max_bytes: int = MAX_LOAD_BYTES) -> SimulationResu
     ResultFileError
         (a ``ValueError``) The file is not a pipeflow result, is damaged, or does not
         match the schema; the message names the file and the problem.
+        Also when `path` is not a regular file (a FIFO, whose read would wait for a
+        writer, a device, a socket).
     OSError
         The file cannot be opened (missing, unreadable).
+    MemoryError
+        The arrays the file declares (within `max_bytes`) do not fit in memory.
     """
     if not (isinstance(max_bytes, int) and not isinstance(max_bytes, bool) and max_bytes > 0):
         raise ValueError(f"`max_bytes` = {max_bytes!r} is invalid: expected an integer > 0")
@@ -656,13 +740,16 @@ def load(path: str | Path, *, max_bytes: int = MAX_LOAD_BYTES) -> SimulationResu
         if "meta" not in ar.headers:
             raise ar.error("not a pipeflow result file (no `meta` member)")
         meta = _check_meta(ar, ar.read("meta"))
-        sim = _inputs(ar, meta)
         for stem in ("t", "cost_history"):
             if stem not in ar.headers:
                 raise ar.error(f"member `{stem}` is missing")
         t_shape = ar.shape("t")
         if len(t_shape) != 1 or t_shape[0] < 1:
             raise ar.error(f"array `t` has shape {t_shape}, expected (n,) with n >= 1")
+        # the times first, checked as they are decompressed: a file that declares many
+        # samples it does not hold (zeros compress a thousandfold) fails at its first chunk
+        t = ar.read("t", _times_check(ar))
+        sim = _inputs(ar, meta)
         n = t_shape[0]
         if n > sim.n_samples + 1 or (meta["success"] and n != sim.n_samples):
             raise ar.error(f"array `t` has {n} samples; the inputs keep {sim.n_samples}")
@@ -676,21 +763,12 @@ def load(path: str | Path, *, max_bytes: int = MAX_LOAD_BYTES) -> SimulationResu
             if (stem in ar.headers) != (stem in sim.record):
                 raise ar.error(f"channel `{stem}` is {'present' if stem in ar.headers else 'missing'} but "
                                f"inputs.record = {list(sim.record)}")
-        arrays: dict[str, np.ndarray | None] = {}
-        for stem in _ARRAYS:
-            if stem not in ar.headers:
-                arrays[stem] = None
-                continue
-            if ar.shape(stem) != expected[stem]:
+        for stem in _ARRAYS:  # every shape before any more data is decompressed
+            if stem in ar.headers and ar.shape(stem) != expected[stem]:
                 raise ar.error(f"array `{stem}` has shape {ar.shape(stem)}, expected {expected[stem]}")
-            a = ar.read(stem)
-            if not np.isfinite(a).all():
-                raise ar.error(f"array `{stem}` holds non-finite values")
-            arrays[stem] = a
-        t = arrays["t"]
-        assert t is not None  # checked present above
-        if t[0] != 0.0 or (n > 1 and not np.all(np.diff(t) > 0.0)):
-            raise ar.error("array `t` must start at 0 and increase")
+        arrays: dict[str, np.ndarray | None] = {"t": t}
+        for stem in _ARRAYS[1:]:
+            arrays[stem] = ar.read(stem) if stem in ar.headers else None
     finally:
         ar.close()
     return SimulationResult(

@@ -55,12 +55,16 @@ from pipeflow.model import Control, Pipe
 from pipeflow.results import Diagnostics, SimulationResult, Stats, _set_inputs_factory
 
 __all__ = ["Simulation", "Stepper", "simulate", "static_deflection", "initial_state", "n_steps_for", "run_all",
-           "DEFAULT_RECORD", "RECORD_CHANNELS", "PROGRESS_THRESHOLD"]
+           "DEFAULT_RECORD", "RECORD_CHANNELS", "PROGRESS_THRESHOLD", "MAX_RECORD_BYTES", "error_message"]
 
 #: Every output a run can record (``record=``), as the core names them.
 RECORD_CHANNELS: tuple[str, ...] = tuple(_core.RECORD_CHANNELS)
 #: What a run records unless told otherwise: every channel, every step.
 DEFAULT_RECORD: tuple[str, ...] = RECORD_CHANNELS
+#: The default of ``Simulation(max_record_bytes=)``: the largest record [bytes] a run may
+#: allocate, and the one bound of every record whose size a user sets (also
+#: :func:`pipeflow.random_base_acceleration`'s).
+MAX_RECORD_BYTES = 4 * 2**30
 #: Runs of at least this many steps (over all runs of a call) show a progress bar when
 #: ``progress=None``.
 PROGRESS_THRESHOLD = 50_000
@@ -241,7 +245,7 @@ class Simulation:
     base_acceleration: Any = None
     record: Sequence[str] = DEFAULT_RECORD
     every: int = 1
-    max_record_bytes: int = 4 * 2**30
+    max_record_bytes: int = MAX_RECORD_BYTES
     _core: Any = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -341,6 +345,9 @@ class Simulation:
             samples up to the last finite step (``success`` False).
         KeyboardInterrupt
             Ctrl-C (the run stops within a few milliseconds).
+        Exception
+            What a Python controller (``Control(law=callable)``) raised, as it raised it,
+            with a note naming the law and the time of the failing call.
         """
         (out,) = run_all([self], progress=progress)
         if isinstance(out, BaseException):
@@ -704,12 +711,57 @@ def _result(sim: Simulation, raw: dict[str, Any], success: bool | None = None) -
     )
 
 
+def _law_error(err: Exception, law: Any, calls: int, t: float | None) -> Exception:
+    """`err`, raised by the Python controller `law` at its `calls`-th call (time `t`), with
+    a note that names the law (the run's error: its type and message are the law's)."""
+    from pipeflow.model import law_name
+
+    where = "before its first call" if t is None else f"at t = {t:.6g} s (call {calls})"
+    err.add_note(f"raised by the control law {law_name(law)[len('callable:'):]!r} {where}; the run stopped there")
+    return err
+
+
+def error_message(err: BaseException) -> str:
+    """The message of a run's error with its notes (e.g. the control law that raised it),
+    as :class:`pipeflow.FailedCase` reports it.
+
+    Parameters
+    ----------
+    err : BaseException
+        The error.
+
+    Returns
+    -------
+    str
+        ``str(err)``, then each note after ``"; "``.
+    """
+    notes = [n for n in getattr(err, "__notes__", ()) if isinstance(n, str)]
+    return "; ".join([str(err), *notes]) if notes else str(err)
+
+
+class _CheckedLaw:
+    """A Python controller as a run calls it: counts its calls, keeps the last time, and
+    raises KeyboardInterrupt when `cancel()` says the caller was interrupted."""
+
+    def __init__(self, law: Callable[[float, Any], Any], cancel: Callable[[], bool] | None) -> None:
+        self.law, self.cancel, self.calls = law, cancel, 0
+        self.t: float | None = None
+
+    def __call__(self, t: float, y: Any) -> Any:
+        self.calls += 1
+        self.t = t
+        if self.cancel is not None and self.cancel():
+            raise KeyboardInterrupt("the run was cancelled")
+        return self.law(t, y)
+
+
 def run_all(
     simulations: Sequence[Simulation],
     *,
     progress: bool | None = None,
     desc: str | None = None,
     on_result: Callable[[int, Any], Any] | None = None,
+    cancel: Callable[[], bool] | None = None,
 ) -> list[Any]:
     """Runs simulations in Rust on every core (rayon; ``RAYON_NUM_THREADS`` limits the
     threads) without the GIL, with one progress bar and Ctrl-C handling.
@@ -725,13 +777,25 @@ def run_all(
     on_result : callable, optional
         ``on_result(i, result)`` replaces each result by what it returns (for
         :func:`pipeflow.sweep`'s ``reduce``).
+    cancel : callable, optional
+        ``cancel()`` is asked about every 50 ms (and before each call of a Python
+        controller); once it returns True the runs stop and KeyboardInterrupt is raised.
+        Ctrl-C reaches only the main thread: a run in another thread (a case of
+        :func:`pipeflow.sweep` on a thread or process pool) stops through this.
 
     Returns
     -------
     list
         In order, a :class:`SimulationResult` (or what ``on_result`` made of it) or the
         exception of each run (not raised); a :class:`pipeflow.DivergenceError` carries
-        the partial result as ``err.result``.
+        the partial result as ``err.result``. The exception of a Python controller
+        (``Control(law=callable)``) that raised is that run's exception, with a note
+        naming the law and the time (:func:`error_message`).
+
+    Raises
+    ------
+    KeyboardInterrupt
+        Ctrl-C, or `cancel` said so: every run stops.
     """
     sims = list(simulations)
     total = sum(s.n_steps for s in sims)
@@ -742,14 +806,24 @@ def run_all(
     # a Python controller (law=callable) runs in this thread, one call per step
     external = [i for i, s in enumerate(sims) if s.control is not None and callable(s.control.law)]
     with bar:
-        callback = (lambda done: bar.update(done - bar.n)) if show else None
+        def callback(done: int) -> None:
+            if cancel is not None and cancel():
+                raise KeyboardInterrupt("the runs were cancelled")
+            if show:
+                bar.update(done - bar.n)
+
         inner = [s for i, s in enumerate(sims) if i not in external]
-        raws_inner = iter(_core.run_simulations([s._core for s in inner], callback) if inner else [])
+        hook = callback if show or cancel is not None else None
+        raws_inner = iter(_core.run_simulations([s._core for s in inner], hook) if inner else [])
         raws: list[dict[str, Any] | tuple[BaseException, dict[str, Any] | None]] = []
         for i, s in enumerate(sims):
             law = None if s.control is None else s.control.law
             if i in external and callable(law):
-                raws.append(_core.run_external(s._core, law))
+                checked = _CheckedLaw(law, cancel)
+                try:
+                    raws.append(_core.run_external(s._core, checked))
+                except Exception as err:  # noqa: BLE001 -- the law's failure is this run's error
+                    raws.append((_law_error(err, law, checked.calls, checked.t), None))
                 if show:
                     bar.update(s.n_steps)
             else:

@@ -75,6 +75,7 @@ def random_base_acceleration(
     *,
     std: float = 1.0,
     seed: int | np.random.Generator | None = None,
+    max_record_bytes: int | None = None,
 ) -> NDArray[np.float64]:
     """Draw a white Gaussian base-acceleration record (Lin & Tsai 1997, Fig. 10).
 
@@ -96,8 +97,15 @@ def random_base_acceleration(
         Standard deviation of the acceleration [m/s²]. Must be finite and
         non-negative. The paper does not report the value it used.
     seed : int, numpy.random.Generator or None, optional
-        Passed to :func:`numpy.random.default_rng`. None draws fresh
-        entropy, so the record is not reproducible.
+        Passed to :func:`numpy.random.default_rng`: an integer >= 0, a
+        generator, or None, which draws fresh entropy, so the record is not
+        reproducible.
+    max_record_bytes : int or None, optional
+        The largest record [bytes] that is drawn (8 bytes a sample); a
+        longer one is refused before anything is allocated. None: the
+        default of :class:`pipeflow.Simulation`'s ``max_record_bytes``
+        (:data:`pipeflow.simulation.MAX_RECORD_BYTES`, 4 GiB), the bound of
+        the run this record drives.
 
     Returns
     -------
@@ -106,10 +114,11 @@ def random_base_acceleration(
 
     Raises
     ------
-    ValueError
-        If `duration`, `dt` or `std` is out of range, or `duration` is not
-        a whole number of steps. The message names the argument, gives its
-        value and states the valid range.
+    pipeflow.InvalidParameterError
+        (a ``ValueError``) If `duration`, `dt`, `std` or `seed` is out of
+        range, `duration` is not a whole number of steps, or the record
+        would take more than `max_record_bytes`. The message names the
+        argument, gives its value and states the valid range.
     TypeError
         If an argument is not a real number.
 
@@ -123,14 +132,40 @@ def random_base_acceleration(
     >>> a.shape
     (901,)
     """
+    from pipeflow.errors import InvalidParameterError
+    from pipeflow.simulation import MAX_RECORD_BYTES
+
     duration = _real("duration", duration)
     dt = _real("dt", dt)
     std = _real("std", std)
+    limit = MAX_RECORD_BYTES if max_record_bytes is None else _integer("max_record_bytes", max_record_bytes)
+    if limit < 0:
+        raise InvalidParameterError(f"`max_record_bytes` = {limit!r} is invalid: expected an integer >= 0")
     n_steps = _n_steps(duration, dt)
     if not (math.isfinite(std) and std >= 0.0):
-        raise ValueError(f"`std` must be finite and >= 0 m/s^2, got {std!r}.")
-    rng = np.random.default_rng(seed)
+        raise InvalidParameterError(f"`std` must be finite and >= 0 m/s^2, got {std!r}.")
+    nbytes = 8 * (n_steps + 1)
+    if nbytes > limit:
+        raise InvalidParameterError(
+            f"`duration` = {duration!r} s is invalid: at dt = {dt!r} s the record has {n_steps + 1} samples, "
+            f"{nbytes:.4g} bytes, more than `max_record_bytes` = {limit} (the record limit of a Simulation); "
+            f"expected a record that fits: shorten `duration`, use a larger `dt` or raise `max_record_bytes`")
+    rng = _generator(seed)
     return rng.normal(0.0, std, n_steps + 1)
+
+
+def _generator(seed: Any) -> np.random.Generator:
+    """``numpy.random.default_rng(seed)``, a bad `seed` named."""
+    from pipeflow.errors import InvalidParameterError
+
+    if isinstance(seed, (bool, np.bool_)):
+        raise InvalidParameterError(f"`seed` = {seed!r} is invalid: expected an integer >= 0, a "
+                                    f"numpy.random.Generator or None (not a bool)")
+    try:
+        return np.random.default_rng(seed)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InvalidParameterError(f"`seed` = {seed!r:.80} is invalid: expected an integer >= 0, a "
+                                    f"numpy.random.Generator or None ({exc})") from None
 
 
 @dataclass(frozen=True, eq=False)

@@ -11,8 +11,14 @@
 from __future__ import annotations
 
 import itertools
+import os
+import secrets
+import tempfile
+import threading
+import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import Executor
+from concurrent.futures import Executor, Future
+from concurrent.futures import wait as _wait_futures
 from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any
 
@@ -22,7 +28,7 @@ from pipeflow._data import _METRICS, _dumps, _require, _version, metrics
 from pipeflow._progress import progress as _progress
 from pipeflow.model import Control, Pipe
 from pipeflow.results import SimulationResult
-from pipeflow.simulation import Simulation, run_all
+from pipeflow.simulation import Simulation, error_message, run_all
 
 if TYPE_CHECKING:
     import xarray
@@ -48,7 +54,8 @@ class FailedCase:
         (``"DivergenceError"``, ``"InvalidParameterError"``, …).
     message : str
         Its message (for a divergence: the step and the time; for bad input: the
-        argument, its value and the valid range).
+        argument, its value and the valid range; for a Python controller that raised:
+        its message, then the law's name and the time of the call).
     result : SimulationResult or None
         For a divergence, the samples up to the last finite step (not reduced).
     """
@@ -66,7 +73,7 @@ class FailedCase:
 
 
 def _failed(index: int, case: Any, err: BaseException) -> FailedCase:
-    return FailedCase(index, case, type(err).__name__, str(err), getattr(err, "result", None))
+    return FailedCase(index, case, type(err).__name__, error_message(err), getattr(err, "result", None))
 
 
 def _simulation(case: Any, pipe: Pipe | None) -> Simulation:
@@ -97,13 +104,86 @@ class _WorkerFailure:
     result: SimulationResult | None
 
 
-def _run_case(sim: Simulation, reduce: Callable[[SimulationResult], Any] | None) -> Any:
-    """What an executor runs: one simulation, reduced where it ran."""
+#: How often a case in another process looks for the cancellation file [s].
+_POLL = 0.05
+#: After Ctrl-C, how long :func:`sweep` waits for the running cases to stop [s].
+_CANCEL_WAIT = 1.5
+
+
+class _Cancellation:
+    """The one cancellation handle of the cases a :func:`sweep` submits to an executor.
+
+    Ctrl-C reaches only the main thread, where the sweep waits for its futures; a case
+    running on a pool thread (in Rust, without the GIL) or in a pool process never sees
+    it. The sweep sets this handle instead, and each running case asks it (every 50 ms,
+    through :func:`pipeflow.simulation.run_all`'s ``cancel``) and stops. In this process
+    it is a :class:`threading.Event`; pickled into a worker process, it becomes a look
+    (at most every 50 ms) for a file in the temporary folder, which :meth:`set` creates
+    and :meth:`close` removes.
+    """
+
+    def __init__(self, path: str | None = None) -> None:
+        self.path = path or os.path.join(tempfile.gettempdir(),
+                                         f".pipeflow-cancel-{os.getpid()}-{secrets.token_hex(8)}")
+        self.remote = path is not None
+        self.event = threading.Event()
+        self._next_look = 0.0
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_Cancellation, (self.path,))
+
+    def __call__(self) -> bool:
+        """Whether the sweep was cancelled."""
+        if self.event.is_set():
+            return True
+        if self.remote:
+            now = time.monotonic()
+            if now >= self._next_look:
+                self._next_look = now + _POLL
+                if os.path.exists(self.path):
+                    self.event.set()
+                    return True
+        return False
+
+    def set(self) -> None:
+        """Cancel: every case asking this handle stops."""
+        self.event.set()
+        try:
+            with open(self.path, "x"):
+                pass
+        except OSError:
+            pass  # exists already, or no temporary folder: the threads still see the event
+
+    def close(self) -> None:
+        """Remove the cancellation file, if any."""
+        try:
+            os.unlink(self.path)
+        except OSError:
+            pass
+
+
+def _run_case(sim: Simulation, reduce: Callable[[SimulationResult], Any] | None,
+              cancel: Callable[[], bool] | None = None) -> Any:
+    """What an executor runs: one simulation, reduced where it ran; KeyboardInterrupt once
+    `cancel()` is True (before it starts, or within 50 ms while it runs)."""
+    if cancel is not None and cancel():
+        raise KeyboardInterrupt("the sweep was cancelled")
     try:
-        res = sim.run(progress=False)
+        (res,) = run_all([sim], progress=False, cancel=cancel)
+        if isinstance(res, Exception):
+            raise res
     except Exception as err:  # noqa: BLE001 -- a failing case is flagged, not raised
-        return _WorkerFailure(type(err).__name__, str(err), getattr(err, "result", None))
+        return _WorkerFailure(type(err).__name__, error_message(err), getattr(err, "result", None))
     return res if reduce is None else reduce(res)
+
+
+def _cancel_all(cancel: _Cancellation, futures: list[Future[Any]]) -> None:
+    """After Ctrl-C: cancel the pending futures, stop the running cases, and wait (at most
+    :data:`_CANCEL_WAIT`) until they have stopped, so that none outlives the sweep."""
+    cancel.set()
+    for fut in futures:
+        fut.cancel()
+    _wait_futures(futures, timeout=_CANCEL_WAIT)
 
 
 def sweep(
@@ -129,7 +209,11 @@ def sweep(
         None (default): all cases run in Rust on every core (rayon; set
         ``RAYON_NUM_THREADS`` to limit the threads), without the GIL; Ctrl-C stops them.
         Otherwise each case is submitted to the executor (Simulations and results pickle),
-        e.g. ``dask.distributed.Client(...).get_executor()``.
+        e.g. ``dask.distributed.Client(...).get_executor()``. Ctrl-C then cancels the
+        pending cases and stops the running ones within about 0.1 s, on a
+        :class:`~concurrent.futures.ThreadPoolExecutor` or a
+        :class:`~concurrent.futures.ProcessPoolExecutor` on this machine (a case on
+        another machine stops only when it ends), before KeyboardInterrupt is raised.
     progress : bool
         Progress bar on stderr (steps on the default path, cases on an executor).
     reduce : callable or None
@@ -142,7 +226,13 @@ def sweep(
     list
         Element i is the :class:`SimulationResult` of case i (or ``reduce`` of it), bit
         for bit what ``case.run()`` returns, or a :class:`FailedCase` for a case that
-        raised (invalid input, divergence); the other cases are not affected.
+        raised (invalid input, divergence, a Python controller that raised: its message
+        names the law); the other cases are not affected.
+
+    Raises
+    ------
+    KeyboardInterrupt
+        Ctrl-C: no case runs on (see `executor`).
     """
     cases = list(cases)
     out: list[Any] = [None] * len(cases)
@@ -161,18 +251,27 @@ def sweep(
                 out[i] = _failed(i, cases[i], res) if isinstance(res, BaseException) else res
         return out
     bar = _progress(total=len(cases), desc="sweep", enabled=bool(progress))
-    with bar:
-        bar.update(len(cases) - len(todo))
-        futures = [(i, executor.submit(_run_case, sims[i], reduce)) for i in todo]
-        for i, fut in futures:
-            try:
-                res = fut.result()
-            except Exception as err:  # noqa: BLE001 -- a lost worker is flagged, not raised
-                res = _WorkerFailure(type(err).__name__, str(err), None)
-            if isinstance(res, _WorkerFailure):
-                res = FailedCase(i, cases[i], res.error_type, res.message, res.result)
-            out[i] = res
-            bar.update(1)
+    cancel = _Cancellation()
+    futures: list[tuple[int, Future[Any]]] = []
+    try:
+        with bar:
+            bar.update(len(cases) - len(todo))
+            for i in todo:
+                futures.append((i, executor.submit(_run_case, sims[i], reduce, cancel)))
+            for i, fut in futures:
+                try:
+                    res = fut.result()
+                except Exception as err:  # noqa: BLE001 -- a lost worker is flagged, not raised
+                    res = _WorkerFailure(type(err).__name__, error_message(err), None)
+                if isinstance(res, _WorkerFailure):
+                    res = FailedCase(i, cases[i], res.error_type, res.message, res.result)
+                out[i] = res
+                bar.update(1)
+    except BaseException:  # Ctrl-C, SystemExit: no case may run on after the sweep
+        _cancel_all(cancel, [f for _, f in futures])
+        raise
+    finally:
+        cancel.close()
     return out
 
 
