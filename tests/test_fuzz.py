@@ -2,7 +2,9 @@
 
 Requirement (R-fuzz): generated inputs to Pipe, Control, simulate, Stepper,
 static_deflection, the linear analyses, closed_loop, sweep, random_base_acceleration,
-spectrum and load (of mutated files) end in a result that passes shape and finiteness
+spectrum, load (of mutated files and of crafted compressed ones, which must be refused
+within 2 s) and raising or slow Python callables (a control law, whose failure must be
+its own case's FailedCase naming it, or a flow speed) end in a result that passes shape and finiteness
 checks or in a documented exception that names its argument; never a panic, an abort, a
 hang, a silent NaN or a wrong shape. The calls run in a long-lived worker process under a
 memory limit, restarted when it dies, so that an abort or a hang fails the test instead of
@@ -13,6 +15,7 @@ from __future__ import annotations
 
 import collections
 import io
+import json
 import math
 import os
 import pickle
@@ -238,6 +241,72 @@ def probe_design(kw):
         return []
     return check_result(res, sim)
 
+def probe_crafted(kw):
+    # a crafted compressed file: refused (or read) quickly, never decompressed whole
+    import time
+    with tempfile.NamedTemporaryFile(suffix=".npz", delete=False) as fh:
+        fh.write(kw["data"])
+    t0 = time.monotonic()
+    try:
+        res = pf.load(fh.name, max_bytes=kw["max_bytes"])
+    except ResultFileError:
+        if time.monotonic() - t0 > 2.0:
+            return [f"refused after {time.monotonic() - t0:.1f} s"]
+        raise
+    finally:
+        os.unlink(fh.name)
+    return check_result(res, res.inputs)
+
+class Odd(Exception):
+    def __init__(self, a, b):
+        super().__init__(a, b)
+
+class BadStr(Exception):
+    def __str__(self):
+        raise RuntimeError("no message")
+
+FAILURES = dict(ZeroDivisionError=lambda: 1 / 0, ValueError=lambda: float("x"), KeyError=lambda: {}["k"],
+                RuntimeError=lambda: (_ for _ in ()).throw(RuntimeError("boom")),
+                Odd=lambda: (_ for _ in ()).throw(Odd(1, 2)), BadStr=lambda: (_ for _ in ()).throw(BadStr()))
+
+def probe_callable(kw):
+    # a Python controller (or flow speed) that raises at its `at`-th call, or is slow
+    import time
+    from concurrent.futures import ThreadPoolExecutor
+    calls = [0]
+    def fn(*args):
+        calls[0] += 1
+        if kw["delay"]:
+            time.sleep(kw["delay"])
+        if calls[0] == kw["at"]:
+            FAILURES[kw["raises"]]()
+        return [0.0] if len(args) == 2 else 22.0
+    fn.__qualname__ = "fuzzed_callable"
+    pipe = pf.Pipe.lin_tsai_1997(n_elements=4)
+    if kw["target"] == "flow_speed":
+        pf.Simulation(pipe, fn, 0.01)  # raises InvalidParameterError naming flow_speed, or runs
+        return []
+    case = dict(flow_speed=22.0, duration=0.01, control=pf.Control([0.5], law=fn, weighting="nodal"))
+    pool = ThreadPoolExecutor(2) if kw["executor"] else None
+    try:
+        out = pf.sweep([dict(flow_speed=22.0, duration=0.01), case], pipe=pipe, executor=pool)
+    finally:
+        if pool is not None:
+            pool.shutdown()
+    problems = []
+    if not isinstance(out[0], pf.SimulationResult):
+        problems.append(f"the good case became {out[0]!r:.200}")
+    raised = 1 <= kw["at"] <= 10  # 10 steps: calls 1 … 10
+    if raised:
+        r = out[1]
+        if not (isinstance(r, pf.FailedCase) and r.error_type == kw["raises"] and "fuzzed_callable" in r.message):
+            problems.append(f"the raising case became {r!r:.300}")
+    elif not isinstance(out[1], pf.SimulationResult):
+        problems.append(f"the case whose law never raised became {out[1]!r:.300}")
+    else:
+        problems += check_result(out[1], out[1].inputs)
+    return problems
+
 PROBES = {k[6:]: v for k, v in globals().items() if k.startswith("probe_")}
 
 def send(obj):
@@ -362,6 +431,7 @@ _ALLOWED = {
     "pipe": _VALUE, "control": _VALUE, "simulate": _VALUE + _RUNTIME, "stepper": _VALUE + _RUNTIME,
     "static": _VALUE + ("SolverError",), "linear": _VALUE + ("SolverError",), "sweep": _VALUE,
     "base": _VALUE + ("TypeError",), "spectrum": _VALUE + ("TypeError",), "load": ("ResultFileError",),
+    "crafted": ("ResultFileError",), "callable": _VALUE,
     "design": _VALUE + ("SolverError", "TypeError"),
 }
 
@@ -664,6 +734,63 @@ def test_fuzz_load_of_a_mutated_file_is_a_checked_result_or_a_result_file_error(
         np.savez(buf, **m)
         blob = buf.getvalue()
     run_probe(worker, "load", dict(data=blob))
+
+
+@pytest.fixture(scope="module")
+def small_meta():
+    """The metadata of a small run that records only t and the cost."""
+    path = os.path.join(tempfile.mkdtemp(), "m.npz")
+    _quiet_sim(pf.Pipe.lin_tsai_1997(n_elements=2), 22.0, 0.005, record=()).save(path)
+    meta = _meta(_members(path))
+    os.unlink(path)
+    os.rmdir(os.path.dirname(path))
+    return meta
+
+
+@settings(max_examples=60, **_FUZZ)
+@given(n=st.sampled_from([1, 2, 10**3, 10**5, 10**6, 2 * 10**7]),
+       declared_n=st.sampled_from(["same", "same", 10, 10**8]),
+       t_kind=st.sampled_from(["zeros", "first chunk right", "right"]),
+       lie=st.sampled_from([None, None, "smaller", "larger", "huge"]),
+       members=st.sampled_from([("t", "cost_history"), ("t",), ("t", "cost_history", "tip")]),
+       max_bytes=st.sampled_from([2**33, 2**33, 10**6]))
+def test_fuzz_load_of_a_crafted_compressed_file_is_quick(worker, small_meta, n, declared_n, t_kind, lie, members,
+                                                         max_bytes):
+    # small files that decompress to up to 0.5 GB, or whose zip directory lies about sizes
+    from _archive import npy_header, write_crafted
+
+    meta = json.loads(json.dumps(small_meta))
+    steps = (n if declared_n == "same" else declared_n) - 1
+    meta["inputs"]["duration"] = max(steps, 1) * meta["inputs"]["dt"]
+    text = json.dumps(meta).encode()
+    crafted = {"meta.npy": (npy_header((len(text),), "|u1") + text, 0)}
+    whole = t_kind == "right" and n <= 10**5  # sample times compress little: kept short
+    right = np.arange(n if whole else min(n, 2**16)) * meta["inputs"]["dt"]
+    if t_kind == "zeros":
+        right = right[:1]
+    for m in members:
+        shape = (n, 3) if m == "tip" else (n,)
+        head = npy_header(shape)
+        prefix = right.tobytes() if m == "t" else b""
+        crafted[f"{m}.npy"] = (head + prefix, 8 * math.prod(shape) - len(prefix))
+    true_size = len(crafted["t.npy"][0]) + crafted["t.npy"][1]
+    declared = {None: None, "smaller": {"t.npy": max(true_size // 2, 1)}, "larger": {"t.npy": true_size + 8},
+                "huge": {"t.npy": 2**32 - 1}}[lie]
+    with tempfile.TemporaryDirectory() as d:
+        with open(write_crafted(os.path.join(d, "c.npz"), crafted, declared), "rb") as fh:
+            blob = fh.read()
+    run_probe(worker, "crafted", dict(data=blob, max_bytes=max_bytes))
+
+
+@settings(max_examples=40, **_FUZZ)
+@given(target=st.sampled_from(["law", "law", "law", "flow_speed"]), at=st.integers(0, 12),
+       raises=st.sampled_from(sorted(["ZeroDivisionError", "ValueError", "KeyError", "RuntimeError", "Odd",
+                                      "BadStr"])),
+       delay=st.sampled_from([0.0, 0.0, 0.0, 1e-3]), executor=st.booleans())
+def test_fuzz_a_raising_or_slow_callable_fails_only_its_own_run_naming_itself(worker, target, at, raises, delay,
+                                                                                executor):
+    run_probe(worker, "callable", dict(target=target, at=at, raises=raises, delay=delay, executor=executor),
+              names={"flow_speed"})
 
 
 def test_fuzz_totals_and_no_worker_deaths(worker):

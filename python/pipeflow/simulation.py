@@ -717,7 +717,14 @@ def _law_error(err: Exception, law: Any, calls: int, t: float | None) -> Excepti
     from pipeflow.model import law_name
 
     where = "before its first call" if t is None else f"at t = {t:.6g} s (call {calls})"
-    err.add_note(f"raised by the control law {law_name(law)[len('callable:'):]!r} {where}; the run stopped there")
+    note = f"raised by the control law {law_name(law)[len('callable:'):]!r} {where}; the run stopped there"
+    try:
+        if hasattr(err, "add_note"):  # PEP 678: the traceback shows it
+            err.add_note(note)
+        else:  # Python 3.10: kept for error_message
+            err.__notes__ = [*getattr(err, "__notes__", []), note]
+    except (TypeError, AttributeError):  # an exception whose __notes__ is not a list
+        pass
     return err
 
 
@@ -735,8 +742,13 @@ def error_message(err: BaseException) -> str:
     str
         ``str(err)``, then each note after ``"; "``.
     """
-    notes = [n for n in getattr(err, "__notes__", ()) if isinstance(n, str)]
-    return "; ".join([str(err), *notes]) if notes else str(err)
+    try:
+        text = str(err)
+    except Exception:  # noqa: BLE001 -- a user's exception whose __str__ fails
+        text = f"<{type(err).__name__} whose message cannot be shown>"
+    notes = getattr(err, "__notes__", None)
+    notes = [n for n in notes if isinstance(n, str)] if isinstance(notes, list) else []
+    return "; ".join([text, *notes])
 
 
 class _CheckedLaw:
@@ -822,8 +834,8 @@ def run_all(
                 checked = _CheckedLaw(law, cancel)
                 try:
                     raws.append(_core.run_external(s._core, checked))
-                except Exception as err:  # noqa: BLE001 -- the law's failure is this run's error
-                    raws.append((_law_error(err, law, checked.calls, checked.t), None))
+                except Exception as law_err:  # noqa: BLE001 -- the law's failure is this run's error
+                    raws.append((_law_error(law_err, law, checked.calls, checked.t), None))
                 if show:
                     bar.update(s.n_steps)
             else:

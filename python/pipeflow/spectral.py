@@ -41,6 +41,9 @@ from numpy.typing import NDArray
 __all__ = ["MAX_NFFT", "Spectrum", "peak_frequency", "random_base_acceleration", "spectrum"]
 
 
+#: Largest standard deviation of :func:`random_base_acceleration` [m/s²]: its samples
+#: (within ~40 σ of 0) stay finite.
+_MAX_STD = 1e300
 #: Shortest record (and segment) for which a spectrum is computed.
 _MIN_SAMPLES = 8
 #: Largest FFT length :func:`spectrum` zero-pads to (2**20: ~0.1 s and ~50 MB per
@@ -52,7 +55,13 @@ def _real(name: str, value: Any) -> float:
     """Return `value` as a float, or raise a TypeError naming `name`."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise TypeError(f"`{name}` must be a real number, got {value!r}.")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:  # an int beyond the float range
+        from pipeflow.errors import InvalidParameterError
+
+        raise InvalidParameterError(f"`{name}` = {value:.3e} is invalid: expected a real number within the "
+                                    f"float range (|x| <= 1.8e308)") from None
 
 
 def _integer(name: str, value: Any) -> int:
@@ -94,8 +103,9 @@ def random_base_acceleration(
         Use the same `dt` as the simulation so that each Newmark step
         gets one sample.
     std : float, default 1.0
-        Standard deviation of the acceleration [m/s²]. Must be finite and
-        non-negative. The paper does not report the value it used.
+        Standard deviation of the acceleration [m/s²]. Must be finite,
+        non-negative and at most 1e300 (so that every sample is finite). The
+        paper does not report the value it used.
     seed : int, numpy.random.Generator or None, optional
         Passed to :func:`numpy.random.default_rng`: an integer >= 0, a
         generator, or None, which draws fresh entropy, so the record is not
@@ -142,8 +152,9 @@ def random_base_acceleration(
     if limit < 0:
         raise InvalidParameterError(f"`max_record_bytes` = {limit!r} is invalid: expected an integer >= 0")
     n_steps = _n_steps(duration, dt)
-    if not (math.isfinite(std) and std >= 0.0):
-        raise InvalidParameterError(f"`std` must be finite and >= 0 m/s^2, got {std!r}.")
+    if not (math.isfinite(std) and 0.0 <= std <= _MAX_STD):
+        raise InvalidParameterError(f"`std` must be finite, >= 0 and <= {_MAX_STD:g} m/s^2 (every sample "
+                                    f"finite), got {std!r}.")
     nbytes = 8 * (n_steps + 1)
     if nbytes > limit:
         raise InvalidParameterError(
