@@ -41,6 +41,9 @@ from numpy.typing import NDArray
 __all__ = ["MAX_NFFT", "Spectrum", "peak_frequency", "random_base_acceleration", "spectrum"]
 
 
+#: Largest standard deviation of :func:`random_base_acceleration` [m/s²]: its samples
+#: (within ~40 σ of 0) stay finite.
+_MAX_STD = 1e300
 #: Shortest record (and segment) for which a spectrum is computed.
 _MIN_SAMPLES = 8
 #: Largest FFT length :func:`spectrum` zero-pads to (2**20: ~0.1 s and ~50 MB per
@@ -52,7 +55,13 @@ def _real(name: str, value: Any) -> float:
     """Return `value` as a float, or raise a TypeError naming `name`."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise TypeError(f"`{name}` must be a real number, got {value!r}.")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:  # an int beyond the float range
+        from pipeflow.errors import InvalidParameterError
+
+        raise InvalidParameterError(f"`{name}` = {value:.3e} is invalid: expected a real number within the "
+                                    f"float range (|x| <= 1.8e308)") from None
 
 
 def _integer(name: str, value: Any) -> int:
@@ -75,6 +84,7 @@ def random_base_acceleration(
     *,
     std: float = 1.0,
     seed: int | np.random.Generator | None = None,
+    max_record_bytes: int | None = None,
 ) -> NDArray[np.float64]:
     """Draw a white Gaussian base-acceleration record (Lin & Tsai 1997, Fig. 10).
 
@@ -93,11 +103,19 @@ def random_base_acceleration(
         Use the same `dt` as the simulation so that each Newmark step
         gets one sample.
     std : float, default 1.0
-        Standard deviation of the acceleration [m/s²]. Must be finite and
-        non-negative. The paper does not report the value it used.
+        Standard deviation of the acceleration [m/s²]. Must be finite,
+        non-negative and at most 1e300 (so that every sample is finite). The
+        paper does not report the value it used.
     seed : int, numpy.random.Generator or None, optional
-        Passed to :func:`numpy.random.default_rng`. None draws fresh
-        entropy, so the record is not reproducible.
+        Passed to :func:`numpy.random.default_rng`: an integer >= 0, a
+        generator, or None, which draws fresh entropy, so the record is not
+        reproducible.
+    max_record_bytes : int or None, optional
+        The largest record [bytes] that is drawn (8 bytes a sample); a
+        longer one is refused before anything is allocated. None: the
+        default of :class:`pipeflow.Simulation`'s ``max_record_bytes``
+        (:data:`pipeflow.simulation.MAX_RECORD_BYTES`, 4 GiB), the bound of
+        the run this record drives.
 
     Returns
     -------
@@ -106,10 +124,11 @@ def random_base_acceleration(
 
     Raises
     ------
-    ValueError
-        If `duration`, `dt` or `std` is out of range, or `duration` is not
-        a whole number of steps. The message names the argument, gives its
-        value and states the valid range.
+    pipeflow.InvalidParameterError
+        (a ``ValueError``) If `duration`, `dt`, `std` or `seed` is out of
+        range, `duration` is not a whole number of steps, or the record
+        would take more than `max_record_bytes`. The message names the
+        argument, gives its value and states the valid range.
     TypeError
         If an argument is not a real number.
 
@@ -123,14 +142,41 @@ def random_base_acceleration(
     >>> a.shape
     (901,)
     """
+    from pipeflow.errors import InvalidParameterError
+    from pipeflow.simulation import MAX_RECORD_BYTES
+
     duration = _real("duration", duration)
     dt = _real("dt", dt)
     std = _real("std", std)
+    limit = MAX_RECORD_BYTES if max_record_bytes is None else _integer("max_record_bytes", max_record_bytes)
+    if limit < 0:
+        raise InvalidParameterError(f"`max_record_bytes` = {limit!r} is invalid: expected an integer >= 0")
     n_steps = _n_steps(duration, dt)
-    if not (math.isfinite(std) and std >= 0.0):
-        raise ValueError(f"`std` must be finite and >= 0 m/s^2, got {std!r}.")
-    rng = np.random.default_rng(seed)
+    if not (math.isfinite(std) and 0.0 <= std <= _MAX_STD):
+        raise InvalidParameterError(f"`std` must be finite, >= 0 and <= {_MAX_STD:g} m/s^2 (every sample "
+                                    f"finite), got {std!r}.")
+    nbytes = 8 * (n_steps + 1)
+    if nbytes > limit:
+        raise InvalidParameterError(
+            f"`duration` = {duration!r} s is invalid: at dt = {dt!r} s the record has {n_steps + 1} samples, "
+            f"{nbytes:.4g} bytes, more than `max_record_bytes` = {limit} (the record limit of a Simulation); "
+            f"expected a record that fits: shorten `duration`, use a larger `dt` or raise `max_record_bytes`")
+    rng = _generator(seed)
     return rng.normal(0.0, std, n_steps + 1)
+
+
+def _generator(seed: Any) -> np.random.Generator:
+    """``numpy.random.default_rng(seed)``, a bad `seed` named."""
+    from pipeflow.errors import InvalidParameterError
+
+    if isinstance(seed, (bool, np.bool_)):
+        raise InvalidParameterError(f"`seed` = {seed!r} is invalid: expected an integer >= 0, a "
+                                    f"numpy.random.Generator or None (not a bool)")
+    try:
+        return np.random.default_rng(seed)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InvalidParameterError(f"`seed` = {seed!r:.80} is invalid: expected an integer >= 0, a "
+                                    f"numpy.random.Generator or None ({exc})") from None
 
 
 @dataclass(frozen=True, eq=False)
