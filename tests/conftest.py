@@ -48,6 +48,7 @@ TIME_BUDGETS: dict[str, float] = {
     "tests/test_analysis.py": 15,
     "tests/test_linear.py": 15,
     "tests/test_band_eigenvalues.py": 10,  # shift-invert on the band against QZ, the beam and the paper
+    "tests/test_band_search.py": 20,  # the searches on the band path: continuum windows, dense, the paper at 1000 el
     "tests/test_dynamics.py": 15,
     "tests/test_sweep.py": 10,
     "tests/test_simulation.py": 10,

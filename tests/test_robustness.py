@@ -117,9 +117,13 @@ _INTERRUPT_CALLS = {
     # call returns at the signal and the worker's result is dropped)
     "first eigen-analysis": "pf.eigenvalues(pf.Pipe.lin_tsai_1997(n_elements=400), 1.0)",
     "closed loop": "pf.closed_loop(pf.Pipe.lin_tsai_1997(n_elements=150), 22.0, control=pf.Control([0.5]))",
-    "eigenvalue loci": "pf.eigenvalue_loci(pf.Pipe.lin_tsai_1997(n_elements=200), [0.0, 10.0, 20.0, 30.0])",
-    # a stability search stops at its next eigen-solve
-    "stability search": "pf.stability_boundaries(pf.Pipe.lin_tsai_1997(n_elements=150), v_max=100.0)",
+    # (the dense loci: the band ones at 200 elements take milliseconds)
+    "eigenvalue loci": "pf.eigenvalue_loci(pf.Pipe.lin_tsai_1997(n_elements=200), [0.0, 10.0, 20.0, 30.0], "
+                       "method='dense')",
+    # a stability search stops at its next eigen-solve (the band path at a tenth of the
+    # default resolution: ~5000 scan points, several seconds)
+    "stability search": "pf.stability_boundaries(pf.Pipe.lin_tsai_1997(n_elements=150), v_max=100.0, "
+                        "resolution=0.001)",
 }
 
 

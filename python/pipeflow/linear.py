@@ -311,7 +311,22 @@ def _n_scan(n_scan: Any) -> int | None:
     return max(min(n, 2**62), -(2**62))  # beyond the range either way; the core names the value
 
 
-def flutter(pipe: Pipe, *, v_max: float = 100.0, resolution: float = DEFAULT_RESOLUTION) -> Flutter:
+#: The spectrum a stability search scans: "auto" (dense up to 20 elements for the first
+#: loss and 40 for every boundary, band beyond),
+#: "band" (the tracked slowest eigenvalues, O(n) per point) or "dense" (every eigenvalue,
+#: the reference, at most 400 elements).
+METHODS = ("auto", "band", "dense")
+
+
+def _method(method: Any) -> str:
+    if not isinstance(method, str):
+        raise _core.InvalidParameterError(
+            f"`method` = {method!r} is invalid: expected one of \"auto\", \"band\" or \"dense\"")
+    return method  # the core checks the name
+
+
+def flutter(pipe: Pipe, *, v_max: float = 100.0, resolution: float = DEFAULT_RESOLUTION,
+            method: str = "auto") -> Flutter:
     """Critical flow speed and flutter frequency: the first loss of stability.
 
     Parameters
@@ -322,6 +337,12 @@ def flutter(pipe: Pipe, *, v_max: float = 100.0, resolution: float = DEFAULT_RES
         Upper end of the search [m/s], finite and > 0.
     resolution : float, optional
         Δu, the smallest scan step in the dimensionless speed u = vL√(μf/EI), > 0.
+    method : {"auto", "band", "dense"}, optional
+        The spectrum scanned at each speed: ``"dense"`` every bending eigenvalue (the
+        reference; at most 400 elements), ``"band"`` the tracked set of the slowest ones
+        (O(n) per speed, no element cap beyond the memory guard), ``"auto"`` (default)
+        dense up to 20 elements and band beyond (40 for :func:`stability_boundaries`,
+        where the dense scan stays cheaper longer).
 
     Returns
     -------
@@ -335,8 +356,8 @@ def flutter(pipe: Pipe, *, v_max: float = 100.0, resolution: float = DEFAULT_RES
     NoInstabilityError
         (a ``ValueError``) if stability is not lost in (0, v_max].
     InvalidParameterError
-        (a ``ValueError``) for a bad ``v_max`` or ``resolution``, or a search that would
-        need more than 1 000 000 steps of Δu.
+        (a ``ValueError``) for a bad ``v_max``, ``resolution`` or ``method``, or a search
+        that would need more than 1 000 000 steps of Δu.
     SolverError
         (a ``RuntimeError``) if the eigen-solve budget is exhausted.
 
@@ -370,6 +391,15 @@ def flutter(pipe: Pipe, *, v_max: float = 100.0, resolution: float = DEFAULT_RES
     when a tracked eigenvalue signals them. The axial modes are decoupled and neutral
     and never count.
 
+    The band method scans the same way, on the bending eigenvalues below a bound
+    B = max(μf v² / √(EI m), |λ₄| at rest) plus two above it (the modes that can lose
+    stability: the flow changes a mode at order one only below B), followed along the
+    speed by Newton's method on each eigenpair and refreshed by a shift-invert Arnoldi
+    solve at least every 50 coarse steps, whenever a tracked eigenvalue moved by half
+    the gap above B, or the continuation fails; the speed range is split where B
+    doubles so that each part tracks only what its top speed needs
+    (``pipe_core::linear::track``).
+
     References
     ----------
     .. [1] R. W. Gregory and M. P. Païdoussis, 1966, "Unstable oscillation of tubular
@@ -378,12 +408,13 @@ def flutter(pipe: Pipe, *, v_max: float = 100.0, resolution: float = DEFAULT_RES
        Axial Flow, vol. 1, Academic Press, §3.5.
     """
     v, _, omega = _core.critical_flow_speed(pipe._core_pipe, _number("v_max", v_max),
-                                            _number("resolution", resolution))
+                                            _number("resolution", resolution), _method(method))
     return Flutter(v, omega / (2 * math.pi), pipe.dimensionless_speed(v))
 
 
-def critical_flow_speed(pipe: Pipe, *, v_max: float = 100.0, resolution: float = DEFAULT_RESOLUTION) -> float:
-    """Critical flow speed v_cr [m/s]: ``flutter(pipe, v_max=..., resolution=...).flow_speed``.
+def critical_flow_speed(pipe: Pipe, *, v_max: float = 100.0, resolution: float = DEFAULT_RESOLUTION,
+                        method: str = "auto") -> float:
+    """Critical flow speed v_cr [m/s]: ``flutter(pipe, v_max=..., resolution=..., method=...).flow_speed``.
 
     Parameters
     ----------
@@ -393,13 +424,15 @@ def critical_flow_speed(pipe: Pipe, *, v_max: float = 100.0, resolution: float =
         Upper end of the search [m/s], finite and > 0.
     resolution : float, optional
         Δu, the smallest scan step in the dimensionless speed, > 0.
+    method : {"auto", "band", "dense"}, optional
+        The spectrum scanned (see :func:`flutter`).
 
     Returns
     -------
     float
         v_cr [m/s]. See :func:`flutter` for the search, its resolution, tolerances and errors.
     """
-    return flutter(pipe, v_max=v_max, resolution=resolution).flow_speed
+    return flutter(pipe, v_max=v_max, resolution=resolution, method=method).flow_speed
 
 
 @dataclass(frozen=True)
@@ -426,7 +459,7 @@ def _boundaries(out: list[tuple[float, bool, float]]) -> list[StabilityBoundary]
 
 
 def stability_boundaries(pipe: Pipe, *, v_max: float = 100.0, resolution: float = DEFAULT_RESOLUTION,
-                         n_scan: int | None = None) -> list[StabilityBoundary]:
+                         n_scan: int | None = None, method: str = "auto") -> list[StabilityBoundary]:
     """Every speed in (0, v_max] where stability is lost or regained.
 
     Parameters
@@ -440,6 +473,8 @@ def stability_boundaries(pipe: Pipe, *, v_max: float = 100.0, resolution: float 
     n_scan : int or None, optional
         If given, at least this many scan steps over (0, v_max] (no step longer than
         v_max/n_scan), 2 ≤ n_scan ≤ 1 000 000.
+    method : {"auto", "band", "dense"}, optional
+        The spectrum scanned (see :func:`flutter`).
 
     Returns
     -------
@@ -462,7 +497,7 @@ def stability_boundaries(pipe: Pipe, *, v_max: float = 100.0, resolution: float 
     Notes), run over the whole range instead of stopping at the first loss.
     """
     out = _core.stability_boundaries(pipe._core_pipe, _number("v_max", v_max), _number("resolution", resolution),
-                                     _n_scan(n_scan))
+                                     _n_scan(n_scan), _method(method))
     return _boundaries(out)
 
 
@@ -476,7 +511,7 @@ def _dimensionless_scales(pipe: Pipe, n_elements: int | None) -> tuple[float, fl
 
 
 def dimensionless_critical_speed(beta: float | Pipe, *, u_max: float = 20.0, n_elements: int | None = None,
-                                 resolution: float = DEFAULT_RESOLUTION) -> Flutter:
+                                 resolution: float = DEFAULT_RESOLUTION, method: str = "auto") -> Flutter:
     r"""First loss of stability of the dimensionless FE form
     η'''' + u²η'' + 2u√β η̇' + η̈ = 0 (EI = L = μp + μf = 1), in (0, u_max], or of any
     pipe (with gravity, damping, a tip mass, springs: see :class:`Pipe`) in u.
@@ -496,6 +531,8 @@ def dimensionless_critical_speed(beta: float | Pipe, *, u_max: float = 20.0, n_e
     resolution : float, optional
         Δu, the smallest scan step, > 0 (see :func:`flutter` for the search, its
         resolution and tolerances).
+    method : {"auto", "band", "dense"}, optional
+        The spectrum scanned (see :func:`flutter`).
 
     Returns
     -------
@@ -519,17 +556,17 @@ def dimensionless_critical_speed(beta: float | Pipe, *, u_max: float = 20.0, n_e
     """
     if isinstance(beta, Pipe):
         per_v, t0 = _dimensionless_scales(beta, n_elements)
-        fl = flutter(beta, v_max=_number("u_max", u_max) / per_v, resolution=resolution)
+        fl = flutter(beta, v_max=_number("u_max", u_max) / per_v, resolution=resolution, method=method)
         return Flutter(fl.dimensionless_speed, fl.frequency * t0, fl.dimensionless_speed)
     n_elements = 20 if n_elements is None else n_elements
     u, _, om = _core.dimensionless_critical_speed(float(beta), n_elements, _number("u_max", u_max),
-                                                  _number("resolution", resolution))
+                                                  _number("resolution", resolution), _method(method))
     return Flutter(u, om / (2 * math.pi), u)
 
 
 def dimensionless_stability_boundaries(beta: float | Pipe, *, u_max: float = 20.0, n_elements: int | None = None,
                                        resolution: float = DEFAULT_RESOLUTION,
-                                       n_scan: int | None = None) -> list[StabilityBoundary]:
+                                       n_scan: int | None = None, method: str = "auto") -> list[StabilityBoundary]:
     """Every u in (0, u_max] where the dimensionless FE form (or a given pipe, in u)
     loses or regains stability.
 
@@ -550,6 +587,8 @@ def dimensionless_stability_boundaries(beta: float | Pipe, *, u_max: float = 20.
         Δu, the smallest scan step, > 0.
     n_scan : int or None, optional
         If given, at least this many scan steps over (0, u_max].
+    method : {"auto", "band", "dense"}, optional
+        The spectrum scanned (see :func:`flutter`).
 
     Returns
     -------
@@ -560,11 +599,12 @@ def dimensionless_stability_boundaries(beta: float | Pipe, *, u_max: float = 20.
     if isinstance(beta, Pipe):
         per_v, t0 = _dimensionless_scales(beta, n_elements)
         found = stability_boundaries(beta, v_max=_number("u_max", u_max) / per_v, resolution=resolution,
-                                     n_scan=n_scan)
+                                     n_scan=n_scan, method=method)
         return [StabilityBoundary(b.flow_speed * per_v, b.kind, b.frequency * t0) for b in found]
     n_elements = 20 if n_elements is None else n_elements
     out = _core.dimensionless_stability_boundaries(float(beta), n_elements, _number("u_max", u_max),
-                                                   _number("resolution", resolution), _n_scan(n_scan))
+                                                   _number("resolution", resolution), _n_scan(n_scan),
+                                                   _method(method))
     return _boundaries(out)
 
 
@@ -603,7 +643,8 @@ class EigenvalueLoci:
         return plot_argand(self, ax=ax, **kwargs)
 
 
-def eigenvalue_loci(pipe: Pipe, flow_speeds: npt.ArrayLike, *, n_modes: int = 4) -> EigenvalueLoci:
+def eigenvalue_loci(pipe: Pipe, flow_speeds: npt.ArrayLike, *, n_modes: int = 4,
+                    method: str = "auto") -> EigenvalueLoci:
     """Argand-diagram data: the lowest ``n_modes`` bending eigenvalues at each speed,
     matched from speed to speed by minimum total distance (Hungarian assignment).
 
@@ -615,6 +656,11 @@ def eigenvalue_loci(pipe: Pipe, flow_speeds: npt.ArrayLike, *, n_modes: int = 4)
         Flow speeds [m/s], each finite and ≥ 0 (m ≥ 1).
     n_modes : int, default 4
         Modes tracked, 1 ≤ n_modes ≤ 2n (the bending modes of n elements).
+    method : {"auto", "band", "dense"}, optional
+        ``"dense"``: every bending eigenvalue at each speed (at most 400 elements);
+        ``"band"``: the ``n_modes + 4`` slowest by the band solver
+        (:func:`eigenvalues` with ``n_modes``); ``"auto"`` (default): dense up to 20
+        elements, band beyond (dense when ``n_modes + 4`` exceeds the band's mode cap).
 
     Returns
     -------
@@ -625,9 +671,14 @@ def eigenvalue_loci(pipe: Pipe, flow_speeds: npt.ArrayLike, *, n_modes: int = 4)
     ------
     InvalidParameterError
         (a ``ValueError``) ``flow_speeds`` is not a non-empty 1-D array of real speeds,
-        or ``n_modes`` is outside its range.
+        or ``n_modes`` or ``method`` is outside its range.
     """
     from scipy.optimize import linear_sum_assignment
+
+    method = _method(method)
+    if method not in METHODS:
+        raise _core.InvalidParameterError(
+            f"`method` = {method!r} is invalid: expected one of \"auto\", \"band\" or \"dense\"")
 
     n_bending = 2 * pipe.n_elements
     if isinstance(n_modes, (bool, np.bool_)) or not isinstance(n_modes, (int, np.integer)) or not (
@@ -645,10 +696,21 @@ def eigenvalue_loci(pipe: Pipe, flow_speeds: npt.ArrayLike, *, n_modes: int = 4)
     vs = raw.astype(float)
     if vs.ndim != 1 or vs.size < 1:
         raise _core.InvalidParameterError(f"`flow_speeds` has shape {vs.shape}: expected a non-empty 1-D array")
+    pool_size = min(n_modes + 4, n_bending)
+    band = method == "band" or (method == "auto" and pipe.n_elements > 20 and pool_size <= 200)
     out = np.empty((vs.size, n_modes), dtype=complex)
     prev: npt.NDArray[np.complex128] | None = None
     for i, v in enumerate(vs):
-        lam = modes(pipe, v).bending.eigenvalues
+        if band:
+            try:
+                lam = eigenvalues(pipe, v, n_modes=pool_size)
+            except _core.SolverError:
+                if method != "auto" or pipe.n_elements > 400:
+                    raise
+                band = False  # the dense reference serves this mesh
+                lam = modes(pipe, v).bending.eigenvalues
+        else:
+            lam = modes(pipe, v).bending.eigenvalues
         if prev is None:
             cur = lam[:n_modes]
         else:

@@ -48,10 +48,36 @@
 //! Every stable or unstable interval wider than the resolution is found provided the real
 //! parts vary smoothly (quadratically) on the scale of the step; narrower windows are
 //! found when a tracked eigenvalue signals them.
+//!
+//! # Dense and band spectra ([`Method`])
+//!
+//! The engine takes the spectrum at a scan speed from a closure. [`Method::Dense`] gives
+//! every bending eigenvalue of the Cholesky-reduced pencil ([`SpeedFamily`] reduced once,
+//! O(n³) per point, at most [`MAX_EIGEN_ELEMENTS`] elements). [`Method::Band`] gives the
+//! tracked set of [`track`]: every eigenvalue below the bound
+//! B = max(μf v_max²/√(EI m), |λ₄| at rest) and two above it — the modes that can lose
+//! stability, since the flow changes a mode at order one only below B (the continuum's
+//! flutter frequencies are ≈ 0.3 u², a third of B) — followed along s by Newton on each
+//! eigenpair (O(n) per step) and refreshed by a shift-invert Arnoldi solve of the k
+//! nearest the origin at least every [`REFRESH_STEPS`] coarse steps, whenever a tracked
+//! eigenvalue has moved by half the gap between B and the set's top (a branch entering
+//! from above must cross that gap), or when the continuation fails a check; a refresh
+//! that finds fewer than two of the set above 1.25 B enlarges the set and restarts. The
+//! step control, detection and Brent refinement are unchanged: every interval wider than
+//! the resolution is found under the same smoothness proviso. Because B grows as s², the
+//! range is scanned in segments whose ends double (… limit/4, limit/2, limit), each with
+//! the set its own top speed needs (for the paper's pipe k = 11 up to 50 m/s and 27 up
+//! to 100 m/s). [`Method::Auto`] (the default) is dense up to
+//! [`AUTO_DENSE_ELEMENTS`] (first loss) or [`AUTO_DENSE_BOUNDARIES`] (every boundary)
+//! elements and band beyond, and redoes a failed band search
+//! dense where the dense path serves. The crossings of the two paths agree to the
+//! pencil's conditioning: a slow eigenvalue is known only to ~ε (ω_max/ω)², which grows
+//! as n⁴ (1e-9 relative at 20 elements, 1e-7 at 50), for either solver.
 
 pub mod arnoldi;
 pub mod band;
 pub mod pencil;
+pub mod track;
 
 use crate::error::{check_positive, Error, Result};
 use crate::model::assembly::{Formulation, Model};
@@ -144,6 +170,11 @@ pub const MAX_SCAN_STEPS: usize = 1_000_000;
 /// Most eigen-solves one search may spend (scan, rejected steps and refinement).
 pub const MAX_EIGEN_SOLVES: usize = 2_000_000;
 
+/// The band path refreshes its tracked set by a full solve at least every this many
+/// coarse steps ([`track`]).
+const REFRESH_STEPS: f64 = 50.0;
+/// Most segments of a band search (the first spans (0, limit / 2^(SEGMENTS−1)]).
+const SEGMENTS: usize = 6;
 /// Fraction of its distance to zero that an eigenvalue's growth may cover in one step.
 const STEP_FRACTION: f64 = 0.5;
 /// Real parts within this relative band, |Re λ| ≤ NEUTRAL · |λ|, are neutral: noise,
@@ -379,6 +410,66 @@ impl SpeedFamily {
     }
 }
 
+/// Largest mesh on which [`Method::Auto`] scans the dense spectrum for the first loss
+/// (measured on the paper's pipe, CPU: flutter dense 16 / 68 / 139 ms at 10 / 20 / 30
+/// elements, band 21 / 38 / 51 ms; the dense path is O(n³) per point).
+pub const AUTO_DENSE_ELEMENTS: usize = 20;
+/// Largest mesh on which [`Method::Auto`] scans the dense spectrum for every boundary
+/// (measured: stability_boundaries over (0, 100] m/s dense 324 / 637 ms at 20 / 30
+/// elements, band 615 / 1131 ms; at 50 elements dense 2.2 s, band 1.8 s).
+pub const AUTO_DENSE_BOUNDARIES: usize = 40;
+
+/// How a stability search computes the spectrum at each scan point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Dense up to [`AUTO_DENSE_ELEMENTS`] elements for the first loss and
+    /// [`AUTO_DENSE_BOUNDARIES`] for every boundary, band beyond; a band search that fails
+    /// (a tracked set that would exceed [`MAX_BAND_MODES`], a Newton or Arnoldi failure)
+    /// is redone dense where the dense path serves (≤ [`MAX_EIGEN_ELEMENTS`]).
+    #[default]
+    Auto,
+    /// Every bending eigenvalue by the dense solver at each point (the reference; at most
+    /// [`MAX_EIGEN_ELEMENTS`] elements).
+    Dense,
+    /// The tracked set of the slowest bending eigenvalues ([`track`]), O(n) per point.
+    Band,
+}
+
+impl Method {
+    /// The names [`Method::parse`] accepts.
+    pub const NAMES: &'static str = "\"auto\", \"band\" or \"dense\"";
+
+    /// The method named `name` (`auto`, `band`, `dense`); an invalid-input error naming
+    /// `method` otherwise.
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "auto" => Ok(Method::Auto),
+            "band" => Ok(Method::Band),
+            "dense" => Ok(Method::Dense),
+            _ => Err(Error::invalid(
+                "method",
+                format!("{name:?}"),
+                format!("one of {}", Method::NAMES),
+            )),
+        }
+    }
+
+    /// The method [`Method::Auto`] stands for on `n_elements` elements, for a search of
+    /// the first loss only or of every boundary.
+    pub fn resolve(self, n_elements: usize, first_loss_only: bool) -> Method {
+        let dense_up_to = if first_loss_only {
+            AUTO_DENSE_ELEMENTS
+        } else {
+            AUTO_DENSE_BOUNDARIES
+        };
+        match self {
+            Method::Auto if n_elements <= dense_up_to => Method::Dense,
+            Method::Auto => Method::Band,
+            m => m,
+        }
+    }
+}
+
 /// Options of a stability search.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Search {
@@ -387,6 +478,8 @@ pub struct Search {
     pub resolution: f64,
     /// If set, at least this many scan steps over (0, limit] (2 ≤ n ≤ [`MAX_SCAN_STEPS`]).
     pub n_scan: Option<usize>,
+    /// The spectrum scanned: dense, band, or by the mesh (the default).
+    pub method: Method,
 }
 
 impl Default for Search {
@@ -394,6 +487,7 @@ impl Default for Search {
         Search {
             resolution: DEFAULT_RESOLUTION,
             n_scan: None,
+            method: Method::Auto,
         }
     }
 }
@@ -409,6 +503,10 @@ pub struct Scan {
     pub eigen_solves: usize,
     /// Accepted scan steps.
     pub steps: usize,
+    /// The most unstable bending eigenvalue at zero speed.
+    pub at_rest: c64,
+    /// The method that ran (never [`Method::Auto`]).
+    pub method: Method,
 }
 
 /// Bending block of the family, reduced once: q̈ + (Y₀ + s Y₁) q̇ + (X₀ + s² X₂) q = 0
@@ -926,31 +1024,151 @@ pub fn scan(
     monitor: &Monitor,
 ) -> Result<Scan> {
     check_positive(limit_name, limit)?;
+    let n = family.base.n_elements;
+    match search.method.resolve(n, first_loss_only) {
+        Method::Dense => scan_dense(family, limit, search, first_loss_only, monitor),
+        _ => match scan_band(family, limit, search, first_loss_only, monitor) {
+            Err(e)
+                if search.method == Method::Auto && n <= MAX_EIGEN_ELEMENTS && band_failed(&e) =>
+            {
+                scan_dense(family, limit, search, first_loss_only, monitor)
+            }
+            r => r,
+        },
+    }
+}
+
+/// A failure of the band path itself (not of the input, the budget or a cancellation).
+fn band_failed(e: &Error) -> bool {
+    matches!(
+        e,
+        Error::Eigen(_)
+            | Error::NotConverged {
+                what: "band stability search",
+                ..
+            }
+    )
+}
+
+fn scan_dense(
+    family: &SpeedFamily,
+    limit: f64,
+    search: &Search,
+    first_loss_only: bool,
+    monitor: &Monitor,
+) -> Result<Scan> {
     let pencil = Pencil::new(family)?;
     if family.mu_f_v == 0.0 && family.mu_f_v2 == 0.0 {
         // no flow terms (an empty pipe): the spectrum does not depend on the speed
         check_positive("resolution", search.resolution)?;
-        let g = pencil
-            .eigenvalues(0.0)?
-            .into_iter()
-            .map(growth)
-            .fold(f64::NEG_INFINITY, f64::max);
-        return Ok(Scan {
-            boundaries: vec![],
-            unstable_at_rest: g > 0.0,
-            eigen_solves: 1,
-            steps: 0,
-        });
+        return Ok(constant_spectrum(pencil.eigenvalues(0.0)?, Method::Dense));
     }
     let (h_min, h_max) = steps(family.u_per_speed, limit, search)?;
-    scan_spectrum(
+    let mut sc = scan_spectrum(
         |s| pencil.eigenvalues(s),
         limit,
         (h_min, h_max),
         first_loss_only,
         MAX_EIGEN_SOLVES,
         monitor,
-    )
+    )?;
+    sc.method = Method::Dense;
+    Ok(sc)
+}
+
+/// The outcome of a search whose spectrum `lam` does not depend on the speed.
+fn constant_spectrum(lam: Vec<c64>, method: Method) -> Scan {
+    let at_rest = lam
+        .into_iter()
+        .max_by(|a, b| growth(*a).total_cmp(&growth(*b)))
+        .unwrap_or_default();
+    Scan {
+        boundaries: vec![],
+        unstable_at_rest: growth(at_rest) > 0.0,
+        eigen_solves: 1,
+        steps: 0,
+        at_rest,
+        method,
+    }
+}
+
+/// The search on the band path: the same engine on the tracked set ([`track`]), over
+/// segments of the speed range whose ends double (..., limit/4, limit/2, limit), each with
+/// a set sized for its own top speed (the set's bound grows as s², [`track`]); a segment
+/// is restarted with a larger set when a refresh finds the set too small.
+fn scan_band(
+    family: &SpeedFamily,
+    limit: f64,
+    search: &Search,
+    first_loss_only: bool,
+    monitor: &Monitor,
+) -> Result<Scan> {
+    let base = &family.base;
+    check_band_size(base.n_elements, 1)?;
+    let empty = family.mu_f_v == 0.0 && family.mu_f_v2 == 0.0;
+    if empty {
+        check_positive("resolution", search.resolution)?;
+        let mut tracker = track::Tracker::new(base, 0.0, 0.0, 0.0, limit);
+        tracker.size_for(0.0, MAX_BAND_MODES)?;
+        let lam = tracker.spectrum(0.0)?;
+        return Ok(constant_spectrum(lam, Method::Band));
+    }
+    let (h_min, h_max) = steps(family.u_per_speed, limit, search)?;
+    // segment ends: halve from the limit while the flow still sets the bound
+    let mut ends = vec![limit];
+    loop {
+        let e = 0.5 * ends[ends.len() - 1];
+        let t = track::Tracker::new(base, family.mu_f_v, family.mu_f_v2, e, 1.0);
+        if e < 10.0 * h_max || !t.flow_sets_bound() || ends.len() >= SEGMENTS {
+            break;
+        }
+        ends.push(e);
+    }
+    ends.reverse();
+    let mut total: Option<Scan> = None;
+    let mut start = 0.0;
+    for &end in &ends {
+        let mut tracker = track::Tracker::new(
+            base,
+            family.mu_f_v,
+            family.mu_f_v2,
+            end,
+            REFRESH_STEPS * h_max,
+        );
+        tracker.size_for(end, MAX_BAND_MODES)?;
+        let sc = loop {
+            check_band_size(base.n_elements, tracker.k())?;
+            let r = scan_from(
+                |s| tracker.spectrum(s),
+                (start, end),
+                (h_min, h_max),
+                first_loss_only,
+                MAX_EIGEN_SOLVES,
+                monitor,
+            );
+            if tracker.take_enlarge(MAX_BAND_MODES)? {
+                continue;
+            }
+            break r?;
+        };
+        let done = first_loss_only && (sc.unstable_at_rest || sc.boundaries.iter().any(|b| b.lost));
+        total = Some(match total {
+            None => sc,
+            Some(mut t) => {
+                t.boundaries.extend(sc.boundaries);
+                t.eigen_solves += sc.eigen_solves;
+                t.steps += sc.steps;
+                t
+            }
+        });
+        if done {
+            break;
+        }
+        start = end;
+    }
+    let mut sc = total.expect("at least one segment");
+    sc.method = Method::Band;
+    Ok(sc)
 }
 
 /// The search on any spectrum λ(s) (all eigenvalues of a real matrix, both halves of each
@@ -963,6 +1181,26 @@ fn scan_spectrum(
     max_solves: usize,
     monitor: &Monitor,
 ) -> Result<Scan> {
+    scan_from(
+        spectrum,
+        (0.0, limit),
+        (h_min, h_max),
+        first_loss_only,
+        max_solves,
+        monitor,
+    )
+}
+
+/// [`scan_spectrum`] over (start, limit]: the changes of stability after `start`
+/// (`unstable_at_rest` and `at_rest` then describe the point `start`).
+fn scan_from(
+    spectrum: impl FnMut(f64) -> Result<Vec<c64>>,
+    (start, limit): (f64, f64),
+    (h_min, h_max): (f64, f64),
+    first_loss_only: bool,
+    max_solves: usize,
+    monitor: &Monitor,
+) -> Result<Scan> {
     let mut eng = Engine {
         monitor,
         spectrum,
@@ -970,14 +1208,16 @@ fn scan_spectrum(
         max_solves,
         atol: CROSSING_RTOL * h_min,
     };
-    let p0 = eng.point(0.0)?;
+    let p0 = eng.point(start)?;
     let mut out = Scan {
         boundaries: vec![],
         unstable_at_rest: p0.unstable(),
         eigen_solves: 0,
         steps: 0,
+        at_rest: p0.lam.get(p0.worst).copied().unwrap_or_default(),
+        method: Method::Auto,
     };
-    if first_loss_only && out.unstable_at_rest {
+    if first_loss_only && out.unstable_at_rest && start == 0.0 {
         out.eigen_solves = eng.solves;
         return Ok(out);
     }
@@ -1056,15 +1296,10 @@ pub fn critical_speed(
 ) -> Result<Boundary> {
     let sc = scan(family, limit, limit_name, search, true, monitor)?;
     if sc.unstable_at_rest {
-        let lam = Pencil::new(family)?.eigenvalues(0.0)?;
-        let z = lam
-            .into_iter()
-            .max_by(|a, b| growth(*a).total_cmp(&growth(*b)))
-            .unwrap_or_default();
         return Ok(Boundary {
             speed: 0.0,
             lost: true,
-            omega: z.im.abs(),
+            omega: sc.at_rest.im.abs(),
         });
     }
     sc.boundaries
@@ -1292,6 +1527,53 @@ mod tests {
     }
 
     #[test]
+    fn band_search_finds_the_dense_boundaries() {
+        // β = 0.65 (lost, regained within Δu = 0.13, lost): the tracked set gives the
+        // dense crossings to the pencil's conditioning
+        for n in [20, 30] {
+            let fam = dimensionless(0.65, n);
+            let run = |method| {
+                let s = Search {
+                    method,
+                    ..Search::default()
+                };
+                scan(&fam, 14.0, "u_max", &s, false, &Monitor::new()).unwrap()
+            };
+            let (d, b) = (run(Method::Dense), run(Method::Band));
+            assert_eq!((d.method, b.method), (Method::Dense, Method::Band));
+            assert_eq!(speeds(&d).len(), 3, "{d:?}");
+            assert_eq!(d.boundaries.len(), b.boundaries.len(), "{b:?}");
+            for (x, y) in d.boundaries.iter().zip(&b.boundaries) {
+                assert_eq!(x.lost, y.lost);
+                assert!(
+                    (x.speed - y.speed).abs() <= 1e-7 * x.speed,
+                    "{x:?} vs {y:?}"
+                );
+            }
+        }
+        assert!(matches!(
+            Method::parse("qr"),
+            Err(Error::InvalidParameter { name: "method", .. })
+        ));
+        assert_eq!(
+            Method::Auto.resolve(AUTO_DENSE_ELEMENTS, true),
+            Method::Dense
+        );
+        assert_eq!(
+            Method::Auto.resolve(AUTO_DENSE_ELEMENTS + 1, true),
+            Method::Band
+        );
+        assert_eq!(
+            Method::Auto.resolve(AUTO_DENSE_BOUNDARIES, false),
+            Method::Dense
+        );
+        assert_eq!(
+            Method::Auto.resolve(AUTO_DENSE_BOUNDARIES + 1, false),
+            Method::Band
+        );
+    }
+
+    #[test]
     fn eigen_solve_budget_is_a_clear_error() {
         let spec = |s: f64| Ok(pairs(&[(-0.1 - s, 3.0)]));
         match scan_spectrum(spec, 1.0, (1e-3, 1e-3), false, 100, &Monitor::new()) {
@@ -1340,6 +1622,7 @@ mod tests {
         let fine = Search {
             resolution: 1e-9,
             n_scan: None,
+            ..Search::default()
         };
         match scan(&fam, 20.0, "u_max", &fine, false, &Monitor::new()) {
             Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, "resolution"),
@@ -1349,6 +1632,7 @@ mod tests {
             let s = Search {
                 resolution: 0.01,
                 n_scan: Some(n),
+                ..Search::default()
             };
             match scan(&fam, 20.0, "u_max", &s, false, &Monitor::new()) {
                 Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, "n_scan"),
@@ -1359,6 +1643,7 @@ mod tests {
             let s = Search {
                 resolution: r,
                 n_scan: None,
+                ..Search::default()
             };
             assert!(matches!(
                 scan(&fam, 20.0, "u_max", &s, false, &Monitor::new()),

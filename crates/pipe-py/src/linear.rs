@@ -185,8 +185,10 @@ fn boundary_tuple(b: linear::Boundary) -> (f64, bool, f64) {
     (b.speed, b.lost, b.omega)
 }
 
-/// The search options; a negative `n_scan` is refused with its own value.
-fn search(resolution: f64, n_scan: Option<i64>) -> PyResult<linear::Search> {
+/// The search options; a negative `n_scan` is refused with its own value, a `method`
+/// other than "auto", "band", "dense" by name.
+fn search(resolution: f64, n_scan: Option<i64>, method: &str) -> PyResult<linear::Search> {
+    let method = py(linear::Method::parse(method))?;
     let n_scan = match n_scan {
         None => None,
         Some(n) if n < 0 => {
@@ -198,21 +200,26 @@ fn search(resolution: f64, n_scan: Option<i64>) -> PyResult<linear::Search> {
         }
         Some(n) => Some(usize::try_from(n).unwrap_or(usize::MAX)),
     };
-    Ok(linear::Search { resolution, n_scan })
+    Ok(linear::Search {
+        resolution,
+        n_scan,
+        method,
+    })
 }
 
 /// (v [m/s], lost, ω [rad/s]) of the first loss of stability in (0, v_max], at the
 /// resolution Δu = `resolution` (see `pipe_core::linear`).
 #[pyfunction]
-#[pyo3(signature = (pipe, v_max, resolution))]
+#[pyo3(signature = (pipe, v_max, resolution, method="auto"))]
 pub fn critical_flow_speed(
     py_: Python<'_>,
     pipe: &CorePipe,
     v_max: f64,
     resolution: f64,
+    method: &str,
 ) -> PyResult<(f64, bool, f64)> {
     let family = linear::SpeedFamily::pipe(&pipe.inner);
-    let opts = search(resolution, None)?;
+    let opts = search(resolution, None, method)?;
     let b = interruptible(py_, |monitor| {
         linear::critical_speed(&family, v_max, "v_max", "flow_speed", &opts, monitor)
     })?;
@@ -221,16 +228,17 @@ pub fn critical_flow_speed(
 
 /// Every (v, lost, ω) where stability changes in (0, v_max].
 #[pyfunction]
-#[pyo3(signature = (pipe, v_max, resolution, n_scan))]
+#[pyo3(signature = (pipe, v_max, resolution, n_scan, method="auto"))]
 pub fn stability_boundaries(
     py_: Python<'_>,
     pipe: &CorePipe,
     v_max: f64,
     resolution: f64,
     n_scan: Option<i64>,
+    method: &str,
 ) -> PyResult<Vec<(f64, bool, f64)>> {
     let family = linear::SpeedFamily::pipe(&pipe.inner);
-    let opts = search(resolution, n_scan)?;
+    let opts = search(resolution, n_scan, method)?;
     let b = interruptible(py_, |monitor| {
         linear::stability_boundaries(&family, v_max, "v_max", &opts, monitor)
     })?;
@@ -239,16 +247,17 @@ pub fn stability_boundaries(
 
 /// Dimensionless form (EI = L = μp + μf = 1): first loss of stability in u, (u, lost, ω).
 #[pyfunction]
-#[pyo3(signature = (beta, n_elements, u_max, resolution))]
+#[pyo3(signature = (beta, n_elements, u_max, resolution, method="auto"))]
 pub fn dimensionless_critical_speed(
     py_: Python<'_>,
     beta: f64,
     n_elements: usize,
     u_max: f64,
     resolution: f64,
+    method: &str,
 ) -> PyResult<(f64, bool, f64)> {
     let family = py(linear::SpeedFamily::dimensionless(beta, n_elements))?;
-    let opts = search(resolution, None)?;
+    let opts = search(resolution, None, method)?;
     let b = interruptible(py_, |monitor| {
         linear::critical_speed(&family, u_max, "u_max", "u", &opts, monitor)
     })?;
@@ -257,7 +266,7 @@ pub fn dimensionless_critical_speed(
 
 /// Dimensionless form: every (u, lost, ω) in (0, u_max].
 #[pyfunction]
-#[pyo3(signature = (beta, n_elements, u_max, resolution, n_scan))]
+#[pyo3(signature = (beta, n_elements, u_max, resolution, n_scan, method="auto"))]
 pub fn dimensionless_stability_boundaries(
     py_: Python<'_>,
     beta: f64,
@@ -265,9 +274,10 @@ pub fn dimensionless_stability_boundaries(
     u_max: f64,
     resolution: f64,
     n_scan: Option<i64>,
+    method: &str,
 ) -> PyResult<Vec<(f64, bool, f64)>> {
     let family = py(linear::SpeedFamily::dimensionless(beta, n_elements))?;
-    let opts = search(resolution, n_scan)?;
+    let opts = search(resolution, n_scan, method)?;
     let b = interruptible(py_, |monitor| {
         linear::stability_boundaries(&family, u_max, "u_max", &opts, monitor)
     })?;

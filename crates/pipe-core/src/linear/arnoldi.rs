@@ -183,7 +183,7 @@ pub fn slowest(q: &Quadratic, k: usize, cost: &mut Cost) -> Result<Vec<Eigenpair
     }
     let omega = slow_frequency(q, &lu);
     cost.solves += 1;
-    let mut m = (4 * k + 20).min(dim);
+    let mut m = (2 * k + 20).min(dim);
     loop {
         let ritz = arnoldi(q, &lu, sigma, omega, m, cost)?;
         // the candidates: Im ≥ 0 (near-real counts as real), nearest the shift

@@ -58,15 +58,23 @@ impl RealBand {
     pub fn mul_add(&self, alpha: c64, x: &[c64], y: &mut [c64]) {
         let n = self.n();
         for i in 0..n {
-            let lo = i.saturating_sub(KL);
-            let hi = (i + KL).min(n - 1);
-            let r = &self.rows[i];
-            let mut acc = c64::new(0.0, 0.0);
-            for j in lo..=hi {
-                acc += x[j] * r[j + KL - i];
-            }
-            y[i] += alpha * acc;
+            let (re, im) = self.row_dot(i, x);
+            y[i] += alpha * c64::new(re, im);
         }
+    }
+    /// Row i times x, as (Re, Im).
+    #[inline(always)]
+    pub fn row_dot(&self, i: usize, x: &[c64]) -> (f64, f64) {
+        let n = self.n();
+        let lo = i.saturating_sub(KL);
+        let hi = (i + KL).min(n - 1);
+        let r = &self.rows[i][lo + KL - i..=hi + KL - i];
+        let (mut re, mut im) = (0.0, 0.0);
+        for (a, z) in r.iter().zip(&x[lo..=hi]) {
+            re += a * z.re;
+            im += a * z.im;
+        }
+        (re, im)
     }
     /// max_i Σ_j |a_ij| (the ∞-norm).
     pub fn norm_inf(&self) -> f64 {
@@ -128,9 +136,11 @@ impl ComplexBandLu {
         for k in 0..n {
             let last = (k + KL).min(n - 1);
             let mut p = k;
-            let mut best = self.ab[k][KL].norm();
+            // the pivot by |Re| + |Im| (LAPACK's cabs1 of izamax: no square roots)
+            let cabs1 = |z: c64| z.re.abs() + z.im.abs();
+            let mut best = cabs1(self.ab[k][KL]);
             for i in k + 1..=last {
-                let v = self.ab[i][k + KL - i].norm();
+                let v = cabs1(self.ab[i][k + KL - i]);
                 if v > best {
                     best = v;
                     p = i;
@@ -150,15 +160,19 @@ impl ComplexBandLu {
                 }
             }
             let inv = c64::new(1.0, 0.0) / self.ab[k][KL];
+            let cnt = right - k; // columns k + 1 ..= right
             for i in k + 1..=last {
-                let l = *self.at(i, k) * inv;
-                *self.at(i, k) = l;
+                let (top, bottom) = self.ab.split_at_mut(i);
+                let (rk, ri) = (&top[k], &mut bottom[0]);
+                let at_k = k + KL - i; // column k in row i
+                let l = ri[at_k] * inv;
+                ri[at_k] = l;
                 if l == c64::new(0.0, 0.0) {
                     continue;
                 }
-                for j in k + 1..=right {
-                    let u = self.ab[k][j + KL - k];
-                    *self.at(i, j) -= l * u;
+                let src = &rk[KL + 1..KL + 1 + cnt];
+                for (d, u) in ri[at_k + 1..at_k + 1 + cnt].iter_mut().zip(src) {
+                    *d -= l * *u;
                 }
             }
         }

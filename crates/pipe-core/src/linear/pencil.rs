@@ -159,16 +159,22 @@ impl Quadratic {
     }
     /// y = P(λ) x.
     pub fn apply(&self, lam: c64, x: &[c64], y: &mut [c64]) {
-        y.fill(c64::new(0.0, 0.0));
-        self.m.mul_add(lam * lam, x, y);
-        self.c.mul_add(lam, x, y);
-        self.k.mul_add(c64::new(1.0, 0.0), x, y);
+        let l2 = lam * lam;
+        for (i, yi) in y.iter_mut().enumerate() {
+            let (mr, mi) = self.m.row_dot(i, x);
+            let (cr, ci) = self.c.row_dot(i, x);
+            let (kr, ki) = self.k.row_dot(i, x);
+            *yi = l2 * c64::new(mr, mi) + lam * c64::new(cr, ci) + c64::new(kr, ki);
+        }
     }
     /// y = P'(λ) x = (2λ M + C) x.
     pub fn apply_derivative(&self, lam: c64, x: &[c64], y: &mut [c64]) {
-        y.fill(c64::new(0.0, 0.0));
-        self.m.mul_add(lam * 2.0, x, y);
-        self.c.mul_add(c64::new(1.0, 0.0), x, y);
+        let l2 = lam * 2.0;
+        for (i, yi) in y.iter_mut().enumerate() {
+            let (mr, mi) = self.m.row_dot(i, x);
+            let (cr, ci) = self.c.row_dot(i, x);
+            *yi = l2 * c64::new(mr, mi) + c64::new(cr, ci);
+        }
     }
     /// The relative eigen-residual ‖P(λ)x‖ / ((|λ|²‖M‖ + |λ|‖C‖ + ‖K‖) ‖x‖) (∞-norms).
     pub fn residual(&self, lam: c64, x: &[c64]) -> f64 {
@@ -176,8 +182,8 @@ impl Quadratic {
         self.apply(lam, x, &mut y);
         let a = lam.norm();
         let scale = a * a * self.norms[0] + a * self.norms[1] + self.norms[2];
-        let yn = y.iter().map(|z| z.norm()).fold(0.0, f64::max);
-        let xn = x.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        let yn = y.iter().map(|z| z.norm_sqr()).fold(0.0, f64::max).sqrt();
+        let xn = x.iter().map(|z| z.norm_sqr()).fold(0.0, f64::max).sqrt();
         yn / (scale * xn)
     }
     /// Sizes of M, C, K (∞-norms).
