@@ -50,6 +50,7 @@ __all__ = [
     "LAWS",
     "INTEGRATORS",
     "RECORD_CHANNELS",
+    "SEARCH_METHODS",
     "WEIGHTINGS",
     "CORRECTORS",
 ]
@@ -61,6 +62,7 @@ ORIENTATIONS: tuple[str, ...]
 LAWS: tuple[str, ...]
 INTEGRATORS: tuple[str, ...]
 RECORD_CHANNELS: tuple[str, ...]
+SEARCH_METHODS: tuple[str, ...]
 CORRECTORS: tuple[str, ...]
 WEIGHTINGS: tuple[str, ...]
 
@@ -217,15 +219,17 @@ def eigenvalues(
 def modes(
     pipe: CorePipe, flow_speed: float
 ) -> tuple[npt.NDArray[np.complex128], npt.NDArray[np.complex128], npt.NDArray[np.bool_]]: ...
-def critical_flow_speed(pipe: CorePipe, v_max: float, resolution: float) -> tuple[float, bool, float]: ...
+def critical_flow_speed(
+    pipe: CorePipe, v_max: float, resolution: float, method: str | None = None
+) -> tuple[float, bool, float]: ...
 def stability_boundaries(
-    pipe: CorePipe, v_max: float, resolution: float, n_scan: int | None
+    pipe: CorePipe, v_max: float, resolution: float, n_scan: int | None, method: str | None = None
 ) -> list[tuple[float, bool, float]]: ...
 def dimensionless_critical_speed(
-    beta: float, n_elements: int, u_max: float, resolution: float
+    beta: float, n_elements: int, u_max: float, resolution: float, method: str | None = None
 ) -> tuple[float, bool, float]: ...
 def dimensionless_stability_boundaries(
-    beta: float, n_elements: int, u_max: float, resolution: float, n_scan: int | None
+    beta: float, n_elements: int, u_max: float, resolution: float, n_scan: int | None, method: str | None = None
 ) -> list[tuple[float, bool, float]]: ...
 def dimensionless_eigenvalues(u: float, beta: float, n_elements: int) -> npt.NDArray[np.complex128]: ...
 def static_deflection(pipe: CorePipe, tip_force: float) -> npt.NDArray[np.float64]: ...

@@ -51,7 +51,7 @@ mod _core {
         super::conversion::init_numpy(m.py())?;
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
         // the names of each choice, as the core declares them (`named_enum!`)
-        let names: [(&str, &[&str]); 8] = [
+        let names: [(&str, &[&str]); 9] = [
             ("FORMULATIONS", &Formulation::NAMES),
             ("INERTIAS", &Inertia::NAMES),
             ("ORIENTATIONS", &Orientation::NAMES),
@@ -60,6 +60,7 @@ mod _core {
             ("INTEGRATORS", &Integrator::NAMES),
             ("CORRECTORS", &Corrector::NAMES),
             ("RECORD_CHANNELS", &Record::NAMES),
+            ("SEARCH_METHODS", &pipe_core::linear::Method::NAMES),
         ];
         for (attr, list) in names {
             m.add(attr, PyTuple::new(m.py(), list)?)?;

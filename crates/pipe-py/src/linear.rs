@@ -228,18 +228,25 @@ fn integrator_arg(
     ))
 }
 
+/// The `method` argument, "auto" when it is not given.
+fn method_or_auto<'py>(py_: Python<'py>, method: Option<Bound<'py, PyAny>>) -> Bound<'py, PyAny> {
+    method.unwrap_or_else(|| pyo3::types::PyString::new(py_, "auto").into_any())
+}
+
 fn boundary_tuple(b: linear::Boundary) -> (f64, bool, f64) {
     (b.speed, b.lost, b.omega)
 }
 
 /// The search options: `resolution` a real number, `n_scan` None or an integer (one
 /// that is negative or beyond 64 bits is refused with its own value; the core checks
-/// the range).
+/// the range), `method` one of `pipe_core::linear::Method`'s names.
 fn search(
     resolution: &Bound<'_, PyAny>,
     n_scan: Option<&Bound<'_, PyAny>>,
+    method: &Bound<'_, PyAny>,
 ) -> PyResult<linear::Search> {
     let resolution = f64_arg("resolution", resolution)?;
+    let method = choice_arg::<linear::Method>(method)?;
     let n_scan = match n_scan {
         Some(n) if !n.is_none() => Some(usize_arg("n_scan", n).map_err(|_| {
             type_error(
@@ -250,22 +257,27 @@ fn search(
         })?),
         _ => None,
     };
-    Ok(linear::Search { resolution, n_scan })
+    Ok(linear::Search {
+        resolution,
+        n_scan,
+        method,
+    })
 }
 
 /// (v [m/s], lost, ω [rad/s]) of the first loss of stability in (0, v_max], at the
 /// resolution Δu = `resolution` (see `pipe_core::linear`).
 #[pyfunction]
-#[pyo3(signature = (pipe, v_max, resolution))]
+#[pyo3(signature = (pipe, v_max, resolution, method=None))]
 pub fn critical_flow_speed<'py>(
     py_: Python<'py>,
     pipe: &CorePipe,
     v_max: &Bound<'py, PyAny>,
     resolution: &Bound<'py, PyAny>,
+    method: Option<Bound<'py, PyAny>>,
 ) -> PyResult<(f64, bool, f64)> {
     let family = linear::SpeedFamily::pipe(&pipe.inner);
     let v_max = f64_arg("v_max", v_max)?;
-    let opts = search(resolution, None)?;
+    let opts = search(resolution, None, &method_or_auto(py_, method))?;
     let b = interruptible(py_, |monitor| {
         linear::critical_speed(&family, v_max, "v_max", "flow_speed", &opts, monitor)
     })?;
@@ -274,17 +286,18 @@ pub fn critical_flow_speed<'py>(
 
 /// Every (v, lost, ω) where stability changes in (0, v_max].
 #[pyfunction]
-#[pyo3(signature = (pipe, v_max, resolution, n_scan))]
+#[pyo3(signature = (pipe, v_max, resolution, n_scan, method=None))]
 pub fn stability_boundaries<'py>(
     py_: Python<'py>,
     pipe: &CorePipe,
     v_max: &Bound<'py, PyAny>,
     resolution: &Bound<'py, PyAny>,
     n_scan: Option<Bound<'py, PyAny>>,
+    method: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Vec<(f64, bool, f64)>> {
     let family = linear::SpeedFamily::pipe(&pipe.inner);
     let v_max = f64_arg("v_max", v_max)?;
-    let opts = search(resolution, n_scan.as_ref())?;
+    let opts = search(resolution, n_scan.as_ref(), &method_or_auto(py_, method))?;
     let b = interruptible(py_, |monitor| {
         linear::stability_boundaries(&family, v_max, "v_max", &opts, monitor)
     })?;
@@ -293,20 +306,21 @@ pub fn stability_boundaries<'py>(
 
 /// Dimensionless form (EI = L = μp + μf = 1): first loss of stability in u, (u, lost, ω).
 #[pyfunction]
-#[pyo3(signature = (beta, n_elements, u_max, resolution))]
+#[pyo3(signature = (beta, n_elements, u_max, resolution, method=None))]
 pub fn dimensionless_critical_speed<'py>(
     py_: Python<'py>,
     beta: &Bound<'py, PyAny>,
     n_elements: &Bound<'py, PyAny>,
     u_max: &Bound<'py, PyAny>,
     resolution: &Bound<'py, PyAny>,
+    method: Option<Bound<'py, PyAny>>,
 ) -> PyResult<(f64, bool, f64)> {
     let family = py(linear::SpeedFamily::dimensionless(
         f64_arg("beta", beta)?,
         usize_arg("n_elements", n_elements)?,
     ))?;
     let u_max = f64_arg("u_max", u_max)?;
-    let opts = search(resolution, None)?;
+    let opts = search(resolution, None, &method_or_auto(py_, method))?;
     let b = interruptible(py_, |monitor| {
         linear::critical_speed(&family, u_max, "u_max", "u", &opts, monitor)
     })?;
@@ -315,7 +329,7 @@ pub fn dimensionless_critical_speed<'py>(
 
 /// Dimensionless form: every (u, lost, ω) in (0, u_max].
 #[pyfunction]
-#[pyo3(signature = (beta, n_elements, u_max, resolution, n_scan))]
+#[pyo3(signature = (beta, n_elements, u_max, resolution, n_scan, method=None))]
 pub fn dimensionless_stability_boundaries<'py>(
     py_: Python<'py>,
     beta: &Bound<'py, PyAny>,
@@ -323,13 +337,14 @@ pub fn dimensionless_stability_boundaries<'py>(
     u_max: &Bound<'py, PyAny>,
     resolution: &Bound<'py, PyAny>,
     n_scan: Option<Bound<'py, PyAny>>,
+    method: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Vec<(f64, bool, f64)>> {
     let family = py(linear::SpeedFamily::dimensionless(
         f64_arg("beta", beta)?,
         usize_arg("n_elements", n_elements)?,
     ))?;
     let u_max = f64_arg("u_max", u_max)?;
-    let opts = search(resolution, n_scan.as_ref())?;
+    let opts = search(resolution, n_scan.as_ref(), &method_or_auto(py_, method))?;
     let b = interruptible(py_, |monitor| {
         linear::stability_boundaries(&family, u_max, "u_max", &opts, monitor)
     })?;
