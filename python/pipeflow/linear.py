@@ -321,8 +321,12 @@ def _n_scan(n_scan: Any) -> int | None:
 METHODS: tuple[str, ...] = tuple(_core.SEARCH_METHODS)
 
 
-def _method(method: Any) -> Any:
-    # the binding converts it (one converter: a str among `_core.SEARCH_METHODS`, named)
+def _method(method: Any) -> str:
+    """The `method` of a search: a str among :data:`METHODS` (the binding checks the name;
+    None, which the binding reads as "auto", is refused here as any other non-str)."""
+    if not isinstance(method, str):
+        choices = ", ".join(f'"{m}"' for m in METHODS[:-1]) + f' or "{METHODS[-1]}"'
+        raise _core.InvalidParameterError(f"`method` = {method!r} is invalid: expected one of {choices}")
     return method
 
 
@@ -676,7 +680,7 @@ def eigenvalue_loci(pipe: Pipe, flow_speeds: npt.ArrayLike, *, n_modes: int = 4,
     """
     from scipy.optimize import linear_sum_assignment
 
-    if not isinstance(method, str) or method not in METHODS:
+    if _method(method) not in METHODS:
         choices = ", ".join(f'"{m}"' for m in METHODS[:-1]) + f' or "{METHODS[-1]}"'
         raise _core.InvalidParameterError(f"`method` = {method!r} is invalid: expected one of {choices}")
 
