@@ -28,6 +28,16 @@ deformed state first) to split the forces by term. Prints:
    the continuum's −μf v |ṙ(L)|²;
 5. (not with ``--quick``) the frozen modes of the no-tip pipe at 24 m/s.
 
+``--fixcheck TAG`` runs only the time-domain check of the fix the finding points to (the
+tangential Coriolis block, ``benches/axial_coriolis.patch``, not applied in this version):
+the tip-mass case at 10 and 20 elements, 6 s, Δt = 1 and 0.25 ms, ρ∞ = 0.9 and 0. Build a
+patched copy into a separate environment and run it there and with the unpatched build::
+
+    git apply benches/axial_coriolis.patch && python -m venv /tmp/venv-fix \
+        && /tmp/venv-fix/bin/pip install . && git apply -R benches/axial_coriolis.patch
+    /tmp/venv-fix/bin/python benches/axial_growth.py --fixcheck patched
+    python benches/axial_growth.py --fixcheck model
+
 About two seconds of CPU (the runs are 10-element ones); every number in the theory page's
 section "The axial oscillation behind heavy tips" comes from this script.
 """
@@ -40,6 +50,7 @@ import warnings
 
 import numpy as np
 import pipeflow as pf
+from pipeflow.analysis import limit_cycle
 
 V = 19.5
 GAUSS_X, GAUSS_W = np.polynomial.legendre.leggauss(6)
@@ -251,11 +262,35 @@ def most_axial(modes):
     return max(modes, key=lambda r: r[2])
 
 
+def fixcheck(tag: str) -> None:
+    """The tip-mass case at 10 and 20 elements, 6 s: amplitude and frequency of the last second
+    (``limit_cycle``), max chord strain per second, the axial energy ratio and whether it warned.
+    Run it with the installed build and with one built from ``benches/axial_coriolis.patch``."""
+    for n in (10, 20):
+        pipe = make_pipe(n)
+        el = Elements(pipe, V)
+        for dt, rho in ((1e-3, 0.9), (2.5e-4, 0.9), (2.5e-4, 0.0)):
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                r = pf.simulate(pipe, V, 6.0, dt=dt, scheme="custom", formulation="consistent",
+                                integrator="generalized_alpha", rho_inf=rho, iterations=4, corrector="newton",
+                                record=("tip", "displacement"), progress=False)
+            win = windows(np.abs(el.frames(r.displacement)[1] / el.l - 1).max(-1), dt, 1.0)
+            lc = limit_cycle(r, window=1.0)
+            print(f"{tag} {n:2d} elements, Δt = {dt * 1e3:4.2f} ms, ρ∞ = {rho}: tip {lc.amplitude * 1e3:.2f} mm, "
+                  f"{lc.frequency:.3f} Hz; strain per second " + " ".join(f"{x:.1e}" for x in win)
+                  + f"; ratio {r.diagnostics.axial_energy_ratio:.4f}; warned {bool(caught)}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--duration", type=float, default=4.0)
     ap.add_argument("--quick", action="store_true", help="Δt ≥ 0.25 ms only, no no-tip case")
+    ap.add_argument("--fixcheck", metavar="TAG", help="only the time-domain check of a build (see fixcheck)")
     args = ap.parse_args()
+    if args.fixcheck:
+        fixcheck(args.fixcheck)
+        return
     t0 = time.process_time()
     pipe = make_pipe()
     T = args.duration
@@ -279,6 +314,7 @@ def main() -> None:
     print("\n1. Frequencies")
     print("straight pipe at 19.5 m/s, modes 100–250 Hz: " + ", ".join(
         f"{f:.1f} Hz ({'axial' if a else 'bending'}, growth {g:+.2f}/s)" for f, a, g in zip(fr, ax, gr, strict=False) if 100 < f < 250))
+    print(f"μf v = {muf * V:.3f} kg/s, μf v² / EA = {muf * V * V / pipe.axial_stiffness:.2e}")
     dt = 2.5e-4
     res = {rho: run(pipe, dt, rho, T) for rho in (0.9, 0.0)}
     for rho, r in res.items():
