@@ -246,7 +246,7 @@ impl Workspace {
     fn assemble(&mut self, model: &Model, d: &[f64], fixed: Option<usize>) {
         self.r.fill(0.0);
         self.jac.clear();
-        let gravity = model.section.extras.gravity_axial != 0.0;
+        let gravity = crate::model::loads::has_body_load(&model.section);
         for j in 0..model.n_elements() {
             let st = ElementState::new(model, d, j);
             self.states[j] = st;
@@ -314,7 +314,7 @@ fn weight(model: &Model, j: usize, c: f64, s: f64) -> (Vec6, Vec6) {
 /// multiplies a nodal value of size L), with the element states of the last assembly.
 fn apply_tangent(model: &Model, states: &[ElementState], x: &[f64], out: &mut [f64]) {
     out.fill(0.0);
-    let gravity = model.section.extras.gravity_axial != 0.0;
+    let gravity = crate::model::loads::has_body_load(&model.section);
     for (j, st) in states.iter().enumerate() {
         let xe = model.gather(x, j);
         let mut y = st.apply(model, &xe);
@@ -611,7 +611,9 @@ fn solve(pipe: &Pipe, load: Load) -> Result<StaticSolution> {
     let (model, d) = prev.expect("at least one mesh level");
     let tip_force = match load {
         Load::Force(p) => p,
-        Load::TipW(_) if model.section.extras.gravity_axial != 0.0 || !pipe.springs.is_empty() => {
+        Load::TipW(_)
+            if crate::model::loads::acts_at_rest(&model.section) || !pipe.springs.is_empty() =>
+        {
             // with the weight and springs on the free nodes, the tip's own residual
             let mut ws = Workspace::new(&model);
             ws.assemble(&model, &d, None);
@@ -650,7 +652,7 @@ pub fn linear_tip_shape(pipe: &Pipe, tip_w: f64) -> Vec<f64> {
 pub fn static_deflection(pipe: &Pipe, tip_force: f64) -> Result<Vec<f64>> {
     pipe.validate()?;
     check_finite("tip_force", tip_force)?;
-    if tip_force == 0.0 && pipe.gravity_axial() == 0.0 {
+    if tip_force == 0.0 && !crate::model::loads::acts_at_rest(&pipe.section(0.0)) {
         return Ok(vec![0.0; pipe.n_dof()]);
     }
     Ok(solve(pipe, Load::Force(tip_force))?.displacement)
@@ -669,7 +671,7 @@ pub fn solve_tip_w(pipe: &Pipe, tip_w: f64) -> Result<StaticSolution> {
             format!("|w| < L = {len} m"),
         ));
     }
-    if tip_w == 0.0 && pipe.gravity_axial() == 0.0 {
+    if tip_w == 0.0 && !crate::model::loads::acts_at_rest(&pipe.section(0.0)) {
         return Ok(StaticSolution {
             tip_force: 0.0,
             displacement: vec![0.0; pipe.n_dof()],

@@ -19,7 +19,6 @@
 
 use crate::linear::band::{ComplexBandLu, RealBand};
 use crate::model::assembly::{Formulation, Model};
-use crate::model::element::geometric_stiffness;
 use crate::model::params::{Extras, Section};
 use faer::c64;
 
@@ -27,7 +26,7 @@ use faer::c64;
 const LOCAL: [usize; 4] = [1, 2, 4, 5];
 
 /// M, C₀, K₀ (`rest`) or C₁, K₂ (`flow`) of a model, bending block, in band storage.
-fn assemble(model: &Model, with_gravity: bool) -> [RealBand; 3] {
+fn assemble(model: &Model, with_loads: bool) -> [RealBand; 3] {
     let s = &model.section;
     let n = 2 * s.n_elements;
     let mut out = [RealBand::zeros(n), RealBand::zeros(n), RealBand::zeros(n)];
@@ -35,13 +34,13 @@ fn assemble(model: &Model, with_gravity: bool) -> [RealBand; 3] {
         let node = j + p / 2; // 0 = the clamped root
         (node > 0).then(|| 2 * (node - 1) + p % 2)
     };
-    let g = s.extras.gravity_axial;
     for j in 0..s.n_elements {
         let e = model.element(j);
-        let kg = (with_gravity && g != 0.0).then(|| {
-            let t0 = g * (s.mass * (s.length - j as f64 * model.l) + s.extras.tip_mass);
-            geometric_stiffness(model.l, t0, -g * s.mass * model.l)
-        });
+        let kg = if with_loads {
+            crate::model::loads::element_stiffness(s, j)
+        } else {
+            None
+        };
         for (p, &lp) in LOCAL.iter().enumerate() {
             let Some(gp) = global(j, p) else { continue };
             for (q, &lq) in LOCAL.iter().enumerate() {

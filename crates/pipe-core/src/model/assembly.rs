@@ -146,8 +146,8 @@ impl Model {
     /// c += (E*/E) k_p + (c_e/μ) m, the tip mass and rotary inertia on the tip node's
     /// (u, w) and θ, node springs on the (u, w) and θ of their node (isotropic, so the
     /// same in every rotated frame) and the fluid-acceleration stiffness
-    /// μf v̇ ∫(L − x) NᵀN_xx. Gravity enters the linear matrices
-    /// ([`Model::linear_matrices`]) and the dead load ([`Model::rigid_load`]).
+    /// μf v̇ ∫(L − x) NᵀN_xx. The loads ([`crate::model::loads`]) enter the linear
+    /// matrices ([`Model::linear_matrices`]) and the rigid field ([`Model::rigid_load`]).
     pub fn new(section: Section, formulation: Formulation) -> Self {
         let x = &section.extras;
         let per_element = x.mu_f_vdot != 0.0
@@ -279,29 +279,24 @@ impl Model {
         &self.locals
     }
 
-    /// The rigid field r whose inertia load −M r is the base excitation and the weight:
-    /// (−g_x, a_w, 0) at both nodes of an element (global), so that −M r carries the
-    /// dead weight M g_x along the axis (pipe, fluid and tip mass; consistent with the
-    /// rotated element mass) and −M a_w the transverse base acceleration a_w [m/s²].
-    #[inline]
+    /// The rigid field r whose inertia load −M r is the base excitation and the weight
+    /// ([`crate::model::loads::rigid_field`]): (−g_x, a_w, 0) at both nodes of an element
+    /// (global), consistent with the rotated element mass (pipe, fluid and tip mass).
+    #[inline(always)]
     pub fn rigid_load(&self, a_w: f64) -> Vec6 {
-        let g = -self.section.extras.gravity_axial;
-        [g, a_w, 0.0, g, a_w, 0.0]
+        crate::model::loads::rigid_field(&self.section, a_w)
     }
 
-    /// The geometric stiffness of the weight in the straight pipe,
-    /// K_g = Σ ∫ T(x) N_xᵀN_x dx with T(x) = g_x (μ (L − x) + M_tip) (dense, global).
-    pub fn gravity_stiffness(&self) -> Mat<f64> {
+    /// The geometric stiffness of the loads in the straight pipe (dense, global):
+    /// K_g = Σ_j k_g,j of [`crate::model::loads::element_stiffness`] (the weight's
+    /// Σ ∫ T(x) N_xᵀN_x dx with T(x) = g_x (μ (L − x) + M_tip)).
+    pub fn load_stiffness(&self) -> Mat<f64> {
         let n = self.n_dof();
         let mut kg = Mat::<f64>::zeros(n, n);
-        let s = &self.section;
-        let g = s.extras.gravity_axial;
-        if g == 0.0 {
-            return kg;
-        }
         for j in 0..self.n_elements() {
-            let t0 = g * (s.mass * (s.length - j as f64 * self.l) + s.extras.tip_mass);
-            let loc = element::geometric_stiffness(self.l, t0, -g * s.mass * self.l);
+            let Some(loc) = crate::model::loads::element_stiffness(&self.section, j) else {
+                continue;
+            };
             for p in 0..6 {
                 let Some(gp) = Model::dof(j, p) else { continue };
                 for q in 0..6 {
@@ -492,12 +487,12 @@ impl Model {
         Ok(self.assemble_dense(&angles))
     }
 
-    /// Linear (straight-pipe) matrices, with the geometric stiffness of the weight
-    /// ([`Model::gravity_stiffness`]) in K.
+    /// Linear (straight-pipe) matrices, with the stiffness of the loads
+    /// ([`Model::load_stiffness`]) in K.
     pub fn linear_matrices(&self) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
         let (m, c, mut k) = self.assemble_dense(&vec![Angle::new(0.0); self.n_elements()]);
-        if self.section.extras.gravity_axial != 0.0 {
-            k += self.gravity_stiffness();
+        if crate::model::loads::has_axial_force(&self.section) {
+            k += self.load_stiffness();
         }
         (m, c, k)
     }

@@ -7,9 +7,11 @@
 //! | [`element`] | (A1)–(A7) element matrices and fictitious loads |
 //! | [`transform`] | (2b) rotation, (2a) congruence |
 //! | [`assembly`] | (2a) global assembly, chord angles, formulations |
+//! | [`loads`] | every external and body load: weight, base acceleration |
 
 pub mod assembly;
 pub mod element;
+pub mod loads;
 pub mod params;
 pub mod transform;
 

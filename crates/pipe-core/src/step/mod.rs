@@ -23,7 +23,8 @@
 //! transverse translation of every node, root included (fluid mass included, as M holds it);
 //! displacements are relative to the base. The weight of a vertical pipe enters the same
 //! way, −Mᵗ r_g with r_g = −g_x along the undeformed axis at every node
-//! ([`Model::rigid_load`]): a dead load that follows the rotated element masses.
+//! ([`Model::rigid_load`], [`crate::model::loads`]): a dead load that follows the rotated
+//! element masses.
 //!
 //! Unsteady flow ([`crate::spec::FlowSpeed::Sampled`]): before step k → k+1 the
 //! model and K̂'s element matrices are rebuilt for v_{k+1}, v̇_{k+1} (C, K and the
@@ -948,12 +949,8 @@ impl Stepper {
         let (l, ea) = (model.l, model.section.ea);
         let inv_l = 1.0 / l;
         let sec = &model.section;
-        let g = sec.extras.gravity_axial;
-        // ε_g,j = g_x (μ (L − (j + ½) l) + M_tip) / EA, the straight pipe's static stretch
-        let (eg0, eg1) = (
-            g * (sec.mass * (sec.length - 0.5 * l) + sec.extras.tip_mass) / ea,
-            g * sec.mass * l / ea,
-        );
+        // ε_g,j = e₀ − j e₁, the straight pipe's static stretch under the loads
+        let static_strain = crate::model::loads::static_strain(sec);
         let rg = model.rigid_load(base_acc);
         let moving_base = rg.iter().any(|&x| x != 0.0);
         let mut out = EnergyParts::default();
@@ -969,10 +966,9 @@ impl Stepper {
             let (dkd, vmv, vcv, vkd) = self.sets.ops(model, fr.kind).forms(&dd, &vl, &dl);
             e_s += dkd;
             let eps = (dd[3] - dd[0]) * inv_l;
-            let eps_el = if g == 0.0 {
-                eps
-            } else {
-                eps - (eg0 - fr.j as f64 * eg1)
+            let eps_el = match static_strain {
+                None => eps,
+                Some((eg0, eg1)) => eps - (eg0 - fr.j as f64 * eg1),
             };
             out.max_strain = out.max_strain.max(eps.abs());
             stretch += eps_el.abs();
