@@ -47,6 +47,7 @@ __all__ = [
     "FORMULATIONS",
     "INERTIAS",
     "ORIENTATIONS",
+    "END_LOAD_KINDS",
     "LAWS",
     "INTEGRATORS",
     "RECORD_CHANNELS",
@@ -58,6 +59,7 @@ __version__: str
 FORMULATIONS: tuple[str, ...]
 INERTIAS: tuple[str, ...]
 ORIENTATIONS: tuple[str, ...]
+END_LOAD_KINDS: tuple[str, ...]
 LAWS: tuple[str, ...]
 INTEGRATORS: tuple[str, ...]
 RECORD_CHANNELS: tuple[str, ...]
@@ -89,6 +91,8 @@ class CorePipe:
         tip_mass: float,
         tip_rotary_inertia: float,
         springs: Any,
+        end_load: float,
+        end_load_kind: str,
     ) -> CorePipe: ...
     def fields(self) -> dict[str, Any]: ...
     def __reduce__(self) -> tuple[Any, ...]: ...
@@ -110,6 +114,8 @@ class CorePipe:
     def gamma(self) -> float: ...
     @property
     def alpha(self) -> float: ...
+    @property
+    def end_load_parameter(self) -> float: ...
     @property
     def n_dof(self) -> int: ...
 

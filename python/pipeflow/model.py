@@ -96,6 +96,16 @@ class Pipe:
         Support springs at mesh nodes (x/L a multiple of 1/n_elements, 0 < x/L ≤ 1): a
         translational stiffness k_w [N/m] (anchoring the node isotropically in the plane,
         so at θ = 0 it acts on w) and a rotational one k_θ [N·m/rad]. At most 16.
+    end_load : float
+        Axial force P [N] at the free end, finite: compressive > 0, tensile < 0 (0). It
+        adds −P∫N′ᵀN′ (the term P w″) to the linear model; p = P L²/EI is
+        :attr:`end_load_parameter`. Not the transverse ``tip_force`` of
+        :func:`static_deflection`.
+    end_load_kind : {"dead", "follower"}
+        ``"dead"`` (the default): the force keeps the direction of the undeformed axis,
+        EI w‴ + P w′ = 0 at x = L (Euler's column buckles at p = π²/4).
+        ``"follower"``: it stays tangent to the pipe at the tip, EI w‴ = 0 at x = L, a
+        non-symmetric stiffness (Beck's column flutters at p ≈ 20.05).
 
     Raises
     ------
@@ -134,6 +144,8 @@ class Pipe:
     tip_mass: float = 0.0
     tip_rotary_inertia: float = 0.0
     springs: tuple[tuple[float, float, float], ...] = ()
+    end_load: float = 0.0
+    end_load_kind: str = "dead"
     _core_pipe: _core.CorePipe = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -175,7 +187,8 @@ class Pipe:
 
     @classmethod
     def dimensionless(cls, beta: float, gamma: float = 0.0, alpha: float = 0.0, tip_mass_ratio: float = 0.0,
-                      tip_inertia_ratio: float = 0.0, n_elements: int = 20) -> Pipe:
+                      tip_inertia_ratio: float = 0.0, n_elements: int = 20, p: float = 0.0,
+                      end_load_kind: str = "dead") -> Pipe:
         r"""A pipe in the field's own variables (Païdoussis 1998, §3.3): L = 1 m,
         EI = 1 N·m², μp + μf = 1 kg/m, so that the flow speed v [m/s] is u/√β, time is
         the dimensionless τ = t √(EI/((μp+μf)L⁴)) and angular frequencies are ω̄.
@@ -194,13 +207,18 @@ class Pipe:
             j = J_tip/((μp+μf) L³) ≥ 0.
         n_elements : int, optional
             Number of finite elements.
+        p : float, optional
+            End load p = P L²/EI (compressive > 0), see ``end_load``.
+        end_load_kind : {"dead", "follower"}, optional
+            The kind of the end load.
 
         Returns
         -------
         Pipe
             A pipe of D = 0.02 m, t = 0.002 m with E = 1/I, ρp = (1 − β)/A,
             ρf = β/(π Dᵢ²/4) (the section only sets EA, which enters the axial modes).
-            ``pipe.gamma``, ``pipe.alpha`` and ``pipe.mass_ratio`` give back γ, α and β.
+            ``pipe.gamma``, ``pipe.alpha``, ``pipe.mass_ratio`` and
+            ``pipe.end_load_parameter`` give back γ, α, β and p.
 
         Examples
         --------
@@ -223,7 +241,8 @@ class Pipe:
                    pipe_density=(1.0 - b) / area, fluid_density=b / (math.pi * di * di / 4.0),
                    n_elements=n_elements, orientation="horizontal" if g == 0 else ("hanging" if g > 0 else "standing"),
                    gravity=abs(g), internal_damping=a * e, tip_mass=tip_mass_ratio,
-                   tip_rotary_inertia=tip_inertia_ratio)
+                   tip_rotary_inertia=tip_inertia_ratio, end_load=_core_real("p", p),
+                   end_load_kind=end_load_kind)
 
     def replace(self, **changes: Any) -> Pipe:
         """A copy with some fields changed (validated again).
@@ -303,6 +322,11 @@ class Pipe:
     def gamma(self) -> float:
         """γ = (μp+μf) g L³/EI, > 0 hanging, < 0 standing, 0 horizontal."""
         return self._core_pipe.gamma
+
+    @property
+    def end_load_parameter(self) -> float:
+        """p = P L²/EI, the dimensionless end load (compressive > 0)."""
+        return self._core_pipe.end_load_parameter
 
     @property
     def alpha(self) -> float:

@@ -651,6 +651,7 @@ pub fn linear_tip_shape(pipe: &Pipe, tip_w: f64) -> Vec<f64> {
 /// Nodal (u, w, θ) of nodes 1 … n under a transverse dead tip force `tip_force` [N] at v = 0.
 pub fn static_deflection(pipe: &Pipe, tip_force: f64) -> Result<Vec<f64>> {
     pipe.validate()?;
+    crate::model::loads::check_nonlinear(&pipe.section(0.0))?;
     check_finite("tip_force", tip_force)?;
     if tip_force == 0.0 && !crate::model::loads::acts_at_rest(&pipe.section(0.0)) {
         return Ok(vec![0.0; pipe.n_dof()]);
@@ -663,6 +664,7 @@ pub fn static_deflection(pipe: &Pipe, tip_force: f64) -> Result<Vec<f64>> {
 /// reaction it needs.
 pub fn solve_tip_w(pipe: &Pipe, tip_w: f64) -> Result<StaticSolution> {
     pipe.validate()?;
+    crate::model::loads::check_nonlinear(&pipe.section(0.0))?;
     let len = pipe.length;
     if !(tip_w.is_finite() && tip_w.abs() < len) {
         return Err(Error::invalid(

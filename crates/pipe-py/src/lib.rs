@@ -43,7 +43,7 @@ mod _core {
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
         use pipe_core::control::law::{ControlLaw, Weighting};
         use pipe_core::model::assembly::Formulation;
-        use pipe_core::model::params::{Inertia, Orientation};
+        use pipe_core::model::params::{EndLoadKind, Inertia, Orientation};
         use pipe_core::numerics::corrector::Corrector;
         use pipe_core::numerics::newmark::Integrator;
         use pipe_core::spec::Record;
@@ -51,10 +51,11 @@ mod _core {
         super::conversion::init_numpy(m.py())?;
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
         // the names of each choice, as the core declares them (`named_enum!`)
-        let names: [(&str, &[&str]); 8] = [
+        let names: [(&str, &[&str]); 9] = [
             ("FORMULATIONS", &Formulation::NAMES),
             ("INERTIAS", &Inertia::NAMES),
             ("ORIENTATIONS", &Orientation::NAMES),
+            ("END_LOAD_KINDS", &EndLoadKind::NAMES),
             ("LAWS", &ControlLaw::NAMES),
             ("WEIGHTINGS", &Weighting::NAMES),
             ("INTEGRATORS", &Integrator::NAMES),

@@ -10,7 +10,7 @@ use crate::conversion::{
 use crate::error::py;
 use pipe_core::control::sensors::{Feedback, Gain, Output, Sensing};
 use pipe_core::control::{ControlLaw, Weighting};
-use pipe_core::model::params::{Orientation, Spring};
+use pipe_core::model::params::{EndLoadKind, Orientation, Spring};
 use pipe_core::spec::Control;
 use pipe_core::{Inertia, Pipe};
 
@@ -24,7 +24,7 @@ pub struct CorePipe {
 #[pymethods]
 impl CorePipe {
     #[new]
-    #[pyo3(signature = (*, youngs_modulus, length, outer_diameter, wall_thickness, pipe_density, fluid_density, n_elements, inertia, orientation, gravity, internal_damping, external_damping, tip_mass, tip_rotary_inertia, springs))]
+    #[pyo3(signature = (*, youngs_modulus, length, outer_diameter, wall_thickness, pipe_density, fluid_density, n_elements, inertia, orientation, gravity, internal_damping, external_damping, tip_mass, tip_rotary_inertia, springs, end_load, end_load_kind))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         youngs_modulus: &Bound<'_, PyAny>,
@@ -42,6 +42,8 @@ impl CorePipe {
         tip_mass: &Bound<'_, PyAny>,
         tip_rotary_inertia: &Bound<'_, PyAny>,
         springs: &Bound<'_, PyAny>,
+        end_load: &Bound<'_, PyAny>,
+        end_load_kind: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
         let n = usize_arg("n_elements", n_elements).map_err(|_| {
             py::<()>(Err(pipe_core::Error::invalid(
@@ -70,6 +72,8 @@ impl CorePipe {
             tip_mass: f64_arg("tip_mass", tip_mass)?,
             tip_rotary_inertia: f64_arg("tip_rotary_inertia", tip_rotary_inertia)?,
             springs: springs_arg(springs)?,
+            end_load: f64_arg("end_load", end_load)?,
+            end_load_kind: choice_arg::<EndLoadKind>(end_load_kind)?,
         };
         py(inner.validate())?;
         Ok(CorePipe { inner })
@@ -118,6 +122,10 @@ impl CorePipe {
         self.inner.alpha()
     }
     #[getter]
+    fn end_load_parameter(&self) -> f64 {
+        self.inner.end_load_parameter()
+    }
+    #[getter]
     fn n_dof(&self) -> usize {
         self.inner.n_dof()
     }
@@ -145,6 +153,8 @@ fn pipe_fields<'py>(py_: Python<'py>, p: &Pipe) -> PyResult<Bound<'py, PyDict>> 
         .map(|s| (s.x_over_l, s.k_w, s.k_theta))
         .collect();
     d.set_item("springs", pyo3::types::PyTuple::new(py_, springs)?)?;
+    d.set_item("end_load", p.end_load)?;
+    d.set_item("end_load_kind", p.end_load_kind.name())?;
     Ok(d)
 }
 

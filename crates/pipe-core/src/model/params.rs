@@ -51,6 +51,19 @@ impl Orientation {
     }
 }
 
+named_enum! {
+    /// The direction of the end load ([`Pipe::end_load`]) under deformation.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    pub enum EndLoadKind("end_load_kind") {
+        /// A dead load: it keeps the direction of the undeformed axis (Euler's column).
+        #[default]
+        Dead = "dead",
+        /// A follower load: it stays tangent to the pipe at the tip, turning with the tip
+        /// node's rotation θ_L (Beck's column).
+        Follower = "follower",
+    }
+}
+
 /// Most intermediate springs a pipe may carry.
 pub const MAX_SPRINGS: usize = 16;
 
@@ -130,6 +143,11 @@ pub struct Pipe {
     pub tip_rotary_inertia: f64,
     /// Support springs at mesh nodes (at most [`MAX_SPRINGS`]).
     pub springs: Vec<Spring>,
+    /// Axial end load P [N] at the free end, finite: compressive positive, tensile
+    /// negative (p = P L²/EI, [`Pipe::end_load_parameter`]).
+    pub end_load: f64,
+    /// Whether the end load is dead or follows the tip's rotation.
+    pub end_load_kind: EndLoadKind,
 }
 
 impl Pipe {
@@ -152,6 +170,8 @@ impl Pipe {
             tip_mass: 0.0,
             tip_rotary_inertia: 0.0,
             springs: Vec::new(),
+            end_load: 0.0,
+            end_load_kind: EndLoadKind::Dead,
         }
     }
 
@@ -197,6 +217,13 @@ impl Pipe {
         check_non_negative("external_damping", self.external_damping)?;
         check_non_negative("tip_mass", self.tip_mass)?;
         check_non_negative("tip_rotary_inertia", self.tip_rotary_inertia)?;
+        if !self.end_load.is_finite() {
+            return Err(Error::invalid(
+                "end_load",
+                shown(self.end_load),
+                "a finite force [N] (compressive > 0, tensile < 0)",
+            ));
+        }
         let mass = self.mu_p() + self.mu_f();
         for (name, value, q) in [
             (
@@ -211,6 +238,7 @@ impl Pipe {
             ),
             ("tip_mass", self.tip_mass, self.tip_mass / mass),
             ("gravity", self.gravity, self.gravity * mass * self.length),
+            ("end_load", self.end_load, self.end_load_parameter()),
         ] {
             if !q.is_finite() {
                 return Err(Error::invalid(
@@ -266,6 +294,12 @@ impl Pipe {
     /// (γ > 0 hanging, γ < 0 standing, 0 horizontal).
     pub fn gamma(&self) -> f64 {
         (self.mu_p() + self.mu_f()) * self.gravity_axial() * self.length.powi(3) / self.ei()
+    }
+
+    /// Dimensionless end load p = P L²/EI (compressive > 0): Euler's dead-load column
+    /// buckles at p = π²/4, Beck's follower-load column flutters at p ≈ 20.05.
+    pub fn end_load_parameter(&self) -> f64 {
+        self.end_load * self.length * self.length / self.ei()
     }
 
     /// Dimensionless Kelvin–Voigt parameter α = (E*/E) √(EI/((μp+μf) L⁴)).
@@ -503,6 +537,8 @@ impl Pipe {
                 tip_rotary_inertia: self.tip_rotary_inertia,
                 springs,
                 mu_f_vdot: 0.0,
+                end_load: self.end_load,
+                end_load_kind: self.end_load_kind,
             },
         }
     }
@@ -536,9 +572,10 @@ pub struct Section {
 /// model (w transverse, x from the clamp, μ = μp + μf, T(x) the axial force):
 /// ```text
 /// μ ẅ + c ẇ + EI (w'''' + (E*/E) ẇ'''') + μf v² w'' + 2 μf v ẇ' + μf v̇ (L − x) w''
-///   − [T(x) w']' = 0,      T(x) = g_x (μ (L − x) + M_tip)
+///   − [T(x) w']' = 0,      T(x) = g_x (μ (L − x) + M_tip) − P
 /// ```
-/// with g_x the gravity component along the axis (+g hanging, −g standing): for the
+/// with the end load P (compressive > 0; at x = L, EI w''' + P w' = 0 for a dead end
+/// load, EI w''' = 0 for a follower one, see [`crate::model::loads`]), g_x the gravity component along the axis (+g hanging, −g standing): for the
 /// hanging pipe without tip mass −[T w']' = −μ g [(L − x) w']' (Païdoussis 1998, §3.3,
 /// §3.5). FE forms: K_g = Σ ∫ T(x) N_xᵀN_x dx (linear model only: in the non-linear
 /// model the weight is a dead load, the static start stretches the pipe and the
@@ -563,6 +600,10 @@ pub struct Extras {
     pub springs: NodeSprings,
     /// μf v̇ [N/m] (unsteady flow; 0 for a steady one).
     pub mu_f_vdot: f64,
+    /// End load P [N], compressive positive ([`crate::model::loads`]).
+    pub end_load: f64,
+    /// Dead or follower end load.
+    pub end_load_kind: EndLoadKind,
 }
 
 impl Extras {

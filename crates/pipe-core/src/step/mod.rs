@@ -200,6 +200,7 @@ impl Stepper {
     /// start shape, and takes D̈⁰ from (1) (flow on, a_g(0) from the base record).
     pub fn new(sim: &Simulation) -> Result<Self> {
         sim.validate()?;
+        crate::model::loads::check_nonlinear(&sim.pipe.section(0.0))?;
         let (force, d0) = sim.initial_state()?;
         let model = sim.model();
         let actuation = match &sim.control {

@@ -1,0 +1,137 @@
+"""An axial end load P at the free end (compressive > 0), dead or follower, in the
+linear model, against independent numbers.
+
+* No flow, no damping: Euler's dead-load column buckles at p = P L²/EI = π²/4
+  (divergence), Beck's follower-load column flutters at p = 20.051 (Beck 1952); a little
+  Kelvin–Voigt damping lowers Beck's load (the destabilisation paradox, Ziegler 1952).
+* With flow: the critical flow speed against the continuum pipe
+  η'''' + (u² + p) η'' + 2√β u η̇' + η̈ = 0, η(0) = η'(0) = 0, η''(1) = 0 and
+  η'''(1) + p η'(1) = 0 (dead) or η'''(1) = 0 (follower), whose characteristic
+  determinant is exact through the transfer matrix of the constant-coefficient system.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pipeflow as pf
+import pytest
+import scipy.linalg as sla
+
+N = 20
+BETA = 0.2
+
+
+def column(p: float, kind: str, alpha: float = 0.0) -> pf.Pipe:
+    return pf.Pipe.dimensionless(BETA, alpha=alpha, n_elements=N, p=p, end_load_kind=kind)
+
+
+def max_growth(pipe: pf.Pipe, v: float = 0.0) -> float:
+    lam = pf.eigenvalues(pipe, v)
+    return float(np.max(lam.real - 1e-9 * np.abs(lam)))
+
+
+def bisect_load(kind: str, a: float, b: float, alpha: float = 0.0) -> float:
+    assert max_growth(column(a, kind, alpha)) <= 0.0 < max_growth(column(b, kind, alpha))
+    while b - a > 1e-10 * b:
+        m = 0.5 * (a + b)
+        if max_growth(column(m, kind, alpha)) > 0.0:
+            b = m
+        else:
+            a = m
+    return 0.5 * (a + b)
+
+
+def test_euler_dead_load_buckles_by_divergence_at_a_quarter_pi_squared() -> None:
+    p = bisect_load("dead", 1.0, 4.0)
+    assert p == pytest.approx(math.pi**2 / 4, rel=1e-4)
+    lam = pf.eigenvalues(column(1.001 * p, "dead"), 0.0)
+    worst = lam[np.argmax(lam.real)]
+    assert abs(worst.imag) < 1e-6 * abs(worst)
+
+
+def test_beck_follower_load_flutters_at_20_05() -> None:
+    p = bisect_load("follower", 15.0, 25.0)
+    assert p == pytest.approx(20.051, rel=1e-4)
+    lam = pf.eigenvalues(column(1.001 * p, "follower"), 0.0)
+    assert lam[np.argmax(lam.real)].imag > 1.0
+
+
+def test_kelvin_voigt_damping_lowers_the_follower_critical_load() -> None:
+    undamped = bisect_load("follower", 15.0, 25.0)
+    damped = bisect_load("follower", 5.0, 25.0, alpha=1e-3)
+    assert damped < 0.95 * undamped
+
+
+def test_end_load_options_are_checked_and_kept() -> None:
+    assert pf._core.END_LOAD_KINDS == ("dead", "follower")
+    pipe = pf.Pipe.lin_tsai_1997(end_load=2.0, end_load_kind="follower")
+    assert pipe.end_load_parameter == pytest.approx(2.0 * pipe.length**2 / pipe.bending_stiffness)
+    assert pf.Pipe(**pipe.to_dict()) == pipe
+    with pytest.raises(pf.InvalidParameterError, match="end_load_kind"):
+        pf.Pipe.lin_tsai_1997(end_load_kind="sideways")
+    with pytest.raises(pf.InvalidParameterError, match="end_load"):
+        pf.Pipe.lin_tsai_1997(end_load=math.inf)
+
+
+# ---- the continuum pipe with an end load ------------------------------------------
+
+
+def determinant(omega: complex, u: float, p: float, kind: str) -> complex:
+    """The characteristic function of the module docs, η ∝ e^{iωτ}: y = (η, η', η'', η'''),
+    y' = A y, y(0) = (0, 0, a, b), and the two free-end conditions on Φ = expm(A)."""
+    A = np.zeros((4, 4), dtype=complex)
+    A[0, 1] = A[1, 2] = A[2, 3] = 1.0
+    A[3, 0] = omega**2
+    A[3, 1] = -2j * omega * u * math.sqrt(BETA)
+    A[3, 2] = -(u * u + p)
+    phi = sla.expm(A)
+    shear = phi[3, 2:4] + (p * phi[1, 2:4] if kind == "dead" else 0.0)
+    return complex(phi[2, 2] * shear[1] - phi[2, 3] * shear[0])
+
+
+def newton_root(f, w: complex) -> complex:
+    for _ in range(60):
+        h = 1e-7 * max(1.0, abs(w))
+        step = f(w) / ((f(w + h) - f(w - h)) / (2 * h))
+        w -= step
+        if abs(step) < 1e-13 * max(1.0, abs(w)):
+            return w
+    raise AssertionError(f"Newton did not converge from {w}")
+
+
+def continuum_critical_speed(u0: float, p: float, kind: str, pipe: pf.Pipe) -> float:
+    """The continuum's u where the least stable mode near u0 crosses Im ω = 0 (secant on
+    u, each ω a root of the exact determinant started from the FE eigenvalue)."""
+    lam = pf.eigenvalues(pipe, u0 / math.sqrt(BETA))
+    guess = complex(-1j * lam[np.argmax(lam.real - 1e-9 * np.abs(lam))])
+
+    def im_omega(u: float) -> float:
+        nonlocal guess
+        guess = newton_root(lambda w: determinant(w, u, p, kind), guess)
+        return guess.imag
+
+    a, b = u0 * (1 - 1e-3), u0 * (1 + 1e-3)
+    fa, fb = im_omega(a), im_omega(b)
+    for _ in range(50):
+        c = b - fb * (b - a) / (fb - fa)
+        a, fa, b, fb = b, fb, c, im_omega(c)
+        if abs(b - a) < 1e-12 * b:
+            return b
+    raise AssertionError("secant did not converge")
+
+
+@pytest.mark.parametrize(("kind", "p"), [("dead", 1.0), ("dead", -3.0), ("follower", 5.0), ("follower", -5.0)])
+def test_critical_flow_speed_under_an_end_load_matches_the_continuum(kind: str, p: float) -> None:
+    pipe = column(p, kind)
+    assert pipe.end_load_parameter == pytest.approx(p, rel=1e-12)
+    u_fe = pipe.dimensionless_speed(pf.critical_flow_speed(pipe))
+    u_exact = continuum_critical_speed(u_fe, p, kind, pipe)
+    assert u_fe == pytest.approx(u_exact, rel=2e-4)
+
+
+def test_the_non_linear_analyses_refuse_an_end_load_they_do_not_carry() -> None:
+    # no silent drop: statics and the time step name the option
+    with pytest.raises(pf.InvalidParameterError, match="end_load"):
+        pf.static_deflection(column(1.0, "dead"), 0.0)
