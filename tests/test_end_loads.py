@@ -18,6 +18,7 @@ import numpy as np
 import pipeflow as pf
 import pytest
 import scipy.linalg as sla
+from pipeflow.simulation import initial_state
 
 N = 20
 BETA = 0.2
@@ -131,7 +132,67 @@ def test_critical_flow_speed_under_an_end_load_matches_the_continuum(kind: str, 
     assert u_fe == pytest.approx(u_exact, rel=2e-4)
 
 
-def test_the_non_linear_analyses_refuse_an_end_load_they_do_not_carry() -> None:
-    # no silent drop: statics and the time step name the option
-    with pytest.raises(pf.InvalidParameterError, match="end_load"):
-        pf.static_deflection(column(1.0, "dead"), 0.0)
+
+# ---- statics ----------------------------------------------------------------------
+
+
+def slender(p: float, kind: str = "dead", n_elements: int = 40) -> pf.Pipe:
+    """A pipe with EI = 1 N·m², L = 1 m, no fluid, and an axial stiffness EA ≈ 1.5e7 EI/L²
+    (nearly inextensible, as the elastica), under an end load p."""
+    d, t = 1e-3, 4e-4
+    area = math.pi * t * (d - t)
+    di = d - 2 * t
+    inertia = math.pi * t * (d - t) * (d * d + di * di) / 16.0
+    return pf.Pipe(youngs_modulus=1.0 / inertia, length=1.0, outer_diameter=d, wall_thickness=t,
+                   pipe_density=1.0 / area, fluid_density=0.0, n_elements=n_elements, end_load=p,
+                   end_load_kind=kind)
+
+
+@pytest.mark.parametrize("p", [2.0, -3.0])
+def test_static_deflection_under_a_dead_end_load_and_a_small_tip_force_is_the_beam_column(p: float) -> None:
+    # EI w'''' + P w'' = 0, w''(L) = 0, EI w'''(L) + P w'(L) = F: the tip deflection
+    # w_L = F (tan kL − kL)/(P k), k = √(P/EI) (tensile: F (kL − tanh kL)/(|P| k))
+    pipe = slender(p)
+    force = 1e-7
+    k = math.sqrt(abs(p))
+    exact = force * (math.tan(k) - k) / (p * k) if p > 0 else force * (k - math.tanh(k)) / (-p * k)
+    w = pf.static_deflection(pipe, force)[-1, 1]
+    assert w == pytest.approx(exact, rel=1e-3)
+
+
+def elastica(ratio: float) -> tuple[float, float, float]:
+    """The cantilever elastica under a dead end load P = ratio · π²EI/(4L²): tip angle α
+    with k = sin(α/2) and K(k) = √p, tip position x_L = L (2E(k)/K(k) − 1), w_L = 2kL/K(k)
+    (Timoshenko & Gere 1961, §2.7)."""
+    from scipy.optimize import brentq
+    from scipy.special import ellipe, ellipk
+
+    sqrt_p = math.sqrt(ratio) * math.pi / 2
+    m = brentq(lambda m: ellipk(m) - sqrt_p, 0.0, 1.0 - 1e-15, xtol=1e-15, rtol=1e-15)
+    k = math.sqrt(m)
+    return 2 * math.asin(k), 2 * ellipe(m) / ellipk(m) - 1, 2 * k / ellipk(m)
+
+
+@pytest.mark.parametrize("ratio", [1.1, 1.5, 2.0, 4.0])
+def test_post_buckled_shape_under_a_dead_end_load_is_the_elastica(ratio: float) -> None:
+    # from the straight pipe with a small imperfection: a transverse tip force of 1e-6 EI/L²
+    alpha, x_tip, w_tip = elastica(ratio)
+    pipe = slender(ratio * math.pi**2 / 4)
+    u_l, w_l, theta_l = pf.static_deflection(pipe, 1e-6)[-1]
+    assert theta_l == pytest.approx(alpha, abs=1e-3)
+    assert 1.0 + u_l == pytest.approx(x_tip, abs=1e-3)
+    assert w_l == pytest.approx(w_tip, abs=1e-3)
+
+
+@pytest.mark.parametrize("ratio", [1.1])
+def test_post_buckled_shape_is_the_tip_w_whose_reaction_vanishes(ratio: float) -> None:
+    # the same equilibrium through the static start: the tip w whose held-tip reaction
+    # vanishes (the bracket about the elastica only brackets the root of the FE reaction)
+    from scipy.optimize import brentq
+
+    alpha, _, w_tip = elastica(ratio)
+    pipe = slender(ratio * math.pi**2 / 4)
+    w = brentq(lambda w: initial_state(pipe, w)[0], 0.7 * w_tip, 1.05 * w_tip, xtol=1e-13)
+    theta_l = initial_state(pipe, w)[1][-1]
+    assert theta_l == pytest.approx(alpha, abs=1e-3)
+    assert w == pytest.approx(w_tip, abs=1e-3)

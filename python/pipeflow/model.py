@@ -99,8 +99,9 @@ class Pipe:
     end_load : float
         Axial force P [N] at the free end, finite: compressive > 0, tensile < 0 (0). It
         adds −P∫N′ᵀN′ (the term P w″) to the linear model; p = P L²/EI is
-        :attr:`end_load_parameter`. Not the transverse ``tip_force`` of
-        :func:`static_deflection`.
+        :attr:`end_load_parameter`. In statics and the time step it is a force on the
+        tip node. Not the transverse ``tip_force`` of :func:`static_deflection` (beyond
+        the buckling load a small ``tip_force`` is the imperfection that sets the side).
     end_load_kind : {"dead", "follower"}
         ``"dead"`` (the default): the force keeps the direction of the undeformed axis,
         EI w‴ + P w′ = 0 at x = L (Euler's column buckles at p = π²/4).

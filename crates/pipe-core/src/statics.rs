@@ -7,6 +7,13 @@
 //! Kohnke's plain fixed point D ← K(θ)⁻¹(P + R_f(θ)) stalls beyond PL²/EI ≈ 3, so this
 //! solves r(D) = 0 by Newton's method.
 //!
+//! The loads of [`crate::model::loads`] add to r: the weight −F_g per element and the
+//! end load −F(θ_L) on the tip node (dead or follower, with −∂F/∂θ_L in the tangent);
+//! the load stepping steps it with the tip force or the prescribed tip w (beyond a dead
+//! end load's buckling load the post-buckled shape is found through the tip w whose
+//! transverse reaction vanishes: the held tip keeps Newton off the straight, unstable
+//! equilibrium).
+//!
 //! **Element forces in natural form.** k_p annihilates rigid motion and the chord angle
 //! makes the two local transverse displacements equal, so the element force
 //! $T_j^T k_p (T_j D_j - d_{rigid})$ is, exactly, a function of three deformations: the
@@ -221,6 +228,8 @@ struct Workspace {
     /// Unknown scaling: 1 for u, w; l for φ.
     scale: Vec<f64>,
     jac: BandLu,
+    /// The share of the end load applied (load stepping under a tip force), 1 otherwise.
+    end_scale: f64,
 }
 
 impl Workspace {
@@ -236,6 +245,7 @@ impl Workspace {
             y: vec![0.0; n],
             scale,
             jac: BandLu::new(n, 5, 5),
+            end_scale: 1.0,
         }
     }
 
@@ -286,9 +296,69 @@ impl Workspace {
                 }
             }
         }
+        // the end load on the tip node, −F(θ_L) in the force, −∂F/∂θ_L in the tangent
+        let tip = d.len() - 3;
+        if let Some((f, df)) = crate::model::loads::tip_force(&model.section, d[tip + 2]) {
+            for a in 0..2 {
+                self.r[tip + a] -= self.end_scale * f[a];
+                if Some(tip + a) != fixed {
+                    let v = -self.end_scale * df[a];
+                    self.jac.add(
+                        tip + a,
+                        tip + 2,
+                        self.scale[tip + a] * v * self.scale[tip + 2],
+                    );
+                }
+            }
+        }
         if let Some(t) = fixed {
             self.jac.add(t, t, 1.0);
         }
+    }
+}
+
+impl Workspace {
+    /// Whether a dead compressive end load acts (its straight pipe can buckle).
+    fn buckles(&self, model: &Model) -> bool {
+        let x = &model.section.extras;
+        x.end_load > 0.0 && x.end_load_kind == crate::model::params::EndLoadKind::Dead
+    }
+
+    /// Whether the equilibrium `d` is unstable under a conservative compressive end load:
+    /// its symmetric tangent (assembled again) has a pivot ≤ 0 in elimination without
+    /// interchanges, which gives its inertia. Beyond a dead end load's buckling load Newton
+    /// from a nearly straight guess converges to the straight, unstable branch: the load
+    /// stepping then takes a smaller increment, and follows the branch that the
+    /// imperfection (a tip force) leads to.
+    fn unstable(&mut self, model: &Model, d: &[f64], fixed: Option<usize>) -> bool {
+        if !self.buckles(model) {
+            return false;
+        }
+        self.assemble(model, d, fixed);
+        const B: usize = 5;
+        let n = self.jac.n();
+        // row i holds columns i − B … i + B at a[i][j + B − i]
+        let mut a = vec![[0.0; 2 * B + 1]; n];
+        for (i, row) in a.iter_mut().enumerate() {
+            for j in i.saturating_sub(B)..(i + B + 1).min(n) {
+                row[j + B - i] = self.jac.get(i, j);
+            }
+        }
+        for k in 0..n {
+            let pivot = a[k][B];
+            if pivot <= 0.0 {
+                return true;
+            }
+            for i in k + 1..(k + B + 1).min(n) {
+                let f = a[i][k + B - i] / pivot;
+                if f != 0.0 {
+                    for j in k..(k + B + 1).min(n) {
+                        a[i][j + B - i] -= f * a[k][j + B - k];
+                    }
+                }
+            }
+        }
+        false
     }
 }
 
@@ -312,7 +382,14 @@ fn weight(model: &Model, j: usize, c: f64, s: f64) -> (Vec6, Vec6) {
 
 /// `out` = J x, element by element in natural form (no assembled entry of size 12EI/l³
 /// multiplies a nodal value of size L), with the element states of the last assembly.
-fn apply_tangent(model: &Model, states: &[ElementState], x: &[f64], out: &mut [f64]) {
+fn apply_tangent(
+    model: &Model,
+    states: &[ElementState],
+    d: &[f64],
+    end_scale: f64,
+    x: &[f64],
+    out: &mut [f64],
+) {
     out.fill(0.0);
     let gravity = crate::model::loads::has_body_load(&model.section);
     for (j, st) in states.iter().enumerate() {
@@ -332,6 +409,12 @@ fn apply_tangent(model: &Model, states: &[ElementState], x: &[f64], out: &mut [f
         let b = 3 * node - 3;
         for (i, k) in [(b, k_w), (b + 1, k_w), (b + 2, k_theta)] {
             out[i] += k * x[i];
+        }
+    }
+    let tip = d.len() - 3;
+    if let Some((_, df)) = crate::model::loads::tip_force(&model.section, d[tip + 2]) {
+        for a in 0..2 {
+            out[tip + a] -= end_scale * df[a] * x[tip + 2];
         }
     }
 }
@@ -390,7 +473,7 @@ fn newton(
         let mut prev_corr = f64::INFINITY;
         for _ in 0..=REFINE_MAX {
             stats.linear_solves += 1;
-            apply_tangent(model, &ws.states, &ws.x, &mut ws.y);
+            apply_tangent(model, &ws.states, d, ws.end_scale, &ws.x, &mut ws.y);
             for i in 0..n {
                 ws.y[i] = -(ws.r[i] + ws.y[i]) * ws.scale[i];
             }
@@ -458,7 +541,22 @@ fn continuation(
             Load::Force(p) => Load::Force(target * p),
             Load::TipW(w) => Load::TipW(target * w),
         };
-        if newton(model, &mut trial, at, ws, stats) {
+        // the end load is stepped with the tip force or the prescribed tip w
+        ws.end_scale = target;
+        let fixed = match load {
+            Load::Force(_) => None,
+            Load::TipW(_) => Some(n - 2),
+        };
+        // (and, under a tip force, on the side it pushes to: the path connected to the
+        // unloaded pipe; the mirror branch is reached only by a jump)
+        let converged = newton(model, &mut trial, at, ws, stats);
+        let wrong_side = match at {
+            Load::Force(p) => ws.buckles(model) && p * trial[n - 2] < 0.0,
+            Load::TipW(_) => false,
+        };
+        let ok = converged && !(wrong_side || ws.unstable(model, &trial, fixed));
+        ws.end_scale = 1.0;
+        if ok {
             std::mem::swap(&mut last, &mut d);
             std::mem::swap(&mut d, &mut trial);
             (last_done, done) = (done, target);
@@ -651,7 +749,6 @@ pub fn linear_tip_shape(pipe: &Pipe, tip_w: f64) -> Vec<f64> {
 /// Nodal (u, w, θ) of nodes 1 … n under a transverse dead tip force `tip_force` [N] at v = 0.
 pub fn static_deflection(pipe: &Pipe, tip_force: f64) -> Result<Vec<f64>> {
     pipe.validate()?;
-    crate::model::loads::check_nonlinear(&pipe.section(0.0))?;
     check_finite("tip_force", tip_force)?;
     if tip_force == 0.0 && !crate::model::loads::acts_at_rest(&pipe.section(0.0)) {
         return Ok(vec![0.0; pipe.n_dof()]);
@@ -664,7 +761,6 @@ pub fn static_deflection(pipe: &Pipe, tip_force: f64) -> Result<Vec<f64>> {
 /// reaction it needs.
 pub fn solve_tip_w(pipe: &Pipe, tip_w: f64) -> Result<StaticSolution> {
     pipe.validate()?;
-    crate::model::loads::check_nonlinear(&pipe.section(0.0))?;
     let len = pipe.length;
     if !(tip_w.is_finite() && tip_w.abs() < len) {
         return Err(Error::invalid(

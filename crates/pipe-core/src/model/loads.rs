@@ -19,6 +19,9 @@
 //!   follower:  EI w'''(L) = 0            (the transverse component −P θ_L at the tip:
 //!                                         K[w_L, θ_L] += P, a non-symmetric term)
 //! ```
+//! In the non-linear model (statics, the time step) the end load is a nodal force on
+//! the tip ([`tip_force`]): the co-rotated elements carry its axial part, and the
+//! follower's direction turns with the tip node's rotation θ_L (not the last chord).
 //! (Timoshenko & Gere 1961 §2.1 for the dead load, p_cr = π²/4; Beck 1952 for the
 //! follower, p_cr = 20.05 by flutter; p = P L²/EI.)
 //!
@@ -30,7 +33,6 @@
 //! Every contribution is a function of the [`Section`] alone: a load that is absent
 //! contributes nothing and costs nothing (the `Option`s and flags below).
 
-use crate::error::{Error, Result};
 use crate::model::element::{geometric_stiffness, Mat6, Vec6};
 use crate::model::params::{EndLoadKind, Section};
 
@@ -112,18 +114,26 @@ pub fn static_strain(section: &Section) -> Option<(f64, f64)> {
     ))
 }
 
-/// Refuses a load that the non-linear analyses (the stepper, statics) do not carry yet:
-/// the end load enters the linear analyses only.
-pub fn check_nonlinear(section: &Section) -> Result<()> {
-    if section.extras.end_load != 0.0 {
-        return Err(Error::invalid(
-            "end_load",
-            section.extras.end_load,
-            "0 N in the time step and statics (the end load enters the linear analyses: \
-             eigenvalues, flutter, the stability searches, state space)",
-        ));
+/// The end load on the non-linear model: a force on the tip node's (u, w) (global), at
+/// the tip node's rotation θ_L, with its derivative in θ_L (module docs):
+/// ```text
+/// dead:      F = (−P, 0),                    ∂F/∂θ_L = 0
+/// follower:  F = −P (cos θ_L, sin θ_L),      ∂F/∂θ_L = P (sin θ_L, −cos θ_L)
+/// ```
+/// Its power is F · (u̇_L, ẇ_L). `None` without end load.
+#[inline]
+pub fn tip_force(section: &Section, theta_l: f64) -> Option<([f64; 2], [f64; 2])> {
+    let p = section.extras.end_load;
+    if p == 0.0 {
+        return None;
     }
-    Ok(())
+    Some(match section.extras.end_load_kind {
+        EndLoadKind::Dead => ([-p, 0.0], [0.0, 0.0]),
+        EndLoadKind::Follower => {
+            let (s, c) = theta_l.sin_cos();
+            ([-p * c, -p * s], [p * s, -p * c])
+        }
+    })
 }
 
 #[cfg(test)]
@@ -204,5 +214,169 @@ mod tests {
         assert!(f(-5.0) > f(0.0) && f(0.0) > f(1.0));
         // the fundamental of the Euler–Bernoulli cantilever, ω₁ = 1.8751²
         assert!((f(0.0) / 1.875_104_068_711_961f64.powi(2) - 1.0).abs() < 1e-6);
+    }
+
+    /// The paper's pipe at rest, under a follower end load p.
+    fn follower_pipe(p: f64, n_elements: usize) -> crate::model::params::Pipe {
+        let mut pipe = crate::model::params::Pipe::lin_tsai_1997();
+        pipe.n_elements = n_elements;
+        pipe.end_load = p * pipe.ei() / (pipe.length * pipe.length);
+        pipe.end_load_kind = EndLoadKind::Follower;
+        pipe
+    }
+
+    /// The tip w of a run from `d0` at rest, Newmark average acceleration with Newton
+    /// (4 iterations), `steps_per_period` steps per period of the mode λ.
+    fn run_tip(
+        pipe: &crate::model::params::Pipe,
+        d0: Vec<f64>,
+        lam: faer::c64,
+        steps_per_period: usize,
+        n_steps: usize,
+    ) -> (f64, Vec<f64>) {
+        use crate::numerics::corrector::Corrector;
+        use crate::spec::{Simulation, Start};
+        let dt = std::f64::consts::TAU / lam.im / steps_per_period as f64;
+        let mut sim = Simulation::paper(pipe.clone(), 0.0, n_steps);
+        sim.dt = dt;
+        sim.iterations = 4;
+        sim.corrector = Corrector::Newton;
+        sim.start = Start::Displacement(d0);
+        let mut s = crate::step::Stepper::new(&sim).unwrap();
+        let tip = 3 * pipe.n_elements - 2;
+        let mut w = vec![s.displacement()[tip]];
+        for _ in 0..n_steps {
+            s.step(0.0).unwrap();
+            w.push(s.displacement()[tip]);
+        }
+        (dt, w)
+    }
+
+    /// The least stable bending mode of the linear model (the slowest where none grows): λ
+    /// and its real displacement
+    /// shape scaled to tip w = `tip_w`.
+    fn least_stable(pipe: &crate::model::params::Pipe, tip_w: f64) -> (faer::c64, Vec<f64>) {
+        let m = crate::linear::modes(&pipe.section(0.0)).unwrap();
+        // the fastest-growing mode, or the slowest one where all are neutral
+        let bending = || (0..m.lambda.len()).filter(|&i| !m.is_axial[i]);
+        let fastest = bending()
+            .max_by(|&a, &b| m.lambda[a].re.total_cmp(&m.lambda[b].re))
+            .unwrap();
+        let k = if m.lambda[fastest].re > 1e-9 * m.lambda[fastest].norm() {
+            fastest
+        } else {
+            bending()
+                .min_by(|&a, &b| m.lambda[a].im.total_cmp(&m.lambda[b].im))
+                .unwrap()
+        };
+        let phi = &m.shapes[k];
+        let tip = 3 * pipe.n_elements - 2;
+        // a phase that makes the tip w real, then the real part
+        let rot = phi[tip].conj() / phi[tip].norm();
+        let d = phi
+            .iter()
+            .map(|z| (z * rot).re * tip_w / phi[tip].norm())
+            .collect();
+        (m.lambda[k], d)
+    }
+
+    /// Peaks of |w| with their times.
+    fn peaks(dt: f64, w: &[f64]) -> Vec<(f64, f64)> {
+        (1..w.len() - 1)
+            .filter(|&i| w[i].abs() >= w[i - 1].abs() && w[i].abs() > w[i + 1].abs())
+            .map(|i| (i as f64 * dt, w[i].abs()))
+            .collect()
+    }
+
+    #[test]
+    fn below_becks_load_a_disturbed_pipe_stays_bounded() {
+        let pipe = follower_pipe(15.0, 20);
+        let a0 = 1e-4 * pipe.length;
+        let (lam, d0) = least_stable(&pipe, a0);
+        assert!(
+            lam.re.abs() < 1e-9 * lam.norm(),
+            "neutral below Beck's load: {lam}"
+        );
+        let (dt, w) = run_tip(&pipe, d0, lam, 200, 10 * 200);
+        for (t, a) in peaks(dt, &w) {
+            assert!(
+                (a / a0 - 1.0).abs() < 1e-2,
+                "t = {t}: amplitude {a} against {a0}"
+            );
+        }
+    }
+
+    #[test]
+    fn above_becks_load_the_amplitude_grows_at_the_linear_rate() {
+        // (40 elements: the co-rotated elements carry the end load's axial force through
+        // their chords, whose geometric stiffness converges to the consistent one of the
+        // linear model as the mesh is refined)
+        let pipe = follower_pipe(22.0, 40);
+        let (lam, d0) = least_stable(&pipe, 1e-8 * pipe.length);
+        assert!(lam.re > 0.0 && lam.im > 0.0, "flutter: {lam}");
+        let periods = (10.0 * lam.im / (std::f64::consts::TAU * lam.re)).ceil() as usize;
+        let (dt, w) = run_tip(&pipe, d0, lam, 400, periods * 400);
+        // ln|w| against t over the second half (the decaying partner gone), least squares
+        let late: Vec<(f64, f64)> = peaks(dt, &w)
+            .into_iter()
+            .filter(|&(t, _)| t * lam.re > 5.0)
+            .map(|(t, a)| (t, a.ln()))
+            .collect();
+        let n = late.len() as f64;
+        let (mt, my) = (
+            late.iter().map(|p| p.0).sum::<f64>() / n,
+            late.iter().map(|p| p.1).sum::<f64>() / n,
+        );
+        let slope = late.iter().map(|p| (p.0 - mt) * (p.1 - my)).sum::<f64>()
+            / late.iter().map(|p| (p.0 - mt).powi(2)).sum::<f64>();
+        assert!(
+            w.last().unwrap().abs() < 1e-3 * pipe.length,
+            "small amplitude"
+        );
+        assert!(
+            (slope / lam.re - 1.0).abs() < 2e-2,
+            "{slope} against {}",
+            lam.re
+        );
+    }
+
+    #[test]
+    fn the_end_loads_work_closes_the_energy_balance() {
+        // E(t) − E(0) = ∫ P dt (trapezoid) with the end load's power F · (u̇_L, ẇ_L), for a
+        // dead and a follower load (the follower's work is not a potential's)
+        use crate::numerics::corrector::Corrector;
+        use crate::spec::{Simulation, Start};
+        for kind in [EndLoadKind::Dead, EndLoadKind::Follower] {
+            let mut pipe = follower_pipe(if kind == EndLoadKind::Dead { 1.5 } else { 15.0 }, 20);
+            pipe.end_load_kind = kind;
+            let (lam, d0) = least_stable(&pipe, 1e-3 * pipe.length);
+            let dt = std::f64::consts::TAU / lam.im / 400.0;
+            let mut sim = Simulation::paper(pipe.clone(), 0.0, 800);
+            sim.dt = dt;
+            sim.iterations = 8;
+            sim.corrector = Corrector::Newton;
+            sim.start = Start::Displacement(d0);
+            let mut s = crate::step::Stepper::new(&sim).unwrap();
+            let energy = |s: &crate::step::Stepper| {
+                let (e, p) = s.energy_and_power(0.0);
+                (e.kinetic + e.bending + e.axial, p)
+            };
+            let (e0, mut p_prev) = energy(&s);
+            let (mut work, mut e_max, mut p_max) = (0.0, e0, 0.0f64);
+            for _ in 0..800 {
+                s.step(0.0).unwrap();
+                let (e, p) = energy(&s);
+                work += 0.5 * dt * (p + p_prev);
+                p_prev = p;
+                e_max = e_max.max(e);
+                p_max = p_max.max(p.abs());
+                let residual = e - e0 - work;
+                assert!(
+                    residual.abs() < 1e-3 * e_max,
+                    "{kind:?}: {residual} of {e_max}"
+                );
+            }
+            assert!(p_max * dt * 400.0 > 1e-2 * e_max, "the load does work");
+        }
     }
 }

@@ -26,6 +26,12 @@
 //! ([`Model::rigid_load`], [`crate::model::loads`]): a dead load that follows the rotated
 //! element masses.
 //!
+//! The end load ([`crate::model::loads::tip_force`]) is a force F(θ_L) on the tip node:
+//! added to R̂ with the weight w_l at the pass's geometry (lagged at θᵗ in the paper's
+//! scheme, at the iterate in the correctors), to the generalized-α history at θⁿ, to
+//! Newton's residual with −w_l ∂F/∂θ_L in its tangent, and its power F·(u̇_L, ẇ_L) to the
+//! energy balance.
+//!
 //! Unsteady flow ([`crate::spec::FlowSpeed::Sampled`]): before step k → k+1 the
 //! model and K̂'s element matrices are rebuilt for v_{k+1}, v̇_{k+1} (C, K and the
 //! fluid-acceleration stiffness μf v̇ ∫(L − x)NᵀN_xx), so that every term of the step,
@@ -200,7 +206,6 @@ impl Stepper {
     /// start shape, and takes D̈⁰ from (1) (flow on, a_g(0) from the base record).
     pub fn new(sim: &Simulation) -> Result<Self> {
         sim.validate()?;
-        crate::model::loads::check_nonlinear(&sim.pipe.section(0.0))?;
         let (force, d0) = sim.initial_state()?;
         let model = sim.model();
         let actuation = match &sim.control {
@@ -320,6 +325,7 @@ impl Stepper {
                 std::array::from_fn(|i| f[i] - kd[i] - cv[i] - mr[i])
             },
         );
+        add_end_load(model, &st.d, 1.0, &mut self.work.d_new);
         if !self.lu.factor() {
             return Err(Error::Divergence {
                 step: 0,
@@ -398,11 +404,11 @@ impl Stepper {
     ) -> Result<()> {
         let model = &self.model;
         let work = &mut self.work;
-        let angles = if use_new_geometry {
+        let (angles, geom) = if use_new_geometry {
             model.chord_angles(&work.d_new, &mut work.angles);
-            &work.angles
+            (&work.angles, &work.d_new)
         } else {
-            &self.state.angles
+            (&self.state.angles, &self.state.d)
         };
         let pass = ElementPass::new(model, angles);
         let wl = self.scheme.wl;
@@ -426,6 +432,7 @@ impl Stepper {
         for (r, h) in rhs.iter_mut().zip(hist) {
             *r += h;
         }
+        add_end_load(model, geom, wl, rhs);
         factored(done, step, time, "singular effective stiffness K̂")?;
         self.stats.solves += 1;
         self.lu.solve(rhs);
@@ -461,6 +468,7 @@ impl Stepper {
                 h[act.spec().dof(i)] += af * fi;
             }
         }
+        add_end_load(model, &st.d, af, h);
     }
 
     /// One Newton pass about the iterate D = `d_new`: assembles the step residual
@@ -482,6 +490,10 @@ impl Stepper {
         let sets = &self.sets;
         let (hx, hy, hist, d_new) = (&work.hx, &work.hy, &work.hist, &work.d_new);
         let res = &mut work.d_try;
+        // the end load's tip force at the iterate's θ_L, and the last element's index
+        let tip = d_new.len() - 3;
+        let end = crate::model::loads::tip_force(&model.section, d_new[tip + 2]);
+        let last = model.n_elements() - 1;
         self.stats.solves += 1;
         // the tangent is assembled straight into the nodal band and factorised in place
         // (a pivot too small without interchanges: assemble again, then pivot)
@@ -517,12 +529,21 @@ impl Stepper {
                         jac[p][qq] += drho[p] * grad[qq];
                     }
                 }
+                if let (Some((_, df)), true) = (end, fr.j == last) {
+                    // −w_l ∂F/∂θ_L on the tip node's u, w rows
+                    jac[3][5] -= wl * df[0];
+                    jac[4][5] -= wl * df[1];
+                }
                 band.push(&scale_rotations(&jac, inv_l));
                 q
             },
         );
         for (r, h) in res.iter_mut().zip(hist) {
             *r -= h;
+        }
+        if let Some((f, _)) = end {
+            res[tip] -= wl * f[0];
+            res[tip + 1] -= wl * f[1];
         }
         factored(done, step, time, "singular step tangent")?;
         self.lu.solve(res);
@@ -1000,6 +1021,11 @@ impl Stepper {
                 p += f * st.v[act.spec().dof(i)];
             }
         }
+        // the end load's power F · (u̇_L, ẇ_L)
+        let tip = st.d.len() - 3;
+        if let Some((f, _)) = crate::model::loads::tip_force(sec, st.d[tip + 2]) {
+            p += f[0] * st.v[tip] + f[1] * st.v[tip + 1];
+        }
         (out, p)
     }
 
@@ -1007,6 +1033,17 @@ impl Stepper {
     pub fn energy(&self) -> f64 {
         self.model.kinetic_energy(&self.state.d, &self.state.v)
             + self.model.strain_energy(&self.state.d)
+    }
+}
+
+/// Adds w F(θ_L) of the end load ([`crate::model::loads::tip_force`]) to the tip node's
+/// (u, w) in `out`, θ_L taken from the displacements `d` (nothing without an end load).
+#[inline(always)]
+fn add_end_load(model: &Model, d: &[f64], w: f64, out: &mut [f64]) {
+    let tip = d.len() - 3;
+    if let Some((f, _)) = crate::model::loads::tip_force(&model.section, d[tip + 2]) {
+        out[tip] += w * f[0];
+        out[tip + 1] += w * f[1];
     }
 }
 
