@@ -196,3 +196,37 @@ def test_post_buckled_shape_is_the_tip_w_whose_reaction_vanishes(ratio: float) -
     theta_l = initial_state(pipe, w)[1][-1]
     assert theta_l == pytest.approx(alpha, abs=1e-3)
     assert w == pytest.approx(w_tip, abs=1e-3)
+
+
+# ---- the load search --------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("kind", "p_exact", "how"), [("dead", math.pi**2 / 4, "divergence"),
+                                                      ("follower", 20.051, "flutter")])
+def test_critical_load_at_rest_is_euler_and_beck(kind: str, p_exact: float, how: str) -> None:
+    found = pf.critical_load(column(0.0, kind), 0.0)
+    assert found.p == pytest.approx(p_exact, rel=1e-4)
+    assert found.kind == how
+    assert (found.frequency > 0) == (how == "flutter")
+    pipe = column(0.0, kind)
+    assert found.end_load == pytest.approx(found.p * pipe.bending_stiffness / pipe.length**2)
+
+
+@pytest.mark.parametrize(("kind", "p"), [("dead", 1.0), ("follower", 5.0)])
+def test_critical_load_with_flow_is_the_continuums(kind: str, p: float) -> None:
+    # at the continuum's critical speed for the end load p, the search finds p
+    pipe = column(p, kind)
+    u_fe = pipe.dimensionless_speed(pf.critical_flow_speed(pipe))
+    u_exact = continuum_critical_speed(u_fe, p, kind, pipe)
+    found = pf.critical_load(column(0.0, kind), u_exact / math.sqrt(BETA))
+    assert found.p == pytest.approx(p, rel=1e-3)
+    assert found.kind == "flutter"
+
+
+def test_critical_load_errors_name_the_argument() -> None:
+    with pytest.raises(pf.NoInstabilityError):
+        pf.critical_load(column(0.0, "dead"), 0.0, p_max=2.0)
+    with pytest.raises(pf.InvalidParameterError, match="flow_speed"):
+        pf.critical_load(column(0.0, "dead"), 20.0)
+    with pytest.raises(pf.InvalidParameterError, match="resolution"):
+        pf.critical_load(column(0.0, "dead"), 0.0, resolution=0.0)

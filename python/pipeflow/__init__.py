@@ -12,6 +12,7 @@ from pipeflow.design import Placement, dlqe, dlqr, h2_norm, lqg, lqr, place_actu
 from pipeflow.errors import DivergenceError, InvalidParameterError, NoInstabilityError, NumericalWarning, SolverError
 from pipeflow.linear import (
     ClosedLoop,
+    CriticalLoad,
     EigenvalueLoci,
     Flutter,
     Modes,
@@ -19,6 +20,7 @@ from pipeflow.linear import (
     axial_flags,
     closed_loop,
     critical_flow_speed,
+    critical_load,
     dimensionless_critical_speed,
     dimensionless_stability_boundaries,
     eigenvalue_loci,
@@ -54,6 +56,8 @@ __all__ = [
     "Modes",
     "natural_frequencies",
     "critical_flow_speed",
+    "critical_load",
+    "CriticalLoad",
     "flutter",
     "Flutter",
     "stability_boundaries",

@@ -34,6 +34,8 @@ __all__ = [
     "modes",
     "natural_frequencies",
     "critical_flow_speed",
+    "CriticalLoad",
+    "critical_load",
     "flutter",
     "stability_boundaries",
     "eigenvalue_loci",
@@ -403,6 +405,135 @@ def critical_flow_speed(pipe: Pipe, *, v_max: float = 100.0, resolution: float =
         v_cr [m/s]. See :func:`flutter` for the search, its resolution, tolerances and errors.
     """
     return flutter(pipe, v_max=v_max, resolution=resolution).flow_speed
+
+
+@dataclass(frozen=True)
+class CriticalLoad:
+    """The first compressive end load at which the straight pipe loses stability.
+
+    Attributes
+    ----------
+    end_load : float
+        P_cr [N] (compressive), of the pipe's ``end_load_kind``.
+    p : float
+        p_cr = P_cr L²/EI.
+    kind : {"divergence", "flutter"}
+        How stability is lost: a real eigenvalue through zero (buckling) or a complex pair
+        through the imaginary axis.
+    frequency : float
+        Frequency of the crossing mode [Hz] (0 for divergence).
+    """
+
+    end_load: float
+    p: float
+    kind: str
+    frequency: float
+
+
+def _max_growth(pipe: Pipe, flow_speed: float, p: float) -> tuple[float, complex]:
+    """G(p) = max Re λ − 1e-9 |λ| over the modes at end load p (dimensionless), with the
+    eigenvalue that attains it."""
+    scale = pipe.bending_stiffness / pipe.length**2
+    lam = eigenvalues(pipe.replace(end_load=p * scale), flow_speed)
+    g = lam.real - 1e-9 * np.abs(lam)
+    k = int(np.argmax(g))
+    return float(g[k]), complex(lam[k])
+
+
+def critical_load(pipe: Pipe, flow_speed: float, *, p_max: float = 100.0,
+                  resolution: float = 0.01) -> CriticalLoad:
+    """The first compressive end load P at which the pipe loses stability at a flow speed.
+
+    The load is of the pipe's ``end_load_kind`` (its ``end_load`` is ignored). The search
+    runs on the dimensionless p = P L²/EI as the flow-speed searches run on u: the growth
+    G(p) = max_j (Re λ_j − 1e-9 |λ_j|) of the linear model is scanned from p = 0 with an
+    adaptive step between ``resolution`` and 20 ``resolution`` (the next step at most
+    half the distance to zero that G is predicted to cover at its current slope), an
+    interior maximum of G below zero between three scan points is searched by golden
+    section (a window narrower than the step), and the first change of sign is the root
+    of G by Brent's method to 1e-9 relative.
+
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe, its mesh and ``end_load_kind``.
+    flow_speed : float
+        Flow speed v ≥ 0 [m/s].
+    p_max : float, optional
+        Upper end of the search in p, finite and > 0.
+    resolution : float, optional
+        Smallest scan step Δp, > 0 (at most 1e5 steps to ``p_max``).
+
+    Returns
+    -------
+    CriticalLoad
+        P_cr, p_cr, divergence or flutter, and the crossing mode's frequency.
+
+    Raises
+    ------
+    pipeflow.InvalidParameterError
+        A bad argument, or a pipe already unstable at P = 0 at this flow speed.
+    pipeflow.NoInstabilityError
+        The pipe stays stable up to ``p_max``.
+
+    Examples
+    --------
+    >>> import pipeflow as pf
+    >>> euler = pf.critical_load(pf.Pipe.dimensionless(0.2, n_elements=20), 0.0)
+    >>> round(euler.p, 4), euler.kind
+    (2.4674, 'divergence')
+    """
+    from scipy.optimize import brentq, minimize_scalar
+
+    v = _speed(flow_speed)
+    p_max = _number("p_max", p_max)
+    resolution = _number("resolution", resolution)
+    if not (math.isfinite(p_max) and p_max > 0):
+        raise _core.InvalidParameterError(f"`p_max` = {p_max!r} is invalid: expected a finite p > 0")
+    if not (math.isfinite(resolution) and resolution > 0 and p_max / resolution <= 1e5):
+        raise _core.InvalidParameterError(
+            f"`resolution` = {resolution!r} is invalid: expected a step > 0 with at most 1e5 steps to "
+            f"p_max = {p_max!r}")
+
+    def growth(p: float) -> float:
+        return _max_growth(pipe, v, p)[0]
+
+    g0 = growth(0.0)
+    if g0 > 0.0:
+        raise _core.InvalidParameterError(
+            f"`flow_speed` = {flow_speed!r} is invalid: the pipe is already unstable without end load "
+            "(expected a speed below the critical flow speed)")
+    h_min, h_max = resolution, 20.0 * resolution
+    pts = [(0.0, g0)]
+    h = h_min
+    root = None
+    while pts[-1][0] < p_max:
+        a, ga = pts[-1]
+        b = min(a + h, p_max)
+        gb = growth(b)
+        if gb > 0.0:
+            root = (a, b)
+            break
+        pts.append((b, gb))
+        if len(pts) >= 3:
+            (p0, g0_), (p1, g1), (p2, g2) = pts[-3:]
+            if g1 > g0_ and g1 > g2:
+                best = minimize_scalar(lambda p: -growth(p), bounds=(p0, p2), method="bounded",
+                                       options={"xatol": 1e-9 * p2})
+                if -best.fun > 0.0:
+                    root = (p0, float(best.x))
+                    break
+        slope = (gb - ga) / (b - a)
+        h = h_max if slope <= 0.0 else min(max(0.5 * -gb / slope, h_min), h_max)
+    if root is None:
+        raise _core.NoInstabilityError(
+            f"no loss of stability for p = P L²/EI in [0, {p_max!r}] at flow speed {flow_speed!r} m/s")
+    p_cr = float(brentq(growth, root[0], root[1], xtol=1e-12, rtol=1e-9))
+    _, lam = _max_growth(pipe, v, p_cr * (1 + 1e-4) + 1e-12)
+    flutter_ = lam.imag > 1e-6 * abs(lam)
+    scale = pipe.bending_stiffness / pipe.length**2
+    return CriticalLoad(p_cr * scale, p_cr, "flutter" if flutter_ else "divergence",
+                        lam.imag / (2 * math.pi) if flutter_ else 0.0)
 
 
 @dataclass(frozen=True)
