@@ -47,6 +47,7 @@ __all__ = [
     "FORMULATIONS",
     "INERTIAS",
     "ORIENTATIONS",
+    "END_LOAD_KINDS",
     "LAWS",
     "INTEGRATORS",
     "RECORD_CHANNELS",
@@ -59,6 +60,7 @@ __version__: str
 FORMULATIONS: tuple[str, ...]
 INERTIAS: tuple[str, ...]
 ORIENTATIONS: tuple[str, ...]
+END_LOAD_KINDS: tuple[str, ...]
 LAWS: tuple[str, ...]
 INTEGRATORS: tuple[str, ...]
 RECORD_CHANNELS: tuple[str, ...]
@@ -91,6 +93,8 @@ class CorePipe:
         tip_mass: float,
         tip_rotary_inertia: float,
         springs: Any,
+        end_load: float,
+        end_load_kind: str,
     ) -> CorePipe: ...
     def fields(self) -> dict[str, Any]: ...
     def __reduce__(self) -> tuple[Any, ...]: ...
@@ -112,6 +116,8 @@ class CorePipe:
     def gamma(self) -> float: ...
     @property
     def alpha(self) -> float: ...
+    @property
+    def end_load_parameter(self) -> float: ...
     @property
     def n_dof(self) -> int: ...
 
