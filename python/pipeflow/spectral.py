@@ -31,12 +31,13 @@ References
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+import pipeflow._core as _core
 
 __all__ = ["MAX_NFFT", "Spectrum", "peak_frequency", "random_base_acceleration", "spectrum"]
 
@@ -52,23 +53,15 @@ MAX_NFFT = 2**20
 
 
 def _real(name: str, value: Any) -> float:
-    """Return `value` as a float, or raise a TypeError naming `name`."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"`{name}` must be a real number, got {value!r}.")
-    try:
-        return float(value)
-    except OverflowError:  # an int beyond the float range
-        from pipeflow.errors import InvalidParameterError
-
-        raise InvalidParameterError(f"`{name}` = {value:.3e} is invalid: expected a real number within the "
-                                    f"float range (|x| <= 1.8e308)") from None
+    """`value` as a float, or an ``InvalidParameterError`` naming `name` (the binding's one
+    number converter: bools, complex, strings, arrays and ints beyond the float range refused)."""
+    return _core._real(name, value)
 
 
 def _integer(name: str, value: Any) -> int:
-    """Return `value` as an int, or raise a TypeError naming `name`."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"`{name}` must be an integer, got {value!r}.")
-    return int(value)
+    """`value` as an int >= 0, or an ``InvalidParameterError`` naming `name` (the binding's
+    one count converter)."""
+    return _core._integer(name, value)
 
 
 def _n_steps(duration: float, dt: float) -> int:
