@@ -327,9 +327,13 @@ def _method(method: Any) -> str:
     """The `method` of a search: a str among :data:`METHODS` (the binding checks the name;
     None, which the binding reads as "auto", is refused here as any other non-str)."""
     if not isinstance(method, str):
-        choices = ", ".join(f'"{m}"' for m in METHODS[:-1]) + f' or "{METHODS[-1]}"'
-        raise _core.InvalidParameterError(f"`method` = {method!r} is invalid: expected one of {choices}")
+        raise _method_error(method)
     return method
+
+
+def _method_error(method: Any) -> Exception:
+    choices = ", ".join(f'"{m}"' for m in METHODS[:-1]) + f' or "{METHODS[-1]}"'
+    return _core.InvalidParameterError(f"`method` = {method!r} is invalid: expected one of {choices}")
 
 
 def flutter(pipe: Pipe, *, v_max: float = 100.0, resolution: float = DEFAULT_RESOLUTION,
@@ -812,8 +816,7 @@ def eigenvalue_loci(pipe: Pipe, flow_speeds: npt.ArrayLike, *, n_modes: int = 4,
     from scipy.optimize import linear_sum_assignment
 
     if _method(method) not in METHODS:
-        choices = ", ".join(f'"{m}"' for m in METHODS[:-1]) + f' or "{METHODS[-1]}"'
-        raise _core.InvalidParameterError(f"`method` = {method!r} is invalid: expected one of {choices}")
+        raise _method_error(method)
 
     n_bending = 2 * pipe.n_elements
     if isinstance(n_modes, (bool, np.bool_)) or not isinstance(n_modes, (int, np.integer)) or not (

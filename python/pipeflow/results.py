@@ -21,9 +21,6 @@ if TYPE_CHECKING:
     import xarray
     from matplotlib.axes import Axes
 
-if TYPE_CHECKING:
-    from pipeflow.simulation import Simulation
-
 __all__ = ["SimulationResult", "Stats", "Diagnostics", "load", "ResultFileError", "MAX_LOAD_BYTES",
            "SETTLING_THRESHOLD", "AXIAL_ENERGY_LIMIT", "HIGH_FREQUENCY_LIMIT"]
 
@@ -218,7 +215,10 @@ class SimulationResult:
     t: np.ndarray
     cost_history: np.ndarray
     stats: Stats
-    inputs: Simulation
+    #: The :class:`pipeflow.Simulation` that produced it, typed ``Any`` here: the spec
+    #: module builds results and sits above this one, which never imports it back (not
+    #: even for typing: the import graph stays free of cycles).
+    inputs: Any
     cost: float
     displacement: np.ndarray | None = None
     velocity: np.ndarray | None = None
@@ -252,7 +252,7 @@ class SimulationResult:
     @property
     def dt(self) -> float:
         """Time step Δt [s]."""
-        return self.inputs.dt
+        return float(self.inputs.dt)
 
     @property
     def n_steps(self) -> int:
@@ -262,7 +262,7 @@ class SimulationResult:
     @property
     def x(self) -> np.ndarray:
         """Node positions along the undeformed pipe [m], (n_nodes,)."""
-        return self.inputs.pipe.node_positions
+        return np.asarray(self.inputs.pipe.node_positions)
 
     @property
     def settling_time(self) -> float:
@@ -437,10 +437,10 @@ _STATS_FIELDS = tuple(Stats.__dataclass_fields__)
 #: module builds results, so it sits above this one and hands this in when it is imported
 #: (:func:`_set_inputs_factory`; importing ``pipeflow`` imports it): results never import
 #: the spec back.
-_inputs_factory: Callable[..., Simulation] | None = None
+_inputs_factory: Callable[..., Any] | None = None
 
 
-def _set_inputs_factory(factory: Callable[..., Simulation]) -> None:
+def _set_inputs_factory(factory: Callable[..., Any]) -> None:
     """Sets what :func:`load` builds a result's inputs with (by :mod:`pipeflow.simulation`)."""
     global _inputs_factory
     _inputs_factory = factory
@@ -659,7 +659,7 @@ def _check_meta(ar: _Archive, raw: np.ndarray) -> dict[str, Any]:
     return meta
 
 
-def _inputs(ar: _Archive, meta: dict[str, Any]) -> Simulation:
+def _inputs(ar: _Archive, meta: dict[str, Any]) -> Any:
     """The Simulation of the file, validated as any other (with its array members)."""
     if _inputs_factory is None:  # pipeflow/__init__ imports pipeflow.simulation, which sets it
         raise RuntimeError("pipeflow.results.load needs pipeflow.simulation, which is not imported")
