@@ -17,7 +17,8 @@ They run nothing, so :mod:`pipeflow.results` and :mod:`pipeflow.simulation` can 
 this module imports no other part of pipeflow but the compiled core.
 :func:`pipeflow.grid`, which runs sweeps of :func:`metrics`, lives in :mod:`pipeflow.sweep`.
 
-xarray and pandas are optional (``pip install "pipeflow-dynamics[data]"``); they are imported
+xarray and pandas are optional (the ``data`` extra: ``pip install ".[data]"`` from a clone,
+``pip install "pipeflow-dynamics[data]"`` once published); they are imported
 inside the functions that need them. Units are SI: m, rad, N·m, s.
 """
 
@@ -33,6 +34,7 @@ import numpy as np
 import numpy.typing as npt
 
 import pipeflow._core as _core
+from pipeflow._extras import require
 
 if TYPE_CHECKING:
     import pandas
@@ -50,8 +52,6 @@ __all__ = [
     "metrics",
 ]
 
-_EXTRA = 'pip install "pipeflow-dynamics[data]"'
-
 #: (name, component of (u, w, θ), units, long_name) of the nodal displacement variables
 _DOF = (
     ("u", 0, "m", "axial displacement u"),
@@ -61,10 +61,7 @@ _DOF = (
 
 
 def _require(module: str) -> Any:
-    try:
-        return __import__(module)
-    except ImportError as err:
-        raise ImportError(f"{module} is needed for this; install the optional extra: {_EXTRA}") from err
+    return require(module, "data")
 
 
 def _version() -> str:
@@ -142,7 +139,7 @@ def to_xarray(result: Any) -> xarray.Dataset:
     Raises
     ------
     ImportError
-        xarray is not installed (``pip install "pipeflow-dynamics[data]"``).
+        xarray is not installed (the ``data`` extra: ``pip install ".[data]"``).
     """
     _require("xarray")
     import xarray as xr
@@ -196,7 +193,7 @@ def to_pandas(result: Any) -> pandas.DataFrame:
     Raises
     ------
     ImportError
-        pandas is not installed (``pip install "pipeflow-dynamics[data]"``).
+        pandas is not installed (the ``data`` extra: ``pip install ".[data]"``).
     """
     _require("pandas")
     import pandas as pd

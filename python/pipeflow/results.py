@@ -303,7 +303,7 @@ class SimulationResult:
         Raises
         ------
         ImportError
-            xarray is not installed (``pip install "pipeflow-dynamics[data]"``).
+            xarray is not installed (the ``data`` extra: ``pip install ".[data]"``).
         """
         from pipeflow._data import to_xarray
 
@@ -321,7 +321,7 @@ class SimulationResult:
         Raises
         ------
         ImportError
-            pandas is not installed (``pip install "pipeflow-dynamics[data]"``).
+            pandas is not installed (the ``data`` extra: ``pip install ".[data]"``).
         """
         from pipeflow._data import to_pandas
 

@@ -53,19 +53,14 @@ import numpy as np
 import numpy.typing as npt
 
 import pipeflow._core as _core
+from pipeflow._extras import require
 from pipeflow.model import Pipe, _real_tuple, _str_tuple
 
 __all__ = ["StateSpace", "DiscreteStateSpace", "state_space"]
 
 
 def _require_control() -> Any:
-    try:
-        import control  # type: ignore[import-untyped]
-    except ImportError:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "to_control() needs python-control: pip install 'pipeflow-dynamics[control]'"
-        ) from None
-    return control
+    return require("control", "control", "to_control()")
 
 
 def _signals(names: Sequence[str]) -> list[str]:
@@ -120,7 +115,8 @@ class StateSpace:
     def to_control(self, *, base: bool = False) -> Any:
         """The plant as a python-control ``StateSpace``.
 
-        python-control is an optional dependency: ``pip install 'pipeflow-dynamics[control]'``.
+        python-control is an optional dependency, the ``control`` extra: ``pip install ".[control]"``
+        from a clone (``pip install "pipeflow-dynamics[control]"`` once published).
 
         Parameters
         ----------

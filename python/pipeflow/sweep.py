@@ -342,7 +342,7 @@ def grid(
     Raises
     ------
     ImportError
-        xarray is not installed (``pip install "pipeflow-dynamics[data]"``).
+        xarray is not installed (the ``data`` extra: ``pip install ".[data]"``).
     """
     _require("xarray")
     import xarray as xr
