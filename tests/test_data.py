@@ -90,7 +90,9 @@ def test_to_xarray_has_time_and_node_dims_with_the_recorded_fields():
 def test_to_xarray_every_variable_has_units_and_long_name():
     ds = _data.to_xarray(_fake_result())
     expected = dict(u="m", w="m", theta="rad", bending_moment="N·m", control_input="N·m", tip_u="m", tip_w="m",
-                    tip_theta="rad", cost="1", time="s", x="m", actuator="1")
+                    tip_theta="rad", cost="1", time="s", x="m", actuator="1",
+                    # the inputs as scalar coordinates (they concatenate along a sweep's case dimension)
+                    flow_speed="m/s", dt="s", duration="s", q_over_w="1", control_weight="1", simulation="1")
     assert set(ds.variables) == set(expected)
     for name, units in expected.items():
         assert ds[name].attrs["units"] == units, name
@@ -141,8 +143,10 @@ def test_to_pandas_tip_signals_over_time():
     r = _fake_result(actuators=(0.5, 1.0))
     df = _data.to_pandas(r)
     assert df.index.name == "t [s]"
-    assert list(df.columns) == ["tip_u", "tip_w", "tip_theta", "cost",
-                                "control_input[x/L=0.5]", "control_input[x/L=1]"]
+    assert list(df.columns[:6]) == ["tip_u", "tip_w", "tip_theta", "cost",
+                                    "control_input[x/L=0.5]", "control_input[x/L=1]"]
+    # then every node's u, w, θ, their rates and the bending moment (11 nodes)
+    assert len(df.columns) == 6 + 10 * 11 and "w@0.5" in df.columns and "moment@1" in df.columns
     t = df.index.to_numpy()
     np.testing.assert_array_equal(t, r.t)
     g = np.exp(-t / TAU) * np.cos(OMEGA * t)
@@ -153,7 +157,7 @@ def test_to_pandas_tip_signals_over_time():
 
 def test_to_pandas_without_control_or_tip_has_fewer_columns():
     r = _fake_result(actuators=None, record=("bending_moment",))
-    assert list(_data.to_pandas(r).columns) == ["cost"]
+    assert list(_data.to_pandas(r).columns) == ["cost"] + [f"moment@{x:g}" for x in np.linspace(0, 1, 11)]
 
 
 # --------------------------------------------------------------------------------------

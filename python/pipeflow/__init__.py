@@ -35,7 +35,7 @@ from pipeflow.model import Control, Pipe
 from pipeflow.results import Diagnostics, SimulationResult, Stats, load
 from pipeflow.simulation import Simulation, Stepper, simulate, static_deflection
 from pipeflow.spectral import Spectrum, random_base_acceleration, spectrum
-from pipeflow.statespace import DiscreteStateSpace, StateSpace, state_space
+from pipeflow.statespace import DiscreteStateSpace, StateSpace, gain_control, state_space
 from pipeflow.sweep import FailedCase, grid, sweep
 
 __all__ = [
@@ -83,6 +83,7 @@ __all__ = [
     "check_convergence",
     "ConvergenceReport",
     "state_space",
+    "gain_control",
     "StateSpace",
     "DiscreteStateSpace",
     "dlqr",

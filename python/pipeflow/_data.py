@@ -4,7 +4,9 @@ Pure functions of a :class:`pipeflow.SimulationResult` (the lead wires them as m
 
 - :func:`to_xarray`: an :class:`xarray.Dataset` over ``time`` × ``x`` (node positions)
   with units on every variable and the inputs as JSON;
-- :func:`to_pandas`: the tip signals as a :class:`pandas.DataFrame` indexed by time;
+- :func:`to_pandas`: every recorded channel as a :class:`pandas.DataFrame` indexed by
+  time, the units in ``attrs``;
+- :func:`cf_attributes`: the CF global attributes of both and of :func:`pipeflow.grid`;
 - :func:`summary_text`, :func:`summary_html`: a few lines for ``repr`` / ``_repr_html_``;
 - :func:`settling_time`, :func:`limit_cycle_amplitude`, :func:`metrics`: scalars of a run.
 
@@ -43,6 +45,8 @@ if TYPE_CHECKING:
 __all__ = [
     "to_xarray",
     "to_pandas",
+    "cf_attributes",
+    "CF_CONVENTIONS",
     "summary_text",
     "summary_html",
     "settling_time",
@@ -115,6 +119,70 @@ def _control_input(result: Any) -> npt.NDArray[np.float64] | None:
 
 
 # --------------------------------------------------------------------------------------
+# CF global attributes and the per-case inputs
+# --------------------------------------------------------------------------------------
+#: The CF conventions the labelled outputs follow (global attributes, ``units``, ``long_name``).
+CF_CONVENTIONS = "CF-1.10"
+_REFERENCES = ("Lin, Y.-H. and Tsai, Y.-K. (1997), Non-linear active vibration control of a cantilever pipe "
+               "conveying fluid, Journal of Sound and Vibration 202(4), 477-490")
+
+
+def cf_attributes(title: str, what: str) -> dict[str, str]:
+    """The CF global attributes (CF conventions §2.6.2) of a pipeflow dataset.
+
+    Parameters
+    ----------
+    title : str
+        What the dataset is (``"pipeflow simulation at v = 22 m/s"``).
+    what : str
+        What made it (``"SimulationResult.to_xarray"``), for ``history``.
+
+    Returns
+    -------
+    dict of str to str
+        ``Conventions`` (:data:`CF_CONVENTIONS`), ``title``, ``institution``,
+        ``source`` (pipeflow and its version), ``history`` (an ISO 8601 UTC time stamp
+        and `what`) and ``references`` (the paper).
+    """
+    import datetime
+
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    version = _version()
+    return {
+        "Conventions": CF_CONVENTIONS,
+        "title": title,
+        "institution": "computed with pipeflow",
+        "source": f"pipeflow {version}: finite-element model of a cantilever pipe conveying fluid (Lin & Tsai 1997)",
+        "history": f"{stamp}: created by pipeflow {version} {what}",
+        "references": _REFERENCES,
+    }
+
+
+def _input_coords(inputs: Any) -> dict[str, Any]:
+    """The run's inputs as scalar coordinates, so that ``xr.concat`` of many runs (a
+    sweep's results) keeps each case's inputs along the new dimension."""
+    out: dict[str, Any] = {}
+
+    def put(name: str, value: Any, units: str, long_name: str) -> None:
+        if value is not None and np.isscalar(value) and not isinstance(value, str):
+            out[name] = ((), float(value), {"units": units, "long_name": long_name})
+
+    put("flow_speed", getattr(inputs, "flow_speed", None), "m/s", "flow speed v")
+    put("dt", getattr(inputs, "dt", None), "s", "time step Δt")
+    put("duration", getattr(inputs, "duration", None), "s", "simulated time")
+    put("initial_tip_displacement", getattr(inputs, "initial_tip_displacement", None), "m",
+        "tip w of the static start shape")
+    control = getattr(inputs, "control", None)
+    if control is not None:
+        put("q_over_w", getattr(control, "q_over_w", None), "1", "weighting parameter Q*/W")
+        put("control_weight", getattr(control, "w", None), "1", "control weight W")
+    if hasattr(inputs, "to_dict"):
+        out["simulation"] = ((), _dumps(inputs.to_dict()),
+                             {"units": "1", "long_name": "the Simulation of the run as JSON"})
+    return out
+
+
+# --------------------------------------------------------------------------------------
 # labelled data
 # --------------------------------------------------------------------------------------
 def to_xarray(result: Any) -> xarray.Dataset:
@@ -132,9 +200,18 @@ def to_xarray(result: Any) -> xarray.Dataset:
     - ``tip_u``, ``tip_w`` [m], ``tip_theta`` [rad] (time): the free end;
     - ``cost`` (time): the per-sample cost J^k of eq. (15).
 
-    Attributes: ``inputs`` (the Simulation as JSON, ``result.inputs.to_dict()``),
-    ``pipeflow_version``, ``stats`` (JSON), ``total_cost`` (Σ_{k≥1} J^k) and ``success``
-    (1 or 0, so that the dataset writes to netCDF).
+    Scalar coordinates, the run's inputs, so that ``xarray.concat`` of the datasets of
+    many runs (a sweep's results, ``dim="case"``) keeps every case's inputs along the new
+    dimension: ``flow_speed`` [m/s] (a steady flow), ``dt``, ``duration`` [s],
+    ``initial_tip_displacement`` [m], with control ``q_over_w`` and ``control_weight``,
+    and ``simulation`` (the Simulation as JSON).
+
+    Attributes: the CF global attributes (:func:`cf_attributes`: ``Conventions``,
+    ``title``, ``institution``, ``source``, ``history``, ``references``), ``inputs`` (the
+    Simulation as JSON, ``result.inputs.to_dict()``; ``xarray.concat`` keeps the first
+    case's, the ``simulation`` coordinate every case's), ``pipeflow_version``, ``stats``
+    (JSON), ``total_cost`` (Σ_{k≥1} J^k), ``success`` (1 or 0, so that the dataset
+    writes to netCDF), ``status`` and ``message`` (see :class:`pipeflow.SimulationResult`).
 
     Raises
     ------
@@ -169,13 +246,19 @@ def to_xarray(result: Any) -> xarray.Dataset:
     cost = getattr(result, "cost_history", None)
     if cost is not None:
         data["cost"] = ("time", cost, {"units": "1", "long_name": "instantaneous control cost J^k, eq. (15)"})
-    attrs = {
+    coords.update(_input_coords(result.inputs))
+    attrs: dict[str, Any] = cf_attributes(f"pipeflow simulation at v = {flow_speed_text(result.inputs.flow_speed)}",
+                                          "SimulationResult.to_xarray")
+    attrs.update({
         "inputs": _dumps(result.inputs.to_dict()),
         "pipeflow_version": _version(),
         "stats": _dumps(_stats_dict(result.stats)),
         "total_cost": float(result.cost),
         "success": int(bool(result.success)),
-    }
+    })
+    for key in ("status", "message"):
+        if hasattr(result, key):
+            attrs[key] = getattr(result, key)
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
@@ -183,12 +266,28 @@ def _column(a: float) -> str:
     return f"control_input[x/L={a:g}]"
 
 
-def to_pandas(result: Any) -> pandas.DataFrame:
-    """The tip signals as a :class:`pandas.DataFrame` over time.
+def _node_label(x_over_l: float) -> str:
+    return f"{x_over_l:g}"
 
-    Index ``t [s]``; columns ``tip_u``, ``tip_w`` [m], ``tip_theta`` [rad] (when the tip
-    or the displacements were recorded), ``cost`` (J^k of eq. 15) and one
-    ``control_input[x/L=…]`` [N·m] column per actuator (when recorded).
+
+def to_pandas(result: Any) -> pandas.DataFrame:
+    """Every recorded channel as a :class:`pandas.DataFrame` over time.
+
+    Index ``t [s]``; columns, those of the unrecorded channels left out:
+
+    - ``tip_u``, ``tip_w`` [m], ``tip_theta`` [rad] (when the tip or the displacements
+      were recorded);
+    - ``cost`` (J^k of eq. 15);
+    - one ``control_input[x/L=…]`` [N·m] column per actuator;
+    - per node, named as :func:`pipeflow.state_space`'s outputs by X = x/L (root
+      first): ``u@X``, ``w@X`` [m], ``theta@X`` [rad] (displacement), ``u_dot@X``,
+      ``w_dot@X`` [m/s], ``theta_dot@X`` [rad/s] (velocity), ``u_ddot@X``, ``w_ddot@X``
+      [m/s²], ``theta_ddot@X`` [rad/s²] (acceleration), ``moment@X`` [N·m] (bending
+      moment).
+
+    ``df.attrs["units"]`` and ``df.attrs["long_name"]`` map every column (and the index
+    ``"t [s]"``) to its SI unit and description; ``df.attrs`` also holds the CF global
+    attributes of :func:`cf_attributes` and ``inputs`` (the Simulation as JSON).
 
     Raises
     ------
@@ -199,18 +298,47 @@ def to_pandas(result: Any) -> pandas.DataFrame:
     import pandas as pd
 
     cols: dict[str, np.ndarray] = {}
+    units: dict[str, str] = {"t [s]": "s"}
+    names: dict[str, str] = {"t [s]": "time t"}
+
+    def put(col: str, values: Any, unit: str, long_name: str) -> None:
+        cols[col] = np.asarray(values)
+        units[col] = unit
+        names[col] = long_name
+
     tip = _tip(result)
     if tip is not None:
-        for name, j, _, _ in _DOF:
-            cols[f"tip_{name}"] = tip[:, j]
+        for name, j, unit, long_name in _DOF:
+            put(f"tip_{name}", tip[:, j], unit, f"tip {long_name}")
     if getattr(result, "cost_history", None) is not None:
-        cols["cost"] = np.asarray(result.cost_history)
+        put("cost", result.cost_history, "1", "instantaneous control cost J^k, eq. (15)")
     f = _control_input(result)
     if f is not None:
         for j, a in enumerate(_actuators(result)):
-            cols[_column(a)] = f[:, j]
+            put(_column(a), f[:, j], "N·m", f"control moment F at x/L = {a:g}")
+    x = np.asarray(result.x, dtype=float)
+    xl = [_node_label(v) for v in (x / x[-1] if x.size and x[-1] > 0 else x)]
+    for channel, suffix, rate, what in (("displacement", "", "", ""), ("velocity", "_dot", "/s", "rate of "),
+                                        ("acceleration", "_ddot", "/s²", "second rate of ")):
+        d = getattr(result, channel, None)
+        if d is None:
+            continue
+        for name, j, unit, long_name in _DOF:
+            for i, label in enumerate(xl):
+                put(f"{name}{suffix}@{label}", d[:, i, j], unit + rate, f"{what}{long_name} at x/L = {label}")
+    m = getattr(result, "bending_moment", None)
+    if m is not None:
+        for i, label in enumerate(xl):
+            put(f"moment@{label}", m[:, i], "N·m", f"bending moment EI κ at x/L = {label}")
     index = pd.Index(np.asarray(result.t, dtype=float), name="t [s]")
-    return pd.DataFrame(cols, index=index)
+    df = pd.DataFrame(cols, index=index)
+    df.attrs.update(cf_attributes(f"pipeflow simulation at v = {flow_speed_text(result.inputs.flow_speed)}",
+                                  "SimulationResult.to_pandas"))
+    df.attrs["units"] = units
+    df.attrs["long_name"] = names
+    if hasattr(result.inputs, "to_dict"):
+        df.attrs["inputs"] = _dumps(result.inputs.to_dict())
+    return df
 
 
 # --------------------------------------------------------------------------------------

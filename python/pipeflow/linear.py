@@ -186,9 +186,11 @@ def modes(pipe: Pipe, flow_speed: float) -> Modes:
     return Modes(float(flow_speed), lam[keep], axial[keep], full[keep])
 
 
-def eigenvalues(pipe: Pipe, flow_speed: float, *, n_modes: int | None = None) -> npt.NDArray[np.complex128]:
+def eigenvalues(pipe: Pipe, flow_speed: float, *, n_modes: int | None = None, dofs: str = "all",
+                conjugates: bool = False) -> npt.NDArray[np.complex128]:
     """Complex eigenvalues λ [1/s], one per mode, sorted by frequency: 3n values (n
-    elements) at every flow speed, or only the ``n_modes`` slowest bending ones.
+    elements) at every flow speed, or only the ``n_modes`` slowest bending ones; with
+    ``conjugates=True`` the whole spectrum, both roots of every conjugate pair.
 
     A mode is a conjugate pair, given by its root with Im λ > 0, or, once overdamped, a
     pair of real roots, given by the larger (which decides stability). The axial modes
@@ -208,23 +210,46 @@ def eigenvalues(pipe: Pipe, flow_speed: float, *, n_modes: int | None = None) ->
         lowest frequency, the modes that lose stability first; each root of an
         overdamped pair counts), by shift-invert Arnoldi on the band matrices and Newton
         on each eigenpair: O(n) per iteration, meshes up to 100 000 elements.
+    dofs : {"all", "bending"}, default "all"
+        The DOFs, as in :func:`pipeflow.state_space`: all of (u, w, θ), or w and θ only
+        (the axial modes, decoupled and neutral at θ = 0, left out: 2n modes). The
+        ``n_modes`` slowest are bending modes either way.
+    conjugates : bool, default False
+        Whether to return both roots of each complex pair (λ, then its conjugate) and
+        every real root: the spectrum of the first-order plant, ``np.linalg.eigvals(A)``
+        of :func:`pipeflow.state_space` with the same ``dofs`` and python-control's
+        ``control.poles`` of its ``to_control()`` (6n values, 4n for ``"bending"``).
 
     Returns
     -------
-    ndarray, complex, (3n,) or (n_modes,)
+    ndarray, complex, (3n,), (2n,), (n_modes,) or, with ``conjugates``, twice as many
         λ of D = φ e^{λt}; Re λ > 0 is a growing mode.
     """
+    if dofs not in ("all", "bending"):
+        raise _core.InvalidParameterError(f"`dofs` = {dofs!r} is invalid: expected 'all' or 'bending'")
+    both = _core._flag("conjugates", conjugates)
     if n_modes is None:
-        lam, _ = _core.eigenvalues(pipe._core_pipe, _speed(flow_speed))
-        out: npt.NDArray[np.complex128] = lam[_one_per_mode(lam)]
-        return out
-    if isinstance(n_modes, (bool, np.bool_)) or not isinstance(n_modes, (int, np.integer)):
-        raise _core.InvalidParameterError(
-            f"`n_modes` = {n_modes!r} is invalid: expected an integer in [1, {min(2 * pipe.n_elements, 200)}] "
-            "or None (every eigenvalue)")
-    lam, _ = _core.eigenvalues(pipe._core_pipe, _speed(flow_speed), max(min(int(n_modes), 2**62), -(2**62)))
-    slow: npt.NDArray[np.complex128] = lam
-    return slow
+        lam, axial = _core.eigenvalues(pipe._core_pipe, _speed(flow_speed))
+        if both:
+            half = lam[~axial] if dofs == "bending" else lam
+        else:
+            idx = _one_per_mode(lam)
+            keep = idx[~axial[idx]] if dofs == "bending" else idx
+            out: npt.NDArray[np.complex128] = lam[keep]
+            return out
+    else:
+        if isinstance(n_modes, (bool, np.bool_)) or not isinstance(n_modes, (int, np.integer)):
+            raise _core.InvalidParameterError(
+                f"`n_modes` = {n_modes!r} is invalid: expected an integer in [1, {min(2 * pipe.n_elements, 200)}] "
+                "or None (every eigenvalue)")
+        half, _ = _core.eigenvalues(pipe._core_pipe, _speed(flow_speed), max(min(int(n_modes), 2**62), -(2**62)))
+        if not both:
+            slow: npt.NDArray[np.complex128] = half
+            return slow
+    # each complex root followed by its conjugate, the real roots as they are, by frequency
+    pairs = [z for x in half for z in ((x, np.conj(x)) if x.imag > 0 else (x,))]
+    full: npt.NDArray[np.complex128] = np.asarray(pairs, dtype=np.complex128)
+    return full
 
 
 def axial_flags(pipe: Pipe, flow_speed: float) -> npt.NDArray[np.bool_]:

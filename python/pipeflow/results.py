@@ -7,7 +7,7 @@ import json
 import math
 import os
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -208,6 +208,16 @@ class SimulationResult:
     success : bool
         Every step was taken, every corrector converged and no numerical warning was
         raised.
+    status : int
+        How the run ended, as SciPy's ``OptimizeResult.status``/``solve_ivp``'s:
+        0 success; 1 every step taken but the numbers are not trustworthy (an
+        unconverged corrector or a numerical warning, see ``diagnostics``); −1 the
+        state diverged and this is the partial result of ``on_failure="return"`` (or
+        ``err.result`` of the :class:`pipeflow.DivergenceError`). ``success`` is
+        ``status == 0``.
+    message : str
+        The reason for ``status``, in words (for −1 the divergence's message, as
+        :class:`pipeflow.FailedCase` reports it).
     diagnostics : Diagnostics
         Axial strain, energy balance, high-frequency share, corrector passes.
     """
@@ -230,6 +240,30 @@ class SimulationResult:
     success: bool = True
     diagnostics: Diagnostics | None = None
     cost_integral: float = 0.0
+    #: The message of the error that stopped a diverged run (None: it ran to its end).
+    _failure: str | None = field(default=None, compare=False)
+
+    # ------------------------------------------------------------------------------
+    @property
+    def status(self) -> int:
+        """0 success, 1 finished but not trustworthy, −1 diverged (see the class docs)."""
+        if self._failure is not None or self.stats.steps < self.inputs.n_steps:
+            return -1
+        return 0 if self.success else 1
+
+    @property
+    def message(self) -> str:
+        """Why the run ended as ``status`` says, in words."""
+        status = self.status
+        if status == -1:
+            if self._failure is not None:
+                return self._failure
+            return (f"the run diverged: {self.stats.steps} of {self.inputs.n_steps} steps taken, the state became "
+                    "non-finite or exceeded 10 L in the next")
+        if status == 0:
+            return "the run finished: every step taken, every corrector converged, no numerical warning"
+        problems = [] if self.diagnostics is None else self.diagnostics.problems(self.inputs.scheme)
+        return "the run finished, but its numbers are not trustworthy: " + ("; ".join(problems) or "see diagnostics")
 
     # ------------------------------------------------------------------------------
     @property

@@ -336,32 +336,45 @@ class Simulation:
         """Number of samples kept, t = 0 included (N // every + 1)."""
         return int(self._core.n_samples)
 
-    def run(self, *, progress: bool | None = None) -> SimulationResult:
+    def run(self, *, progress: bool | None = None, on_failure: str = "raise") -> SimulationResult:
         """Runs the simulation (see :func:`pipeflow.simulate`).
 
         Parameters
         ----------
         progress : bool or None
             Progress bar on stderr (None: only for runs of ≥ 50 000 steps).
+        on_failure : {"raise", "return"}, default "raise"
+            What a divergence does: raise :class:`pipeflow.DivergenceError`, or return
+            its partial result (``success`` False, ``status`` −1, ``message`` the
+            error's message: what :class:`pipeflow.FailedCase` of a sweep reports), as
+            SciPy's solvers return an unsuccessful result.
 
         Returns
         -------
         SimulationResult
-            The response, with this simulation as ``inputs``.
+            The response, with this simulation as ``inputs``; ``status`` and
+            ``message`` say how it ended.
 
         Raises
         ------
         pipeflow.DivergenceError
-            The state became non-finite or exceeded 10 L; ``err.result`` holds the
-            samples up to the last finite step (``success`` False).
+            The state became non-finite or exceeded 10 L (with ``on_failure="raise"``);
+            ``err.result`` holds the samples up to the last finite step (``success``
+            False).
         KeyboardInterrupt
             Ctrl-C (the run stops within a few milliseconds).
         Exception
             What a Python controller (``Control(law=callable)``) raised, as it raised it,
             with a note naming the law and the time of the failing call.
         """
+        if on_failure not in ("raise", "return"):
+            raise _core.InvalidParameterError(
+                f"`on_failure` = {on_failure!r} is invalid: expected 'raise' or 'return'")
         (out,) = run_all([self], progress=progress)
         if isinstance(out, BaseException):
+            partial = getattr(out, "result", None)
+            if on_failure == "return" and isinstance(partial, SimulationResult):
+                return partial
             raise out
         result: SimulationResult = out
         return result
@@ -695,7 +708,8 @@ class Stepper:
 # --------------------------------------------------------------------------------------
 
 
-def _result(sim: Simulation, raw: dict[str, Any], success: bool | None = None) -> SimulationResult:
+def _result(sim: Simulation, raw: dict[str, Any], success: bool | None = None,
+            failure: str | None = None) -> SimulationResult:
     stats = Stats(**raw["stats"])
     diag = Diagnostics(**raw["diagnostics"], passes_per_step=stats.solves / max(stats.steps, 1),
                        unconverged_steps=stats.unconverged)
@@ -726,6 +740,7 @@ def _result(sim: Simulation, raw: dict[str, Any], success: bool | None = None) -
         success=bool(ok),
         diagnostics=diag,
         cost_integral=float(raw["cost_integral"]),
+        _failure=failure,
     )
 
 
@@ -863,7 +878,8 @@ def run_all(
         if isinstance(raw, tuple):
             err, partial = raw
             if partial is not None:
-                err.result = _result(sim, partial, success=False)  # type: ignore[attr-defined]  # DivergenceError
+                err.result = _result(sim, partial, success=False,  # type: ignore[attr-defined]  # DivergenceError
+                                     failure=error_message(err))
             out.append(err)
             continue
         res = _result(sim, raw)
@@ -900,7 +916,7 @@ def n_steps_for(duration: float, dt: float) -> int:
 
 
 def simulate(pipe: Pipe, flow_speed: float, duration: float, *, progress: bool | None = None,
-             **options: Any) -> SimulationResult:
+             on_failure: str = "raise", **options: Any) -> SimulationResult:
     """Simulates the non-linear pipe at ``flow_speed`` for ``duration`` seconds.
 
     ``simulate(pipe, v, T, **options)`` is ``Simulation(pipe, v, T, **options).run()``:
@@ -917,6 +933,9 @@ def simulate(pipe: Pipe, flow_speed: float, duration: float, *, progress: bool |
         Simulated time [s].
     progress : bool or None
         Progress bar on stderr (None: only for runs of ≥ 50 000 steps).
+    on_failure : {"raise", "return"}, default "raise"
+        ``"return"``: a divergence returns the partial result (``success`` False,
+        ``status`` −1, ``message``) instead of raising (:meth:`Simulation.run`).
     **options
         Keyword arguments of :class:`pipeflow.Simulation`.
 
@@ -935,7 +954,7 @@ def simulate(pipe: Pipe, flow_speed: float, duration: float, *, progress: bool |
         The state became non-finite or exceeded 10 L (the message names step and time;
         ``err.result`` holds the samples up to the last finite step).
     """
-    return Simulation(pipe, flow_speed, duration, **options).run(progress=progress)
+    return Simulation(pipe, flow_speed, duration, **options).run(progress=progress, on_failure=on_failure)
 
 
 def initial_state(pipe: Pipe, initial_tip_displacement: float) -> tuple[float, np.ndarray]:

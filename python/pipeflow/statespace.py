@@ -41,12 +41,37 @@ where u_k = F^{k+1} is the moment of the new time level and generalized-α also 
 previous moments and base acceleration (its load is the two-level
 (1 − α_f) H F^{k+1} + α_f H F^k). An explicit law ``Control(law="gain", gain=K)`` measuring
 y_k = C_d z_k gives exactly the closed loop z_{k+1} = (Φ − Γ K C_d) z_k.
+
+The state layout
+----------------
+Over the bending DOFs (``dofs="bending"``) of a mesh of n elements, with r actuators:
+
+- the continuous plant (and its ``"zoh"`` sampling): x = (w₁, θ₁, …, w_n, θ_n,
+  ẇ₁, θ̇₁, …, ẇ_n, θ̇_n), 4n values, node 1 next to the clamp, node n the tip;
+- the integrator's map, which is also what ``Control(law="gain", sensors="state")``
+  measures in a run: z = (D, Ḋ, D̈) over the same 2n DOFs, 6n values, then, for
+  generalized-α (the default scheme), the previous moment of each of the r actuators and
+  the previous base acceleration: 6n + r + 1 values.
+
+``states`` labels every entry (``"w3"``, ``"theta3_dot"``, ``"w3_ddot"``, ``"F_prev@0.5"``,
+``"a_g_prev"``).
+
+python-control
+--------------
+``StateSpace.to_control()`` and ``DiscreteStateSpace.to_control()`` give python-control
+systems; :func:`gain_control` turns a gain designed on either (``control.lqr`` on the
+continuous plant, ``control.dlqr`` on ``discretize(dt)``) into the
+``Control(law="gain", sensors="state")`` of a run: a gain on x gets zero columns for D̈
+(and F, a_g), a gain on z passes as it is. On the integrator's map weigh only the
+displacements: z holds D̈, which the step determines from D, Ḋ and F, so a weight
+Q = I on all of z makes the Riccati equation ill-conditioned (SciPy's "very
+ill-conditioned"); :func:`pipeflow.lqr`'s scalar ``q`` is that weight, Q = q·diag(I, 0, 0).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -54,9 +79,9 @@ import numpy.typing as npt
 
 import pipeflow._core as _core
 from pipeflow._extras import require
-from pipeflow.model import Pipe, _real_tuple, _str_tuple
+from pipeflow.model import Control, Pipe, _real_tuple, _str_tuple
 
-__all__ = ["StateSpace", "DiscreteStateSpace", "state_space"]
+__all__ = ["StateSpace", "DiscreteStateSpace", "state_space", "gain_control"]
 
 
 def _require_control() -> Any:
@@ -92,6 +117,11 @@ class StateSpace:
         SI units of each (``"N·m"`` for the moments; E's a_g is in m/s²).
     pipe, flow_speed, actuators, dofs
         What the plant was built from.
+
+    Notes
+    -----
+    The state layout is in the module docs (:mod:`pipeflow.statespace`): x = (w, θ of
+    nodes 1 … n, then their rates) over the bending DOFs.
     """
 
     A: np.ndarray
@@ -109,8 +139,12 @@ class StateSpace:
     flow_speed: float
     actuators: tuple[float, ...]
     dofs: str
-    _keep: np.ndarray = field(repr=False)
-    _c_dof: np.ndarray = field(repr=False)
+    _keep: np.ndarray = field(init=False, repr=False)
+    _c_dof: np.ndarray = field(init=False, repr=False)
+
+    def __repr__(self) -> str:
+        return (f"StateSpace(v = {self.flow_speed:g} m/s, {self.A.shape[0]} states ({self.dofs} DOFs of "
+                f"{self.pipe.n_elements} elements), inputs {list(self.inputs)}, outputs {list(self.outputs)})")
 
     def to_control(self, *, base: bool = False) -> Any:
         """The plant as a python-control ``StateSpace``.
@@ -170,7 +204,8 @@ class StateSpace:
 
             ex = scipy.linalg.expm(big * _positive("dt", dt))
             return DiscreteStateSpace(ex[:nx, :nx], ex[:nx, nx:nx + r], self.C.copy(), self.D.copy(),
-                                      ex[:nx, nx + r:], float(dt), self.states, self.inputs, self.outputs, "zoh")
+                                      ex[:nx, nx + r:], float(dt), self.states, self.inputs, self.outputs, "zoh",
+                                      source=self)
         if method != "integrator":
             raise _core.InvalidParameterError(f"`method` = {method!r} is invalid: expected 'integrator' or 'zoh'")
         if self.dofs != "bending":
@@ -196,31 +231,37 @@ class StateSpace:
         c = np.zeros((self.C.shape[0], phi.shape[0]))
         c[:, :nb] = self._c_dof[:, self._keep]
         return DiscreteStateSpace(phi, gam, c, self.D.copy(), gam_g, sim.dt, tuple(states), self.inputs,
-                                  self.outputs, "integrator", integrator=kw["integrator"])
+                                  self.outputs, "integrator", integrator=kw["integrator"], source=self)
 
 
 @dataclass(frozen=True, eq=False)
 class DiscreteStateSpace:
-    """Sampled plant z_{k+1} = Φ z_k + Γ u_k + Γ_g a_g, y_k = C z_k + D u_k.
+    """Sampled plant z_{k+1} = A z_k + B u_k + E a_g, y_k = C z_k + D u_k (A = Φ, B = Γ,
+    E = Γ_g), named as python-control and SciPy name a discrete system.
 
     For ``method="integrator"``, u_k = F^{k+1} is the moment of the new time level and
     a_g is taken at t_{k+1} (see the module docs); for ``"zoh"``, u_k and a_g are held over
-    [t_k, t_{k+1}).
+    [t_k, t_{k+1}). The state layout is in the module docs (:mod:`pipeflow.statespace`).
 
     Attributes
     ----------
-    Phi, Gamma, C, D, E : ndarray
-        Φ, Γ, the output map, the feedthrough and Γ_g (the base input).
+    A, B, C, D, E : ndarray
+        Φ, Γ (``Phi`` and ``Gamma`` are their aliases), the output map, the feedthrough
+        and Γ_g (the base input).
     dt : float
         Δt [s].
     states, inputs, outputs : tuple of str
+        Labels of the state (the layout of the module docs), the moments and the outputs.
     method : str
+        ``"integrator"`` or ``"zoh"``.
     integrator : str or None
         The integrator of an ``"integrator"`` map.
+    source : StateSpace or None
+        The continuous plant it was sampled from.
     """
 
-    Phi: np.ndarray
-    Gamma: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
     C: np.ndarray
     D: np.ndarray
     E: np.ndarray
@@ -230,11 +271,27 @@ class DiscreteStateSpace:
     outputs: tuple[str, ...]
     method: str
     integrator: str | None = None
+    source: StateSpace | None = field(default=None, repr=False)
+
+    @property
+    def Phi(self) -> np.ndarray:  # noqa: N802 -- the paper's symbol
+        """Φ, the state matrix (an alias of ``A``)."""
+        return self.A
+
+    @property
+    def Gamma(self) -> np.ndarray:  # noqa: N802 -- the paper's symbol
+        """Γ, the moment input matrix (an alias of ``B``)."""
+        return self.B
+
+    def __repr__(self) -> str:
+        how = self.method if self.integrator is None else f"{self.method}, {self.integrator}"
+        return (f"DiscreteStateSpace(dt = {self.dt:g} s ({how}), {self.A.shape[0]} states, "
+                f"inputs {list(self.inputs)}, outputs {list(self.outputs)})")
 
     @property
     def multipliers(self) -> np.ndarray:
         """Eigenvalues of Φ, by decreasing modulus."""
-        mu = np.linalg.eigvals(self.Phi)
+        mu = np.linalg.eigvals(self.A)
         return mu[np.argsort(-np.abs(mu), kind="stable")]
 
     def closed_loop(self, gain: npt.ArrayLike, *, sensing: str = "outputs") -> npt.NDArray[np.float64]:
@@ -254,9 +311,9 @@ class DiscreteStateSpace:
         """
         k = np.atleast_2d(np.asarray(gain, dtype=float))
         if sensing == "outputs":
-            return np.asarray(self.Phi - self.Gamma @ k @ self.C, dtype=float)
+            return np.asarray(self.A - self.B @ k @ self.C, dtype=float)
         if sensing == "state":
-            return np.asarray(self.Phi - self.Gamma @ k, dtype=float)
+            return np.asarray(self.A - self.B @ k, dtype=float)
         raise _core.InvalidParameterError(f"`sensing` = {sensing!r} is invalid: expected 'outputs' or 'state'")
 
     def to_control(self) -> Any:
@@ -268,7 +325,7 @@ class DiscreteStateSpace:
             With time step ``dt``; its inputs are the moments (the base input is ``E``).
         """
         ct = _require_control()
-        return ct.ss(self.Phi, self.Gamma, self.C, self.D, self.dt, states=_signals(self.states),
+        return ct.ss(self.A, self.B, self.C, self.D, self.dt, states=_signals(self.states),
                      inputs=_signals(self.inputs), outputs=_signals(self.outputs))
 
 
@@ -353,7 +410,7 @@ def state_space(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float
     labels = _node_labels(pipe.n_nodes, keep)
     unit = {"u": "m", "w": "m", "theta": "rad"}
     s_units = [unit[s.rstrip("0123456789")] for s in labels]
-    return StateSpace(
+    plant = StateSpace(
         A=a, B=b, C=cm, D=np.zeros((len(outputs), len(actuators))), E=e,
         states=tuple([*labels, *(f"{s}_dot" for s in labels)]),
         inputs=tuple(f"F@{x:g}" for x in actuators),
@@ -361,5 +418,118 @@ def state_space(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float
         state_units=tuple([*s_units, *(f"{u}/s" for u in s_units)]),
         input_units=tuple("N·m" for _ in actuators),
         output_units=tuple(units),
-        pipe=pipe, flow_speed=v, actuators=actuators, dofs=dofs, _keep=keep, _c_dof=c_dof,
+        pipe=pipe, flow_speed=v, actuators=actuators, dofs=dofs,
     )
+    object.__setattr__(plant, "_keep", keep)
+    object.__setattr__(plant, "_c_dof", c_dof)
+    return plant
+
+
+def gain_control(plant: StateSpace | DiscreteStateSpace, gain: npt.ArrayLike, *, dt: float | None = None,
+                 scheme: str | None = None, integrator: str | None = None, beta: float | None = None,
+                 gamma: float | None = None, rho_inf: float | None = None, check: bool = True,
+                 **control: Any) -> Control:
+    """A gain designed (with python-control, say) on an exported plant, as the
+    ``Control(law="gain", sensors="state")`` of a run.
+
+    A run's state feedback measures the integrator's state z (the layout of the module
+    docs); a gain on the continuous plant (or its ``"zoh"`` sampling) acts on
+    x = (D, Ḋ) over the bending DOFs and gets zero columns for D̈ (and, for
+    generalized-α, for the previous moments and base acceleration). A gain designed on
+    the integrator's map ``plant.discretize(dt)`` acts on z already and passes as it is:
+    ``control.dlqr`` with :func:`pipeflow.lqr`'s Q, R and Δt gives :func:`pipeflow.lqr`'s
+    gain, hence its run.
+
+    Parameters
+    ----------
+    plant : StateSpace or DiscreteStateSpace
+        The plant the gain was designed on (``dofs="bending"``).
+    gain : array_like (r, n_x)
+        K of u = −K x, one row per actuator, one column per state of `plant`.
+    dt : float, optional
+        Δt [s] of the runs, for the stability check of a continuous design (default:
+        :class:`pipeflow.Simulation`'s; a sampled plant has its own, and another is refused).
+    scheme, integrator, beta, gamma, rho_inf : str, str, float, float, float, optional
+        The runs' numerics, as in :class:`pipeflow.Simulation` (the one home of their
+        defaults), for a continuous or ``"zoh"`` plant: they decide the layout of z.
+        An ``"integrator"`` plant has its own and refuses them.
+    check : bool, default True
+        Refuse a gain whose explicit law does not stabilise the integrator's map of the
+        linear plant at Δt (spectral radius of Φ − ΓK ≥ 1): a continuous design applied
+        once per step with a zero-order hold is unstable when its bandwidth is too high for Δt.
+    **control
+        Further :class:`pipeflow.Control` fields (``max_moment``, ``noise``, ``q_over_w``,
+        ``w`` for the reported cost (15), …).
+
+    Returns
+    -------
+    Control
+        ``law="gain"``, ``sensors="state"``, ``gain`` over z, the plant's actuators.
+
+    Raises
+    ------
+    InvalidParameterError
+        `gain` is not (r, n_x) (the message names the plant's state layout); the plant is
+        on ``dofs="all"``; numerics or a `dt` that contradict a sampled plant; the gain
+        does not stabilise the plant at Δt (with ``check``).
+
+    Examples
+    --------
+    >>> import control, numpy as np, pipeflow as pf          # doctest: +SKIP
+    >>> pipe = pf.Pipe.lin_tsai_1997()                       # doctest: +SKIP
+    >>> plant = pf.state_space(pipe, 22.0, [0.5]).discretize(1e-3)  # doctest: +SKIP
+    >>> Q = np.diag([1.0] * 20 + [0.0] * (plant.A.shape[0] - 20))    # doctest: +SKIP
+    >>> K, _, _ = control.dlqr(plant.to_control(), Q, 1e-4 * np.eye(1))  # doctest: +SKIP
+    >>> pf.simulate(pipe, 22.0, 0.5, control=pf.gain_control(plant, K))  # doctest: +SKIP
+    """
+    from pipeflow.simulation import Simulation
+
+    numerics: dict[str, Any] = {k: v for k, v in dict(scheme=scheme, integrator=integrator, beta=beta, gamma=gamma,
+                                                       rho_inf=rho_inf).items() if v is not None}
+    source = plant.source if isinstance(plant, DiscreteStateSpace) else plant
+    if not isinstance(plant, (StateSpace, DiscreteStateSpace)) or source is None:
+        raise _core.InvalidParameterError(
+            f"`plant` = {plant!r} is invalid: expected a pipeflow StateSpace or its discretize(dt)")
+    if source.dofs != "bending":
+        raise _core.InvalidParameterError(
+            f"`plant` is on dofs={source.dofs!r}: a run's state feedback measures the bending DOFs only; design on "
+            "pf.state_space(..., dofs='bending')")
+    nx = plant.A.shape[0]
+    r = len(source.actuators)
+    layout = ", ".join(plant.states[:3]) + ", …, " + plant.states[-1]
+    try:
+        k = np.asarray(gain, dtype=float)
+    except (TypeError, ValueError):
+        k = np.full((0, 0), np.nan)
+    if k.ndim == 1 and r == 1:
+        k = k[None, :]
+    if k.shape != (r, nx) or not np.all(np.isfinite(k)):
+        raise _core.InvalidParameterError(
+            f"`gain` of shape {k.shape} is invalid: expected finite values of shape (r, n_x) = ({r}, {nx}), one row "
+            f"per actuator {list(plant.inputs)}, one column per state of the plant ({layout}: plant.states)")
+    if isinstance(plant, DiscreteStateSpace):
+        if dt is not None and float(dt) != plant.dt:
+            raise _core.InvalidParameterError(
+                f"`dt` = {dt!r} is invalid: the plant is sampled at dt = {plant.dt!r} s (leave dt out)")
+        dt = plant.dt
+        if plant.method == "integrator" and numerics:
+            raise _core.InvalidParameterError(
+                f"`{sorted(numerics)[0]}` is invalid for an integrator plant, whose map fixes the numerics "
+                "(give them to discretize instead)")
+    if isinstance(plant, DiscreteStateSpace) and plant.method == "integrator":
+        kz, target = k, plant
+    else:
+        if dt is None:  # Simulation's default Δt, from its one home
+            dt = next(f.default for f in fields(Simulation) if f.name == "dt")
+        target = source.discretize(_positive("dt", dt), **numerics)
+        kz = np.zeros((r, target.A.shape[0]))
+        kz[:, :nx] = k  # (D, Ḋ) lead z in the same order; D̈ (and F, a_g) get zero columns
+    if check:
+        rho = float(np.max(np.abs(np.linalg.eigvals(target.closed_loop(kz, sensing="state")))))
+        if not rho < 1.0:
+            raise _core.InvalidParameterError(
+                f"`gain` does not stabilise the plant as a run applies it (once per step of dt = {target.dt:g} s, "
+                f"held over the step): the spectral radius of Φ − ΓK is {rho:.6g} >= 1; design on "
+                "plant.discretize(dt) (control.dlqr), use a smaller dt, or pass check=False")
+    control.setdefault("sensors", "state")
+    return Control(source.actuators, law="gain", gain=kz, **control)

@@ -26,7 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 import pipeflow._core as _core
-from pipeflow._data import _METRICS, _dumps, _require, _version, metrics
+from pipeflow._data import _METRICS, _dumps, _require, _version, cf_attributes, metrics
 from pipeflow._progress import progress as _progress
 from pipeflow.model import Control, Pipe
 from pipeflow.results import SimulationResult
@@ -72,6 +72,13 @@ class FailedCase:
     def success(self) -> bool:
         """Always False (a :class:`SimulationResult` has ``success`` True)."""
         return False
+
+    @property
+    def status(self) -> int:
+        """−1 when the run diverged (``result`` holds its samples, whose ``status`` and
+        ``message`` are these), −2 when it did not run to a result (bad input, or a
+        Python controller raised): SciPy's negative statuses of a failure."""
+        return -1 if self.result is not None else -2
 
 
 def _failed(index: int, case: Any, err: BaseException) -> FailedCase:
@@ -337,7 +344,9 @@ def grid(
         ``peak_moment`` [N·m], ``peak_bending_moment`` [N·m], ``settling_time`` [s],
         ``limit_cycle_amplitude`` [m] (see :func:`~pipeflow._data.metrics`), ``failed`` (bool: the case
         raised, e.g. diverged, or did not succeed; its metrics are NaN) and ``error``
-        (``"ErrorType: message"``, empty for a successful case).
+        (``"ErrorType: message"``, empty for a successful case). Attributes: the CF
+        global attributes (:func:`pipeflow._data.cf_attributes`), the pipe and the
+        options as JSON.
 
     Raises
     ------
@@ -384,6 +393,7 @@ def grid(
         "q_over_w": ("q_over_w", q, {"units": "1", "long_name": "weighting parameter Q*/W"}),
     }
     attrs = {
+        **cf_attributes("pipeflow grid of scalar metrics over flow speed, actuator position and Q*/W", "pipeflow.grid"),
         "pipe": _dumps(pipe.to_dict()),
         "duration": float(duration),
         "control_options": _dumps(control_opts),

@@ -31,11 +31,11 @@
 /// [`crate::step::Stepper::energy_and_power`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct EnergyParts {
-    /// Axial strain energy Σ ½ EA ε_j² l [J].
+    /// Axial strain energy Σ ½ EA ε_j² l \[J\].
     pub axial: f64,
-    /// Bending strain energy (the deformational strain energy less the axial part) [J].
+    /// Bending strain energy (the deformational strain energy less the axial part) \[J\].
     pub bending: f64,
-    /// Kinetic energy ½ ḊᵀMḊ [J].
+    /// Kinetic energy ½ ḊᵀMḊ \[J\].
     pub kinetic: f64,
     /// Largest chord stretch |ε_j| = |(d_def)_u2 − (d_def)_u1| / l of any element.
     pub max_strain: f64,
@@ -48,6 +48,7 @@ pub struct EnergyParts {
 
 /// The diagnostics of a run (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Diagnostics {
     /// max over elements and steps of |ε| (chord stretch).
     pub max_axial_strain: f64,

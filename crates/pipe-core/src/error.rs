@@ -36,7 +36,7 @@ pub enum Error {
     Divergence {
         /// Step index (1-based: the step that produced the bad state).
         step: usize,
-        /// Time reached by that step [s].
+        /// Time reached by that step \[s\].
         time: f64,
         /// What was detected.
         reason: String,
@@ -46,7 +46,7 @@ pub enum Error {
     Interrupted {
         /// Last step completed.
         step: usize,
-        /// Its time [s].
+        /// Its time \[s\].
         time: f64,
     },
     /// A stability search was cancelled ([`crate::monitor::Monitor::cancel`]).

@@ -1,4 +1,4 @@
-//! Linear stability of the straight pipe: $M\ddot D + C\dot D + KD = 0$ with the
+//! Linear stability of the straight pipe: M D̈ + C Ḋ + K D = 0 with the
 //! assembled (A5)–(A6) matrices at θ = 0.
 //!
 //! K is not symmetric (the free-end term μf v² NᵀN_x makes the problem circulatory) and
@@ -59,7 +59,7 @@
 //! stability, since the flow changes a mode at order one only below B (the continuum's
 //! flutter frequencies are ≈ 0.3 u², a third of B) — followed along s by Newton on each
 //! eigenpair (O(n) per step) and refreshed by a shift-invert Arnoldi solve of the k
-//! nearest the origin at least every [`REFRESH_STEPS`] coarse steps, whenever a tracked
+//! nearest the origin at least every `REFRESH_STEPS` coarse steps, whenever a tracked
 //! eigenvalue has moved by half the gap between B and the set's top (a branch entering
 //! from above must cross that gap), or when the continuation fails a check; a refresh
 //! that finds fewer than two of the set above 1.25 B enlarges the set and restarts. The
@@ -103,7 +103,7 @@ fn check_size(section: &Section) -> Result<()> {
 pub const MAX_BAND_ELEMENTS: usize = 100_000;
 /// Most modes one band eigen-analysis returns.
 pub const MAX_BAND_MODES: usize = 200;
-/// Memory budget of one band eigen-analysis [bytes] (Krylov basis and eigenvectors).
+/// Memory budget of one band eigen-analysis \[bytes\] (Krylov basis and eigenvectors).
 pub const MAX_BAND_BYTES: f64 = 1.0e9;
 
 /// The memory guard of the band path: `n_modes` in [1, min(2n, 200)], the mesh at most

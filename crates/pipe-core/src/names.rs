@@ -1,4 +1,4 @@
-//! Names written once: [`named_enum!`] declares an enum chosen by name (the string value
+//! Names written once: `named_enum!` declares an enum chosen by name (the string value
 //! of a Python keyword or a CLI option) together with its names, and derives from that one
 //! declaration the list of names (`NAMES`, which the binding exports to Python), the
 //! parser, the name of a value (`name`, `Display`) and the "expected …" text of the error
@@ -18,7 +18,7 @@ pub fn choices(names: &[&str], quote: char) -> String {
     }
 }
 
-/// A choice made by name under an argument name: what [`named_enum!`] with an argument
+/// A choice made by name under an argument name: what `named_enum!` with an argument
 /// name gives, so that a binding converts every such argument with one generic function.
 pub trait Named: Sized {
     /// The argument name (the Python keyword).

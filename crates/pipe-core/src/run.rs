@@ -103,12 +103,13 @@ pub type Command<'a> = dyn FnMut(f64, &[f64], &mut [f64]) -> Result<()> + 'a;
 
 /// The outcome of one run.
 #[derive(Debug, Clone)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Outcome {
     /// The recorded samples.
     pub trajectory: Trajectory,
     /// Counters.
     pub stats: Stats,
-    /// Tip force of the static start shape [N] (0 for a given displacement).
+    /// Tip force of the static start shape \[N\] (0 for a given displacement).
     pub initial_tip_force: f64,
     /// Σ_{k=1..N} J^k of (15), summed at every step (whatever `every` is); with the
     /// consistent weighting Σ J^k Δt/Δt_ref.
@@ -192,12 +193,13 @@ where
 /// A recorded run: the samples k = 0, e, 2e, … ≤ N kept by a [`Record`] with every = e
 /// (time first). A channel that is not recorded is `None`.
 #[derive(Debug, Clone, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Trajectory {
     /// Number of nodes per sample (n + 1, root included).
     pub n_nodes: usize,
     /// Actuators per sample.
     pub r: usize,
-    /// Times [s].
+    /// Times \[s\].
     pub t: Vec<f64>,
     /// Displacements (u, w, θ) of every node, root row (zeros) included:
     /// samples × (n+1) × 3, row-major.

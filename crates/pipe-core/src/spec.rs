@@ -9,8 +9,10 @@
 //! ```
 //!
 //! The spec has no defaults of its own: the Python layer (`pipeflow.Simulation`) is the
-//! one home of the defaults and their documentation ([`Simulation::paper`] is the
-//! paper's settings, a convenience for Rust users and tests). The options are enums
+//! one home of the defaults and their documentation. Two conveniences for Rust users
+//! and tests: [`Simulation::accurate`], pipeflow's default scheme (`scheme="accurate"`,
+//! the numbers of `pipeflow.Simulation`'s defaults, checked field by field by the Python
+//! tests), and [`Simulation::paper`], the paper's settings. The options are enums
 //! rather than more positional fields: the [`Integrator`], the [`Corrector`], the
 //! [`FlowSpeed`] (a constant, or samples of v(t)), the control law ([`ControlLaw`]) and
 //! the resource [`Limits`].
@@ -29,7 +31,7 @@ use crate::model::params::Pipe;
 pub use crate::numerics::corrector::Corrector;
 pub use crate::numerics::cpu::Cpu;
 pub use crate::numerics::newmark::Integrator;
-use crate::numerics::newmark::NewmarkParams;
+use crate::numerics::newmark::{GeneralizedAlpha, NewmarkParams};
 use crate::statics::deflection_with_tip_w;
 
 /// The largest number of steps a run accepts (N ≤ 2⁵³, exact in f64: t = k Δt).
@@ -37,6 +39,7 @@ pub const MAX_STEPS: usize = 1 << 53;
 
 /// The flow speed of a run.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[non_exhaustive]
 pub enum FlowSpeed {
     /// A steady flow speed v [m/s], v ≥ 0.
@@ -86,9 +89,10 @@ impl FlowSpeed {
 
 /// The initial state of a run (at rest; D̈⁰ from (1)).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Start {
     /// The non-linear static shape at v = 0 under a transverse tip dead force giving this
-    /// tip w [m] (0: straight), |w| < L.
+    /// tip w \[m\] (0: straight), |w| < L.
     StaticTip(f64),
     /// Global (u, w, θ) of nodes 1 … n (3n values, root excluded).
     Displacement(Vec<f64>),
@@ -96,6 +100,7 @@ pub enum Start {
 
 /// Control of a run: actuator positions and the law's weights (paper §3, (15), (21)).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Control {
     /// Actuator positions x/L, each in (0, 1] on a mesh node, distinct.
     pub actuators: Vec<f64>,
@@ -103,7 +108,7 @@ pub struct Control {
     pub q_over_w: f64,
     /// W > 0.
     pub w: f64,
-    /// Switch-on time [s] ≥ 0.
+    /// Switch-on time \[s\] ≥ 0.
     pub t_on: f64,
     /// Saturation |F| ≤ max_moment [N·m] > 0, if any.
     pub max_moment: Option<f64>,
@@ -113,7 +118,7 @@ pub struct Control {
     pub weighting: Weighting,
     /// Sensors and gain of the explicit laws (`Gain`, `External`; see [`crate::control::sensors`]).
     pub feedback: Feedback,
-    /// First-order actuator lag τ [s] > 0 of the explicit laws, if any.
+    /// First-order actuator lag τ \[s\] > 0 of the explicit laws, if any.
     pub lag: Option<f64>,
 }
 
@@ -288,6 +293,7 @@ macro_rules! record_channels {
     ($( $(#[$doc:meta])* $channel:ident ),+ $(,)?) => {
         /// Which outputs a run records, and how often.
         #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
         pub struct Record {
             $( $(#[$doc])* pub $channel: bool, )+
             /// Keep every `every`-th sample (k = 0, every, 2·every, … ≤ N); ≥ 1.
@@ -385,13 +391,15 @@ impl Record {
 /// Resource limits of a run, checked by [`Simulation::validate`] before anything is
 /// allocated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Limits {
-    /// The largest record a run may allocate [bytes].
+    /// The largest record a run may allocate \[bytes\].
     pub max_record_bytes: usize,
 }
 
 /// Everything one run needs. Built field by field (no defaults here: see the module docs).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Simulation {
     /// The pipe.
     pub pipe: Pipe,
@@ -399,7 +407,7 @@ pub struct Simulation {
     pub flow_speed: FlowSpeed,
     /// Fluid-term formulation under large rotation.
     pub formulation: Formulation,
-    /// Time step Δt [s].
+    /// Time step Δt \[s\].
     pub dt: f64,
     /// Number of steps N.
     pub n_steps: usize,
@@ -459,6 +467,33 @@ pub fn n_steps_for(duration: f64, dt: f64) -> Result<usize> {
 }
 
 impl Simulation {
+    /// pipeflow's default scheme, `scheme="accurate"` of `pipeflow.Simulation` with its
+    /// other defaults: the consistent formulation, generalized-α with ρ∞ = 0.9 (Chung &
+    /// Hulbert 1993), at most 4 Newton corrector passes per step, Δt = 1 ms, no control,
+    /// the static start with tip w = 0.05 m, everything recorded, a 4 GiB record limit.
+    /// The numbers are those of the Python layer, the one home of the defaults
+    /// (`python/pipeflow/simulation.py`); a test there compares the two field by field.
+    ///
+    /// ```
+    /// use pipe_core::{Pipe, Simulation};
+    /// let sim = Simulation::accurate(Pipe::lin_tsai_1997(), 22.0, 20);
+    /// sim.validate().unwrap();
+    /// let out = sim.run().expect("a finite run");
+    /// assert_eq!(out.stats.steps, 20);
+    /// ```
+    pub fn accurate(pipe: Pipe, flow_speed: f64, n_steps: usize) -> Self {
+        // ρ∞ = 0.9 lies in [0, 1], where GeneralizedAlpha::new cannot fail
+        let alpha =
+            GeneralizedAlpha::new(0.9).unwrap_or_else(|_| unreachable!("ρ∞ = 0.9 is in [0, 1]"));
+        Simulation {
+            formulation: Formulation::Consistent,
+            integrator: Integrator::GeneralizedAlpha(alpha),
+            iterations: 4,
+            corrector: Corrector::Newton,
+            ..Simulation::paper(pipe, flow_speed, n_steps)
+        }
+    }
+
     /// The paper's settings (§4): formulation "paper", Δt = 1 ms, Newmark (1/4, 1/2), one
     /// solve per step, no control, the static start with tip w = 0.05 m, everything
     /// recorded, a 4 GiB record limit. A convenience for Rust users and tests.
@@ -617,7 +652,7 @@ impl Simulation {
         Ok(())
     }
 
-    /// The initial displacement and the tip force of the static start [N] (0 for a
+    /// The initial displacement and the tip force of the static start \[N\] (0 for a
     /// given displacement).
     pub fn initial_state(&self) -> Result<(f64, Vec<f64>)> {
         match &self.start {

@@ -1,4 +1,4 @@
-//! Large static deflection by fictitious loads (Kohnke 1978, the paper's ref. [17]).
+//! Large static deflection by fictitious loads (Kohnke 1978, the paper's ref. \[17\]).
 //!
 //! Equilibrium under a transverse dead tip force P at v = 0:
 //! ```text
@@ -16,7 +16,7 @@
 //!
 //! **Element forces in natural form.** k_p annihilates rigid motion and the chord angle
 //! makes the two local transverse displacements equal, so the element force
-//! $T_j^T k_p (T_j D_j - d_{rigid})$ is, exactly, a function of three deformations: the
+//! T_jᵀ k_p (T_j D_j − d_rigid) is, exactly, a function of three deformations: the
 //! chord stretch ρ − l and the end rotations β₁,₂ = φ₁,₂ − θ_j relative to the chord:
 //! ```text
 //! N = EA (ρ − l)/l,   M₁ = EI (4β₁ + 2β₂)/l,   M₂ = EI (2β₁ + 4β₂)/l,   V = (M₁ + M₂)/l
@@ -101,7 +101,7 @@ pub struct StaticStats {
 /// A static equilibrium: the tip force, the displacements and the work done.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StaticSolution {
-    /// Transverse dead tip force P [N].
+    /// Transverse dead tip force P \[N\].
     pub tip_force: f64,
     /// Nodal (u, w, θ) of nodes 1 … n [m, m, rad].
     pub displacement: Vec<f64>,
@@ -746,7 +746,7 @@ pub fn linear_tip_shape(pipe: &Pipe, tip_w: f64) -> Vec<f64> {
     d
 }
 
-/// Nodal (u, w, θ) of nodes 1 … n under a transverse dead tip force `tip_force` [N] at v = 0.
+/// Nodal (u, w, θ) of nodes 1 … n under a transverse dead tip force `tip_force` \[N\] at v = 0.
 pub fn static_deflection(pipe: &Pipe, tip_force: f64) -> Result<Vec<f64>> {
     pipe.validate()?;
     check_finite("tip_force", tip_force)?;
@@ -756,7 +756,7 @@ pub fn static_deflection(pipe: &Pipe, tip_force: f64) -> Result<Vec<f64>> {
     Ok(solve(pipe, Load::Force(tip_force))?.displacement)
 }
 
-/// The static equilibrium with tip w = `tip_w` [m] (|tip_w| < L) at v = 0, held by a
+/// The static equilibrium with tip w = `tip_w` \[m\] (|tip_w| < L) at v = 0, held by a
 /// transverse dead tip force: the tip w is prescribed exactly and the force is the
 /// reaction it needs.
 pub fn solve_tip_w(pipe: &Pipe, tip_w: f64) -> Result<StaticSolution> {
@@ -779,7 +779,7 @@ pub fn solve_tip_w(pipe: &Pipe, tip_w: f64) -> Result<StaticSolution> {
     solve(pipe, Load::TipW(tip_w))
 }
 
-/// The tip force [N] whose static deflection has tip w = `tip_w` [m] (|tip_w| < L), and
+/// The tip force \[N\] whose static deflection has tip w = `tip_w` \[m\] (|tip_w| < L), and
 /// that deflection; see [`solve_tip_w`].
 pub fn deflection_with_tip_w(pipe: &Pipe, tip_w: f64) -> Result<(f64, Vec<f64>)> {
     let s = solve_tip_w(pipe, tip_w)?;

@@ -34,7 +34,9 @@ mod _core {
     #[pymodule_export]
     use super::pipe::{lin_tsai_1997, CoreControl, CorePipe};
     #[pymodule_export]
-    use super::simulation::{n_steps_for, run_external, run_simulations, Simulation};
+    use super::simulation::{
+        accurate_differences, n_steps_for, run_external, run_simulations, Simulation,
+    };
     #[pymodule_export]
     use super::stepper::{_stepper_from_snapshot, Stepper};
     use pyo3::prelude::*;

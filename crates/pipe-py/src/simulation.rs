@@ -131,6 +131,58 @@ simulation_keywords! {
     }
 }
 
+/// The fields of `sim` that differ from `pipe_core::spec::Simulation::accurate` (the Rust
+/// constructor of pipeflow's default scheme) on the same pipe, flow speed and step count:
+/// `[]` for a `pipeflow.Simulation` with every default, which checks the two homes of the
+/// same numbers against each other field by field.
+#[pyfunction]
+pub fn accurate_differences(sim: PyRef<'_, Simulation>) -> PyResult<Vec<&'static str>> {
+    let s = &*sim.inner;
+    let FlowSpeed::Constant(v) = s.flow_speed else {
+        return Err(CoreError(pipe_core::Error::invalid(
+            "flow_speed",
+            "samples",
+            "a constant flow speed (the accurate constructor takes one)",
+        ))
+        .into());
+    };
+    let a = core::Simulation::accurate(s.pipe.clone(), v, s.n_steps);
+    // every field, by name: a field added to the spec does not compile here until it is compared
+    let core::Simulation {
+        pipe,
+        flow_speed,
+        formulation,
+        dt,
+        n_steps,
+        integrator,
+        iterations,
+        corrector,
+        control,
+        start,
+        base_acceleration,
+        record,
+        limits,
+        cpu,
+    } = s;
+    let same = [
+        ("pipe", *pipe == a.pipe),
+        ("flow_speed", *flow_speed == a.flow_speed),
+        ("formulation", *formulation == a.formulation),
+        ("dt", *dt == a.dt),
+        ("n_steps", *n_steps == a.n_steps),
+        ("integrator", *integrator == a.integrator),
+        ("iterations", *iterations == a.iterations),
+        ("corrector", *corrector == a.corrector),
+        ("control", *control == a.control),
+        ("start", *start == a.start),
+        ("base_acceleration", *base_acceleration == a.base_acceleration),
+        ("record", *record == a.record),
+        ("limits", *limits == a.limits),
+        ("cpu", *cpu == a.cpu),
+    ];
+    Ok(same.iter().filter(|(_, ok)| !ok).map(|(n, _)| *n).collect())
+}
+
 /// A constant flow speed, or its samples (a float64 array).
 fn flow_speed_arg(obj: &Bound<'_, PyAny>) -> PyResult<FlowSpeed> {
     Ok(if obj.is_instance_of::<numpy::PyArray1<f64>>() {

@@ -19,6 +19,7 @@ use crate::numerics::banded::BandLu;
 named_enum! {
     /// Which displacement the feedback uses.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
     pub enum ControlLaw("law", " (a callable in Python)") {
         /// (21) with D^{t+Δt}, solved together with the Newmark step.
         #[default]
@@ -44,6 +45,7 @@ impl ControlLaw {
 named_enum! {
     /// How the state weight Q of the cost (15) is built.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
     pub enum Weighting("weighting") {
         /// The paper's (15): Q = Q* I over every nodal DOF (u, w, θ). Its effect grows with
         /// the number of nodes and, through K̂⁻¹ ≈ βΔt² M⁻¹ in the law, fades as Δt².
@@ -75,7 +77,7 @@ named_enum! {
 impl Weighting {
     /// Reference mesh of the consistent weighting.
     pub const N_REF: f64 = 10.0;
-    /// Reference time step of the consistent weighting [s].
+    /// Reference time step of the consistent weighting \[s\].
     pub const DT_REF: f64 = 1e-3;
 }
 
@@ -104,7 +106,7 @@ pub struct ControlSpec {
     pub q_star: f64,
     /// Control weight w (W = w I).
     pub w: f64,
-    /// Switch-on time [s].
+    /// Switch-on time \[s\].
     pub t_on: f64,
     /// Saturation |F| ≤ max_moment [N·m], if any.
     pub max_moment: Option<f64>,
@@ -116,7 +118,7 @@ pub struct ControlSpec {
     pub q: StateWeight,
     /// Sensors and gain of the explicit laws (checked on the mesh).
     pub feedback: crate::control::sensors::Feedback,
-    /// Actuator lag τ [s] of the explicit laws, if any.
+    /// Actuator lag τ \[s\] of the explicit laws, if any.
     pub lag: Option<f64>,
 }
 

@@ -29,10 +29,11 @@ use crate::model::element;
 
 /// What an output measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Quantity {
-    /// Transverse displacement w [m].
+    /// Transverse displacement w \[m\].
     W,
-    /// Rotation θ [rad].
+    /// Rotation θ \[rad\].
     Theta,
     /// Bending moment EI w_def'' [N·m].
     Moment,
@@ -40,6 +41,7 @@ pub enum Quantity {
 
 /// One output: a quantity at a section x/L.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Output {
     /// The quantity.
     pub quantity: Quantity,
@@ -191,6 +193,7 @@ pub fn output_rows(model: &Model, outputs: &[Output]) -> Result<Vec<f64>> {
 
 /// What a sensor samples.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Sensing {
     /// These outputs.
     Outputs(Vec<Output>),
@@ -202,6 +205,7 @@ pub enum Sensing {
 
 /// A gain matrix K (rows × cols, row-major).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Gain {
     /// Rows (one per actuator).
     pub rows: usize,
@@ -213,6 +217,7 @@ pub struct Gain {
 
 /// The sensor and gain of an explicit law, as given (mesh-independent).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Feedback {
     /// The gain K (r × m) of `law = "gain"`; `None` otherwise.
     pub gain: Option<Gain>,
@@ -221,7 +226,7 @@ pub struct Feedback {
     /// Noise standard deviations σ (one for every output, or one each) [output units];
     /// empty: none.
     pub noise: Vec<f64>,
-    /// Delay d of the measurements [steps].
+    /// Delay d of the measurements \[steps\].
     pub delay: usize,
     /// Seed of the noise.
     pub seed: u64,
@@ -247,7 +252,7 @@ impl Default for Feedback {
     }
 }
 
-/// The largest sensor delay [steps].
+/// The largest sensor delay \[steps\].
 pub const MAX_DELAY: usize = 100_000;
 
 impl Feedback {
@@ -259,6 +264,30 @@ impl Feedback {
             Sensing::State => 6 * n_elements + if carries_f { r + 1 } else { 0 },
         }
     }
+    /// What the columns of the gain are, in words, for the gain-shape error: the sensors,
+    /// or the layout of the integrator's state (that of the Python
+    /// `StateSpace.discretize(dt).states`).
+    fn gain_columns(&self, n_elements: usize, r: usize, carries_f: bool) -> String {
+        let n = 2 * n_elements;
+        let state = format!(
+            "state of the integrator z = (w, θ of nodes 1…{n_elements}: {n} values; their rates: {n}; \
+             their accelerations: {n}{})",
+            if carries_f {
+                format!("; the previous moment of each of the {r} actuators; the previous base acceleration")
+            } else {
+                String::new()
+            }
+        );
+        match (&self.sensing, self.estimator.is_some()) {
+            (Sensing::State, _) => format!(
+                "{state}, as pipeflow's StateSpace.discretize(dt).states lists it (pipeflow.gain_control maps a \
+                 gain on the continuous plant's (D, Ḋ) to it)"
+            ),
+            (Sensing::Outputs(_), true) => format!("{state} (the estimator's state)"),
+            (Sensing::Outputs(o), false) => format!("sensor ({} in `sensors`)", o.len()),
+        }
+    }
+
     /// Checks what does not depend on the mesh: at least one output, the noise finite
     /// ≥ 0, the delay ≤ [`MAX_DELAY`].
     pub fn check_values(&self) -> Result<()> {
@@ -344,7 +373,10 @@ impl Feedback {
                     return Err(Error::invalid(
                         "gain",
                         format!("an array of shape ({}, {})", k.rows, k.cols),
-                        format!("shape (r, m) = ({r}, {m}): one row per actuator, one column per measured value (per state with an estimator)"),
+                        format!(
+                            "shape (r, m) = ({r}, {m}): one row per actuator, one column per {}",
+                            self.gain_columns(n_elements, r, carries_f)
+                        ),
                     ));
                 }
                 if let Some(x) = k.values.iter().find(|x| !x.is_finite()) {

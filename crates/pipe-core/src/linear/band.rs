@@ -1,10 +1,10 @@
 //! Band matrices of the bending block and the complex band LU of the quadratic pencil
-//! $P(s) = s^2 M + s C + K$ (the assembled (A5)–(A6) matrices at θ = 0).
+//! P(s) = s² M + s C + K (the assembled (A5)–(A6) matrices at θ = 0).
 //!
 //! With the bending DOFs numbered node by node, (w, θ) of nodes 1 … n, an element couples
 //! only the four DOFs of its two nodes, so M, C and K have half-bandwidth 3. [`RealBand`]
 //! stores row i over columns i − 3 ..= i + 3. [`ComplexBandLu`] factorises a complex
-//! combination Σ αₖ Aₖ of such matrices, $P_r A = LU$, by Gaussian elimination with
+//! combination Σ αₖ Aₖ of such matrices, P_r A = LU, by Gaussian elimination with
 //! partial pivoting inside the band (the scheme of LAPACK `zgbtrf`/`zgbtrs`, as the
 //! pivoted fallback of [`crate::numerics::banded`]): row i of the factors is stored over
 //! columns i − 3 ..= i + 6 (three more super-diagonals take the fill of the interchanges),

@@ -12,9 +12,9 @@
 //! Two formulations of the fluid terms under large rotation:
 //! - [`Formulation::Paper`]: (A6) per element with inflow/outflow terms plus the free-end
 //!   outflow terms on the last element; fictitious load (A7) only.
-//! - [`Formulation::Consistent`]: per element $c = 2\mu_f v\int N^TN_x$,
-//!   $k_f = \mu_f v^2\int N^TN_{xx}$, no inflow/outflow terms anywhere, each rotated by its
-//!   own T_j; fictitious load (A7) + $k_f\,d_{rigid}(\theta_j)$, so that a rigidly rotated
+//! - [`Formulation::Consistent`]: per element c = 2μf v∫ NᵀN_x,
+//!   k_f = μf v²∫ NᵀN_xx, no inflow/outflow terms anywhere, each rotated by its
+//!   own T_j; fictitious load (A7) + k_f d_rigid(θ_j), so that a rigidly rotated
 //!   straight pipe carries no load. Both assemble to the same linear matrices at θ = 0.
 
 use crate::dense::Dense;
@@ -36,6 +36,7 @@ pub const GLOBAL_MATRICES: Dense = Dense::new(
 named_enum! {
     /// How the fluid terms follow large rotations (see the module docs).
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
     pub enum Formulation("formulation") {
         /// The paper's scheme: (A6) with inflow/outflow and free-end terms, (A7) loads.
         #[default]
@@ -108,7 +109,7 @@ impl FluidBasis {
 /// Chord angle of an element with its cosine and sine.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Angle {
-    /// θ_j [rad].
+    /// θ_j \[rad\].
     pub theta: f64,
     /// cos θ_j.
     pub cos: f64,
@@ -131,7 +132,7 @@ pub struct Model {
     pub section: Section,
     /// Fluid-term formulation.
     pub formulation: Formulation,
-    /// Element length l [m].
+    /// Element length l \[m\].
     pub l: f64,
     /// The distinct element matrices: [interior, last] for a uniform pipe, one per
     /// element with intermediate springs or unsteady flow (see [`Model::kind`]).
@@ -434,7 +435,7 @@ impl Model {
         f
     }
 
-    /// Global fictitious load $R_f = \sum_j T_j^T f_{l_j}$ (2a), (A7).
+    /// Global fictitious load R_f = Σ_j T_jᵀ f_{l_j} (2a), (A7).
     pub fn fictitious_load(&self, angles: &[Angle], out: &mut [f64]) {
         out.fill(0.0);
         for (j, &a) in angles.iter().enumerate() {
@@ -521,7 +522,7 @@ impl Model {
     }
 
     /// Deformational part of element j's displacements in its own frame,
-    /// $d_{def} = T_j D_j - d_{rigid}(\theta_j)$ (translation included; k_p annihilates it).
+    /// d_def = T_j D_j − d_rigid(θ_j) (translation included; k_p annihilates it).
     pub fn deformation(&self, d: &[f64], j: usize, a: Angle) -> Vec6 {
         let loc = to_local(a.cos, a.sin, &self.gather(d, j));
         let r = element::rigid_rotation(self.l, a.theta, a.cos, a.sin);
@@ -532,7 +533,7 @@ impl Model {
         out
     }
 
-    /// Strain energy $\sum_j \tfrac12 d_{def}^T k_p d_{def}$ [J].
+    /// Strain energy Σ_j ½ d_defᵀ k_p d_def \[J\].
     pub fn strain_energy(&self, d: &[f64]) -> f64 {
         (0..self.n_elements())
             .map(|j| {
@@ -544,7 +545,7 @@ impl Model {
             .sum()
     }
 
-    /// Kinetic energy ½ ḊᵀMḊ with M at the geometry of `d` [J].
+    /// Kinetic energy ½ ḊᵀMḊ with M at the geometry of `d` \[J\].
     pub fn kinetic_energy(&self, d: &[f64], v: &[f64]) -> f64 {
         (0..self.n_elements())
             .map(|j| {

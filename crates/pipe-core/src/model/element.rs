@@ -1,8 +1,8 @@
 //! Element matrices of the pipe and the moving fluid, Appendix (A1)–(A7).
 //!
-//! Local DOF order, stated once for the whole crate: $(u_1, w_1, \theta_1, u_2, w_2, \theta_2)$.
+//! Local DOF order, stated once for the whole crate: (u₁, w₁, θ₁, u₂, w₂, θ₂).
 //!
-//! Shape functions (A2)–(A3), $\xi = x/l$:
+//! Shape functions (A2)–(A3), ξ = x/l:
 //! ```text
 //! N = [0, N1, N2, 0, N3, N4]      U = [U1, 0, 0, U2, 0, 0]
 //! N1 = 1 - 3ξ² + 2ξ³   N2 = x(ξ - 1)²   N3 = 3ξ² - 2ξ³   N4 = x(ξ² - ξ)
@@ -17,12 +17,12 @@
 //! ```
 //! The bracketed inflow/outflow terms cancel between neighbouring elements; at the free
 //! end the Appendix adds the outflow terms back ([`free_end_damping`], [`free_end_stiffness`]),
-//! so the assembled fluid terms are $C_f = 2\mu_f v\int N^T N_x$ and
-//! $K_f = \mu_f v^2 \int N^T N_{xx}$ over the whole pipe.
+//! so the assembled fluid terms are C_f = 2μf v∫ Nᵀ N_x and
+//! K_f = μf v² ∫ Nᵀ N_xx over the whole pipe.
 //!
 //! Fictitious load (A7) of an element whose chord has turned by θ ([`fictitious_load`]);
-//! it equals $k_p\,d_{rigid}(\theta)$ with the rigid-rotation vector
-//! $d_{rigid} = (0, 0, \theta, l(1-\cos\theta), l\sin\theta, \theta)$ ([`rigid_rotation`]).
+//! it equals k_p d_rigid(θ) with the rigid-rotation vector
+//! d_rigid = (0, 0, θ, l(1 − cos θ), l sin θ, θ) ([`rigid_rotation`]).
 
 /// A 6 × 6 element matrix (row-major), in the DOF order above.
 pub type Mat6 = [[f64; 6]; 6];
@@ -261,8 +261,8 @@ impl SplitQuad {
     }
 }
 
-/// Consistent mass (A5)/(A6): $\mu\int(N^TN + U^TU)\,dx$ with μ the mass per length
-/// (pipe, fluid, or both: the pipe's $m_{t}+m_{a}$ and the fluid's $m_f$ have the same form).
+/// Consistent mass (A5)/(A6): μ∫(NᵀN + UᵀU) dx with μ the mass per length
+/// (pipe, fluid, or both: the pipe's m_t + m_a and the fluid's m_f have the same form).
 pub fn mass(l: f64, mu: f64) -> Mat6 {
     let t = integrate(l, |xi| {
         let (n, _, _) = hermite(l, xi);
@@ -281,7 +281,7 @@ pub fn mass(l: f64, mu: f64) -> Mat6 {
     out
 }
 
-/// Gram matrix of the slope field, $\int N_x^T N_x\,dx$ (Hermite w'), for a state weight
+/// Gram matrix of the slope field, ∫ N_xᵀ N_x dx (Hermite w'), for a state weight
 /// on the rotations.
 pub fn slope_gram(l: f64) -> Mat6 {
     integrate(l, |xi| {
@@ -291,8 +291,8 @@ pub fn slope_gram(l: f64) -> Mat6 {
 }
 
 /// Geometric stiffness of an axial force varying linearly along the element,
-/// $\int_0^l (t_0 + t_1\xi)\,N_x^TN_x\,dx$ [N/m] with T(ξ) = t₀ + t₁ξ the tension [N]
-/// (the FE form of $-[T(x)w']'$; exact: the integrand has degree 5).
+/// ∫₀ˡ (t₀ + t₁ξ) N_xᵀN_x dx \[N/m\] with T(ξ) = t₀ + t₁ξ the tension \[N\]
+/// (the FE form of −(T(x) w′)′; exact: the integrand has degree 5).
 pub fn geometric_stiffness(l: f64, t0: f64, t1: f64) -> Mat6 {
     let mut out = ZERO6;
     for (gx, gw) in GAUSS_X.iter().zip(GAUSS_W) {
@@ -308,8 +308,8 @@ pub fn geometric_stiffness(l: f64, t0: f64, t1: f64) -> Mat6 {
     out
 }
 
-/// Stiffness of the fluid-acceleration term $\mu_f\dot v (L - x) w''$:
-/// $\int_0^l (s_0 + s_1\xi)\,N^TN_{xx}\,dx$ with s₀ + s₁ξ = μf v̇ (L − x) [N/m].
+/// Stiffness of the fluid-acceleration term μf v̇ (L − x) w'':
+/// ∫₀ˡ (s₀ + s₁ξ) NᵀN_xx dx with s₀ + s₁ξ = μf v̇ (L − x) \[N/m\].
 pub fn flow_acceleration_stiffness(l: f64, s0: f64, s1: f64) -> Mat6 {
     let mut out = ZERO6;
     for (gx, gw) in GAUSS_X.iter().zip(GAUSS_W) {
@@ -325,7 +325,7 @@ pub fn flow_acceleration_stiffness(l: f64, s0: f64, s1: f64) -> Mat6 {
     out
 }
 
-/// Pipe stiffness (A5): bending $EI\int N_{xx}^TN_{xx}$ plus axial $EA\int U_x^TU_x$.
+/// Pipe stiffness (A5): bending EI∫ N_xxᵀN_xx plus axial EA∫ U_xᵀU_x.
 pub fn pipe_stiffness(l: f64, ea: f64, ei: f64) -> Mat6 {
     let b = integrate(l, |xi| {
         let (_, _, nxx) = hermite(l, xi);
@@ -344,7 +344,7 @@ pub fn pipe_stiffness(l: f64, ea: f64, ei: f64) -> Mat6 {
     out
 }
 
-/// Fluid (Coriolis) damping (A6): $2\mu_f v\int N^TN_x - \mu_f v[N^TN]_0^l$.
+/// Fluid (Coriolis) damping (A6): 2μf v∫ NᵀN_x − μf v (NᵀN)|₀ˡ.
 /// With `boundary = false` the inflow/outflow term is left out (the consistent formulation).
 pub fn fluid_damping(l: f64, mu_f_v: f64, boundary: bool) -> Mat6 {
     let g = integrate(l, |xi| {
@@ -370,7 +370,7 @@ pub fn fluid_damping(l: f64, mu_f_v: f64, boundary: bool) -> Mat6 {
     out
 }
 
-/// Fluid (centrifugal) stiffness (A6): $\mu_f v^2\int N^TN_{xx} - \mu_f v^2[N^TN_x]_0^l$.
+/// Fluid (centrifugal) stiffness (A6): μf v²∫ NᵀN_xx − μf v² (NᵀN_x)|₀ˡ.
 /// With `boundary = false` the inflow/outflow term is left out.
 pub fn fluid_stiffness(l: f64, mu_f_v2: f64, boundary: bool) -> Mat6 {
     let g = integrate(l, |xi| {
@@ -396,14 +396,14 @@ pub fn fluid_stiffness(l: f64, mu_f_v2: f64, boundary: bool) -> Mat6 {
     out
 }
 
-/// Free-end correction to the damping of the last element: $+\mu_f v\,N^TN|_{x=l}$.
+/// Free-end correction to the damping of the last element: +μf v NᵀN at x = l.
 pub fn free_end_damping(l: f64, mu_f_v: f64) -> Mat6 {
     let (n1, _, _) = hermite(l, 1.0);
     let b = outer(&n1, &n1);
     axpy(&ZERO6, mu_f_v, &b)
 }
 
-/// Free-end correction to the stiffness of the last element: $+\mu_f v^2\,N^TN_x|_{x=l}$.
+/// Free-end correction to the stiffness of the last element: +μf v² NᵀN_x at x = l.
 pub fn free_end_stiffness(l: f64, mu_f_v2: f64) -> Mat6 {
     let (n1, n1x, _) = hermite(l, 1.0);
     let b = outer(&n1, &n1x);
@@ -411,7 +411,7 @@ pub fn free_end_stiffness(l: f64, mu_f_v2: f64) -> Mat6 {
 }
 
 /// Rigid rotation by θ about node 1, in the element's rotated frame:
-/// $(0, 0, \theta, l(1-\cos\theta), l\sin\theta, \theta)$.
+/// (0, 0, θ, l(1 − cos θ), l sin θ, θ).
 #[inline]
 pub fn rigid_rotation(l: f64, theta: f64, cos: f64, sin: f64) -> Vec6 {
     [0.0, 0.0, theta, l * (1.0 - cos), l * sin, theta]
@@ -427,7 +427,7 @@ pub fn fictitious_load(l: f64, ea: f64, ei: f64, theta: f64, cos: f64, sin: f64)
     [-a, b, c, a, -b, c]
 }
 
-/// Hermite interpolation of the curvature $w_{xx}$ at ξ = x/l from local DOFs.
+/// Hermite interpolation of the curvature w_xx at ξ = x/l from local DOFs.
 pub fn curvature(l: f64, xi: f64, d: &Vec6) -> f64 {
     let nxx = curvature_row(l, xi);
     (0..6).map(|i| nxx[i] * d[i]).sum()

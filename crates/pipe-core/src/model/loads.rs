@@ -71,7 +71,7 @@ pub fn has_follower(section: &Section) -> bool {
     section.extras.end_load != 0.0 && section.extras.end_load_kind == EndLoadKind::Follower
 }
 
-/// The axial force of the straight pipe over element j, T(ξ) = t₀ + t₁ ξ [N] (tension
+/// The axial force of the straight pipe over element j, T(ξ) = t₀ + t₁ ξ \[N\] (tension
 /// positive): the weight's g_x (μ (L − x) + M_tip) and the end load's −P, or `None`
 /// without axial load.
 pub fn axial_force(section: &Section, j: usize) -> Option<(f64, f64)> {

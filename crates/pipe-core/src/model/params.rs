@@ -1,9 +1,9 @@
 //! Pipe properties in SI units (paper §4 data) and the derived section values.
 //!
-//! Mass per unit length of pipe and fluid, $\mu_p = \rho_p A$ and
-//! $\mu_f = \rho_f \pi r_i^2$, bending stiffness $EI$, axial stiffness $EA$ and the
-//! mass ratio $\beta = \mu_f/(\mu_p+\mu_f)$ (Païdoussis), which must not be confused
-//! with Newmark's $\beta$ (the paper's $\alpha$, see [`crate::numerics::newmark`]).
+//! Mass per unit length of pipe and fluid, μp = ρp A and
+//! μf = ρf π r_i², bending stiffness EI, axial stiffness EA and the
+//! mass ratio β = μf/(μp + μf) (Païdoussis), which must not be confused
+//! with Newmark's β (the paper's α, see [`crate::numerics::newmark`]).
 
 use crate::error::{check_non_negative, check_positive, shown, Error, Result};
 use crate::names::named_enum;
@@ -15,11 +15,12 @@ pub const MAX_ELEMENTS: usize = 10_000;
 named_enum! {
     /// Which area moment of inertia to use.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
     pub enum Inertia("inertia") {
-        /// Exact annulus, $I = \pi (D^4 - D_i^4)/64$.
+        /// Exact annulus, I = π (D⁴ − D_i⁴)/64.
         #[default]
         Exact = "exact",
-        /// Thin-wall approximation $I = \pi r_m^3 t$ with the mean radius $r_m = (D-t)/2$;
+        /// Thin-wall approximation I = π r_m³ t with the mean radius r_m = (D − t)/2;
         /// with it the paper's data give the paper's critical speed of 21.2 m/s.
         ThinWall = "thin_wall",
     }
@@ -28,6 +29,7 @@ named_enum! {
 named_enum! {
     /// Orientation of the pipe with respect to gravity.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
     pub enum Orientation("orientation") {
         /// Gravity acts out of the plane of motion: no effect (the paper's pipe).
         #[default]
@@ -54,6 +56,7 @@ impl Orientation {
 named_enum! {
     /// The direction of the end load ([`Pipe::end_load`]) under deformation.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
     pub enum EndLoadKind("end_load_kind") {
         /// A dead load: it keeps the direction of the undeformed axis (Euler's column).
         #[default]
@@ -74,6 +77,7 @@ pub const MAX_SPRINGS: usize = 16;
 /// plane of motion (it acts on u and w alike, so it is the same spring in every rotated
 /// element frame); at θ = 0 only its w part couples to bending.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Spring {
     /// Position x/L, 0 < x/L ≤ 1, on a mesh node.
     pub x_over_l: f64,
@@ -85,6 +89,7 @@ pub struct Spring {
 
 /// The springs of a section, by node (a fixed-size list, so that [`Section`] stays `Copy`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct NodeSprings {
     /// (node k = 1 … n, k_w, k_θ) of the first `len` entries.
     pub items: [(usize, f64, f64); MAX_SPRINGS],
@@ -112,14 +117,15 @@ impl NodeSprings {
 /// mass with rotary inertia, and support springs at nodes (see [`Extras`] for the terms
 /// they add to the equations).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Pipe {
-    /// Young's modulus E [Pa], > 0.
+    /// Young's modulus E \[Pa\], > 0.
     pub youngs_modulus: f64,
-    /// Length L [m], > 0.
+    /// Length L \[m\], > 0.
     pub length: f64,
-    /// Outer diameter D [m], > 0.
+    /// Outer diameter D \[m\], > 0.
     pub outer_diameter: f64,
-    /// Wall thickness t [m], 0 < t < D/2.
+    /// Wall thickness t \[m\], 0 < t < D/2.
     pub wall_thickness: f64,
     /// Pipe material density ρp [kg/m³], > 0.
     pub pipe_density: f64,
@@ -137,13 +143,13 @@ pub struct Pipe {
     pub internal_damping: f64,
     /// External viscous damping c [N·s/m²] per unit length, ≥ 0.
     pub external_damping: f64,
-    /// Tip mass M_tip [kg], ≥ 0.
+    /// Tip mass M_tip \[kg\], ≥ 0.
     pub tip_mass: f64,
     /// Tip rotary inertia J_tip [kg·m²], ≥ 0.
     pub tip_rotary_inertia: f64,
     /// Support springs at mesh nodes (at most [`MAX_SPRINGS`]).
     pub springs: Vec<Spring>,
-    /// Axial end load P [N] at the free end, finite: compressive positive, tensile
+    /// Axial end load P \[N\] at the free end, finite: compressive positive, tensile
     /// negative (p = P L²/EI, [`Pipe::end_load_parameter`]).
     pub end_load: f64,
     /// Whether the end load is dead or follows the tip's rotation.
@@ -423,24 +429,24 @@ impl Pipe {
         Ok(())
     }
 
-    /// Inner diameter $D - 2t$ [m].
+    /// Inner diameter D − 2t \[m\].
     pub fn inner_diameter(&self) -> f64 {
         self.outer_diameter - 2.0 * self.wall_thickness
     }
-    /// Wall cross-section area $A = \pi(D^2 - D_i^2)/4$ [m²].
+    /// Wall cross-section area A = π(D² − D_i²)/4 \[m²\].
     ///
-    /// Evaluated as $\pi t (D - t)$, which equals it without the cancellation of
-    /// $D^2 - D_i^2$ for a thin wall.
+    /// Evaluated as π t (D − t), which equals it without the cancellation of
+    /// D² − D_i² for a thin wall.
     pub fn area(&self) -> f64 {
         let (d, t) = (self.outer_diameter, self.wall_thickness);
         PI * t * (d - t)
     }
-    /// Flow cross-section area $\pi D_i^2/4$ [m²].
+    /// Flow cross-section area π D_i²/4 \[m²\].
     pub fn flow_area(&self) -> f64 {
         let di = self.inner_diameter();
         PI * di * di / 4.0
     }
-    /// Area moment of inertia I [m⁴] according to [`Pipe::inertia`] (the exact annulus
+    /// Area moment of inertia I \[m⁴\] according to [`Pipe::inertia`] (the exact annulus
     /// evaluated without cancellation, as [`Pipe::area`]).
     pub fn second_moment(&self) -> f64 {
         match self.inertia {
@@ -463,7 +469,7 @@ impl Pipe {
     pub fn ei(&self) -> f64 {
         self.youngs_modulus * self.second_moment()
     }
-    /// Axial stiffness EA [N].
+    /// Axial stiffness EA \[N\].
     pub fn ea(&self) -> f64 {
         self.youngs_modulus * self.area()
     }
@@ -475,11 +481,11 @@ impl Pipe {
     pub fn mu_f(&self) -> f64 {
         self.fluid_density * self.flow_area()
     }
-    /// Mass ratio β = μf/(μp+μf) (Païdoussis' β, not Newmark's).
+    /// Mass ratio β = μf/(μp + μf) (Païdoussis' β, not Newmark's).
     pub fn mass_ratio(&self) -> f64 {
         self.mu_f() / (self.mu_p() + self.mu_f())
     }
-    /// Element length l = L/n [m].
+    /// Element length l = L/n \[m\].
     pub fn element_length(&self) -> f64 {
         self.length / self.n_elements as f64
     }
@@ -487,7 +493,7 @@ impl Pipe {
     pub fn n_dof(&self) -> usize {
         3 * self.n_elements
     }
-    /// Dimensionless flow speed $u = vL\sqrt{\mu_f/EI}$.
+    /// Dimensionless flow speed u = vL√(μf/EI).
     pub fn dimensionless_speed(&self, flow_speed: f64) -> f64 {
         flow_speed * self.length * (self.mu_f() / self.ei()).sqrt()
     }
@@ -552,17 +558,17 @@ impl Pipe {
 pub struct Section {
     /// Number of elements.
     pub n_elements: usize,
-    /// Pipe length [m].
+    /// Pipe length \[m\].
     pub length: f64,
     /// Bending stiffness EI [N·m²].
     pub ei: f64,
-    /// Axial stiffness EA [N].
+    /// Axial stiffness EA \[N\].
     pub ea: f64,
     /// Total mass per length μp + μf [kg/m].
     pub mass: f64,
     /// μf v [kg/s].
     pub mu_f_v: f64,
-    /// μf v² [N].
+    /// μf v² \[N\].
     pub mu_f_v2: f64,
     /// Gravity, damping, tip mass, springs and unsteady flow (all zero: the paper's pipe).
     pub extras: Extras,
@@ -588,11 +594,11 @@ pub struct Section {
 pub struct Extras {
     /// g_x [m/s²]: gravity along the undeformed axis, root → tip (+ hanging).
     pub gravity_axial: f64,
-    /// E*/E [s].
+    /// E*/E \[s\].
     pub kv_ratio: f64,
     /// External damping c [N·s/m²].
     pub external_damping: f64,
-    /// M_tip [kg].
+    /// M_tip \[kg\].
     pub tip_mass: f64,
     /// J_tip [kg·m²].
     pub tip_rotary_inertia: f64,
@@ -600,7 +606,7 @@ pub struct Extras {
     pub springs: NodeSprings,
     /// μf v̇ [N/m] (unsteady flow; 0 for a steady one).
     pub mu_f_vdot: f64,
-    /// End load P [N], compressive positive ([`crate::model::loads`]).
+    /// End load P \[N\], compressive positive ([`crate::model::loads`]).
     pub end_load: f64,
     /// Dead or follower end load.
     pub end_load_kind: EndLoadKind,
@@ -614,7 +620,7 @@ impl Extras {
 }
 
 impl Section {
-    /// Dimensionless clamped–free pipe: $\eta'''' + u^2\eta'' + 2u\sqrt\beta\,\dot\eta' + \ddot\eta = 0$.
+    /// Dimensionless clamped–free pipe: η'''' + u²η'' + 2u√β η̇' + η̈ = 0.
     ///
     /// β = 0 with u fixed is Beck's column (a follower load u² at the tip).
     /// The axial stiffness (decoupled from bending) is set to 1e4.
@@ -641,7 +647,7 @@ impl Section {
             extras: Extras::default(),
         })
     }
-    /// Element length [m].
+    /// Element length \[m\].
     pub fn element_length(&self) -> f64 {
         self.length / self.n_elements as f64
     }

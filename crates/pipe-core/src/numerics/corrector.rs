@@ -22,6 +22,7 @@ pub const NEWTON_FLOOR: f64 = 1e-6;
 named_enum! {
     /// The corrector of a step with `iterations` > 0.
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
     pub enum Corrector("corrector") {
         /// Newton's method on the step residual with the tangent of the formulation (the
         /// geometric terms included); stops when the increment, rotations scaled by the

@@ -8,6 +8,7 @@ use crate::names::{choices, named_enum};
 named_enum! {
     /// Which code path the step may take.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
     pub enum Cpu {
         /// The AVX2 and FMA path where the CPU has them (x86-64), the baseline path otherwise.
         #[default]

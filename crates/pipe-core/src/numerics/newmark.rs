@@ -14,6 +14,7 @@ use crate::names::named_enum;
 
 /// Newmark parameters (β, γ) = the paper's (α, δ).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct NewmarkParams {
     /// β (the paper's α), 0 < β ≤ 1/2.
     pub beta: f64,
@@ -38,7 +39,7 @@ impl Default for NewmarkParams {
 /// The constants a0 … a7 for a time step Δt.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewmarkCoeffs {
-    /// Time step Δt [s].
+    /// Time step Δt \[s\].
     pub dt: f64,
     /// a0 … a7 of (5), (9).
     pub a: [f64; 8],
@@ -107,6 +108,7 @@ impl NewmarkCoeffs {
 /// annihilation). The step weights the equation of motion as
 /// M D̈_{n+1−α_m} + C Ḋ_{n+1−α_f} + K D_{n+1−α_f} = R_{n+1−α_f}, x_{n+1−α} = (1−α)x_{n+1} + α x_n.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct GeneralizedAlpha {
     /// Spectral radius at infinite frequency ρ∞.
     pub rho_inf: f64,
@@ -158,6 +160,7 @@ named_enum! {
 
 /// The time integrator.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[non_exhaustive]
 pub enum Integrator {
     /// Newmark (β, γ) = the paper's (α, δ), eqs. (5), (9).

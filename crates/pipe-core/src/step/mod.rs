@@ -71,6 +71,7 @@ pub const DIVERGENCE_LIMIT: f64 = 10.0;
 
 /// Work counters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Stats {
     /// Steps taken.
     pub steps: usize,
@@ -876,11 +877,11 @@ impl Stepper {
     pub fn model(&self) -> &Model {
         &self.model
     }
-    /// Time t [s].
+    /// Time t \[s\].
     pub fn t(&self) -> f64 {
         self.state.t
     }
-    /// Time step Δt [s].
+    /// Time step Δt \[s\].
     pub fn dt(&self) -> f64 {
         self.scheme.coeffs.dt
     }
@@ -904,7 +905,7 @@ impl Stepper {
     pub fn control(&self) -> Option<&ControlSpec> {
         self.actuation.as_ref().map(|c| c.spec())
     }
-    /// Tip force of the static start shape [N] (0 when started from a given shape).
+    /// Tip force of the static start shape \[N\] (0 when started from a given shape).
     pub fn initial_tip_force(&self) -> f64 {
         self.initial_tip_force
     }
@@ -939,7 +940,7 @@ impl Stepper {
     }
 
     /// The energy split of the current state with its largest chord strains
-    /// ([`EnergyParts`]), and the power of the non-conservative loads on it [W]: the fluid
+    /// ([`EnergyParts`]), and the power of the non-conservative loads on it \[W\]: the fluid
     /// terms (−c v − k_f d, plus k_f d_rigid in the consistent formulation), the control
     /// moments and the base excitation −M r a_g (`base_acc` = a_g now). With gravity
     /// along the pipe, the axial energy and the mean stretch count the strain beyond the
@@ -1029,7 +1030,7 @@ impl Stepper {
         (out, p)
     }
 
-    /// Total energy ½ ḊᵀMḊ + Σ ½ d_defᵀ k_p d_def [J].
+    /// Total energy ½ ḊᵀMḊ + Σ ½ d_defᵀ k_p d_def \[J\].
     pub fn energy(&self) -> f64 {
         self.model.kinetic_energy(&self.state.d, &self.state.v)
             + self.model.strain_energy(&self.state.d)
