@@ -66,6 +66,7 @@ TIME_BUDGETS: dict[str, float] = {
     "tests/test_statics.py": 5,
     "tests/test_readme.py": 10,  # the quick start and the controller example (three 0.9 s runs)
     "tests/test_api.py": 5,
+    "tests/test_interop.py": 10,  # install hints, python-control (two short LQR runs), outcomes, labelled data
     "tests/test_layers.py": 5,  # the import graphs of pipe-core, pipe-py and python/pipeflow
     "tests/test_progress.py": 5,
     "tests/test_wheel.py": 600,  # -m wheel only (.ci/run): builds the release wheel, a fresh venv
