@@ -61,7 +61,14 @@ def test_licence_citation_changelog():
     assert project["name"] == "pipeflow-dynamics"  # "pipeflow" on the index is another project
     cff = (ROOT / "CITATION.cff").read_text()
     assert "cff-version: 1.2.0" in cff and "preferred-citation:" in cff and "Journal of Sound and Vibration" in cff
-    assert "## [Unreleased]" in (ROOT / "CHANGELOG.md").read_text()
+    changelog = (ROOT / "CHANGELOG.md").read_text()
+    assert "## [Unreleased]" in changelog
+    # every version heading's link reference is defined (Keep a Changelog's footer)
+    for version in re.findall(r"^## \[([^\]]+)\]", changelog, flags=re.M):
+        assert re.search(rf"^\[{re.escape(version)}\]: https://", changelog, flags=re.M), version
+    assert re.search(r"^repository-code: \"https://", cff, flags=re.M), "CITATION.cff repository-code"
+    assert re.search(r'^date-released: "\d{4}-\d\d-\d\d"$', cff, flags=re.M), "CITATION.cff date-released"
+    assert project["urls"]["Documentation"].startswith("https://")
 
 
 def test_pipe_core_packages_without_warnings():
@@ -135,7 +142,10 @@ def test_wheel_and_sdist(dist):
     with tarfile.open(sdist) as t:
         members = {m.split("/", 1)[1] for m in t.getnames() if "/" in m}
     for name in ("LICENSE", "CITATION.cff", "CHANGELOG.md", "README.md", "pyproject.toml", "Cargo.toml",
-                 "crates/pipe-core/README.md", "python/pipeflow/__init__.py"):
+                 "crates/pipe-core/README.md", "python/pipeflow/__init__.py",
+                 # the tests and the docs' sources, for downstream packagers
+                 "tests/conftest.py", "tests/test_interop.py", "tests/reference/numpy_pipe.py", "docs/conf.py",
+                 "docs/theory.md"):
         assert name in members, name
 
 
