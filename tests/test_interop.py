@@ -8,9 +8,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
-
 import pipeflow as pf
+import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -139,7 +138,7 @@ def test_sweep_results_concatenate_with_each_cases_inputs_as_coordinates() -> No
 
     pipe = pf.Pipe.lin_tsai_1997()
     speeds, weights = [10.0, 18.0, 22.0], [1.0, 3.0, 6.0]
-    cases = [dict(flow_speed=v, duration=0.01, control=pf.Control([0.5], q_over_w=q)) for v, q in zip(speeds, weights)]
+    cases = [dict(flow_speed=v, duration=0.01, control=pf.Control([0.5], q_over_w=q)) for v, q in zip(speeds, weights, strict=True)]
     results = pf.sweep(cases, pipe=pipe)
     ds = xr.concat([r.to_xarray() for r in results], dim="case")
     np.testing.assert_array_equal(ds["flow_speed"].values, speeds)

@@ -33,6 +33,7 @@ __all__ = [
     "_reals",
     "_stepper_from_snapshot",
     "n_steps_for",
+    "accurate_differences",
     "run_simulations",
     "run_external",
     "output_matrix",

@@ -164,7 +164,7 @@ def _input_coords(inputs: Any) -> dict[str, Any]:
     out: dict[str, Any] = {}
 
     def put(name: str, value: Any, units: str, long_name: str) -> None:
-        if value is not None and np.isscalar(value) and not isinstance(value, str):
+        if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
             out[name] = ((), float(value), {"units": units, "long_name": long_name})
 
     put("flow_speed", getattr(inputs, "flow_speed", None), "m/s", "flow speed v")

@@ -519,9 +519,10 @@ def gain_control(plant: StateSpace | DiscreteStateSpace, gain: npt.ArrayLike, *,
     if isinstance(plant, DiscreteStateSpace) and plant.method == "integrator":
         kz, target = k, plant
     else:
-        if dt is None:  # Simulation's default Δt, from its one home
-            dt = next(f.default for f in fields(Simulation) if f.name == "dt")
-        target = source.discretize(_positive("dt", dt), **numerics)
+        step: Any = dt
+        if step is None:  # Simulation's default Δt, from its one home
+            step = next(f.default for f in fields(Simulation) if f.name == "dt")
+        target = source.discretize(_positive("dt", step), **numerics)
         kz = np.zeros((r, target.A.shape[0]))
         kz[:, :nx] = k  # (D, Ḋ) lead z in the same order; D̈ (and F, a_g) get zero columns
     if check:
