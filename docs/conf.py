@@ -20,6 +20,8 @@ import pipeflow
 
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))  # docs/_ext
+# the executed pages' kernel reads its configuration from docs/_ipython (see the file there)
+os.environ["IPYTHONDIR"] = str(HERE / "_ipython")
 
 project = "pipeflow"
 author = "The pipeflow developers"
@@ -38,8 +40,10 @@ extensions = [
     "_ext.plain_text",
 ]
 
-exclude_patterns = ["_build", "jupyter_execute", "examples/README.md", "**.ipynb_checkpoints"]
+exclude_patterns = ["_build", "jupyter_execute", "examples/README.md", "**.ipynb_checkpoints", "_ipython"]
 html_theme = "furo"
+html_static_path = ["_static"]
+html_css_files = ["tables.css"]  # wide tables wrap in their cells (the theory page's map)
 html_title = f"pipeflow {release}"
 nitpicky = False
 
@@ -86,3 +90,4 @@ intersphinx_mapping = {} if os.environ.get("PIPEFLOW_DOCS_ONLINE") != "1" else i
 
 # Modules whose public objects are documented beside ``pipeflow.__all__`` (one page each).
 api_modules = ["pipeflow.analysis", "pipeflow.plots"]
+

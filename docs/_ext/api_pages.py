@@ -9,6 +9,7 @@ documented, and its docstring validated by numpydoc, as soon as it is exported.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import inspect
 from pathlib import Path
@@ -67,6 +68,18 @@ def _directive(obj: Any) -> str:
     return "autofunction"
 
 
+def _entry(obj: Any, path: str) -> list[str]:
+    """The directive of one object. A dataclass documents its fields once, in its
+    docstring's Attributes section: autodoc would list each again as a bare attribute
+    below it, so they are excluded from its members."""
+    lines = [f".. {_directive(obj)}:: {path}"]
+    if inspect.isclass(obj) and dataclasses.is_dataclass(obj):
+        names = [f.name for f in dataclasses.fields(obj)]
+        if names:
+            lines.append(f"   :exclude-members: {', '.join(names)}")
+    return [*lines, ""]
+
+
 def _title(text: str, char: str = "=") -> str:
     return f"{text}\n{char * len(text)}\n"
 
@@ -94,7 +107,7 @@ def write_pages(app: Sphinx) -> None:
         lines = [_title(title), intro, "", ".. currentmodule:: pipeflow", ""]
         for name in names:
             obj = getattr(pipeflow, name)
-            lines += [f".. {_directive(obj)}:: pipeflow.{name}", ""]
+            lines += _entry(obj, f"pipeflow.{name}")
         # the rest of each module's own __all__ (classes and functions), under the module's path
         for modname in TOPICS.get(page, (None, (page,), None))[1]:
             if any(part.startswith("_") for part in modname.split(".")):
@@ -103,7 +116,7 @@ def write_pages(app: Sphinx) -> None:
             if extra:
                 lines += [_title(f"Also in ``{modname}``", "-"), f".. currentmodule:: {modname}", ""]
                 module = importlib.import_module(modname)
-                lines += [f".. {_directive(getattr(module, n))}:: {modname}.{n}\n" for n in extra]
+                lines += [line for n in extra for line in _entry(getattr(module, n), f"{modname}.{n}")]
         _write(out / f"{page.replace('.', '_')}.rst", "\n".join(lines))
         pages.append(page.replace(".", "_"))
 
@@ -116,7 +129,7 @@ def write_pages(app: Sphinx) -> None:
         for name in getattr(module, "__all__", []):
             obj = getattr(module, name)
             if inspect.isclass(obj) or inspect.isfunction(obj):
-                lines += [f".. {_directive(obj)}:: {modname}.{name}", ""]
+                lines += _entry(obj, f"{modname}.{name}")
         _write(out / f"{modname.replace('.', '_')}.rst", "\n".join(lines))
         pages.append(modname.replace(".", "_"))
 

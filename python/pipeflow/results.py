@@ -332,7 +332,8 @@ class SimulationResult:
         -------
         xarray.Dataset
             Dimensions ``time`` and ``x`` (and ``actuator``), units on every variable,
-            the inputs as JSON in the attributes.
+            the inputs as scalar coordinates and as JSON in the attributes, the CF global
+            attributes.
 
         Raises
         ------
@@ -344,13 +345,15 @@ class SimulationResult:
         return to_xarray(self)
 
     def to_pandas(self) -> pandas.DataFrame:
-        """The tip signals over time as a :class:`pandas.DataFrame` (needs the ``data`` extra).
+        """Every recorded channel over time as a :class:`pandas.DataFrame` (needs the
+        ``data`` extra; see :func:`pipeflow._data.to_pandas`).
 
         Returns
         -------
         pandas.DataFrame
-            Indexed by time ``t [s]``: the tip's u, w, θ, the cost J^k and one column per
-            actuator moment.
+            Indexed by time ``t [s]``: the tip's u, w, θ, the cost J^k, one column per
+            actuator moment, and per node ``w@X``, ``theta_dot@X``, ``moment@X``, … (X = x/L);
+            ``df.attrs["units"]`` gives every column's unit.
 
         Raises
         ------
