@@ -175,7 +175,10 @@ pub fn accurate_differences(sim: PyRef<'_, Simulation>) -> PyResult<Vec<&'static
         ("corrector", *corrector == a.corrector),
         ("control", *control == a.control),
         ("start", *start == a.start),
-        ("base_acceleration", *base_acceleration == a.base_acceleration),
+        (
+            "base_acceleration",
+            *base_acceleration == a.base_acceleration,
+        ),
         ("record", *record == a.record),
         ("limits", *limits == a.limits),
         ("cpu", *cpu == a.cpu),
