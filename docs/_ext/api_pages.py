@@ -36,7 +36,7 @@ TOPICS: dict[str, tuple[str, tuple[str, ...], str]] = {
         ("pipeflow.statespace", "pipeflow.design"),
         "The linear plant in state-space form, discrete LQR and actuator placement.",
     ),
-    "sweeps": ("Sweeps and grids", ("pipeflow.sweep",), "Many runs at once, in Rust or on an executor."),
+    "sweeps": ("Sweeps and grids", ("pipeflow.sweep", "pipeflow._store"), "Many runs at once, in Rust or on an executor."),
     "convergence": ("Convergence", ("pipeflow.convergence",), "Is a mesh and a time step fine enough?"),
     "spectral": ("Base excitation and spectra", ("pipeflow.spectral",), "Random base acceleration and Welch spectra."),
     "errors": ("Errors and warnings", ("pipeflow.errors", "pipeflow._core"), "What pipeflow raises and warns."),

@@ -36,7 +36,7 @@ from pipeflow.results import Diagnostics, SimulationResult, Stats, load
 from pipeflow.simulation import Simulation, Stepper, simulate, static_deflection
 from pipeflow.spectral import Spectrum, random_base_acceleration, spectrum
 from pipeflow.statespace import DiscreteStateSpace, StateSpace, state_space
-from pipeflow.sweep import FailedCase, grid, sweep
+from pipeflow.sweep import FailedCase, StoredCase, grid, load_sweep, sweep
 
 __all__ = [
     "__version__",
@@ -80,6 +80,8 @@ __all__ = [
     "sweep",
     "FailedCase",
     "grid",
+    "load_sweep",
+    "StoredCase",
     "check_convergence",
     "ConvergenceReport",
     "state_space",

@@ -2,7 +2,11 @@
 :class:`concurrent.futures.Executor` (e.g. ``dask.distributed.Client.get_executor()``).
 
 - :func:`sweep`: a list of simulations (or dicts of their fields), each result in order
-  or, with ``reduce=``, what a function of it returns;
+  or, with ``reduce=``, what a function of it returns; on an executor in chunks of cases
+  (``chunksize=``, default :func:`default_chunksize`), each chunk one task that runs its
+  cases in Rust in parallel on the worker; with ``out=PATH`` each value streamed to a
+  store on disk as it arrives, and a restart skips the cases the store holds
+  (:func:`load_sweep` reads it);
 - :func:`grid`: the scalar metrics (:func:`pipeflow._data.metrics`) over flow speed ×
   actuator position × Q*/W, as an :class:`xarray.Dataset` (one :func:`sweep` with
   ``reduce=metrics``, so only scalars travel back).
@@ -11,6 +15,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 import os
 import secrets
 import tempfile
@@ -18,6 +23,7 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor, Future
+from concurrent.futures import as_completed as _as_completed
 from concurrent.futures import wait as _wait_futures
 from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any
@@ -26,8 +32,10 @@ import numpy as np
 import numpy.typing as npt
 
 import pipeflow._core as _core
-from pipeflow._data import _METRICS, _dumps, _require, _version, metrics
+from pipeflow import _store
+from pipeflow._data import _METRICS, _dumps, _require, _tip, _version, metrics
 from pipeflow._progress import progress as _progress
+from pipeflow._store import StoredCase, load_sweep
 from pipeflow.model import Control, Pipe
 from pipeflow.results import SimulationResult
 from pipeflow.simulation import Simulation, error_message, run_all
@@ -35,7 +43,8 @@ from pipeflow.simulation import Simulation, error_message, run_all
 if TYPE_CHECKING:
     import xarray
 
-__all__ = ["sweep", "FailedCase", "CASE_KEYS", "grid", "GRID_RECORD"]
+__all__ = ["sweep", "FailedCase", "CASE_KEYS", "grid", "GRID_RECORD", "default_chunksize", "tip_only",
+           "load_sweep", "StoredCase"]
 
 #: The keys a dict case may hold: the fields of :class:`pipeflow.Simulation`.
 CASE_KEYS: tuple[str, ...] = tuple(f.name for f in fields(Simulation) if f.init)
@@ -179,6 +188,105 @@ def _run_case(sim: Simulation, reduce: Callable[[SimulationResult], Any] | None,
     return res if reduce is None else reduce(res)
 
 
+def _run_chunk(sims: list[Simulation], reduce: Callable[[SimulationResult], Any] | None,
+               cancel: Callable[[], bool] | None = None) -> list[Any]:
+    """What an executor runs for a chunk: its cases through :func:`run_all` (in Rust, in
+    parallel on the worker's cores, without the GIL), each reduced where it ran; a case that
+    fails (or whose ``reduce`` raises) is its own :class:`_WorkerFailure`, the others of the
+    chunk intact. KeyboardInterrupt once `cancel()` is True."""
+    if cancel is not None and cancel():
+        raise KeyboardInterrupt("the sweep was cancelled")
+    try:
+        results = run_all(sims, progress=False, cancel=cancel)
+    except Exception:  # noqa: BLE001 -- not one case's error: run them one by one to tell whose
+        return [_run_case(sim, reduce, cancel) for sim in sims]
+    out: list[Any] = []
+    for res in results:
+        if isinstance(res, BaseException):
+            out.append(_WorkerFailure(type(res).__name__, error_message(res), getattr(res, "result", None)))
+        elif reduce is None:
+            out.append(res)
+        else:
+            try:
+                out.append(reduce(res))
+            except Exception as err:  # noqa: BLE001 -- a failing reduce flags its case
+                out.append(_WorkerFailure(type(err).__name__, error_message(err), None))
+    return out
+
+
+#: Chunks per worker thread that :func:`default_chunksize` aims at (several, so that a
+#: slow chunk does not leave the other workers idle at the end).
+CHUNKS_PER_WORKER = 4
+#: The largest default chunk (cases): its results are held together on the worker, and it
+#: is the grain of streaming (``out=``) and of what a restart re-runs.
+MAX_CHUNK = 64
+
+
+def default_chunksize(n_cases: int, workers: int) -> int:
+    """The chunk of cases per task when :func:`sweep` is not given ``chunksize``: the one rule.
+
+    ``ceil(n_cases / (CHUNKS_PER_WORKER · workers))`` (4 chunks per worker thread), at most
+    :data:`MAX_CHUNK` = 64 and at least 1. A task costs about 3 ms on Dask (a case of 0.9 s
+    of simulated time about 2 ms of CPU), so chunks of tens of cases make that overhead small.
+
+    Parameters
+    ----------
+    n_cases : int
+        Cases to run.
+    workers : int
+        Worker threads of the executor (:func:`sweep` asks a Dask client for the sum of
+        its workers' ``nthreads``, a pool for its ``_max_workers``; otherwise the cores
+        of this machine).
+
+    Returns
+    -------
+    int
+        The chunk size, ≥ 1.
+    """
+    return max(1, min(MAX_CHUNK, math.ceil(n_cases / (CHUNKS_PER_WORKER * max(1, workers)))))
+
+
+def _workers(executor: Executor | None) -> int:
+    """Worker threads of `executor`: a Dask client's total ``nthreads``, a pool's
+    ``_max_workers``; otherwise (or None: Rust on this machine) the cores here."""
+    client = getattr(executor, "_client", None)  # distributed.client.ClientExecutor
+    if client is not None and hasattr(client, "nthreads"):
+        try:
+            total = sum(int(n) for n in client.nthreads().values())
+            if total > 0:
+                return total
+        except Exception:  # noqa: BLE001 -- no answer from the scheduler: the fallback below
+            pass
+    n = getattr(executor, "_max_workers", None)
+    if isinstance(n, int) and n > 0:
+        return n
+    return os.cpu_count() or 1
+
+
+def tip_only(result: SimulationResult) -> dict[str, Any]:
+    """What a streamed sweep (``out=``) stores without ``reduce``: the time ``t`` [s], the
+    tip ``(u, w, θ)`` [m, m, rad] (n, 3) (if recorded) and the scalar
+    :func:`~pipeflow._data.metrics`.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run.
+
+    Returns
+    -------
+    dict
+        ``t``, ``tip``, then ``cost``, ``peak_moment``, ``peak_bending_moment``,
+        ``settling_time``, ``limit_cycle_amplitude``, ``success``.
+    """
+    out: dict[str, Any] = {"t": np.asarray(result.t)}
+    tip = _tip(result)
+    if tip is not None:
+        out["tip"] = tip
+    out.update(metrics(result))
+    return out
+
+
 def _cancel_all(cancel: _Cancellation, futures: list[Future[Any]]) -> None:
     """After Ctrl-C: cancel the pending futures, stop the running cases, and wait (at most
     :data:`_CANCEL_WAIT`) until they have stopped, so that none outlives the sweep."""
@@ -195,6 +303,8 @@ def sweep(
     executor: Executor | None = None,
     progress: bool = False,
     reduce: Callable[[SimulationResult], Any] | None = None,
+    chunksize: int | None = None,
+    out: str | os.PathLike[str] | None = None,
 ) -> list[Any]:
     """Runs every case; returns the results in order.
 
@@ -210,18 +320,39 @@ def sweep(
     executor : concurrent.futures.Executor or None
         None (default): all cases run in Rust on every core (rayon; set
         ``RAYON_NUM_THREADS`` to limit the threads), without the GIL; Ctrl-C stops them.
-        Otherwise each case is submitted to the executor (Simulations and results pickle),
-        e.g. ``dask.distributed.Client(...).get_executor()``. Ctrl-C then cancels the
-        pending cases and stops the running ones within about 0.1 s, on a
+        Otherwise the cases are submitted to the executor in chunks (see `chunksize`;
+        Simulations and results pickle), e.g. ``dask.distributed.Client(...).get_executor()``,
+        and collected as they complete. Ctrl-C then cancels the pending chunks and stops
+        the running ones within about 0.1 s, on a
         :class:`~concurrent.futures.ThreadPoolExecutor` or a
         :class:`~concurrent.futures.ProcessPoolExecutor` on this machine (a case on
         another machine stops only when it ends), before KeyboardInterrupt is raised.
     progress : bool
-        Progress bar on stderr (steps on the default path, cases on an executor).
+        Progress bar on stderr (steps on the default path, cases with an executor,
+        `chunksize` or `out`).
     reduce : callable or None
         ``reduce(result)`` is applied to each result where it ran (on the Dask worker
         with an executor), and its value is returned in place of the result, so only what
-        you need travels back. Not applied to failed cases.
+        you need travels back. Not applied to failed cases. With an executor, a case whose
+        ``reduce`` raises is that case's :class:`FailedCase`.
+    chunksize : int or None
+        Cases per task (≥ 1). A chunk is one task, which runs its cases in Rust in
+        parallel on the worker (one call of the batch engine) and sends back their
+        results together. None: :func:`default_chunksize` of the cases to run and the
+        executor's worker threads (with an executor or `out`); without either, all cases
+        at once. Without an executor the chunks run one after the other here.
+    out : str, os.PathLike or None
+        A store (a folder, made if needed; see :mod:`pipeflow._store`) to which each
+        chunk's values are written, atomically, as they arrive: each case's ``reduce``
+        value (without `reduce`: :func:`tip_only`, which is then also what is returned)
+        or its error, with the case's inputs and their hash. Cases already in the store
+        (same inputs, same ``reduce`` function) are not run again: their stored values are
+        returned (numbers as float, arrays as float64; a failed case as a
+        :class:`FailedCase` with ``result`` None). A store made with another ``reduce``
+        raises ``ValueError``. ``reduce`` must return a number, an array, a flat tuple of
+        numbers or a mapping of names to them (anything else: ``TypeError``).
+        :func:`load_sweep` reads a store. Invalid cases (no Simulation) and cases lost
+        with a worker are not stored.
 
     Returns
     -------
@@ -234,47 +365,101 @@ def sweep(
     Raises
     ------
     KeyboardInterrupt
-        Ctrl-C: no case runs on (see `executor`).
+        Ctrl-C: no case runs on (see `executor`). What the store holds stays (a restart
+        resumes).
     """
     cases = list(cases)
-    out: list[Any] = [None] * len(cases)
+    if chunksize is not None:
+        chunksize = _core._integer("chunksize", chunksize)
+        if chunksize < 1:
+            raise _core.InvalidParameterError(f"`chunksize` = {chunksize} is invalid: expected an integer >= 1")
+    results: list[Any] = [None] * len(cases)
     sims: dict[int, Simulation] = {}
     for i, case in enumerate(cases):
         try:
             sims[i] = _simulation(case, pipe)
         except (ValueError, OverflowError) as err:
-            out[i] = _failed(i, case, err)
+            results[i] = _failed(i, case, err)
     todo = list(sims)
-    if executor is None:
+    if executor is None and chunksize is None and out is None:
         if todo:
-            results = run_all([sims[i] for i in todo], progress=bool(progress), desc="sweep",
-                              on_result=None if reduce is None else (lambda _, r: reduce(r)))
-            for i, res in zip(todo, results, strict=True):
-                out[i] = _failed(i, cases[i], res) if isinstance(res, BaseException) else res
-        return out
+            runs = run_all([sims[i] for i in todo], progress=bool(progress), desc="sweep",
+                           on_result=None if reduce is None else (lambda _, r: reduce(r)))
+            for i, res in zip(todo, runs, strict=True):
+                results[i] = _failed(i, cases[i], res) if isinstance(res, BaseException) else res
+        return results
+    store: _store.Store | None = None
+    inputs: dict[int, tuple[str, str]] = {}
+    if out is not None:
+        if reduce is None:
+            reduce = tip_only
+        store = _store.Store(out, _store.reduce_name(reduce), _version())
+        left = []
+        for i in todo:
+            text = _store.inputs_json(sims[i])
+            inputs[i] = (_store._key(text), text)
+            stored = store.done.get(inputs[i][0])
+            if stored is None:
+                left.append(i)
+            elif stored.error_type:
+                results[i] = FailedCase(i, cases[i], stored.error_type, stored.message, None)
+            else:
+                results[i] = stored.value
+        todo = left
+    if chunksize is None:
+        chunksize = default_chunksize(len(todo), _workers(executor))
+    chunks = [todo[k:k + chunksize] for k in range(0, len(todo), chunksize)]
+
+    def collect(chunk: list[int], values: Sequence[Any], keep: bool = True) -> None:
+        """Results of a chunk into their places (and, when `keep`, into the store)."""
+        entries = []
+        for i, res in zip(chunk, values, strict=True):
+            if isinstance(res, _WorkerFailure):
+                res = FailedCase(i, cases[i], res.error_type, res.message, res.result)
+            elif isinstance(res, BaseException):
+                res = _failed(i, cases[i], res)
+            results[i] = res
+            if store is not None and keep:
+                key, text = inputs[i]
+                if isinstance(res, FailedCase):
+                    entries.append((key, text, None, res.error_type, res.message))
+                else:
+                    entries.append((key, text, res, "", ""))
+        if store is not None and entries:
+            store.write(entries)
+
     bar = _progress(total=len(cases), desc="sweep", enabled=bool(progress))
+    if executor is None:  # in Rust here, a chunk at a time (Ctrl-C: run_all stops and raises)
+        with bar:
+            bar.update(len(cases) - len(todo))
+            for chunk in chunks:
+                collect(chunk, run_all([sims[i] for i in chunk], progress=False,
+                                       on_result=None if reduce is None else (lambda _, r: reduce(r))))
+                bar.update(len(chunk))
+        return results
     cancel = _Cancellation()
-    futures: list[tuple[int, Future[Any]]] = []
+    futures: dict[Future[Any], list[int]] = {}
     try:
         with bar:
             bar.update(len(cases) - len(todo))
-            for i in todo:
-                futures.append((i, executor.submit(_run_case, sims[i], reduce, cancel)))
-            for i, fut in futures:
+            for chunk in chunks:
+                futures[executor.submit(_run_chunk, [sims[i] for i in chunk], reduce, cancel)] = chunk
+            for fut in _as_completed(futures):
+                chunk = futures[fut]
                 try:
-                    res = fut.result()
-                except Exception as err:  # noqa: BLE001 -- a lost worker is flagged, not raised
-                    res = _WorkerFailure(type(err).__name__, error_message(err), None)
-                if isinstance(res, _WorkerFailure):
-                    res = FailedCase(i, cases[i], res.error_type, res.message, res.result)
-                out[i] = res
-                bar.update(1)
-    except BaseException:  # Ctrl-C, SystemExit: no case may run on after the sweep
-        _cancel_all(cancel, [f for _, f in futures])
+                    values = fut.result()
+                    keep = True
+                except Exception as err:  # noqa: BLE001 -- a lost worker is flagged, not raised (nor stored)
+                    values = [_WorkerFailure(type(err).__name__, error_message(err), None)] * len(chunk)
+                    keep = False
+                collect(chunk, values, keep)
+                bar.update(len(chunk))
+    except BaseException:  # Ctrl-C, SystemExit, a value the store cannot take: no case may run on
+        _cancel_all(cancel, list(futures))
         raise
     finally:
         cancel.close()
-    return out
+    return results
 
 
 #: Control fields a :func:`grid` option may set (the rest go to the Simulation).
