@@ -51,7 +51,8 @@ TIME_BUDGETS: dict[str, float] = {
     "tests/test_band_eigenvalues.py": 10,  # shift-invert on the band against QZ, the beam and the paper
     "tests/test_band_search.py": 20,  # the searches on the band path: continuum windows, dense, the paper at 1000 el
     "tests/test_dynamics.py": 15,
-    "tests/test_sweep.py": 10,
+    "tests/test_sweep.py": 20,  # two LocalClusters (per-case and chunked, streamed)
+    "tests/test_sweep_store.py": 20,  # streamed sweeps, a sweep killed in a subprocess and resumed
     "tests/test_simulation.py": 10,
     "tests/test_data.py": 10,
     "tests/test_control.py": 10,
