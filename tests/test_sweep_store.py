@@ -6,6 +6,7 @@ against the input)."""
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import signal
@@ -111,7 +112,7 @@ def test_store_values_round_trip_numbers_arrays_tuples_and_ragged_mappings(tmp_p
     """The encoding of the parts, on values of known content (not computed by pipeflow)."""
     values = [1.5, np.arange(6.0).reshape(2, 3), (1.0, 2.5), {"a": 2.0, "b": np.ones(4)},
               {"b": np.zeros((2, 2)), "c": True}, {"a": np.array([])}]
-    entries = [(f"{i:032x}", '{"case": %d}' % i, v, "", "") for i, v in enumerate(values)]
+    entries = [(f"{i:032x}", json.dumps({"case": i}), v, "", "") for i, v in enumerate(values)]
     entries.append(("f" * 32, "{}", None, "DivergenceError", "diverged at step 7 (t = 0.35 s) ü"))
     _store.write_part(tmp_path / "part-0000000000000000.nc", entries)
     back = _store.read_part(tmp_path / "part-0000000000000000.nc")

@@ -40,8 +40,10 @@ def main(store: str) -> None:
     from dask.distributed import Client, LocalCluster
 
     sims = cases()
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
-            Client(cluster) as client:
+    # dask's LocalCluster and Client are not annotated: mypy --strict wants the two ignores
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,  # type: ignore[no-untyped-call]
+                           dashboard_address=None)
+    with cluster, Client(cluster) as client:  # type: ignore[no-untyped-call]
         executor = client.get_executor()
         print(f"{len(sims)} cases in chunks of {default_chunksize(len(sims), 2)} on 2 workers")
         t0 = time.perf_counter()

@@ -187,18 +187,19 @@ def write_part(path: Path, entries: Sequence[tuple[str, str, Any, str, str]]) ->
     names: list[list[str]] = []
     fields: dict[str, list[npt.NDArray[np.float64] | None]] = {}
     for i, (_, _, value, error_type, _) in enumerate(entries):
+        order: list[str] = []
+        data: dict[str, npt.NDArray[np.float64]] = {}
         if error_type:
-            kind, order, data = "failed", [], {}
+            kind = "failed"
         else:
             kind, order, data = encode(value)
         kinds.append(kind)
         names.append(order)
-        for f, a in data.items():
-            fields.setdefault(f, [None] * n)[i] = a
+        for f, arr in data.items():
+            fields.setdefault(f, [None] * n)[i] = arr
     with atomic_path(path) as tmp:
         nc = netcdf_file(tmp, "w", version=2)
         try:
-            nc.title = "pipeflow sweep part"
             nc.createDimension("case", n)
 
             def text(name: str, values: Sequence[str]) -> None:
@@ -227,7 +228,8 @@ def write_part(path: Path, entries: Sequence[tuple[str, str, Any, str, str]]) ->
                         continue
                     shapes[i, 0] = a.ndim
                     shapes[i, 1:1 + a.ndim] = a.shape
-                    padded[(i, *(slice(0, s) for s in a.shape), *([0] * (ndim - a.ndim)))] = a
+                    where: tuple[Any, ...] = (i, *(slice(0, s) for s in a.shape), *([0] * (ndim - a.ndim)))
+                    padded[where] = a
                 nc.createDimension(f"{f}_shape", 1 + ndim)
                 v = nc.createVariable(f"value_{f}", "d", ("case", *dims))
                 v[:] = padded
@@ -246,7 +248,7 @@ def read_part(path: Path) -> list[StoredCase]:
         keys, inputs, kinds = _texts(var["key"][:]), _texts(var["inputs"][:]), _texts(var["kind"][:])
         orders = [json.loads(t) for t in _texts(var["fields"][:])]
         errors, messages = _texts(var["error_type"][:]), _texts(var["message"][:])
-        fields = {name[len("value_"):]: (np.array(var[name][:], dtype=np.float64),
+        fields: dict[str, tuple[npt.NDArray[np.float64], npt.NDArray[np.int32]]] = {name[len("value_"):]: (np.array(var[name][:], dtype=np.float64),
                                          np.array(var["shape_" + name[len("value_"):]][:]))
                   for name in var if name.startswith("value_")}
     out = []
@@ -257,7 +259,8 @@ def read_part(path: Path) -> list[StoredCase]:
             if ndim < 0:
                 continue
             shape = tuple(int(s) for s in shapes[i, 1:1 + ndim])
-            a = values[(i, *(slice(0, s) for s in shape), *([0] * (values.ndim - 1 - ndim)))]
+            where: tuple[Any, ...] = (i, *(slice(0, s) for s in shape), *([0] * (values.ndim - 1 - ndim)))
+            a = values[where]
             data[f] = np.array(a, dtype=np.float64).reshape(shape)
         if kinds[i] not in _KINDS:
             raise ValueError(f"{path}: case {i} has an unknown kind {kinds[i]!r}")

@@ -383,8 +383,9 @@ def sweep(
     todo = list(sims)
     if executor is None and chunksize is None and out is None:
         if todo:
+            reducer = reduce
             runs = run_all([sims[i] for i in todo], progress=bool(progress), desc="sweep",
-                           on_result=None if reduce is None else (lambda _, r: reduce(r)))
+                           on_result=None if reducer is None else (lambda _, r: reducer(r)))
             for i, res in zip(todo, runs, strict=True):
                 results[i] = _failed(i, cases[i], res) if isinstance(res, BaseException) else res
         return results
