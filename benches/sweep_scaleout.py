@@ -15,8 +15,9 @@
     simulated time), chunked on Dask against the built-in path; (T_dask − T_builtin) / n.
 (c) Extrapolation to 10⁵ cases of 10 s of simulated time: the CPU time of one such case,
     the bytes that come back per case (``pickle``) with ``record=("tip",)`` and no
-    ``reduce``, and with ``reduce=metrics``; the time of 10⁵ cases on ``--workers`` workers
-    (CPU / workers + the overhead of (b)) and the bytes with and without ``reduce``.
+    ``reduce``, and with ``reduce=metrics``, and the bytes per case of a store (``out=``,
+    8 such cases) without ``reduce`` (``tip_only``) and with ``reduce=metrics``; the time of
+    10⁵ cases on ``--workers`` workers (CPU / workers + the overhead of (b)) and the bytes.
 
 Prints the figures and the machine's load (``os.getloadavg``) before and after.
 """
@@ -27,7 +28,9 @@ import argparse
 import os
 import pickle
 import statistics
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 import pipeflow as pf
@@ -103,12 +106,20 @@ def main(argv=None) -> int:
     cpu_case = statistics.median(cpu)
     b_tip = len(pickle.dumps(res, protocol=pickle.HIGHEST_PROTOCOL))
     b_red = len(pickle.dumps(metrics(res), protocol=pickle.HIGHEST_PROTOCOL))
+    with tempfile.TemporaryDirectory() as tip_store, tempfile.TemporaryDirectory() as metric_store:
+        eight = cases(8, 10.0)
+        pf.sweep(eight, out=tip_store)  # reduce=None: tip_only (t, tip, metrics)
+        pf.sweep(eight, out=metric_store, reduce=metrics)
+        d_tip, d_red = (sum(f.stat().st_size for f in Path(d).glob("part-*.nc")) / len(eight)
+                        for d in (tip_store, metric_store))
     n = 100_000
     t_ext = n * (cpu_case / args.workers + max(overhead, 0.0))
     print(f"(c) one case of 10 s: {cpu_case * 1e3:.1f} ms CPU; back per case: {b_tip:,d} bytes "
           f"(record=('tip',), no reduce), {b_red:,d} bytes (reduce=metrics)")
     print(f"    10^5 such cases on {args.workers} workers: about {t_ext:.0f} s ({t_ext / 3600:.2f} h); "
           f"{n * b_tip / 1e9:.1f} GB back without reduce, {n * b_red / 1e9:.3f} GB with reduce=metrics")
+    print(f"    a store (out=): {d_tip:,.0f} bytes per case without reduce (tip_only), {d_red:,.0f} with "
+          f"reduce=metrics: {n * d_tip / 1e9:.1f} GB and {n * d_red / 1e9:.3f} GB for 10^5 cases")
     print(load())
     return 0
 

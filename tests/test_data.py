@@ -370,7 +370,8 @@ class _RecordingExecutor(Executor):
 def test_grid_only_scalars_travel_back_from_the_executor():
     ex = _RecordingExecutor()
     ds = grid(PIPE, [22.0], [0.5, 1.0], [1.0], duration=0.3, executor=ex)
-    assert len(ex.returned) == 2
-    for value in ex.returned:
+    returned = [value for chunk in ex.returned for value in chunk]  # a task returns its chunk's values
+    assert len(returned) == 2
+    for value in returned:
         assert isinstance(value, dict) and all(isinstance(v, float) for v in value.values())
     assert not ds["failed"].any()

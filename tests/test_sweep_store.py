@@ -174,3 +174,15 @@ def test_a_sweep_killed_mid_way_leaves_a_store_that_resumes_running_only_the_res
     for sim, v in zip(cases, resumed, strict=True):
         assert stored[_store.case_key(sim)] == v
     assert math.isfinite(sum(v["frequency"] for v in resumed))
+
+
+def test_a_grid_with_a_store_runs_only_the_cells_it_does_not_hold(tmp_path):
+    pytest.importorskip("xarray")
+    first = pf.grid(sc.PIPE, [18.0, 22.0], [0.5], [0.0], duration=0.2, out=tmp_path)
+    assert len(pf.load_sweep(tmp_path)) == 2
+    # Q*/W = 0: Q* = 0 in eq. (21), so F = 0 and the cost Σ FᵀWF + YᵀQY = 0
+    np.testing.assert_array_equal(first["cost"].values, 0.0)
+    more = pf.grid(sc.PIPE, [18.0, 22.0], [0.5], [0.0, 6.0], duration=0.2, out=tmp_path)
+    assert len(pf.load_sweep(tmp_path)) == 4
+    assert more.sel(q_over_w=[0.0]).identical(first)
+    assert (more["cost"].sel(q_over_w=6.0).values > 0.0).all()

@@ -21,7 +21,7 @@ import secrets
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import Executor, Future
 from concurrent.futures import as_completed as _as_completed
 from concurrent.futures import wait as _wait_futures
@@ -188,12 +188,37 @@ def _run_case(sim: Simulation, reduce: Callable[[SimulationResult], Any] | None,
     return res if reduce is None else reduce(res)
 
 
-def _run_chunk(sims: list[Simulation], reduce: Callable[[SimulationResult], Any] | None,
-               cancel: Callable[[], bool] | None = None) -> list[Any]:
+class _Chunk:
+    """The cases of a chunk (or their values) as one object: Dask serialises a list argument
+    item by item, this as one pickle, in which the pipe the cases share is written (and
+    rebuilt on the worker) once."""
+
+    __slots__ = ("items",)
+
+    def __init__(self, items: list[Any]) -> None:
+        self.items = items
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_Chunk, (self.items,))
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter(self.items)
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+
+def _run_chunk(chunk: _Chunk, reduce: Callable[[SimulationResult], Any] | None,
+               cancel: Callable[[], bool] | None = None) -> _Chunk:
     """What an executor runs for a chunk: its cases through :func:`run_all` (in Rust, in
     parallel on the worker's cores, without the GIL), each reduced where it ran; a case that
     fails (or whose ``reduce`` raises) is its own :class:`_WorkerFailure`, the others of the
     chunk intact. KeyboardInterrupt once `cancel()` is True."""
+    return _Chunk(_run_cases(chunk.items, reduce, cancel))
+
+
+def _run_cases(sims: list[Simulation], reduce: Callable[[SimulationResult], Any] | None,
+               cancel: Callable[[], bool] | None) -> list[Any]:
     if cancel is not None and cancel():
         raise KeyboardInterrupt("the sweep was cancelled")
     try:
@@ -444,11 +469,11 @@ def sweep(
         with bar:
             bar.update(len(cases) - len(todo))
             for chunk in chunks:
-                futures[executor.submit(_run_chunk, [sims[i] for i in chunk], reduce, cancel)] = chunk
+                futures[executor.submit(_run_chunk, _Chunk([sims[i] for i in chunk]), reduce, cancel)] = chunk
             for fut in _as_completed(futures):
                 chunk = futures[fut]
                 try:
-                    values = fut.result()
+                    values = fut.result().items
                     keep = True
                 except Exception as err:  # noqa: BLE001 -- a lost worker is flagged, not raised (nor stored)
                     values = [_WorkerFailure(type(err).__name__, error_message(err), None)] * len(chunk)
@@ -486,6 +511,8 @@ def grid(
     duration: float,
     executor: Executor | None = None,
     progress: bool = False,
+    chunksize: int | None = None,
+    out: str | os.PathLike[str] | None = None,
     **options: Any,
 ) -> xarray.Dataset:
     """Scalar metrics over flow speed × actuator position × Q*/W, as an :class:`xarray.Dataset`.
@@ -510,6 +537,11 @@ def grid(
         Passed to :func:`pipeflow.sweep` (None: all cores in Rust).
     progress : bool
         Progress bar (per case).
+    chunksize : int or None
+        Cases per task, passed to :func:`pipeflow.sweep`.
+    out : str, os.PathLike or None
+        A store for the metrics of each case, passed to :func:`pipeflow.sweep`: a grid
+        started again with the same store runs only the cases it does not hold.
     **options
         ``w``, ``t_on``, ``max_moment``, ``law`` go to every :class:`pipeflow.Control`;
         anything else (``dt``, ``initial_tip_displacement``, ``formulation``, ``record``, …)
@@ -542,12 +574,13 @@ def grid(
              control=Control(actuators=(float(ai),), q_over_w=float(qi), **control_opts), **options)
         for vi, ai, qi in itertools.product(v, a, q)
     ]
-    out = sweep(cases, pipe=pipe, executor=executor, progress=progress, reduce=metrics)
+    items = sweep(cases, pipe=pipe, executor=executor, progress=progress, reduce=metrics, chunksize=chunksize,
+                  out=out)
     shape = (v.size, a.size, q.size)
     values = {name: np.full(len(cases), np.nan) for name, _, _ in _METRICS}
     failed = np.zeros(len(cases), dtype=bool)
     errors = [""] * len(cases)
-    for i, item in enumerate(out):
+    for i, item in enumerate(items):
         if isinstance(item, dict) and item.get("success", 0.0) == 1.0:
             for name in values:
                 values[name][i] = item[name]
