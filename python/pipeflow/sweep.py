@@ -143,6 +143,10 @@ class _Cancellation:
     def __reduce__(self) -> tuple[Any, ...]:
         return (_Cancellation, (self.path,))
 
+    def __dask_tokenize__(self) -> str:
+        """The handle's name in a Dask task's key: its file (unique to the sweep)."""
+        return self.path
+
     def __call__(self) -> bool:
         """Whether the sweep was cancelled."""
         if self.event.is_set():
@@ -191,7 +195,7 @@ def _run_case(sim: Simulation, reduce: Callable[[SimulationResult], Any] | None,
 class _Chunk:
     """The cases of a chunk (or their values) as one object: Dask serialises a list argument
     item by item, this as one pickle, in which the pipe the cases share is written (and
-    rebuilt on the worker) once."""
+    rebuilt on the worker) once; and it names the task without pickling it."""
 
     __slots__ = ("items",)
 
@@ -200,6 +204,12 @@ class _Chunk:
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (_Chunk, (self.items,))
+
+    def __dask_tokenize__(self) -> str:
+        """Dask names each task by a hash of its arguments, which for an object it does not
+        know means pickling it (twice, and unpickling it: ~1 ms per case). A chunk is never
+        the same task twice: a random name."""
+        return secrets.token_hex(16)
 
     def __iter__(self) -> Iterator[Any]:
         return iter(self.items)
