@@ -5,6 +5,9 @@ name, so both sides must use the same one."""
 
 from __future__ import annotations
 
+import os
+import time
+
 import numpy as np
 import pipeflow as pf
 
@@ -32,8 +35,13 @@ def ringing_frequency(t: np.ndarray, w: np.ndarray) -> float:
 
 
 def tip_start_and_frequency(result: pf.SimulationResult) -> dict[str, float]:
-    """Reduce: the tip w at t = 0 [m] and the ringing frequency of the tip w [Hz]."""
+    """Reduce: the tip w at t = 0 [m] and the ringing frequency of the tip w [Hz]. With
+    ``PIPEFLOW_TEST_REDUCE_DELAY`` set (seconds), it first waits that long: a sweep that a
+    test kills mid-way is then still running when it is killed, on any machine."""
     CALLS[0] += 1
+    delay = float(os.environ.get("PIPEFLOW_TEST_REDUCE_DELAY", "0") or 0.0)
+    if delay > 0.0:
+        time.sleep(delay)
     assert result.tip is not None
     w = result.tip[:, 1]
     return {"w0": float(w[0]), "frequency": ringing_frequency(result.t, w)}

@@ -147,7 +147,7 @@ print("finished")
 def test_a_sweep_killed_mid_way_leaves_a_store_that_resumes_running_only_the_rest(tmp_path):
     store, n = tmp_path / "store", 24
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]),
-               RAYON_NUM_THREADS="1")
+               RAYON_NUM_THREADS="1", PIPEFLOW_TEST_REDUCE_DELAY="0.05")  # 24 x 50 ms: killed mid-way
     p = subprocess.Popen([sys.executable, "-c", _KILLED_SWEEP, str(store), str(n)], env=env,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
