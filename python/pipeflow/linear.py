@@ -380,7 +380,7 @@ def flutter(pipe: Pipe, *, v_max: float = 100.0, resolution: float = DEFAULT_RES
     §3.5, Fig. 3.30) jumps, and has S-shaped segments where stability is lost, regained
     and lost again within Δu ≈ 0.1, so the search tracks every bending eigenvalue:
 
-    * **Scan** from zero speed with steps between Δu (``resolution``) and 10 Δu, in the
+    * **Scan** from zero speed with steps between Δu (``resolution``) and 40 Δu, in the
       dimensionless speed u = vL√(μf/EI) (Δv = Δu / (L√(μf/EI)) m/s for a pipe; 0.01 is
       0.0234 m/s for the paper's pipe). No eigenvalue's growth Re λ − 1e-9 |λ| may be
       predicted to cover more than half its distance to zero in one step, or deviate
@@ -405,9 +405,11 @@ def flutter(pipe: Pipe, *, v_max: float = 100.0, resolution: float = DEFAULT_RES
     The band method scans the same way, on the bending eigenvalues below a bound
     B = max(μf v² / √(EI m), |λ₄| at rest) plus two above it (the modes that can lose
     stability: the flow changes a mode at order one only below B), followed along the
-    speed by Newton's method on each eigenpair and refreshed by a shift-invert Arnoldi
-    solve at least every 50 coarse steps, whenever a tracked eigenvalue moved by half
-    the gap above B, or the continuation fails; the speed range is split where B
+    speed by Newton's method (with residual inverse iteration on one factorisation) on
+    each eigenpair, a failed check first answered by halving the step (at most three
+    times), and refreshed by a shift-invert Arnoldi solve at least every 500 Δu,
+    whenever a tracked eigenvalue moved by half the gap above B, or the shortest step
+    fails; the speed range is split where B
     doubles so that each part tracks only what its top speed needs
     (``pipe_core::linear::track``).
 

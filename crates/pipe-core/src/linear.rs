@@ -59,7 +59,7 @@
 //! stability, since the flow changes a mode at order one only below B (the continuum's
 //! flutter frequencies are ≈ 0.3 u², a third of B) — followed along s by Newton on each
 //! eigenpair (O(n) per step) and refreshed by a shift-invert Arnoldi solve of the k
-//! nearest the origin at least every [`REFRESH_STEPS`] coarse steps, whenever a tracked
+//! nearest the origin at least every [`REFRESH_SPAN`] resolutions, whenever a tracked
 //! eigenvalue has moved by half the gap between B and the set's top (a branch entering
 //! from above must cross that gap), or when the continuation fails a check; a refresh
 //! that finds fewer than two of the set above 1.25 B enlarges the set and restarts. The
@@ -158,8 +158,12 @@ pub const GROWTH_TOL: f64 = 1e-9;
 /// u = vL√(μf/EI): the smallest scan step, taken wherever a real part comes near zero.
 pub const DEFAULT_RESOLUTION: f64 = 0.01;
 /// Largest scan step as a multiple of the resolution (taken only where every bending
-/// eigenvalue is far from the imaginary axis relative to its motion).
-pub const COARSE_STEPS: f64 = 10.0;
+/// eigenvalue is far from the imaginary axis relative to its motion: the step control
+/// below sets the step elsewhere). 40 (was 10): on the β–u map of the report (44 searches
+/// at 12 elements, u ≤ 40) every boundary is the same to 1.5e-9 relative at 10, 40, 100
+/// and 400, in 44 % of the eigen-solves at 40; larger caps gain nothing (the step control
+/// binds).
+pub const COARSE_STEPS: f64 = 40.0;
 /// Relative tolerance on every refined crossing speed.
 pub const CROSSING_RTOL: f64 = 1e-9;
 /// Most scan steps a request may need at its resolution, ⌈limit / resolution⌉.
@@ -168,8 +172,8 @@ pub const MAX_SCAN_STEPS: usize = 1_000_000;
 pub const MAX_EIGEN_SOLVES: usize = 2_000_000;
 
 /// The band path refreshes its tracked set by a full solve at least every this many
-/// coarse steps ([`track`]).
-const REFRESH_STEPS: f64 = 50.0;
+/// resolutions of the scan ([`track`]).
+const REFRESH_SPAN: f64 = 500.0;
 /// Most segments of a band search (the first spans (0, limit / 2^(SEGMENTS−1)]).
 const SEGMENTS: usize = 6;
 /// Fraction of its distance to zero that an eigenvalue's growth may cover in one step.
@@ -1114,7 +1118,7 @@ fn scan_band(
             family.mu_f_v,
             family.mu_f_v2,
             end,
-            REFRESH_STEPS * h_max,
+            REFRESH_SPAN * h_min,
         );
         tracker.size_for(end, MAX_BAND_MODES)?;
         let sc = loop {
