@@ -44,7 +44,18 @@
 //!
 //! A branch entering the set from above the bound must cross the buffer (|λ| from
 //! |λ_k| down to B), and the buffer's modes move like it: before any tracked one has
-//! moved by half the gap there is a refresh, which sees the entering branch. At every
+//! moved by half the gap there is a refresh, which sees the entering branch. Why they
+//! move alike: above B a mode is a bending mode of wavenumber κ perturbed by the flow,
+//! ω² ≈ (EI κ⁴ − μf v² κ²)/m, so ω ≈ κ²√(EI/m) − μf v²/(2√(EI m)): the shift
+//! μf v²/(2√(EI m)) = B/2 (at the top speed) does not depend on the mode's order, and the
+//! Coriolis damping of such a mode is likewise of order μf v/m whatever κ. An untracked
+//! mode therefore moves by about what the buffer's top modes move, and it cannot reach B
+//! (a gap |λ_k| − B away) while they move by less than half the gap. How often this
+//! refreshes follows: about (B/2)/(gap/2) times per segment from the drift (a few), plus
+//! the backstop every 500 resolutions of the scan, plus the points where a check fails
+//! even after the halvings (near exceptional points, where a complex pair splits on the
+//! real axis). On the paper's pipe at 100 elements, 0–100 m/s: 30 refreshes for about
+//! 500 scan points. At every
 //! refresh the k nearest must keep at least BUFFER of them above 1.25 B (sorted by |λ|);
 //! when they do not, the set is too small: the tracker asks for a larger k and the
 //! search restarts with it ([`Tracker::take_enlarge`]).
