@@ -29,17 +29,14 @@ deformed state first) to split the forces by term. Prints:
 5. (not with ``--quick``) the frozen modes of the no-tip pipe at 24 m/s.
 
 ``--fixcheck TAG`` runs only the time-domain check of the fix the finding points to (the
-tangential Coriolis block, ``benches/axial_coriolis.patch``, not applied in this version):
-the tip-mass case at 10 and 20 elements, 6 s, Δt = 1 and 0.25 ms, ρ∞ = 0.9 and 0. Build a
-patched copy into a separate environment and run it there and with the unpatched build::
+tangential Coriolis block, ``model::element::axial_coriolis``, applied since): the tip-mass
+case at 10 and 20 elements, 6 s, Δt = 1 and 0.25 ms, ρ∞ = 0.9 and 0.
 
-    git apply benches/axial_coriolis.patch && python -m venv /tmp/venv-fix \
-        && /tmp/venv-fix/bin/pip install . && git apply -R benches/axial_coriolis.patch
-    /tmp/venv-fix/bin/python benches/axial_growth.py --fixcheck patched
-    python benches/axial_growth.py --fixcheck model
-
-About two seconds of CPU (the runs are 10-element ones); every number in the theory page's
-section "The axial oscillation behind heavy tips" comes from this script.
+The fix is applied: the consistent formulation's C now carries the axial Coriolis block, so
+sections 2 and 4 (time runs of the core) show the fixed model, and section 3 rebuilds the
+model before the fix by taking the block out of the core's C. The "before" numbers of the
+theory page's section "The axial oscillation behind heavy tips" were measured with this script
+on the build before the fix (commit 931901c, where the block was ``benches/axial_coriolis.patch``).
 """
 
 from __future__ import annotations
@@ -89,6 +86,8 @@ class Elements:
         self.m = mu * integrate(l, lambda n, nx, nxx, u, ux: np.outer(n, n) + np.outer(u, u))
         self.kp = integrate(l, lambda n, nx, nxx, u, ux: ei * np.outer(nxx, nxx) + ea * np.outer(ux, ux))
         self.cf = 2 * muf * v * integrate(l, lambda n, nx, nxx, u, ux: np.outer(n, nx))
+        #: the axial Coriolis block 2 μf v ∫ N_uᵀ N_u,x (in the core's consistent C since the fix)
+        self.ca = 2 * muf * v * integrate(l, lambda n, nx, nxx, u, ux: np.outer(u, ux))
         self.kf = muf * v * v * integrate(l, lambda n, nx, nxx, u, ux: np.outer(n, nxx))
         self.tip = pipe.tip_mass
         self.ea = ea
@@ -174,7 +173,7 @@ class Elements:
             for b in (0, 3):
                 t[b:b + 2, b:b + 2] = [[c[j], s[j]], [-s[j], c[j]]]
                 t[b + 2, b + 2] = 1
-            for g, loc in zip(mats, (self.m, self.cf, self.kp + self.kf), strict=False):
+            for g, loc in zip(mats, (self.m, self.cf + self.ca, self.kp + self.kf), strict=False):
                 g[3 * j:3 * j + 6, 3 * j:3 * j + 6] += t.T @ loc @ t
         mats[0][-3, -3] += self.tip
         mats[0][-2, -2] += self.tip
@@ -265,7 +264,7 @@ def most_axial(modes):
 def fixcheck(tag: str) -> None:
     """The tip-mass case at 10 and 20 elements, 6 s: amplitude and frequency of the last second
     (``limit_cycle``), max chord strain per second, the axial energy ratio and whether it warned.
-    Run it with the installed build and with one built from ``benches/axial_coriolis.patch``."""
+    (Before the fix it was run on the build with and without the patch that added the block.)"""
     for n in (10, 20):
         pipe = make_pipe(n)
         el = Elements(pipe, V)
@@ -365,12 +364,13 @@ def main() -> None:
     idx = np.searchsorted(r.t, np.linspace(tc[-3], tc[-2], 41)[:-1])
     print("\n3. Modes frozen at 40 configurations over one cycle of the ρ∞ = 0 orbit: the most stretch-dominated"
           "\n   mode in 100–250 Hz (Re λ > 0: it grows), min/mean/max over the cycle")
-    for name, kw in (("the model's M, C, K", {}), ("C = 0 (fluid stiffness kept)", dict(no_c=True)),
-                     ("C + axial Coriolis 2μf v∫N_uᵀN_u,x", dict(extra_c=c_axial))):
+    for name, kw in (("before the fix (C − axial Coriolis)", dict(extra_c=-c_axial)),
+                     ("C = 0 (fluid stiffness kept)", dict(no_c=True)),
+                     ("the model's C (axial Coriolis included)", {})):
         rows = np.array([most_axial(frozen_modes(el, pipe, V, r.displacement[k], **kw)) for k in idx])
         print(f"   {name:38s} Re λ {rows[:, 0].min():+6.2f} / {rows[:, 0].mean():+6.2f} / {rows[:, 0].max():+6.2f} 1/s,"
               f"  f {rows[:, 1].min():.0f}–{rows[:, 1].max():.0f} Hz, stretch share {rows[:, 2].min():.2f}–{rows[:, 2].max():.2f}")
-    straight = most_axial(frozen_modes(el, pipe, V, np.zeros_like(r.displacement[0]), extra_c=c_axial))
+    straight = most_axial(frozen_modes(el, pipe, V, np.zeros_like(r.displacement[0])))
     print(f"   straight pipe with the axial Coriolis: the axial mode {straight[1]:.1f} Hz, Re λ {straight[0]:+.2f} 1/s"
           " (without it: 0, the axial modes are undamped)")
     for form in ("consistent", "paper"):
@@ -380,11 +380,11 @@ def main() -> None:
             lo.append(np.linalg.eigvalsh(0.5 * (C + C.T))[0])
         _, C0, _ = pf.global_matrices(pipe, V, formulation=form)
         if form == "consistent":
-            full = [np.linalg.eigvalsh(0.5 * (C + C.T) + el.assemble(r.displacement[k], 0.5 * (c_axial + c_axial.T)))
+            full = [np.linalg.eigvalsh(0.5 * (C + C.T) - el.assemble(r.displacement[k], 0.5 * (c_axial + c_axial.T)))
                     for k in idx for _, C, _ in [pf.global_matrices(pipe, V, formulation=form,
                                                                     displacement=r.displacement[k])]]
-            print(f"   consistent + axial Coriolis: sym(C) over the cycle: smallest {min(x[0] for x in full):+.1e},"
-                  f" largest {max(x[-1] for x in full):.3f} kg/s (sym(C) = μf v on the tip's u and w: P = −μf v |ṙ(L)|² ≤ 0)")
+            print(f"   consistent before the fix (no axial Coriolis): smallest eigenvalue of sym(C) over the cycle "
+                  f"{min(x[0] for x in full):+.3f} kg/s")
         print(f"   {form} formulation: smallest eigenvalue of sym(C) [kg/s]: straight "
               f"{np.linalg.eigvalsh(0.5 * (C0 + C0.T))[0]:+.2e}, over the cycle {min(lo):+.3f} … {max(lo):+.3f}"
               f" (μf v = {muf * V:.3f})")
@@ -407,7 +407,7 @@ def main() -> None:
         mjv = el.spin(vl) @ el.m.T
         dth = np.stack([s, -c, 0 * s, -s, c, 0 * s], -1) / h[..., None]
         forces = {
-            "Coriolis": -glob(vl @ el.cf.T),
+            "Coriolis": -glob(vl @ (el.cf + el.ca).T),
             "centrifugal": -glob(db @ el.kf.T),
             # Ṁ Ḋ − ½ ∂(ḊᵀMḊ)/∂D: the inertia terms a Lagrangian model has and M D̈ omits
             "rotated mass": thd[..., None] * glob(mjv - el.spin(vl @ el.m.T))
@@ -421,7 +421,7 @@ def main() -> None:
         pw = {k: 1e3 * windows(np.einsum("tei,tei->t", vh, f), dt, 0.5, np.mean) for k, f in forces.items()}
         # the Coriolis quadratic form on the hf velocity against the continuum's −μf v |ṙ_hf(L)|²
         vhl = el.rot(c, s, vh)
-        q_model = -np.einsum("tei,ij,tej->t", vhl, el.cf, vhl)
+        q_model = -np.einsum("tei,ij,tej->t", vhl, el.cf + el.ca, vhl)
         q_cont = -muf * V * (vh[:, -1, 3] ** 2 + vh[:, -1, 4] ** 2)
         qm, qc = 1e3 * windows(q_model, dt, 0.5, np.mean), 1e3 * windows(q_cont, dt, 0.5, np.mean)
         print(f"   ρ∞ = {rho}:  from [s]" + "".join(f"{k:>14s}" for k in pw) + "   E_axial   −ẋ_hfᵀCẋ_hf  −μf v|ṙ_hf(L)|²")
@@ -439,7 +439,7 @@ def main() -> None:
         cab = 2 * bare.fluid_mass_per_length * 24.0 * integrate(elb.l, lambda n, nx, nxx, u, ux: np.outer(u, ux))
         print("\n5. No tip mass, 24 m/s, frozen modes over one cycle of the ρ∞ = 0 orbit (Δt = 1 ms), the most"
               " stretch-dominated mode in 100–250 Hz:")
-        for name, kw in (("the model's M, C, K", {}), ("C + axial Coriolis", dict(extra_c=cab))):
+        for name, kw in (("before the fix (C − axial Coriolis)", dict(extra_c=-cab)), ("the model's M, C, K", {})):
             rows = np.array([most_axial(frozen_modes(elb, bare, 24.0, rb.displacement[k], **kw)) for k in idx])
             print(f"   {name:38s} Re λ {rows[:, 0].min():+6.2f} / {rows[:, 0].mean():+6.2f} / {rows[:, 0].max():+6.2f} 1/s,"
                   f"  f {rows[:, 1].min():.0f}–{rows[:, 1].max():.0f} Hz")

@@ -343,10 +343,14 @@ def test_paper_scheme_diverges_at_24(pipe):
 # 6. formulations share the linear problem
 # ---------------------------------------------------------------------------------------
 @pytest.mark.parametrize("v", [0.0, 18.0, 22.0])
-def test_formulations_share_linear_matrices(pipe, v):
+def test_formulations_share_the_linear_bending_problem(pipe, v):
     """At θ = 0 the paper's boundary terms telescope: both formulations assemble the same
-    M, C, K, hence the same linear eigenvalues (pf.modes takes no formulation)."""
-    for a, b in zip(pf.global_matrices(pipe, v, formulation="paper"), pf.global_matrices(pipe, v, formulation="consistent"), strict=False):
+    M and K, and the same C on the bending DOFs, hence the same bending eigenvalues and
+    critical speeds; the consistent C adds the axial Coriolis term on the axial DOFs only
+    (pf.modes takes no formulation: it uses the consistent, default scheme's, matrices)."""
+    (mp, cp, kp), (mc, cc, kc) = (pf.global_matrices(pipe, v, formulation=f) for f in ("paper", "consistent"))
+    axial = np.arange(len(mp)) % 3 == 0
+    for a, b in ((mp, mc), (kp, kc), (cp[~axial][:, ~axial], cc[~axial][:, ~axial]), (cp[axial][:, ~axial], cc[axial][:, ~axial])):
         scale = max(np.abs(b).max(), np.finfo(float).tiny)
         assert np.abs(a - b).max() <= 1e-12 * scale
 

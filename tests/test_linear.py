@@ -258,19 +258,38 @@ def test_global_matrices_match_numpy_reference(props, formulation):
         assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b)), name
 
 
-def test_paper_and_consistent_linear_matrices_equal():
-    """The per-element inflow/outflow terms cancel after assembly with the free-end correction."""
+def _axial_coriolis_assembled(n_el, v):
+    """2 mu_f v int u^T u_x over the pipe in closed form (linear u): mu_f v (u_{k+1} - u_{k-1})
+    on the u of node k, mu_f v (u_n - u_{n-1}) at the tip (free DOFs of nodes 1..n)."""
+    out = np.zeros((3 * n_el, 3 * n_el))
+    for k in range(1, n_el + 1):
+        row = 3 * (k - 1)
+        if k > 1:
+            out[row, row - 3] = -MU_F * v
+        if k < n_el:
+            out[row, row + 3] = MU_F * v
+        else:
+            out[row, row] = MU_F * v
+    return out
+
+
+def test_paper_and_consistent_linear_matrices_differ_by_the_axial_coriolis_term():
+    """The per-element inflow/outflow terms cancel after assembly with the free-end correction:
+    M, K and the bending part of C are the same; the consistent C adds the continuum's axial
+    Coriolis term 2 mu_f v u_t,x (the paper's (A6) acts on w only)."""
     p = paper_pipe(n_elements=10)
     for v in (0.0, 7.5, 22.0):
-        for a, b in zip(pf.global_matrices(p, v, formulation="paper"), pf.global_matrices(p, v, formulation="consistent"), strict=False):
+        (mp, cp, kp), (mc, cc, kc) = (pf.global_matrices(p, v, formulation=f) for f in ("paper", "consistent"))
+        for a, b in ((mp, mc), (kp, kc), (cp + _axial_coriolis_assembled(10, v), cc)):
             assert np.max(np.abs(a - b)) <= 1e-12 * max(np.max(np.abs(b)), 1e-300)
 
 
 def test_fluid_terms_equal_whole_pipe_integrals(props):
-    """C = 2 mu_f v int N^T N_x, K(v) - K(0) = mu_f v^2 int N^T N_xx over the pipe.
+    """C = 2 mu_f v int (N^T N_x + U^T U_x), K(v) - K(0) = mu_f v^2 int N^T N_xx over the pipe.
 
-    The integrals are the reference's "consistent" matrices (no boundary terms).
-    By parts, C + C^T = 2 mu_f v N^T N at the tip: only the tip-w diagonal entry.
+    The integrals are the reference's "consistent" matrices (no boundary terms), the
+    default scheme's. By parts, C + C^T = 2 mu_f v (N^T N + U^T U) at the tip: the tip-w
+    and tip-u diagonal entries only (the continuum's power -mu_f v |r_t(L)|^2).
     """
     v = 22.0
     p = paper_pipe(n_elements=10)
@@ -281,11 +300,37 @@ def test_fluid_terms_equal_whole_pipe_integrals(props):
     assert np.max(np.abs(C - Ci)) <= 1e-12 * np.max(np.abs(Ci))
     assert np.max(np.abs((K - K0) - (Ki - Ki0))) <= 1e-12 * np.max(np.abs(Ki - Ki0))
     S = C + C.T
-    tip_w = 3 * 10 - 2  # free DOFs (u, w, theta) of nodes 1..10
+    tip_u, tip_w = 3 * 10 - 3, 3 * 10 - 2  # free DOFs (u, w, theta) of nodes 1..10
     expected = np.zeros_like(S)
-    expected[tip_w, tip_w] = 2 * MU_F * v
+    expected[tip_w, tip_w] = expected[tip_u, tip_u] = 2 * MU_F * v
     assert np.max(np.abs(S - expected)) <= 1e-12 * np.max(np.abs(C))
     assert S[tip_w, tip_w] == pytest.approx(2 * MU_F * v, rel=1e-12)
+    assert S[tip_u, tip_u] == pytest.approx(2 * MU_F * v, rel=1e-12)
+
+
+def test_axial_modes_decay_at_the_continuum_rate_of_the_axial_coriolis_term():
+    """The straight rod with the fluid's axial Coriolis force, mu u_tt + 2 mu_f v u_tx - EA u_xx = 0,
+    u(0) = 0, u_x(L) = 0: with s = sqrt(mu_f^2 v^2 + EA mu) its eigenvalues are
+    lambda_k = EA / (2 s L) (ln((s - mu_f v) / (s + mu_f v)) + i pi (2k + 1)), every mode decaying
+    at the same rate (the axial momentum that leaves with the flow). pf.eigenvalues' axial
+    modes (40 elements, 22 m/s) have it; without the term (the paper's (A6)) they are undamped."""
+    p = paper_pipe(n_elements=40)
+    v = 22.0
+    lam = pf.eigenvalues(p, v)
+    ax = np.sort_complex(lam[pf.axial_flags(p, v) & (lam.imag > 0)])
+    EA = E * math.pi * (R_O**2 - R_I**2)
+    s = math.sqrt((MU_F * v) ** 2 + EA * MU)
+    k = np.arange(3)
+    want = EA / (2 * s * L) * (math.log((s - MU_F * v) / (s + MU_F * v)) + 1j * math.pi * (2 * k + 1))
+    got = ax[np.argsort(ax.imag)][:3]
+    print(f"\n[axial] continuum {want}\n        pipeflow  {got}")
+    # the first mode within 1e-3 (measured 2.6e-4 in Re, 6e-5 in Im); the mesh error grows as
+    # ((2k + 1)/n)^2: the first three within 1e-2 (measured 6.5e-3 in Re at k = 2)
+    assert got[0].real == pytest.approx(want[0].real, rel=1e-3)
+    assert got[0].imag == pytest.approx(want[0].imag, rel=1e-3)
+    assert np.allclose(got.real, want.real, rtol=1e-2)
+    assert np.allclose(got.imag, want.imag, rtol=1e-2)
+    assert want.real[0] < -10.0  # a real damping, not rounding
 
 
 def _reference_without_free_end(props, n_el, v):
@@ -329,7 +374,7 @@ def test_free_end_terms_are_required_for_stability(props):
     assert not np.any(growing(lam))
 
     v = 10.0
-    M, C, K = pf.global_matrices(p, v)
+    M, C, K = pf.global_matrices(p, v, formulation="paper")
     Mr, Cr, Kr = _reference_without_free_end(props, n_el, v)
     tip_w, tip_th = 3 * n_el - 2, 3 * n_el - 1
     dC = np.zeros_like(C)
@@ -450,14 +495,16 @@ def test_element_matrices_recovered_from_pipeflow():
 
 @pytest.mark.parametrize("n_elements", [10, 40])
 @pytest.mark.parametrize("v", [22.0, 30.0])
-def test_axial_modes_exactly_neutral(n_elements, v):
+def test_axial_modes_decay_with_the_flow_and_never_grow(n_elements, v):
+    """The axial modes are decoupled from the bending ones and damped by the fluid's axial
+    Coriolis term: every one decays (at v = 0 they are neutral), the slowest at the
+    continuum rod's rate (see test_axial_modes_decay_at_the_continuum_rate_of_the_axial_coriolis_term)."""
     m = pf.modes(paper_pipe(n_elements=n_elements), v)
     ax = m.eigenvalues[m.is_axial]
     assert ax.size == n_elements
-    assert np.all(np.abs(ax.real) <= REL_NEUTRAL * np.abs(ax))
-    # the axial frequencies do not depend on the flow (decoupled, no fluid axial terms)
+    assert np.all(ax.real < -REL_NEUTRAL * np.abs(ax))
     ax0 = pf.modes(paper_pipe(n_elements=n_elements), 0.0)
-    np.testing.assert_allclose(np.sort(ax.imag), np.sort(ax0.eigenvalues[ax0.is_axial].imag), rtol=1e-9)
+    assert np.all(np.abs(ax0.eigenvalues[ax0.is_axial].real) <= REL_NEUTRAL * np.abs(ax0.eigenvalues[ax0.is_axial]))
     # above the critical speed the growing modes are bending modes only
     assert np.any(growing(m.eigenvalues))
     assert not np.any(growing(m.eigenvalues) & m.is_axial)

@@ -19,8 +19,14 @@ Model (paper section 2 and Appendix)
   ``c_f = 2 mu_f v int N^T N_x - mu_f v [N^T N]_0^l``,
   ``k_f = mu_f v^2 int N^T N_xx - mu_f v^2 [N^T N_x]_0^l``; at the free end the
   outflow term is added back ("paper" formulation).  The "consistent"
-  formulation drops all boundary terms.  All integrals use exact 5-point
-  Gauss-Legendre quadrature.
+  formulation drops all boundary terms and takes the fluid's inertia from the
+  continuum: the fluid particle at s moves with r_t + v r_s, so its inertia
+  force per length is -mu_f (r_tt + 2 v r_ts + v^2 r_ss), on *both*
+  components of r = (x + u, w) in the element's frame.  The weak form on the
+  element is c = 2 mu_f v (int N^T N_x + int U^T U_x) (the Coriolis term on w
+  and on u) and k_f = mu_f v^2 (int N^T N_xx + int U^T U_xx), whose axial part
+  is zero for the linear U.  All integrals use exact 5-point Gauss-Legendre
+  quadrature.
 * Large rotations by successive co-ordinate transformation (2a)-(2b):
   ``M = sum T_j^T m T_j`` etc., with ``T_j`` built from the current chord angle
   of element ``j``, and the fictitious loads (A7) ``R_f = sum T_j^T f_lj``.
@@ -151,6 +157,10 @@ def element_matrices(l, EI, EA, mu_p, mu_f, v, formulation, kv_ratio=0.0, c_ext=
     and an external viscous drag c_ext [N s/m^2] acting on the absolute velocity in
     both directions gives c_ext * int(N^T N + U^T U).
 
+    ``formulation="consistent"``: the continuum's Coriolis force -2 mu_f v r_ts acts on
+    the axial velocity too, c = 2 mu_f v (int N^T N_x + int U^T U_x); its power on the
+    whole pipe is -mu_f v |r_t(L)|^2 <= 0 (the momentum leaving with the flow).
+
     Returns dict with ``m``, ``c``, ``k_p``, ``k_f``, ``free_end_c`` and
     ``free_end_k`` (corrections added to the last element only).
     """
@@ -180,6 +190,8 @@ def element_matrices(l, EI, EA, mu_p, mu_f, v, formulation, kv_ratio=0.0, c_ext=
         k_f = k_f - mu_f * v**2 * (NNx_l - NNx_0)
         free_end_c = mu_f * v * NN_l
         free_end_k = mu_f * v**2 * NNx_l
+    else:
+        c = c + 2.0 * mu_f * v * integ(U, U_x)
     c = c + kv_ratio * k_p + c_ext * (integ(N, N) + integ(U, U))
     return {"m": m, "c": c, "k_p": k_p, "k_f": k_f,
             "free_end_c": free_end_c, "free_end_k": free_end_k}

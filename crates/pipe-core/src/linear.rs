@@ -251,7 +251,7 @@ fn sort_key(a: &c64, b: &c64) -> std::cmp::Ordering {
 /// All eigenvalues with their mode shapes and an axial flag.
 pub fn modes(section: &Section) -> Result<Modes> {
     check_size(section)?;
-    let model = Model::new(*section, Formulation::Paper);
+    let model = Model::new(*section, Formulation::LINEAR);
     let (m, c, k) = model.linear_matrices();
     let l = cholesky(&m)?;
     let a = scaled_state_matrix(&sandwich(&l, &k), &sandwich(&l, &c));
@@ -330,7 +330,7 @@ fn pick(x: &Mat<f64>, keep: &[usize]) -> Mat<f64> {
 /// Eigenvalues (Im λ ≥ 0) of the DOFs selected by `keep`.
 fn block_eigenvalues(section: &Section, keep: impl Fn(usize) -> bool) -> Result<Vec<c64>> {
     check_size(section)?;
-    let model = Model::new(*section, Formulation::Paper);
+    let model = Model::new(*section, Formulation::LINEAR);
     let (m, c, k) = model.linear_matrices();
     let keep: Vec<usize> = (0..section.n_dof()).filter(|&i| keep(i)).collect();
     let l = cholesky(&pick(&m, &keep))?;
@@ -508,7 +508,7 @@ impl Pencil {
             mu_f_v2: 0.0,
             ..family.base
         };
-        let (m, c0, k0) = Model::new(rest, Formulation::Paper).linear_matrices();
+        let (m, c0, k0) = Model::new(rest, Formulation::LINEAR).linear_matrices();
         // the fluid terms alone (EI = EA = 0, no extras): exact, no difference of large numbers
         let flow = Section {
             ei: 0.0,
@@ -518,7 +518,7 @@ impl Pencil {
             extras: crate::model::params::Extras::default(),
             ..family.base
         };
-        let (_, c1, k2) = Model::new(flow, Formulation::Paper).linear_matrices();
+        let (_, c1, k2) = Model::new(flow, Formulation::LINEAR).linear_matrices();
         let l = cholesky(&pick(&m, &keep))?;
         Ok(Pencil {
             x0: sandwich(&l, &pick(&k0, &keep)),

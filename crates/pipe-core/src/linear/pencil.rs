@@ -85,8 +85,8 @@ impl BandPencil {
             extras: Extras::default(),
             ..*base
         };
-        let [m, c0, k0] = assemble(&Model::new(rest, Formulation::Paper), true);
-        let [_, c1, k2] = assemble(&Model::new(flow, Formulation::Paper), false);
+        let [m, c0, k0] = assemble(&Model::new(rest, Formulation::LINEAR), true);
+        let [_, c1, k2] = assemble(&Model::new(flow, Formulation::LINEAR), false);
         let l = base.element_length();
         let scale: Vec<f64> = (0..2 * base.n_elements)
             .map(|i| if i % 2 == 0 { 1.0 } else { 1.0 / l })

@@ -12,10 +12,17 @@
 //! Two formulations of the fluid terms under large rotation:
 //! - [`Formulation::Paper`]: (A6) per element with inflow/outflow terms plus the free-end
 //!   outflow terms on the last element; fictitious load (A7) only.
-//! - [`Formulation::Consistent`]: per element $c = 2\mu_f v\int N^TN_x$,
+//! - [`Formulation::Consistent`]: per element $c = 2\mu_f v\int N^TN_x$ plus the axial
+//!   Coriolis block $2\mu_f v\int N_u^TN_{u,x}$ ([`element::axial_coriolis`]: the
+//!   continuum's 2μf v ∂ṙ/∂s on both components of the velocity),
 //!   $k_f = \mu_f v^2\int N^TN_{xx}$, no inflow/outflow terms anywhere, each rotated by its
 //!   own T_j; fictitious load (A7) + $k_f\,d_{rigid}(\theta_j)$, so that a rigidly rotated
-//!   straight pipe carries no load. Both assemble to the same linear matrices at θ = 0.
+//!   straight pipe carries no load. Its Coriolis term is dissipative in every configuration
+//!   (symmetric part μf v on the tip's u and w).
+//!
+//! At θ = 0 both assemble the same M and K, and the same C on the bending DOFs: they differ
+//! only by the axial Coriolis block, which the paper leaves out (its axial modes are
+//! undamped). The linear analyses linearise [`Formulation::LINEAR`], the consistent one.
 
 use crate::dense::Dense;
 use crate::error::Error;
@@ -40,9 +47,19 @@ named_enum! {
         /// The paper's scheme: (A6) with inflow/outflow and free-end terms, (A7) loads.
         #[default]
         Paper = "paper",
-        /// Fluid matrices without boundary terms; fictitious load includes k_f d_rigid.
+        /// Fluid matrices without boundary terms, the Coriolis term on the axial velocity
+        /// too; fictitious load includes k_f d_rigid.
         Consistent = "consistent",
     }
+}
+
+impl Formulation {
+    /// The formulation whose straight-pipe matrices the linear analyses use
+    /// ([`crate::linear`], the band pencil, the searches): the consistent one, the default
+    /// scheme's, so that the eigenvalues are those of the model the default time step
+    /// integrates. Its bending blocks equal the paper formulation's (critical speeds and
+    /// bending modes are the same); its axial modes carry the axial Coriolis damping.
+    pub const LINEAR: Formulation = Formulation::Consistent;
 }
 
 /// The local matrices of one element (constant in its own frame).
@@ -88,7 +105,10 @@ impl FluidBasis {
             vec![element::fluid_damping(l, 1.0, boundary); n],
             vec![element::fluid_stiffness(l, 1.0, boundary); n],
         );
-        if boundary {
+        if !boundary {
+            let ca = element::axial_coriolis(l, 1.0);
+            dc.iter_mut().for_each(|c| *c = axpy(c, 1.0, &ca));
+        } else {
             dc[n - 1] = axpy(&dc[n - 1], 1.0, &element::free_end_damping(l, 1.0));
             dk[n - 1] = axpy(&dk[n - 1], 1.0, &element::free_end_stiffness(l, 1.0));
         }
@@ -167,6 +187,9 @@ impl Model {
         let kp = element::pipe_stiffness(l, section.ea, section.ei);
         let boundary = formulation == Formulation::Paper;
         let mut c = element::fluid_damping(l, section.mu_f_v, boundary);
+        if !boundary {
+            c = axpy(&c, 1.0, &element::axial_coriolis(l, section.mu_f_v));
+        }
         if x.kv_ratio != 0.0 {
             c = axpy(&c, x.kv_ratio, &kp);
         }
@@ -754,13 +777,28 @@ mod tests {
     }
 
     /// Assembled fluid terms equal C_f = 2μf v∫NᵀN_x, K_f = μf v²∫NᵀN_xx over the whole
-    /// pipe (the consistent formulation assembles those integrals directly).
+    /// pipe (the consistent formulation assembles those integrals directly, and the axial
+    /// Coriolis 2μf v∫u_xᵀu: μf v (u_{k+1} − u_{k−1}) on the u of node k, μf v (u_n − u_{n−1})
+    /// at the tip, in closed form).
     #[test]
     fn paper_fluid_terms_assemble_to_whole_pipe_integrals() {
         let sec = Pipe::lin_tsai_1997().section(22.0);
         let (_, cp, kp) = Model::new(sec, Formulation::Paper).linear_matrices();
         let (_, cc, kc) = Model::new(sec, Formulation::Consistent).linear_matrices();
-        let dc = &cp - &cc;
+        let n = sec.n_elements;
+        let mut axial = Mat::<f64>::zeros(3 * n, 3 * n);
+        for k in 1..=n {
+            let u = |node: usize| 3 * node - 3;
+            if k > 1 {
+                axial[(u(k), u(k - 1))] = -sec.mu_f_v;
+            }
+            if k < n {
+                axial[(u(k), u(k + 1))] = sec.mu_f_v;
+            } else {
+                axial[(u(k), u(k))] = sec.mu_f_v;
+            }
+        }
+        let dc = &cc - &cp - &axial;
         let dk = &kp - &kc;
         assert!(max_abs(&dc) <= 1e-12 * max_abs(&cc));
         assert!(max_abs(&dk) <= 1e-12 * max_abs(&kc));

@@ -370,6 +370,26 @@ pub fn fluid_damping(l: f64, mu_f_v: f64, boundary: bool) -> Mat6 {
     out
 }
 
+/// The axial (tangential) part of the fluid's Coriolis force, beyond the paper (whose (A6)
+/// acts on w only): $2\mu_f v\int N_u^TN_{u,x}$ on the element's axial DOFs, the weak form of
+/// 2μf v ∂u̇/∂x, the chord component of the continuum's 2μf v ∂ṙ/∂s. In closed form
+/// μf v [[−1, 1], [−1, 1]] on (u₁, u₂): assembled over the pipe its symmetric part is μf v on
+/// the tip's u alone, the axial momentum that leaves with the flow. With it the consistent
+/// formulation's Coriolis term is dissipative in every configuration (power −μf v |ṙ(L)|²);
+/// without it, on a bent pipe, the transverse terms of neighbouring elements (normal to two
+/// different chords) no longer cancel at the nodes and pump the first axial mode (see the
+/// theory page, "The axial oscillation behind heavy tips").
+pub fn axial_coriolis(l: f64, mu_f_v: f64) -> Mat6 {
+    let g = integrate(l, |xi| linear(l, xi));
+    let mut out = ZERO6;
+    for i in 0..6 {
+        for j in 0..6 {
+            out[i][j] = 2.0 * mu_f_v * g[i][j];
+        }
+    }
+    out
+}
+
 /// Fluid (centrifugal) stiffness (A6): $\mu_f v^2\int N^TN_{xx} - \mu_f v^2[N^TN_x]_0^l$.
 /// With `boundary = false` the inflow/outflow term is left out.
 pub fn fluid_stiffness(l: f64, mu_f_v2: f64, boundary: bool) -> Mat6 {
@@ -463,6 +483,21 @@ mod tests {
             }
         }
         t
+    }
+
+    /// 2μf v∫N_uᵀN_u,x = μf v [[−1, 1], [−1, 1]] on (u₁, u₂) (linear N_u: ∫N_u,i dx = l/2,
+    /// N_u,x = ∓1/l), zero on every bending DOF; its symmetric part is μf v diag(−1, 1), the
+    /// axial momentum flux in and out of the element.
+    #[test]
+    fn axial_coriolis_closed_form() {
+        let (l, mu_f_v) = (0.06858, 0.62);
+        let c = axial_coriolis(l, mu_f_v);
+        let mut want = ZERO6;
+        want[0][0] = -mu_f_v;
+        want[0][3] = mu_f_v;
+        want[3][0] = -mu_f_v;
+        want[3][3] = mu_f_v;
+        assert!(close(&c, &want, 1e-15), "{c:?}");
     }
 
     #[test]
