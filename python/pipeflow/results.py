@@ -159,9 +159,19 @@ class Diagnostics:
         else:
             remedy = ("use the accurate scheme (scheme=\"accurate\": generalized-α with Newton iterations) or a "
                       "smaller dt")
+        if scheme == "accurate":
+            # measured (benches/axial_matrix.py): ρ∞ = 0 lowers the ratio of every warning run
+            # of the default scheme (0.0144 → 0.0016 with a 10 % tip at 26 m/s, 10 el; 0.0568 →
+            # 0.0101 at 30 m/s, 20 el; 0.0128 → 0.0069 with a tip actuator at Q*/W = 6), a
+            # smaller dt does not (0.0128 → 0.0127; 0.047 → 0.122 with a 30 % tip at 15 m/s)
+            axial_remedy = ("damp it numerically with generalized-α at rho_inf=0 (scheme=\"custom\", "
+                            "formulation=\"consistent\", integrator=\"generalized_alpha\", rho_inf=0, iterations=4, "
+                            "corrector=\"newton\"); a smaller dt does not help")
+        else:
+            axial_remedy = remedy
         if self.axial_energy_ratio > AXIAL_ENERGY_LIMIT:
             out.append(f"axial strain energy is {self.axial_energy_ratio:.3g} of the bending and kinetic energy "
-                       f"(limit {AXIAL_ENERGY_LIMIT:g}; physically ~1e-3): a parasitic axial oscillation; {remedy}")
+                       f"(limit {AXIAL_ENERGY_LIMIT:g}; physically ~1e-3): a parasitic axial oscillation; {axial_remedy}")
         if self.high_frequency_share > HIGH_FREQUENCY_LIMIT:
             out.append(f"{self.high_frequency_share:.3g} of the response energy lies above a quarter of the sampling "
                        f"rate (limit {HIGH_FREQUENCY_LIMIT:g}): unresolved high-frequency motion; {remedy}")

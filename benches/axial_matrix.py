@@ -1,0 +1,149 @@
+"""The default scheme over the model options: periodic, converged, and without a warning?
+
+    python benches/axial_matrix.py [--duration 8] [--cases tip10,control,...]
+
+The matrix of the default scheme (consistent formulation with the axial Coriolis term,
+generalized-α ρ∞ = 0.9, Newton) that the axial growth behind heavy tips was about: the paper's
+pipe (``pf.Pipe.lin_tsai_1997``) with a tip mass of 0, 10 and 30 % of (μp + μf)L, hanging and
+standing under its weight, with Kelvin–Voigt damping (E* = 2e4 Pa·s), at speeds from just above
+its own critical speed to 30 m/s; and the 10 %-tip pipe, and the bare pipe, under the paper's
+instantaneous optimal control with a tip actuator at Q*/W = 1 … 6 (W = 1). Every case runs from
+the default 0.05 m static start at 10, 20 and 40 elements with Δt = 1 ms, and at 20 elements
+with Δt = 0.5 ms.
+
+Per case and mesh the table prints: the tip amplitude max |w| over the last second [mm] and
+the cycle's frequency [Hz] (``pipeflow.analysis.limit_cycle``); "per" the change of the
+amplitude from the second-to-last to the last second [%] (periodic: ≤ 0.2 %); "mesh" the
+change from n to 2n elements [%]; "Δt" the change from Δt = 1 ms to 0.5 ms at 20 elements
+[%]; the diagnostics' axial energy ratio and whether the run raised a
+``pipeflow.NumericalWarning`` (or diverged). Controlled runs decay to rest: their amplitude is
+max |w| over the last second, and no frequency or periodicity is given.
+
+The EXUDYN reference (ALE-ANCF cable, see ``benches/vs_exudyn.py`` for the model) of the
+10 %-tip case at 19.5 m/s, 0.104 m and 13.0 Hz at 16 and 32 elements, is printed beside it.
+A few seconds of CPU per case (``--duration`` 8 s by default).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import pipeflow as pf
+from pipeflow.analysis import limit_cycle
+
+#: EXUDYN 1.13.6, ALE-ANCF cable (ALECable2D), 16 and 32 elements, tip mass 10 % of
+#: (μp + μf)L, 19.5 m/s: the limit cycle's amplitude [m] and frequency [Hz]
+EXUDYN_TIP10 = (0.104, 13.0)
+
+
+def pipe(n: int, tip: float = 0.0, **kw) -> pf.Pipe:
+    """The paper's pipe at n elements with a tip mass of `tip` (μp + μf)L."""
+    base = pf.Pipe.lin_tsai_1997(n_elements=n)
+    mu = base.pipe_mass_per_length + base.fluid_mass_per_length
+    return pf.Pipe.lin_tsai_1997(n_elements=n, tip_mass=tip * mu * base.length, **kw)
+
+
+@dataclass
+class Case:
+    label: str
+    tip: float
+    speeds: tuple[float, ...]
+    pipe_kw: dict = field(default_factory=dict)
+    sim_kw: dict = field(default_factory=dict)
+    controlled: bool = False
+
+
+def cases(v_cr: dict[str, float]) -> dict[str, list[Case]]:
+    def above(key, *vs):
+        return (round(v_cr[key] + 0.3, 1), *vs)
+
+    kv = dict(internal_damping=2e4)
+    return {
+        "tip0": [Case("no tip", 0.0, above("tip0", 24.0, 26.0, 30.0))],
+        "tip10": [Case("tip 10 %", 0.1, (18.5, 19.0, 19.5, 21.0, 24.0, 26.0, 30.0))],
+        "tip30": [Case("tip 30 %", 0.3, above("tip30", 10.0, 12.0, 15.0, 22.0, 30.0))],
+        "gravity": [Case("hanging", 0.0, above("hanging", 26.0, 30.0), dict(orientation="hanging")),
+                    Case("standing", 0.0, above("standing", 26.0, 30.0), dict(orientation="standing")),
+                    Case("hanging, tip 10 %", 0.1, (above("hanging10")[0], 22.0, 26.0), dict(orientation="hanging"))],
+        "kv": [Case("Kelvin-Voigt", 0.0, above("kv", 26.0, 30.0), kv),
+               Case("Kelvin-Voigt, tip 10 %", 0.1, (19.5, 22.0, 26.0), kv)],
+        "control": [Case(f"tip actuator Q*/W = {q:g}", tip, (22.0,),
+                         sim_kw=dict(control=pf.Control(actuators=(1.0,), q_over_w=q)), controlled=True)
+                    for tip in (0.0, 0.1) for q in (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)],
+    }
+
+
+def run(p: pf.Pipe, v: float, duration: float, dt: float, sim_kw: dict):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            r = pf.simulate(p, v, duration, dt=dt, record=("tip",), progress=False, **sim_kw)
+        except pf.DivergenceError:
+            return None, True
+    return r, any(issubclass(w.category, pf.NumericalWarning) for w in caught)
+
+
+def measure(r, controlled: bool):
+    """(amplitude [m], frequency [Hz] or nan, change second-to-last → last second [%] or nan)."""
+    t, w = r.t, r.tip_displacement
+    last = np.abs(w[t > t[-1] - 1.0]).max()
+    if controlled:
+        return last, float("nan"), float("nan")
+    lc = limit_cycle(r, window=1.0)
+    prev = np.abs(w[(t > t[-1] - 2.0) & (t <= t[-1] - 1.0)]).max()
+    return lc.amplitude, lc.frequency, 100 * abs(lc.amplitude / prev - 1)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--duration", type=float, default=8.0)
+    ap.add_argument("--cases", default="tip0,tip10,tip30,gravity,kv,control")
+    args = ap.parse_args()
+    t0 = time.process_time()
+    v_cr = {
+        "tip0": pf.critical_flow_speed(pipe(40)),
+        "tip30": pf.critical_flow_speed(pipe(40, 0.3)),
+        "hanging": pf.critical_flow_speed(pipe(40, orientation="hanging")),
+        "standing": pf.critical_flow_speed(pipe(40, orientation="standing")),
+        "hanging10": pf.critical_flow_speed(pipe(40, 0.1, orientation="hanging")),
+        "kv": pf.critical_flow_speed(pipe(40, internal_damping=2e4)),
+    }
+    print("critical speeds (40 el) [m/s]: " + ", ".join(f"{k} {v:.2f}" for k, v in v_cr.items())
+          + f", tip10 {pf.critical_flow_speed(pipe(40, 0.1)):.2f}")
+    print(f"{'case':30s} {'v':>5s} {'n':>3s} {'amp [mm]':>9s} {'f [Hz]':>7s} {'per %':>6s} {'mesh %':>7s} "
+          f"{'Δt %':>6s} {'ratio':>7s} warned")
+    bad = 0
+    for key in args.cases.split(","):
+        for c in cases(v_cr)[key]:
+            for v in c.speeds:
+                res = {}
+                for n, dt in ((10, 1e-3), (20, 1e-3), (40, 1e-3), (20, 5e-4)):
+                    r, warned = run(pipe(n, c.tip, **c.pipe_kw), v, args.duration, dt, c.sim_kw)
+                    res[n, dt] = (None if r is None else measure(r, c.controlled), warned,
+                                  None if r is None else r.diagnostics.axial_energy_ratio)
+                for n in (10, 20, 40):
+                    m, warned, ratio = res[n, 1e-3]
+                    ok = m is not None and not warned and (c.controlled or m[2] <= 0.2)
+                    bad += not ok
+                    if m is None:
+                        print(f"{c.label:30s} {v:5.1f} {n:3d}   diverged")
+                        continue
+                    nxt = res.get((2 * n, 1e-3), (None,))[0]
+                    mesh = f"{100 * abs(nxt[0] / m[0] - 1):7.2f}" if nxt else " " * 7
+                    half = res[20, 5e-4][0]
+                    dtc = f"{100 * abs(half[0] / m[0] - 1):6.2f}" if (n == 20 and half) else " " * 6
+                    ref = ""
+                    if c.tip == 0.1 and v == 19.5 and not c.pipe_kw:
+                        ref = (f"  EXUDYN {EXUDYN_TIP10[0] * 1e3:.0f} mm, {EXUDYN_TIP10[1]:.1f} Hz: "
+                               f"{100 * (m[0] / EXUDYN_TIP10[0] - 1):+.2f} %, {100 * (m[1] / EXUDYN_TIP10[1] - 1):+.2f} %")
+                    print(f"{c.label:30s} {v:5.1f} {n:3d} {m[0] * 1e3:9.2f} {m[1]:7.3f} {m[2]:6.3f} {mesh} {dtc} "
+                          f"{ratio:7.4f} {'yes' if warned else 'no'}{ref}", flush=True)
+    print(f"\n{bad} case-meshes not periodic, warned or diverged; CPU {time.process_time() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,143 @@
+"""The default scheme over the model options: periodic limit cycles, no warning, converged.
+
+The paper's pipe with tip masses of 0, 10 and 30 % of (μp + μf)L, hanging and standing, with
+Kelvin–Voigt damping, above its critical speed, and under the paper's control with a tip
+actuator, run with the default scheme (consistent formulation, generalized-α ρ∞ = 0.9, Newton)
+at Δt = 1 ms. Independent numbers: EXUDYN's ALE-ANCF cable for the 10 %-tip case (below), the
+critical speeds (the continuum tests of test_linear.py pin pf.critical_flow_speed). The long
+cases (40 elements, the speeds up to 30 m/s, every mesh) are ``benches/axial_matrix.py``.
+
+A ``pipeflow.NumericalWarning`` fails any of these tests (pytest's filterwarnings = error).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pipeflow as pf
+import pytest
+from pipeflow.analysis import limit_cycle
+from pipeflow.results import AXIAL_ENERGY_LIMIT
+
+#: EXUDYN 1.13.6, ALE-ANCF cable (ALECable2D elements sharing one ALE coordinate held at v,
+#: movingMassFactor μf/(μp + μf), the paper's pipe: E = 2.5217e8 Pa, L = 0.6858 m,
+#: D = 9.525 mm, t = 1.5875 mm, ρp = 852.59, ρf = 1000 kg/m³, horizontal, undamped), tip mass
+#: 0.1 (μp + μf)L, v = 19.5 m/s, from a static tip deflection of 0.05 m; generalized-α,
+#: full Newton. The limit cycle: amplitude max |tip w| [m] and frequency [Hz], the same at 16
+#: and 32 elements (as reported with the model option matrix of the default scheme).
+EXUDYN_TIP10_19_5 = dict(amplitude=0.104, frequency=13.0, elements=(16, 32))
+
+
+def pipe(n: int, tip: float = 0.0, **kw) -> pf.Pipe:
+    base = pf.Pipe.lin_tsai_1997(n_elements=n)
+    mu = base.pipe_mass_per_length + base.fluid_mass_per_length
+    return pf.Pipe.lin_tsai_1997(n_elements=n, tip_mass=tip * mu * base.length, **kw)
+
+
+def cycle(p: pf.Pipe, v: float, duration: float = 8.0, dt: float = 1e-3, **kw):
+    """(amplitude over the last second, frequency, amplitude over the second before, result)."""
+    r = pf.simulate(p, v, duration, dt=dt, record=("tip",), progress=False, **kw)
+    lc = limit_cycle(r, window=1.0)
+    prev = np.abs(r.tip_displacement[(r.t > duration - 2.0) & (r.t <= duration - 1.0)]).max()
+    return lc.amplitude, lc.frequency, prev, r
+
+
+@pytest.mark.parametrize("n", [20, 40])
+def test_heavy_tip_cycle_matches_exudyn_without_a_warning(n):
+    """Tip mass 10 % at 19.5 m/s (critical speed 18.08 m/s): EXUDYN's cycle within 0.5 % in
+    amplitude and frequency, periodic, no warning, and converged in Δt."""
+    amp, f, prev, r = cycle(pipe(n, 0.1), 19.5)
+    ref = EXUDYN_TIP10_19_5
+    print(f"\n[tip 10 %, 19.5 m/s, {n} el] {amp * 1e3:.2f} mm, {f:.3f} Hz, "
+          f"axial ratio {r.diagnostics.axial_energy_ratio:.4f}")
+    assert amp == pytest.approx(ref["amplitude"], rel=5e-3)   # measured -0.47 % (20 el), -0.08 % (40 el)
+    assert f == pytest.approx(ref["frequency"], rel=5e-3)     # measured -0.18 %, -0.20 %
+    assert abs(amp / prev - 1) <= 2e-3
+    assert r.diagnostics.axial_energy_ratio < AXIAL_ENERGY_LIMIT / 4
+    if n == 20:
+        half, *_ = cycle(pipe(n, 0.1), 19.5, dt=5e-4)
+        finer, *_ = cycle(pipe(2 * n, 0.1), 19.5)
+        # converged in Δt within the mesh error: |a(Δt/2) − a| ≤ |a(2n) − a|
+        assert abs(half - amp) <= abs(finer - amp)
+
+
+CASES = [
+    # (tip share, speed [m/s], pipe options)
+    (0.0, 22.0, {}),
+    (0.0, 26.0, {}),
+    (0.0, 30.0, {}),
+    (0.1, 18.5, {}),
+    (0.1, 21.0, {}),
+    (0.1, 24.0, {}),
+    (0.3, 10.0, {}),
+    (0.3, 12.0, {}),
+    (0.0, 26.0, dict(orientation="hanging")),
+    (0.0, 26.0, dict(orientation="standing")),
+    (0.1, 22.0, dict(orientation="hanging")),
+    (0.0, 26.0, dict(internal_damping=2e4)),
+    (0.1, 22.0, dict(internal_damping=2e4)),
+]
+
+
+@pytest.mark.parametrize("tip, v, options", CASES)
+def test_default_scheme_gives_a_periodic_converged_cycle_without_a_warning(tip, v, options):
+    """20 elements, Δt = 1 ms, 8 s: above the critical speed, the last two seconds' amplitudes
+    within 0.2 %, the axial energy far below the warning's limit, and the amplitude at
+    40 elements within 1 % (the mesh error at 20 elements: 0.1-0.7 % in benches/axial_matrix.py)."""
+    p = pipe(20, tip, **options)
+    assert v > pf.critical_flow_speed(p)
+    amp, f, prev, r = cycle(p, v)
+    finer, *_ = cycle(pipe(40, tip, **options), v)
+    print(f"\n[{tip:.0%} tip {options} {v} m/s] {amp * 1e3:.2f} mm {f:.3f} Hz; 40 el {finer * 1e3:.2f} mm; "
+          f"ratio {r.diagnostics.axial_energy_ratio:.4f}")
+    assert abs(amp / prev - 1) <= 2e-3
+    assert r.diagnostics.axial_energy_ratio < AXIAL_ENERGY_LIMIT / 3
+    assert finer == pytest.approx(amp, rel=1e-2)
+
+
+@pytest.mark.parametrize("q", [1.0, 2.0, 4.0, 6.0])
+def test_tip_actuator_at_the_papers_weights_runs_without_a_warning(q):
+    """The paper's instantaneous optimal control with one actuator at the tip, Q*/W = 1 … 6 at
+    22 m/s, 20 elements (on 10 the run at Q*/W = 5-6 is not mesh-converged, 12-18 %, and
+    warns: benches/axial_matrix.py): no warning (the axial energy ratio 0.0002-0.0063), the
+    response at 40 elements within 5 % (the tip moment does not settle this pipe: the
+    amplitude grows to 0.15-0.48 m)."""
+    kw = dict(control=pf.Control(actuators=(1.0,), q_over_w=q), record=("tip",), progress=False)
+    r = pf.simulate(pipe(20), 22.0, 6.0, **kw)
+    fine = pf.simulate(pipe(40), 22.0, 6.0, **kw)
+    w, wf = (np.abs(x.tip_displacement[x.t > 5.0]).max() for x in (r, fine))
+    print(f"\n[tip actuator Q*/W = {q}] {w:.4f} m (40 el {wf:.4f} m), ratio {r.diagnostics.axial_energy_ratio:.4f}")
+    assert r.diagnostics.axial_energy_ratio < AXIAL_ENERGY_LIMIT
+    assert wf == pytest.approx(w, rel=5e-2)
+
+
+# -- the warnings' remedies ------------------------------------------------------------------
+RHO0 = dict(scheme="custom", formulation="consistent", integrator="generalized_alpha", rho_inf=0.0, iterations=4,
+            corrector="newton")
+
+
+@pytest.mark.parametrize("n, tip, v, control", [(10, 0.1, 26.0, None), (10, 0.0, 22.0, 6.0)])
+def test_the_axial_warnings_remedy_on_the_default_scheme_lowers_the_axial_energy(n, tip, v, control):
+    """A default-scheme run that warns of a parasitic axial oscillation (a 10 % tip at 26 m/s;
+    a tip actuator at Q*/W = 6; both on 10 elements) names ρ∞ = 0 as the remedy: the same run
+    with it has a lower axial energy ratio, below the limit."""
+    kw = dict(record=("tip",), progress=False)
+    if control:
+        kw["control"] = pf.Control(actuators=(1.0,), q_over_w=control)
+    with pytest.warns(pf.NumericalWarning, match="rho_inf=0") as caught:
+        r = pf.simulate(pipe(n, tip), v, 6.0 if control is None else 3.0, **kw)
+    assert "parasitic axial oscillation" in str(caught[0].message)
+    fixed = pf.simulate(pipe(n, tip), v, 6.0 if control is None else 3.0, **kw, **RHO0)
+    print(f"\n[remedy] ratio {r.diagnostics.axial_energy_ratio:.4f} -> {fixed.diagnostics.axial_energy_ratio:.4f}")
+    assert fixed.diagnostics.axial_energy_ratio < r.diagnostics.axial_energy_ratio
+    assert fixed.diagnostics.axial_energy_ratio < AXIAL_ENERGY_LIMIT
+
+
+def test_the_axial_warnings_remedy_on_the_paper_scheme_lowers_the_axial_energy():
+    """The paper's scheme at 22.5 m/s, 20 elements, warns of the parasitic axial oscillation and
+    names the accurate scheme: with it the ratio falls below the limit."""
+    with pytest.warns(pf.NumericalWarning, match="accurate scheme") as caught:
+        r = pf.simulate(pipe(20), 22.5, 10.0, scheme="paper", record=("tip",), progress=False)
+    assert "parasitic axial oscillation" in str(caught[0].message)
+    fixed = pf.simulate(pipe(20), 22.5, 10.0, scheme="accurate", record=("tip",), progress=False)
+    print(f"\n[remedy, paper] ratio {r.diagnostics.axial_energy_ratio:.4f} -> {fixed.diagnostics.axial_energy_ratio:.4f}")
+    assert fixed.diagnostics.axial_energy_ratio < min(r.diagnostics.axial_energy_ratio, AXIAL_ENERGY_LIMIT)
