@@ -141,3 +141,20 @@ def test_the_axial_warnings_remedy_on_the_paper_scheme_lowers_the_axial_energy()
     fixed = pf.simulate(pipe(20), 22.5, 10.0, scheme="accurate", record=("tip",), progress=False)
     print(f"\n[remedy, paper] ratio {r.diagnostics.axial_energy_ratio:.4f} -> {fixed.diagnostics.axial_energy_ratio:.4f}")
     assert fixed.diagnostics.axial_energy_ratio < min(r.diagnostics.axial_energy_ratio, AXIAL_ENERGY_LIMIT)
+
+
+@pytest.mark.filterwarnings("ignore:.*did not converge within:RuntimeWarning")
+def test_the_unconverged_steps_remedy_lowers_the_unconverged_count():
+    """Fixed-point passes at Δt = 2 ms, 22 m/s: with iterations=2 most steps do not converge and
+    the diagnostics name "raise `iterations` or use a smaller dt"; either lowers the count."""
+    kw = dict(scheme="custom", formulation="consistent", integrator="generalized_alpha", rho_inf=0.9,
+              corrector="fixed_point", record=("tip",), progress=False)
+    r = pf.simulate(pipe(10), 22.0, 3.0, dt=2e-3, iterations=2, **kw)
+    problem = r.diagnostics.problems("custom")[-1]
+    assert "did not converge" in problem and "raise `iterations` or use a smaller dt" in problem
+    more = pf.simulate(pipe(10), 22.0, 3.0, dt=2e-3, iterations=4, **kw)
+    finer = pf.simulate(pipe(10), 22.0, 3.0, dt=1e-3, iterations=2, **kw)
+    print(f"\n[unconverged] {r.stats.unconverged} of {r.stats.steps}; iterations=4: {more.stats.unconverged}; "
+          f"dt/2: {finer.stats.unconverged} of {finer.stats.steps}")
+    assert more.stats.unconverged < r.stats.unconverged
+    assert finer.stats.unconverged / finer.stats.steps < r.stats.unconverged / r.stats.steps
