@@ -19,8 +19,8 @@ change from n to 2n elements [%]; "Δt" the change from Δt = 1 ms to 0.5 ms at 
 ``pipeflow.NumericalWarning`` (or diverged). Controlled runs decay to rest: their amplitude is
 max |w| over the last second, and no frequency or periodicity is given.
 
-The EXUDYN reference (ALE-ANCF cable, see ``benches/vs_exudyn.py`` for the model) of the
-10 %-tip case at 19.5 m/s, 0.104 m and 13.0 Hz at 16 and 32 elements, is printed beside it.
+The EXUDYN references (ALE-ANCF cable, see ``benches/vs_exudyn.py`` for the model; the
+10 %-tip cases at 19.5 and 26 m/s) are printed beside their rows.
 A few seconds of CPU per case (``--duration`` 8 s by default).
 """
 
@@ -35,9 +35,9 @@ import numpy as np
 import pipeflow as pf
 from pipeflow.analysis import limit_cycle
 
-#: EXUDYN 1.13.6, ALE-ANCF cable (ALECable2D), 16 and 32 elements, tip mass 10 % of
-#: (μp + μf)L, 19.5 m/s: the limit cycle's amplitude [m] and frequency [Hz]
-EXUDYN_TIP10 = (0.104, 13.0)
+#: EXUDYN 1.13.6 (ALE-ANCF cable, settings in tests/test_default_scheme_matrix.py's EXUDYN):
+#: (tip share, v) → (amplitude [m], frequency [Hz]) at its finest mesh (32, 16 elements)
+EXUDYN = {(0.1, 19.5): (0.10409, 12.972), (0.1, 26.0): (0.20855, 12.314)}
 
 
 def pipe(n: int, tip: float = 0.0, **kw) -> pf.Pipe:
@@ -137,9 +137,10 @@ def main() -> None:
                     half = res[20, 5e-4][0]
                     dtc = f"{100 * abs(half[0] / m[0] - 1):6.2f}" if (n == 20 and half) else " " * 6
                     ref = ""
-                    if c.tip == 0.1 and v == 19.5 and not c.pipe_kw:
-                        ref = (f"  EXUDYN {EXUDYN_TIP10[0] * 1e3:.0f} mm, {EXUDYN_TIP10[1]:.1f} Hz: "
-                               f"{100 * (m[0] / EXUDYN_TIP10[0] - 1):+.2f} %, {100 * (m[1] / EXUDYN_TIP10[1] - 1):+.2f} %")
+                    if (c.tip, v) in EXUDYN and not c.pipe_kw and not c.controlled:
+                        ea, ef = EXUDYN[c.tip, v]
+                        ref = (f"  EXUDYN {ea * 1e3:.2f} mm, {ef:.3f} Hz: "
+                               f"{100 * (m[0] / ea - 1):+.2f} %, {100 * (m[1] / ef - 1):+.2f} %")
                     print(f"{c.label:30s} {v:5.1f} {n:3d} {m[0] * 1e3:9.2f} {m[1]:7.3f} {m[2]:6.3f} {mesh} {dtc} "
                           f"{ratio:7.4f} {'yes' if warned else 'no'}{ref}", flush=True)
     print(f"\n{bad} case-meshes not periodic, warned or diverged; CPU {time.process_time() - t0:.0f} s")

@@ -1,0 +1,121 @@
+"""EXUDYN references for the paper's pipe with a tip mass (the data of tests/test_default_scheme_matrix.py).
+
+    pip install exudyn            # the `bench` extra
+    python benches/exudyn_tip.py TIP_SHARE V N_ELEMENTS DURATION DT RHO_INF
+    python benches/exudyn_tip.py 0.1 19.5 32 8 1e-3 0.9     # 104.09 mm, 12.972 Hz (9 s of CPU)
+
+The model of benches/vs_exudyn.py (ALECable2D elements sharing one ALE coordinate held at v,
+movingMassFactor μf/(μp + μf), root clamped) with a MassPoint2D of TIP_SHARE (μp + μf)L on the
+tip node; released at rest from the static shape under the transverse tip force that gives
+tip w = 0.05 m (secant); generalized-α at RHO_INF, full Newton 1e-8/1e-10, adaptive step from DT.
+Prints the amplitude max |tip w| and the frequency over the last second, and the amplitude of
+the second before.
+"""
+import sys
+import time
+from types import SimpleNamespace
+
+import exudyn as exu
+import numpy as np
+import pipeflow as pf
+from exudyn.itemInterface import (
+    ALECable2D,
+    CoordinateConstraint,
+    LoadForceVector,
+    MarkerNodeCoordinate,
+    MarkerNodePosition,
+    MassPoint2D,
+    NodeGenericODE2,
+    NodePointGround,
+    Point2DS1,
+    SensorNode,
+)
+from pipeflow.analysis import limit_cycle
+
+W0 = 0.05
+
+
+def model(base, m_tip, v, tip_force, init=None):
+    """The pipe as ALE-ANCF cables with a point mass at the tip; `init`: (n+1, 4) nodal displacements."""
+    n = base.n_elements
+    mp, mf = base.pipe_mass_per_length, base.fluid_mass_per_length
+    le = base.length / n
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.AddNode(NodePointGround()), coordinate=0))
+    ale = mbs.AddNode(NodeGenericODE2(numberOfODE2Coordinates=1, referenceCoordinates=[0], initialCoordinates=[0],
+                                      initialCoordinates_t=[v]))
+    m_ale = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=ale, coordinate=0))
+    mbs.AddObject(CoordinateConstraint(markerNumbers=[ground, m_ale], offset=v, velocityLevel=v != 0))
+    nodes = [mbs.AddNode(Point2DS1(referenceCoordinates=[le * i, 0, 1, 0],
+                                   initialCoordinates=[0, 0, 0, 0] if init is None else list(init[i])))
+             for i in range(n + 1)]
+    for i in range(n):
+        mbs.AddObject(ALECable2D(length=le, massPerLength=mp + mf, movingMassFactor=mf / (mp + mf),
+                                 bendingStiffness=base.bending_stiffness, axialStiffness=base.axial_stiffness,
+                                 nodeNumbers=[nodes[i], nodes[i + 1], ale]))
+    for c in (0, 1, 3):  # clamped root: x, y and the slope's y component
+        mbs.AddObject(CoordinateConstraint(markerNumbers=[ground, mbs.AddMarker(
+            MarkerNodeCoordinate(nodeNumber=nodes[0], coordinate=c))]))
+    if m_tip > 0:
+        mbs.AddObject(MassPoint2D(mass=m_tip, nodeNumber=nodes[-1]))
+    if tip_force:
+        mbs.AddLoad(LoadForceVector(markerNumber=mbs.AddMarker(MarkerNodePosition(nodeNumber=nodes[-1])),
+                                    loadVector=[0, tip_force, 0]))
+    sensor = mbs.AddSensor(SensorNode(nodeNumber=nodes[-1], storeInternal=True,
+                                      outputVariableType=exu.OutputVariableType.Displacement))
+    mbs.Assemble()
+    return mbs, nodes, sensor
+
+
+def static(base, m_tip, force):
+    mbs, nodes, _ = model(base, m_tip, 0.0, force)
+    s = exu.SimulationSettings()
+    s.solution.file.write = False
+    s.solution.sensors.writePeriod = 1.0
+    s.staticSolver.verboseMode = 0
+    s.staticSolver.numberOfLoadSteps = 5
+    s.staticSolver.newton.relativeTolerance = 1e-10
+    s.staticSolver.newton.absoluteTolerance = 1e-12
+    mbs.SolveStatic(s)
+    return np.array([mbs.GetNodeOutput(nd, exu.OutputVariableType.Coordinates) for nd in nodes])
+
+
+def main() -> None:
+    tip_share, v, n, duration, dt, rho = (float(x) for x in sys.argv[1:7])
+    base = pf.Pipe.lin_tsai_1997(n_elements=int(n))
+    m_tip = tip_share * (base.pipe_mass_per_length + base.fluid_mass_per_length) * base.length
+    # the tip force of the 0.05 m static start (secant from the linear beam's)
+    fa = 3 * base.bending_stiffness * W0 / base.length ** 3
+    wa = static(base, m_tip, fa)[-1, 1]
+    fb = fa * W0 / wa
+    for _ in range(6):
+        wb = static(base, m_tip, fb)[-1, 1]
+        if abs(wb - W0) < 1e-12:
+            break
+        fa, wa, fb = fb, wb, fb + (W0 - wb) * (fb - fa) / (wb - wa)
+    init = static(base, m_tip, fb)
+    t0 = time.process_time()
+    mbs, _, sensor = model(base, m_tip, v, 0.0, init)
+    s = exu.SimulationSettings()
+    s.solution.file.write = False
+    s.solution.sensors.writePeriod = 0.5 * dt
+    ti = s.timeIntegration
+    ti.numberOfSteps, ti.endTime, ti.verboseMode = int(round(duration / dt)), duration, 0
+    ti.adaptiveStep = True
+    ti.newton.useModifiedNewton = False
+    ti.newton.relativeTolerance, ti.newton.absoluteTolerance = 1e-8, 1e-10
+    ti.generalizedAlpha.spectralRadius = rho
+    s.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    mbs.SolveDynamic(s)
+    d = mbs.GetSensorStoredData(sensor)
+    t, w = d[:, 0], d[:, 2]
+    lc = limit_cycle(SimpleNamespace(t=t, tip_displacement=w), window=1.0)
+    prev = np.abs(w[(t > duration - 2.0) & (t <= duration - 1.0)]).max()
+    print(f"EXUDYN tip {tip_share:g} (mu_p + mu_f) L, v = {v:g} m/s, {int(n)} elements, dt = {dt:g} s, rho_inf = {rho:g}: "
+          f"{lc.amplitude * 1e3:.2f} mm, {lc.frequency:.3f} Hz (the second before: {prev * 1e3:.2f} mm); "
+          f"CPU {time.process_time() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
