@@ -1,6 +1,6 @@
 """The default scheme over the model options: periodic, converged, and without a warning?
 
-    python benches/axial_matrix.py [--duration 8] [--cases tip10,control,...]
+    python benches/axial_matrix.py [--duration 8] [--cases tip10,control,...] [--spectrum]
 
 The matrix of the default scheme (consistent formulation with the axial Coriolis term,
 generalized-α ρ∞ = 0.9, Newton) that the axial growth behind heavy tips was about: the paper's
@@ -98,11 +98,57 @@ def measure(r, controlled: bool):
     return lc.amplitude, lc.frequency, 100 * abs(lc.amplitude / prev - 1)
 
 
+def peaks(x: np.ndarray, dt: float, fmin: float, count: int = 6) -> list[tuple[float, float]]:
+    """The `count` largest spectral peaks of x above fmin: (frequency [Hz], height / the largest)."""
+    n = len(x)
+    sp = np.abs(np.fft.rfft((x - x.mean()) * np.hanning(n), 16 * n))
+    fr = np.fft.rfftfreq(16 * n, dt)
+    pk = [j for j in range(1, len(sp) - 1) if sp[j] > sp[j - 1] and sp[j] >= sp[j + 1] and fr[j] > fmin]
+    pk = sorted(pk, key=lambda j: -sp[j])[:count]
+    return [(fr[j], sp[j] / sp[pk[0]]) for j in pk]
+
+
+def spectrum() -> None:
+    """The 10 %-tip pipe at 30 m/s, 20 elements, Δt = 0.25 ms, 6 s, ρ∞ = 0.9 and 0: the root
+    element's chord strain (largest per second, its spectral peaks early and late), the tip's
+    peaks, the axial energy ratio; and the straight pipe's axial modes (``pf.modes``)."""
+    dt, v = 2.5e-4, 30.0
+    p = pipe(20, 0.1)
+    l = p.length / p.n_elements
+    for rho in (0.9, 0.0):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", pf.NumericalWarning)
+            r = pf.simulate(p, v, 6.0, dt=dt, scheme="custom", formulation="consistent", integrator="generalized_alpha",
+                            rho_inf=rho, iterations=4, corrector="newton", record=("tip", "displacement"),
+                            progress=False)
+        d = r.displacement
+        strain = np.hypot(l + d[:, 1:, 0] - d[:, :-1, 0], d[:, 1:, 1] - d[:, :-1, 1]) / l - 1
+        k = int(round(1.0 / dt))
+        per_s = np.abs(strain[:len(strain) // k * k]).max(-1).reshape(-1, k).max(-1)
+        print(f"ρ∞ = {rho}: axial energy ratio {r.diagnostics.axial_energy_ratio:.4f}; largest chord strain per second "
+              + " ".join(f"{x:.1e}" for x in per_s))
+        for a, b in ((0.5, 2.0), (4.5, 6.0)):
+            sel = (r.t >= a) & (r.t < b)
+            print(f"   {a}-{b} s: tip w peaks " + ", ".join(f"{f:.2f} Hz ({h:.3f})" for f, h in peaks(r.tip[sel, 1], dt, 1.0))
+                  + "\n            root strain peaks " + ", ".join(f"{f:.1f} Hz ({h:.3f})" for f, h in peaks(strain[sel, 0], dt, 1.0)))
+    for tip, v_ in ((0.1, 30.0), (0.3, 15.0)):
+        m = pf.modes(pipe(20, tip), v_)
+        lam = np.asarray(m.eigenvalues)[np.asarray(m.is_axial)]
+        lam = lam[lam.imag > 0]
+        lam = lam[np.argsort(lam.imag)][:3]
+        print(f"straight pipe, tip {tip:.0%}, {v_} m/s: axial modes " + ", ".join(
+            f"{z.imag / (2 * np.pi):.1f} Hz ({z.real:+.2f}/s)" for z in lam))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--duration", type=float, default=8.0)
     ap.add_argument("--cases", default="tip0,tip10,tip30,gravity,kv,control")
+    ap.add_argument("--spectrum", action="store_true", help="only the spectra of the 10 %%-tip case at 30 m/s")
     args = ap.parse_args()
+    if args.spectrum:
+        spectrum()
+        return
     t0 = time.process_time()
     v_cr = {
         "tip0": pf.critical_flow_speed(pipe(40)),
