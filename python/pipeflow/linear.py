@@ -1,10 +1,11 @@
 """Linear stability of the straight pipe (paper Appendix (A5)–(A6)).
 
-M D̈ + C Ḋ + K D = 0 with the assembled element matrices at θ = 0. C is gyroscopic and
+M D̈ + C Ḋ + K D = 0 with the assembled element matrices at θ = 0 (those of the default
+scheme's consistent formulation; their bending blocks are the paper formulation's). C is gyroscopic and
 K is not symmetric (the free-end term μf v² NᵀN_x makes the problem circulatory), so a
 general eigensolver is used; D = φ e^{λt}. One eigenvalue is returned per conjugate
-pair (Im λ ≥ 0). Axial modes are decoupled from bending and exactly neutral; they are
-flagged and never trigger an instability.
+pair (Im λ ≥ 0). Axial modes are decoupled from bending and damped by the fluid's axial
+Coriolis term (neutral at v = 0); they are flagged and never trigger an instability.
 """
 
 from __future__ import annotations
@@ -119,7 +120,7 @@ class Modes:
     eigenvalues : ndarray, complex, (m,)
         λ [1/s], Im λ ≥ 0, sorted by frequency. Re λ > 0 is a growing mode.
     is_axial : ndarray, bool, (m,)
-        True for the (decoupled, neutral) axial modes.
+        True for the (decoupled, damped) axial modes.
     shapes : ndarray, complex, (m, n_nodes, 3)
         Mode shapes as (u, w, θ) at every node, root row (zeros) included, unit max modulus.
     """
@@ -399,7 +400,7 @@ def flutter(pipe: Pipe, *, v_max: float = 100.0, resolution: float = DEFAULT_RES
 
     Every stable or unstable interval wider than Δu is found provided the real parts
     vary smoothly (quadratically) on the scale of the step; narrower ones are found
-    when a tracked eigenvalue signals them. The axial modes are decoupled and neutral
+    when a tracked eigenvalue signals them. The axial modes are decoupled and damped
     and never count.
 
     The band method scans the same way, on the bending eigenvalues below a bound

@@ -9,7 +9,8 @@
 //! ```
 //! come from a general (non-symmetric) eigensolver (faer). One eigenvalue is kept per
 //! conjugate pair (Im λ ≥ 0). The axial DOFs are decoupled from bending at θ = 0 and
-//! their modes are exactly neutral, so the stability scans work on the bending DOFs
+//! their modes are damped by the fluid's axial Coriolis term ([`Formulation::LINEAR`]; neutral
+//! at v = 0), so the stability scans work on the bending DOFs
 //! (w, θ) alone; a bending mode is unstable when Re λ > 1e-9 |λ|.
 //!
 //! # Stability search
