@@ -19,8 +19,8 @@ change from n to 2n elements [%]; "Δt" the change from Δt = 1 ms to 0.5 ms at 
 ``pipeflow.NumericalWarning`` (or diverged). Controlled runs decay to rest: their amplitude is
 max |w| over the last second, and no frequency or periodicity is given.
 
-The EXUDYN references (ALE-ANCF cable, see ``benches/vs_exudyn.py`` for the model; the
-10 %-tip cases at 19.5 and 26 m/s) are printed beside their rows.
+The EXUDYN references (ALE-ANCF cable, ``benches/exudyn_tip.py``: the 10 %-tip cases at 19.5
+and 26 m/s, the 30 %-tip ones at 10 and 12 m/s, no tip at 30 m/s) are printed beside their rows.
 A few seconds of CPU per case (``--duration`` 8 s by default).
 """
 
@@ -37,7 +37,8 @@ from pipeflow.analysis import limit_cycle
 
 #: EXUDYN 1.13.6 (ALE-ANCF cable, settings in tests/test_default_scheme_matrix.py's EXUDYN):
 #: (tip share, v) → (amplitude [m], frequency [Hz]) at its finest mesh (32, 16 elements)
-EXUDYN = {(0.1, 19.5): (0.10409, 12.972), (0.1, 26.0): (0.20855, 12.314)}
+EXUDYN = {(0.1, 19.5): (0.10409, 12.972), (0.1, 26.0): (0.20855, 12.314), (0.0, 30.0): (0.19530, 14.992),
+          (0.3, 10.0): (0.13011, 4.572), (0.3, 12.0): (0.21532, 4.392)}
 
 
 def pipe(n: int, tip: float = 0.0, **kw) -> pf.Pipe:

@@ -32,6 +32,9 @@ from pipeflow.results import AXIAL_ENERGY_LIMIT
 EXUDYN = {
     (0.1, 19.5): {16: (0.10397, 12.976), 32: (0.10409, 12.972)},
     (0.1, 26.0): {16: (0.20855, 12.314)},
+    (0.0, 30.0): {16: (0.19606, 14.955), 32: (0.19530, 14.992)},
+    (0.3, 10.0): {16: (0.13011, 4.572)},
+    (0.3, 12.0): {16: (0.21529, 4.392), 32: (0.21532, 4.392)},
 }
 
 
@@ -49,10 +52,11 @@ def cycle(p: pf.Pipe, v: float, duration: float = 8.0, dt: float = 1e-3, **kw):
     return lc.amplitude, lc.frequency, prev, r
 
 
-@pytest.mark.parametrize("tip, v", [(0.1, 19.5), (0.1, 26.0)])
+@pytest.mark.parametrize("tip, v", sorted(EXUDYN))
 def test_heavy_tip_cycle_matches_exudyn_without_a_warning(tip, v):
-    """Tip mass 10 % at 19.5 m/s (critical speed 18.08 m/s) and 26 m/s, 40 elements: EXUDYN's
-    cycle (its finest mesh) within 0.5 % in amplitude and frequency, periodic, no warning.
+    """40 elements: EXUDYN's cycle (its finest mesh) within 0.5 % in amplitude and frequency,
+    periodic, no warning: a 10 % tip at 19.5 m/s (critical speed 18.08 m/s) and 26 m/s, a 30 %
+    tip at 10 and 12 m/s (critical speed 8.49 m/s), no tip at 30 m/s.
     (20 elements: 103.51 mm at 19.5 m/s, -0.56 % off EXUDYN's 32-element cycle, its own mesh
     error 0.39 %: see test_heavy_tip_cycle_is_converged_in_dt_within_the_mesh_error.)"""
     n = 40
@@ -60,7 +64,8 @@ def test_heavy_tip_cycle_matches_exudyn_without_a_warning(tip, v):
     ref_amp, ref_f = EXUDYN[tip, v][max(EXUDYN[tip, v])]
     print(f"\n[tip {tip:.0%}, {v} m/s, {n} el] {amp * 1e3:.2f} mm ({100 * (amp / ref_amp - 1):+.2f} %), "
           f"{f:.3f} Hz ({100 * (f / ref_f - 1):+.2f} %), axial ratio {r.diagnostics.axial_energy_ratio:.4f}")
-    # measured: 19.5 m/s -0.17 % / +0.01 %; 26 m/s +0.09 % / -0.15 %
+    # measured (amplitude / frequency): 10 % tip 19.5 m/s -0.17 % / +0.01 %, 26 m/s +0.09 % / -0.15 %;
+    # 30 % tip 10 m/s +0.03 % / 0.00 %, 12 m/s -0.01 % / 0.00 %; no tip 30 m/s -0.14 % / +0.09 %
     assert amp == pytest.approx(ref_amp, rel=5e-3)
     assert f == pytest.approx(ref_f, rel=5e-3)
     assert abs(amp / prev - 1) <= 2e-3
