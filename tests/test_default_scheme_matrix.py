@@ -1,0 +1,182 @@
+"""The default scheme over the model options: periodic limit cycles, no warning, converged.
+
+The paper's pipe with tip masses of 0, 10 and 30 % of (μp + μf)L, hanging and standing, with
+Kelvin–Voigt damping, above its critical speed, and under the paper's control with a tip
+actuator, run with the default scheme (consistent formulation, generalized-α ρ∞ = 0.9, Newton)
+at Δt = 1 ms. Independent numbers: EXUDYN's ALE-ANCF cable for the 10 %-tip case (below), the
+critical speeds (the continuum tests of test_linear.py pin pf.critical_flow_speed). The long
+cases (40 elements, the speeds up to 30 m/s, every mesh) are ``benches/axial_matrix.py``.
+
+A ``pipeflow.NumericalWarning`` fails any of these tests (pytest's filterwarnings = error).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pipeflow as pf
+import pytest
+from pipeflow.analysis import limit_cycle
+from pipeflow.results import AXIAL_ENERGY_LIMIT
+
+#: EXUDYN 1.13.6 references, ALE-ANCF cable: ALECable2D elements sharing one ALE coordinate
+#: held at v (movingMassFactor μf/(μp + μf)), EI and EA of the paper's pipe (E = 2.5217e8 Pa,
+#: L = 0.6858 m, D = 9.525 mm, t = 1.5875 mm, ρp = 852.59, ρf = 1000 kg/m³, exact annulus I,
+#: horizontal, undamped), the tip mass a MassPoint2D on the tip node, root clamped (x, y and the
+#: slope's y), released at rest from the static shape under the transverse tip force that gives
+#: tip w = 0.05 m; generalized-α ρ∞ = 0.9, full Newton (tolerances 1e-8 / 1e-10), adaptive step
+#: from Δt = 1 ms, EigenSparse, 8 s. Measured: max |tip w| [m] and the frequency [Hz] from the
+#: upward crossings, over the last second (the second before agrees to 0.01 %). The model is
+#: benches/vs_exudyn.py's with the point mass added. Key: (tip mass / ((μp + μf)L), v [m/s]);
+#: value: {elements: (amplitude, frequency)}. The issue that asked for them quoted 0.104 m and
+#: 13.0 Hz at 16 and 32 elements for the first.
+EXUDYN = {
+    (0.1, 19.5): {16: (0.10397, 12.976), 32: (0.10409, 12.972)},
+    (0.1, 26.0): {16: (0.20855, 12.314)},
+    (0.0, 30.0): {16: (0.19606, 14.955), 32: (0.19530, 14.992)},
+    (0.3, 10.0): {16: (0.13011, 4.572)},
+    (0.3, 12.0): {16: (0.21529, 4.392), 32: (0.21532, 4.392)},
+}
+
+
+def pipe(n: int, tip: float = 0.0, **kw) -> pf.Pipe:
+    base = pf.Pipe.lin_tsai_1997(n_elements=n)
+    mu = base.pipe_mass_per_length + base.fluid_mass_per_length
+    return pf.Pipe.lin_tsai_1997(n_elements=n, tip_mass=tip * mu * base.length, **kw)
+
+
+def cycle(p: pf.Pipe, v: float, duration: float = 8.0, dt: float = 1e-3, **kw):
+    """(amplitude over the last second, frequency, amplitude over the second before, result)."""
+    r = pf.simulate(p, v, duration, dt=dt, record=("tip",), progress=False, **kw)
+    lc = limit_cycle(r, window=1.0)
+    prev = np.abs(r.tip_displacement[(r.t > duration - 2.0) & (r.t <= duration - 1.0)]).max()
+    return lc.amplitude, lc.frequency, prev, r
+
+
+@pytest.mark.parametrize("tip, v", sorted(EXUDYN))
+def test_heavy_tip_cycle_matches_exudyn_without_a_warning(tip, v):
+    """40 elements: EXUDYN's cycle (its finest mesh) within 0.5 % in amplitude and frequency,
+    periodic, no warning: a 10 % tip at 19.5 m/s (critical speed 18.08 m/s) and 26 m/s, a 30 %
+    tip at 10 and 12 m/s (critical speed 8.49 m/s), no tip at 30 m/s.
+    (20 elements: 103.51 mm at 19.5 m/s, -0.56 % off EXUDYN's 32-element cycle, its own mesh
+    error 0.39 %: see test_heavy_tip_cycle_is_converged_in_dt_within_the_mesh_error.)"""
+    n = 40
+    amp, f, prev, r = cycle(pipe(n, tip), v)
+    ref_amp, ref_f = EXUDYN[tip, v][max(EXUDYN[tip, v])]
+    print(f"\n[tip {tip:.0%}, {v} m/s, {n} el] {amp * 1e3:.2f} mm ({100 * (amp / ref_amp - 1):+.2f} %), "
+          f"{f:.3f} Hz ({100 * (f / ref_f - 1):+.2f} %), axial ratio {r.diagnostics.axial_energy_ratio:.4f}")
+    # measured (amplitude / frequency): 10 % tip 19.5 m/s -0.17 % / +0.01 %, 26 m/s +0.09 % / -0.15 %;
+    # 30 % tip 10 m/s +0.03 % / 0.00 %, 12 m/s -0.01 % / 0.00 %; no tip 30 m/s -0.14 % / +0.09 %
+    assert amp == pytest.approx(ref_amp, rel=5e-3)
+    assert f == pytest.approx(ref_f, rel=5e-3)
+    assert abs(amp / prev - 1) <= 2e-3
+    assert r.diagnostics.axial_energy_ratio < AXIAL_ENERGY_LIMIT / 3
+
+
+def test_heavy_tip_cycle_is_converged_in_dt_within_the_mesh_error():
+    """10 % tip, 19.5 m/s, 20 elements: halving Δt changes the amplitude by less than doubling
+    the elements does (0.12 % against 0.39 %), and the 20-element cycle is within 1 % of EXUDYN's."""
+    amp, *_ = cycle(pipe(20, 0.1), 19.5)
+    half, *_ = cycle(pipe(20, 0.1), 19.5, dt=5e-4)
+    finer, *_ = cycle(pipe(40, 0.1), 19.5)
+    assert abs(half - amp) <= abs(finer - amp)
+    assert amp == pytest.approx(EXUDYN[0.1, 19.5][32][0], rel=1e-2)
+
+
+CASES = [
+    # (tip share, speed [m/s], pipe options)
+    (0.0, 22.0, {}),
+    (0.0, 26.0, {}),
+    (0.0, 30.0, {}),
+    (0.1, 18.5, {}),
+    (0.1, 21.0, {}),
+    (0.1, 24.0, {}),
+    (0.3, 10.0, {}),
+    (0.3, 12.0, {}),
+    (0.0, 26.0, dict(orientation="hanging")),
+    (0.0, 26.0, dict(orientation="standing")),
+    (0.1, 22.0, dict(orientation="hanging")),
+    (0.0, 26.0, dict(internal_damping=2e4)),
+    (0.1, 22.0, dict(internal_damping=2e4)),
+]
+
+
+@pytest.mark.parametrize("tip, v, options", CASES)
+def test_default_scheme_gives_a_periodic_converged_cycle_without_a_warning(tip, v, options):
+    """20 elements, Δt = 1 ms, 8 s: above the critical speed, the last two seconds' amplitudes
+    within 0.2 %, the axial energy far below the warning's limit, and the amplitude at
+    40 elements within 1 % (the mesh error at 20 elements: 0.1-0.7 % in benches/axial_matrix.py)."""
+    p = pipe(20, tip, **options)
+    assert v > pf.critical_flow_speed(p)
+    amp, f, prev, r = cycle(p, v)
+    finer, *_ = cycle(pipe(40, tip, **options), v)
+    print(f"\n[{tip:.0%} tip {options} {v} m/s] {amp * 1e3:.2f} mm {f:.3f} Hz; 40 el {finer * 1e3:.2f} mm; "
+          f"ratio {r.diagnostics.axial_energy_ratio:.4f}")
+    assert abs(amp / prev - 1) <= 2e-3
+    assert r.diagnostics.axial_energy_ratio < AXIAL_ENERGY_LIMIT / 3
+    assert finer == pytest.approx(amp, rel=1e-2)
+
+
+@pytest.mark.parametrize("q", [1.0, 2.0, 4.0, 6.0])
+def test_tip_actuator_at_the_papers_weights_runs_without_a_warning(q):
+    """The paper's instantaneous optimal control with one actuator at the tip, Q*/W = 1 … 6 at
+    22 m/s, 20 elements (on 10 the run at Q*/W = 5-6 is not mesh-converged, 12-18 %, and
+    warns: benches/axial_matrix.py): no warning (the axial energy ratio 0.0002-0.0063), the
+    response at 40 elements within 5 % (the tip moment does not settle this pipe: the
+    amplitude grows to 0.15-0.48 m)."""
+    kw = dict(control=pf.Control(actuators=(1.0,), q_over_w=q), record=("tip",), progress=False)
+    r = pf.simulate(pipe(20), 22.0, 6.0, **kw)
+    fine = pf.simulate(pipe(40), 22.0, 6.0, **kw)
+    w, wf = (np.abs(x.tip_displacement[x.t > 5.0]).max() for x in (r, fine))
+    print(f"\n[tip actuator Q*/W = {q}] {w:.4f} m (40 el {wf:.4f} m), ratio {r.diagnostics.axial_energy_ratio:.4f}")
+    assert r.diagnostics.axial_energy_ratio < AXIAL_ENERGY_LIMIT
+    assert wf == pytest.approx(w, rel=5e-2)
+
+
+# -- the warnings' remedies ------------------------------------------------------------------
+RHO0 = dict(scheme="custom", formulation="consistent", integrator="generalized_alpha", rho_inf=0.0, iterations=4,
+            corrector="newton")
+
+
+@pytest.mark.parametrize("n, tip, v, control", [(10, 0.1, 26.0, None), (10, 0.0, 22.0, 6.0)])
+def test_the_axial_warnings_remedy_on_the_default_scheme_lowers_the_axial_energy(n, tip, v, control):
+    """A default-scheme run that warns of a parasitic axial oscillation (a 10 % tip at 26 m/s;
+    a tip actuator at Q*/W = 6; both on 10 elements) names ρ∞ = 0 as the remedy: the same run
+    with it has a lower axial energy ratio, below the limit."""
+    kw = dict(record=("tip",), progress=False)
+    if control:
+        kw["control"] = pf.Control(actuators=(1.0,), q_over_w=control)
+    with pytest.warns(pf.NumericalWarning, match="rho_inf=0") as caught:
+        r = pf.simulate(pipe(n, tip), v, 6.0 if control is None else 3.0, **kw)
+    assert "parasitic axial oscillation" in str(caught[0].message)
+    fixed = pf.simulate(pipe(n, tip), v, 6.0 if control is None else 3.0, **kw, **RHO0)
+    print(f"\n[remedy] ratio {r.diagnostics.axial_energy_ratio:.4f} -> {fixed.diagnostics.axial_energy_ratio:.4f}")
+    assert fixed.diagnostics.axial_energy_ratio < r.diagnostics.axial_energy_ratio
+    assert fixed.diagnostics.axial_energy_ratio < AXIAL_ENERGY_LIMIT
+
+
+def test_the_axial_warnings_remedy_on_the_paper_scheme_lowers_the_axial_energy():
+    """The paper's scheme at 22.5 m/s, 20 elements, warns of the parasitic axial oscillation and
+    names the accurate scheme: with it the ratio falls below the limit."""
+    with pytest.warns(pf.NumericalWarning, match="accurate scheme") as caught:
+        r = pf.simulate(pipe(20), 22.5, 10.0, scheme="paper", record=("tip",), progress=False)
+    assert "parasitic axial oscillation" in str(caught[0].message)
+    fixed = pf.simulate(pipe(20), 22.5, 10.0, scheme="accurate", record=("tip",), progress=False)
+    print(f"\n[remedy, paper] ratio {r.diagnostics.axial_energy_ratio:.4f} -> {fixed.diagnostics.axial_energy_ratio:.4f}")
+    assert fixed.diagnostics.axial_energy_ratio < min(r.diagnostics.axial_energy_ratio, AXIAL_ENERGY_LIMIT)
+
+
+@pytest.mark.filterwarnings("ignore:.*did not converge within:RuntimeWarning")
+def test_the_unconverged_steps_remedy_lowers_the_unconverged_count():
+    """Fixed-point passes at Δt = 2 ms, 22 m/s: with iterations=2 most steps do not converge and
+    the diagnostics name "raise `iterations` or use a smaller dt"; either lowers the count."""
+    kw = dict(scheme="custom", formulation="consistent", integrator="generalized_alpha", rho_inf=0.9,
+              corrector="fixed_point", record=("tip",), progress=False)
+    r = pf.simulate(pipe(10), 22.0, 3.0, dt=2e-3, iterations=2, **kw)
+    problem = r.diagnostics.problems("custom")[-1]
+    assert "did not converge" in problem and "raise `iterations` or use a smaller dt" in problem
+    more = pf.simulate(pipe(10), 22.0, 3.0, dt=2e-3, iterations=4, **kw)
+    finer = pf.simulate(pipe(10), 22.0, 3.0, dt=1e-3, iterations=2, **kw)
+    print(f"\n[unconverged] {r.stats.unconverged} of {r.stats.steps}; iterations=4: {more.stats.unconverged}; "
+          f"dt/2: {finer.stats.unconverged} of {finer.stats.steps}")
+    assert more.stats.unconverged < r.stats.unconverged
+    assert finer.stats.unconverged / finer.stats.steps < r.stats.unconverged / r.stats.steps
