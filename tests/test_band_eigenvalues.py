@@ -30,8 +30,11 @@ def _dense_bending(pipe: pf.Pipe, v: float) -> np.ndarray:
 @pytest.mark.parametrize("v", [0.0, 10.0, 22.0, 40.0])
 @pytest.mark.parametrize(
     "options",
-    [{}, {"orientation": "hanging"}, {"tip_mass": 0.02}, {"external_damping": 0.05}],
-    ids=["paper", "hanging", "tip-mass", "damped"],
+    [{}, {"orientation": "hanging"}, {"tip_mass": 0.02}, {"external_damping": 0.05},
+     {"springs": ((1.0, 50.0, 0.1), (0.5, 200.0, 0.0))},
+     # p = P L²/EI = 1.0 compressive (below Euler's π²/4 for the dead load): P = 1/5.7523 N
+     {"end_load": 1.0 / 5.752324391066228}, {"end_load": 1.0 / 5.752324391066228, "end_load_kind": "follower"}],
+    ids=["paper", "hanging", "tip-mass", "damped", "springs", "dead-end-load", "follower-end-load"],
 )
 def test_slowest_eigenvalues_agree_with_the_dense_solver_on_the_paper_mesh(v, options):
     pipe = pf.Pipe.lin_tsai_1997(n_elements=10, **options)

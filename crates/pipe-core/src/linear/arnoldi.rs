@@ -535,7 +535,8 @@ mod tests {
     use faer::c64;
 
     /// The pipe variants: the paper's, hanging and standing (gravity), internal and
-    /// external damping, a tip mass with rotary inertia, springs at the tip and midway.
+    /// external damping, a tip mass with rotary inertia, a dead and a follower end load
+    /// (p = P L²/EI = 1), springs at the tip and midway.
     fn variants(n: usize) -> Vec<(&'static str, Pipe)> {
         let p = Pipe {
             n_elements: n,
@@ -573,6 +574,21 @@ mod tests {
                 Pipe {
                     tip_mass: 0.02,
                     tip_rotary_inertia: 1e-6,
+                    ..p.clone()
+                },
+            ),
+            (
+                "dead end load",
+                Pipe {
+                    end_load: p.ei() / (p.length * p.length),
+                    ..p.clone()
+                },
+            ),
+            (
+                "follower end load",
+                Pipe {
+                    end_load: p.ei() / (p.length * p.length),
+                    end_load_kind: crate::model::params::EndLoadKind::Follower,
                     ..p.clone()
                 },
             ),
