@@ -1,6 +1,7 @@
 """The slowest eigenvalues by shift-invert Arnoldi on the band matrices
-(``eigenvalues(..., n_modes=k)``): SciPy's QZ values on the paper's mesh, the
-continuum's on fine ones, the paper's critical speed, typed errors."""
+(``eigenvalues(..., n_modes=k)``): SciPy's QZ values on the paper's mesh, an
+extended-precision oracle up to 100 elements (1e-9 relative), the continuum's values on
+fine meshes, the paper's critical speed, typed errors."""
 
 from __future__ import annotations
 
@@ -81,3 +82,69 @@ def test_the_dense_cap_names_the_mesh_and_the_band_path_serves_beyond_it():
     with pytest.raises(ValueError, match="n_elements"):
         pf.eigenvalues(pipe, 5.0)
     assert pf.eigenvalues(pipe, 5.0, n_modes=4).shape == (4,)
+
+
+# -- accuracy against an extended-precision oracle ------------------------------------
+
+_LONG = np.finfo(np.longdouble).eps < 1e-18  # x87 80-bit long double (x86-64 Linux)
+
+
+def _long_solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Gaussian elimination with partial pivoting in complex long double, on the band of
+    `a` (half-bandwidth kl; the interchanges fill kl more super-diagonals)."""
+    a, b = a.copy(), b.copy()
+    n = len(b)
+    nz = np.nonzero(a)
+    kl = int(np.max(np.abs(nz[0] - nz[1])))
+    for k in range(n):
+        lo, hi = k + 1, min(n, k + kl + 1)
+        right = min(n, k + 2 * kl + 1)
+        p = k + int(np.argmax(np.abs(a[k:hi, k])))
+        if p != k:
+            a[[k, p], k:right], b[[k, p]] = a[[p, k], k:right], b[[p, k]]
+        f = a[lo:hi, k] / a[k, k]
+        a[lo:hi, k:right] -= np.outer(f, a[k, k:right])
+        b[lo:hi] -= f * b[k]
+    x = np.zeros_like(b)
+    for k in range(n - 1, -1, -1):
+        right = min(n, k + 2 * kl + 1)
+        x[k] = (b[k] - a[k, k + 1:right] @ x[k + 1:right]) / a[k, k]
+    return x
+
+
+def _long_double_eigenvalue(pipe: pf.Pipe, v: float, start: complex) -> complex:
+    """The eigenvalue of the assembled bending pencil λ²M + λC + K nearest `start`, by
+    inverse iteration and Newton's method (P(λ)u = P'(λ)x, λ ← λ − 1/cᴴu) in 80-bit
+    arithmetic: ~2000× less round-off than any double-precision solver, whose error on a
+    slow eigenvalue of this pencil is ≈ ε (ω_max/|λ|)² (1e-7 relative at 100 elements)."""
+    M, C, K = pf.global_matrices(pipe, v, formulation="paper")
+    keep = [i for i in range(M.shape[0]) if i % 3]
+    M, C, K = (np.asarray(X[np.ix_(keep, keep)], dtype=np.clongdouble) for X in (M, C, K))
+    lam = np.clongdouble(start)
+    x = _long_solve(lam * lam * M + lam * C + K, np.ones(len(keep), dtype=np.clongdouble))
+    c = x / (x.conj() @ x)
+    for _ in range(8):
+        u = _long_solve(lam * lam * M + lam * C + K, (2 * lam * M + C) @ x)
+        d = c.conj() @ u
+        lam, x = lam - 1 / d, u / d
+        if abs(1 / d) <= 1e-12 * abs(lam):  # the floor: ε_80 (ω_max/|λ|)² ≈ 1e-13 at 100 el
+            return complex(lam)
+    raise AssertionError(f"the long-double Newton iteration did not converge from {start}")
+
+
+@pytest.mark.skipif(not _LONG, reason="needs an 80-bit long double (x86-64)")
+@pytest.mark.parametrize(
+    ("n", "v", "options"),
+    [(20, 0.0, {}), (20, 22.0, {"tip_mass": 0.02}), (50, 10.0, {"orientation": "hanging"}),
+     (50, 22.0, {"end_load": 1.0 / 5.752324391066228, "end_load_kind": "follower"}),
+     (100, 22.0, {}), (100, 40.0, {"external_damping": 0.05})],
+    ids=["20-at-rest", "20-tip-mass", "50-hanging", "50-follower", "100-paper", "100-damped"],
+)
+def test_slowest_eigenvalues_are_accurate_to_1e_9_up_to_100_elements(n, v, options):
+    # the band values against an oracle of the same assembled matrices in extended
+    # precision: 1e-9 relative on every mesh up to 100 elements (the dense solver, at
+    # ε (ω_max/|λ|)², is off by up to 7e-7 there and cannot serve as the reference)
+    pipe = pf.Pipe.lin_tsai_1997(n_elements=n, **options)
+    for z in pf.eigenvalues(pipe, v, n_modes=2):
+        ref = _long_double_eigenvalue(pipe, v, z * (1 + 1e-6j))  # from a start 1e-6 away
+        assert abs(z - ref) <= 1e-9 * abs(ref), (n, v, z, ref)
