@@ -416,7 +416,7 @@ def flutter(pipe: Pipe, *, v_max: float = 100.0, resolution: float = DEFAULT_RES
       found; a real part whose quadratic through the last three points turns back
       towards zero between two points is searched by golden section.
     * **Refinement** of each change by Brent's method on max_j (Re λ_j − 1e-9 |λ_j|) to
-      a *relative* tolerance of 1e-9 on the speed (at any magnitude of the speed).
+      a *relative* tolerance of 1e-10 on the speed (at any magnitude of the speed).
     * **Caps**: at most 1 000 000 steps of Δu over the scanned range (else
       :class:`~pipeflow.errors.InvalidParameterError` naming ``resolution`` or
       ``n_scan``) and 2 000 000 eigen-solves per search (else
@@ -517,7 +517,7 @@ def critical_load(pipe: Pipe, flow_speed: float, *, p_max: float = 100.0,
     half the distance to zero that G is predicted to cover at its current slope), an
     interior maximum of G below zero between three scan points is searched by golden
     section (a window narrower than the step), and the first change of sign is the root
-    of G by Brent's method to 1e-9 relative.
+    of G by Brent's method to 1e-10 relative.
 
     Parameters
     ----------

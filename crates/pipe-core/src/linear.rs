@@ -38,7 +38,7 @@
 //!   values of an eigenvalue turns back towards zero inside it (a window narrower than
 //!   the step; it is then searched by golden section).
 //! * **Refinement.** Each change of stability is the root of the continuous function
-//!   G(s) = max_j g_j(s), found by Brent's method to [`CROSSING_RTOL`] = 1e-9 *relative*
+//!   G(s) = max_j g_j(s), found by Brent's method to [`CROSSING_RTOL`] = 1e-10 *relative*
 //!   (so the search ends at any magnitude of s). Several changes within one interval are
 //!   first separated by the roots of the tracked eigenvalues.
 //! * **Caps.** A request whose resolution needs more than [`MAX_SCAN_STEPS`] steps is
@@ -70,9 +70,11 @@
 //! to 100 m/s). [`Method::Auto`] (the default) is dense up to
 //! [`AUTO_DENSE_ELEMENTS`] (first loss) or [`AUTO_DENSE_BOUNDARIES`] (every boundary)
 //! elements and band beyond, and redoes a failed band search
-//! dense where the dense path serves. The crossings of the two paths agree to the
-//! pencil's conditioning: a slow eigenvalue is known only to ~ε (ω_max/ω)², which grows
-//! as n⁴ (1e-9 relative at 20 elements, 1e-7 at 50), for either solver.
+//! dense where the dense path serves. The band eigenvalues are the more accurate: against
+//! an 80-bit (long double) Newton refinement of the same matrices they are within 2e-10
+//! relative up to 100 elements (the scaled band pencil), where the dense solver of the
+//! Cholesky-reduced state matrix is off by up to 7e-7 (≈ ε (ω_max/|λ|)²). The crossings of
+//! the two paths agree to 1e-11 relative at 20 elements and 3e-10 at 50.
 
 pub mod arnoldi;
 pub mod band;
@@ -165,7 +167,7 @@ pub const DEFAULT_RESOLUTION: f64 = 0.01;
 /// binds).
 pub const COARSE_STEPS: f64 = 40.0;
 /// Relative tolerance on every refined crossing speed.
-pub const CROSSING_RTOL: f64 = 1e-9;
+pub const CROSSING_RTOL: f64 = 1e-10;
 /// Most scan steps a request may need at its resolution, ⌈limit / resolution⌉.
 pub const MAX_SCAN_STEPS: usize = 1_000_000;
 /// Most eigen-solves one search may spend (scan, rejected steps and refinement).
@@ -181,7 +183,7 @@ const STEP_FRACTION: f64 = 0.5;
 /// Real parts within this relative band, |Re λ| ≤ NEUTRAL · |λ|, are neutral: noise,
 /// ignored by the step control (crossings through the band are still detected).
 const NEUTRAL: f64 = 100.0 * GROWTH_TOL;
-/// Iteration cap of one Brent root search (bisection alone needs ~60 at 1e-9 relative).
+/// Iteration cap of one Brent root search (bisection alone needs ~60 at 1e-10 relative).
 const MAX_BRENT_ITERATIONS: usize = 200;
 /// Golden-section iterations of a touch search (the bracket shrinks to 0.618^k).
 const TOUCH_ITERATIONS: usize = 24;
