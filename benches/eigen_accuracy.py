@@ -1,7 +1,8 @@
-"""Accuracy of the slowest bending eigenvalues, band (`eigenvalues(n_modes=4)`) and dense
-(`eigenvalues`), against an extended-precision (x87 80-bit long double) Newton refinement of the slowest bending
-eigenvalues of the assembled pencil, from the band values: an oracle more accurate than any
-double-precision solver on this ill-conditioned pencil).
+"""Accuracy of the slowest bending eigenvalues, band (``eigenvalues(n_modes=4)``) and dense
+(``eigenvalues``), against an extended-precision oracle: Newton's method in x87 80-bit long
+double on the same assembled matrices, started from the band values (more accurate than
+any double-precision solver on this ill-conditioned pencil). Prints the largest relative
+error of each per mesh and speed.
 
     python benches/eigen_accuracy.py 10 20 50 100
 """
