@@ -159,7 +159,8 @@ def _check_stable(poles: npt.NDArray[np.complex128], what: str, remedy: str) -> 
 def lqr(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: npt.ArrayLike, r: npt.ArrayLike,
         dt: float, *, scheme: str | None = None,
         integrator: str | None = None, beta: float | None = None, gamma: float | None = None,
-        rho_inf: float | None = None, **control: Any) -> Control:
+        rho_inf: float | None = None, model: str = "auto", n_modes: int | None = None,
+        **control: Any) -> Control:
     """A discrete LQR on the exported plant, as a gain :class:`pipeflow.Control`.
 
     Parameters
@@ -182,6 +183,13 @@ def lqr(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
         The integrator whose one-step map is the plant, as in :class:`pipeflow.Simulation`
         (the one home of their defaults): run the gain with the same numerics (the gain
         has one column per state the integrator carries, so a mismatch is refused).
+    model : {"auto", "dense", "reduced"}, optional
+        The design model (:mod:`pipeflow.reduced`): the dense plant (up to 150 elements),
+        or the reduced modal model on the ``n_modes`` slowest modes with a static
+        correction, whose gain is mapped back to the full state; ``"auto"`` (default):
+        dense up to :data:`pipeflow.reduced.AUTO_DENSE_ELEMENTS` elements, reduced beyond.
+    n_modes : int or None, optional
+        m of the reduced model (default :data:`pipeflow.reduced.DEFAULT_MODES`).
     **control
         Further :class:`pipeflow.Control` fields (``max_moment``, ``noise``, ``t_on``,
         ``weighting``, ``q_over_w``/``w`` for the reported cost (15), …).
@@ -189,45 +197,60 @@ def lqr(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
     Returns
     -------
     Control
-        ``law="gain"``, ``sensors="state"``, ``gain=K``. ``control.lqr`` holds
-        (K, P, closed-loop multipliers).
+        ``law="gain"``, ``sensors="state"``, ``gain=K`` (over the full state in both
+        models). ``control.lqr`` holds (K, P, closed-loop multipliers), P and the
+        multipliers those of the design model (over z_r for the reduced one).
 
     Raises
     ------
     InvalidParameterError
-        A mesh too large for the dense discrete plant (more than 150 elements), refused
-        before anything is formed; bad weights.
+        ``model="dense"`` on a mesh too large for the dense discrete plant (more than 150
+        elements), refused before anything is formed; bad weights.
     SolverError
         The Riccati equation has no stabilising solution, or the solver's gain does not
         stabilise the plant: the spectral radius of Φ − ΓK is not below 1 (checked on
         every design, so a returned gain always stabilises the linear plant).
     """
+    from pipeflow.reduced import reduced_plant, use_reduced
     from pipeflow.statespace import state_space
 
-    _dense_guard(pipe)
     numerics: dict[str, Any] = {k: v for k, v in dict(scheme=scheme, integrator=integrator, beta=beta,
                                                        gamma=gamma, rho_inf=rho_inf).items() if v is not None}
-    plant = state_space(pipe, flow_speed, actuators).discretize(dt, **numerics)
-    nz, nr = plant.Gamma.shape
-    Q = _weight("q", q, nz)
-    if Q.ndim == 0:
-        qd = np.zeros(nz)
-        qd[:nz // 3 if plant.integrator == "newmark" else (nz - nr - 1) // 3] = float(Q)
-        Q = np.diag(qd)
+    reduced = use_reduced(pipe, model)
+    if reduced:
+        red = reduced_plant(pipe, flow_speed, actuators, dt, n_modes=n_modes, **numerics)
+        phi, gam = red.Phi, red.Gamma
+        nr = gam.shape[1]
+        nz = 3 * red.n_bending + (phi.shape[0] - 3 * red.k)
+        Q = red.state_weight(_weight("q", q, nz))
+    else:
+        _dense_guard(pipe)
+        plant = state_space(pipe, flow_speed, actuators).discretize(dt, **numerics)
+        phi, gam = plant.Phi, plant.Gamma
+        nz, nr = plant.Gamma.shape
+        Q = _weight("q", q, nz)
+        if Q.ndim == 0:
+            qd = np.zeros(nz)
+            qd[:nz // 3 if plant.integrator == "newmark" else (nz - nr - 1) // 3] = float(Q)
+            Q = np.diag(qd)
     R = _weight("r", r, nr)
     if R.ndim == 0:
         R = float(R) * np.eye(nr)
     if not np.all(np.linalg.eigvalsh((R + R.T) / 2) > 0):
         raise _core.InvalidParameterError(f"`r` = {r!r} is invalid: expected a positive definite weight")
     try:
-        K, P, poles = dlqr(plant.Phi, plant.Gamma, Q, R)
+        K, P, poles = dlqr(phi, gam, Q, R)
     except (np.linalg.LinAlgError, ValueError) as e:
         raise _core.SolverError(f"the discrete Riccati equation has no stabilising solution: {e}") from None
     _check_stable(poles, "the LQR gain does not stabilise the plant (Φ − ΓK)", "`q`, `r` and `dt`")
+    if reduced:
+        K = red.full_gain(K)
     acts = (actuators,) if isinstance(actuators, (int, float)) else tuple(actuators)
     control.setdefault("sensors", "state")
     ctl = Control(acts, law="gain", gain=K, **control)
     object.__setattr__(ctl, "lqr", (K, P, poles))
+    if reduced:
+        object.__setattr__(ctl, "reduced", red)
     return ctl
 
 
@@ -235,7 +258,7 @@ def lqr(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
 
 
 def h2_norm(pipe: Pipe, flow_speed: float, control: Control, *, dt: float | None = None,
-            output: str = "tip_w", **numerics: Any) -> float:
+            output: str = "tip_w", model: str = "auto", n_modes: int | None = None, **numerics: Any) -> float:
     """H2 norm from the base acceleration to ``output`` of the linearised closed loop
     with law (21).
 
@@ -255,6 +278,9 @@ def h2_norm(pipe: Pipe, flow_speed: float, control: Control, *, dt: float | None
         Δt [s] (None: :class:`pipeflow.Simulation`'s default).
     output : str, optional
         The output (as in :func:`pipeflow.state_space`), default the tip w.
+    model, n_modes : str, int or None, optional
+        The closed loop's model, as in :func:`pipeflow.closed_loop`: the dense map, or the
+        reduced model's (:mod:`pipeflow.reduced`; ``"auto"``: by the mesh).
     **numerics
         ``scheme``, ``integrator``, ``beta``, ``gamma``, ``rho_inf`` as in
         :class:`pipeflow.Simulation`.
@@ -275,21 +301,27 @@ def h2_norm(pipe: Pipe, flow_speed: float, control: Control, *, dt: float | None
         The Lyapunov solution of a loop with ρ below that margin is not finite.
     """
     from pipeflow.linear import _speed
+    from pipeflow.reduced import reduced_plant, use_reduced
     from pipeflow.simulation import Simulation
 
     sim = Simulation(pipe, 0.0, 1e-3 if dt is None else dt, **numerics)
     kw = sim._core_kwargs(1)
-    phi, gam_g, _ = _core.closed_loop_base(pipe._core_pipe, _speed(flow_speed), dt=sim.dt,
-                                           formulation=kw["formulation"], integrator=kw["integrator"],
-                                           beta=kw["beta"], gamma=kw["gamma"], rho_inf=kw["rho_inf"],
-                                           control=control._core_control)
-    c_dof, _, _ = _core.output_matrix(pipe._core_pipe, [output])
-    keep = np.flatnonzero(np.arange(c_dof.shape[1]) % 3 != 0)
-    c = np.zeros((1, phi.shape[0]))
-    c[:, :keep.size] = c_dof[:, keep]
+    if use_reduced(pipe, model):
+        red = reduced_plant(pipe, flow_speed, None, sim.dt, outputs=(output,), control=control,
+                            n_modes=n_modes, **numerics)
+        phi, gam_g, c, nb = red.Phi, red.E, red.C, red.k
+    else:
+        phi, gam_g, _ = _core.closed_loop_base(pipe._core_pipe, _speed(flow_speed), dt=sim.dt,
+                                               formulation=kw["formulation"], integrator=kw["integrator"],
+                                               beta=kw["beta"], gamma=kw["gamma"], rho_inf=kw["rho_inf"],
+                                               control=control._core_control)
+        c_dof, _, _ = _core.output_matrix(pipe._core_pipe, [output])
+        keep = np.flatnonzero(np.arange(c_dof.shape[1]) % 3 != 0)
+        c = np.zeros((1, phi.shape[0]))
+        c[:, :keep.size] = c_dof[:, keep]
+        nb = keep.size
     # solved for the scaled state (D, Δt Ḋ, Δt² D̈, …), a similarity transform whose entries
     # are O(1): on the raw, strongly non-normal map the solver loses several digits
-    nb = keep.size
     s = np.ones(phi.shape[0])
     s[nb:2 * nb], s[2 * nb:3 * nb] = sim.dt, sim.dt**2
     phi_s, g_s = phi * s[:, None] / s[None, :], gam_g * s[:, None]
@@ -360,7 +392,7 @@ def _default_candidates(n_elements: int, weighting: str) -> list[float]:
 def place_actuators(pipe: Pipe, flow_speed: float, n_actuators: int, *, objective: str = "cost",
                     candidates: Sequence[float] | None = None, control: Control | None = None,
                     method: str = "auto", duration: float = 0.9, executor: Executor | None = None,
-                    progress: bool = False,
+                    progress: bool = False, model: str = "auto", n_modes: int | None = None,
                     **options: Any) -> Placement:
     """The best ``n_actuators`` positions among node subsets.
 
@@ -395,6 +427,9 @@ def place_actuators(pipe: Pipe, flow_speed: float, n_actuators: int, *, objectiv
         Run length [s] of the ``"cost"`` objective (the paper's 0.9 s).
     executor, progress : concurrent.futures.Executor or None, bool
         As in :func:`pipeflow.sweep`, through which the ``"cost"`` runs go (in parallel).
+    model, n_modes : str, int or None, optional
+        The linear objectives' model, as in :func:`pipeflow.closed_loop` (dense, or the
+        reduced model of :mod:`pipeflow.reduced`; ``"auto"``: by the mesh).
     **options
         :class:`pipeflow.Simulation` options of the runs (``scheme``, ``dt``,
         ``initial_tip_displacement``, …); for the linear objectives only the numerics
@@ -406,9 +441,11 @@ def place_actuators(pipe: Pipe, flow_speed: float, n_actuators: int, *, objectiv
         The best subset, its value, the method and every evaluated subset.
     """
     from pipeflow.linear import closed_loop
+    from pipeflow.reduced import use_reduced
     from pipeflow.simulation import Simulation
     from pipeflow.sweep import FailedCase, sweep
 
+    use_reduced(pipe, model)  # validated before any run
     if objective not in OBJECTIVES:
         raise _core.InvalidParameterError(f"`objective` = {objective!r} is invalid: expected one of {list(OBJECTIVES)}")
     if method not in ("auto", "exhaustive", "greedy"):
@@ -436,8 +473,9 @@ def place_actuators(pipe: Pipe, flow_speed: float, n_actuators: int, *, objectiv
         if unknown:
             raise TypeError(f"options {sorted(unknown)} do not apply to objective={objective!r}")
         if objective == "growth_rate":
-            return [closed_loop(pipe, flow_speed, control=c, **numerics).growth_rate for c in controls(subsets)]
-        return [h2_norm(pipe, flow_speed, c, **numerics) for c in controls(subsets)]
+            return [closed_loop(pipe, flow_speed, control=c, model=model, n_modes=n_modes, **numerics).growth_rate
+                    for c in controls(subsets)]
+        return [h2_norm(pipe, flow_speed, c, model=model, n_modes=n_modes, **numerics) for c in controls(subsets)]
 
     n_subsets = math.comb(len(cands), n_actuators)
     exhaustive = method == "exhaustive" or (method == "auto" and n_subsets <= EXHAUSTIVE_MAX)
@@ -459,7 +497,7 @@ def lqg(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
         dt: float, *, sensors: str | Sequence[str] = ("tip_w",), noise: float | Sequence[float],
         process_noise: float = 1.0, scheme: str | None = None, integrator: str | None = None,
         beta: float | None = None, gamma: float | None = None, rho_inf: float | None = None,
-        **control: Any) -> Control:
+        model: str = "auto", n_modes: int | None = None, **control: Any) -> Control:
     """LQG: the LQR of :func:`lqr` on a steady-state Kalman estimate from noisy outputs.
 
     The filter (:func:`dlqe`, predictor form) runs in the core at every step on the
@@ -489,6 +527,10 @@ def lqg(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
         Standard deviation of the base acceleration per step [m/s²] in the filter's model.
     scheme, integrator, beta, gamma, rho_inf : str, str, float, float, float, optional
         The integrator of the plant, as in :func:`lqr`.
+    model, n_modes : str, int or None, optional
+        The design model, as in :func:`lqr`: with the reduced one the filter is designed on
+        it and its gain mapped to the full state, L = diag(V, V, V[, I]) L_r (the core
+        runs the filter on the full plant, which it forms densely: at most 150 elements).
     **control
         Further :class:`pipeflow.Control` fields.
 
@@ -504,13 +546,20 @@ def lqg(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
         As :func:`lqr`, for the regulator (Φ − ΓK) and for the estimator (Φ − LC): each
         spectral radius must be below 1.
     """
+    from pipeflow.reduced import reduced_plant, use_reduced
     from pipeflow.statespace import state_space
 
     numerics: dict[str, Any] = {k: v for k, v in dict(scheme=scheme, integrator=integrator, beta=beta,
                                                        gamma=gamma, rho_inf=rho_inf).items() if v is not None}
-    _dense_guard(pipe)
+    reduced = use_reduced(pipe, model)
     sens = (sensors,) if isinstance(sensors, str) else tuple(sensors)
-    plant = state_space(pipe, flow_speed, actuators, outputs=sens).discretize(dt, **numerics)
+    if reduced:
+        red = reduced_plant(pipe, flow_speed, actuators, dt, outputs=sens, n_modes=n_modes, **numerics)
+        phi, e, c = red.Phi, red.E, red.C
+    else:
+        _dense_guard(pipe)
+        plant = state_space(pipe, flow_speed, actuators, outputs=sens).discretize(dt, **numerics)
+        phi, e, c = plant.Phi, plant.E, plant.C
     try:
         sigma = np.broadcast_to(_reals("noise", noise, "standard deviations > 0"), (len(sens),))
     except ValueError as e:
@@ -526,14 +575,17 @@ def lqg(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
     if not (pn.ndim == 0 and 0 < pn < 1e150):  # its square must stay finite
         raise _core.InvalidParameterError(
             f"`process_noise` = {process_noise!r:.80} is invalid: expected a value > 0 whose square is finite")
-    ctl = lqr(pipe, flow_speed, actuators, q, r, dt, **numerics, sensors=sens, noise=tuple(sigma), **control)
+    ctl = lqr(pipe, flow_speed, actuators, q, r, dt, **numerics, model=model, n_modes=n_modes, sensors=sens,
+              noise=tuple(sigma), **control)
     K, _, k_poles = ctl.lqr  # type: ignore[attr-defined]
     try:
-        L, _, l_poles = dlqe(plant.Phi, plant.E, plant.C, [[process_noise**2]], np.diag(sigma**2))
-    except (np.linalg.LinAlgError, ValueError) as e:
-        raise _core.SolverError(f"the Kalman filter's Riccati equation has no stabilising solution: {e}") from None
+        L, _, l_poles = dlqe(phi, e, c, [[process_noise**2]], np.diag(sigma**2))
+    except (np.linalg.LinAlgError, ValueError) as err:
+        raise _core.SolverError(f"the Kalman filter's Riccati equation has no stabilising solution: {err}") from None
     _check_stable(l_poles, "the Kalman filter gain does not stabilise the estimator (Φ − LC)",
                   "`noise`, `process_noise` and `dt`")
+    if reduced:
+        L = red.full_columns(L)
     out = Control(**{**ctl.to_dict(), "gain": K, "estimator": L})
     object.__setattr__(out, "lqg", (K, L, k_poles, l_poles))
     return out

@@ -886,12 +886,18 @@ class ClosedLoop:
         Eigenvalues s [1/s] of the continuous closed loop with the frozen gain.
     dt : float
         The time step of the map [s] (the law contains K̂⁻¹, so Δt matters).
+    model : {"dense", "reduced"}
+        ``"dense"``: the whole spectrum of the map on the mesh; ``"reduced"``: the map of
+        the reduced model (:mod:`pipeflow.reduced`), whose multipliers are the slowest
+        closed-loop modes (the m slowest open-loop modes and the static correction, with
+        the law) — the growth rate and frequency of those, not the whole spectrum.
     """
 
     multipliers: npt.NDArray[np.complex128]
     physical: npt.NDArray[np.bool_]
     continuous: npt.NDArray[np.complex128]
     dt: float
+    model: str = "dense"
 
     @property
     def spectral_radius(self) -> float:
@@ -934,7 +940,8 @@ class ClosedLoop:
 
 def closed_loop(pipe: Pipe, flow_speed: float, *, control: Control | None = None, dt: float | None = None,
                 scheme: str | None = None, formulation: str | None = None, integrator: str | None = None,
-                beta: float | None = None, gamma: float | None = None, rho_inf: float | None = None) -> ClosedLoop:
+                beta: float | None = None, gamma: float | None = None, rho_inf: float | None = None,
+                model: str = "auto", n_modes: int | None = None) -> ClosedLoop:
     """Stability of a control setting, from the discrete-time map of one integrator step
     (3)–(9) with the control law (21) linearised about the straight state.
 
@@ -953,11 +960,19 @@ def closed_loop(pipe: Pipe, flow_speed: float, *, control: Control | None = None
         The numerics, as in :class:`pipeflow.Simulation`.
     beta, gamma, rho_inf : float, optional
         Newmark's β, γ and generalized-α's ρ∞, as in :class:`pipeflow.Simulation`.
+    model : {"auto", "dense", "reduced"}, optional
+        The map: the dense map of the mesh (up to 150 elements), or that of the reduced
+        model on the ``n_modes`` slowest modes (:mod:`pipeflow.reduced`: the slowest
+        closed-loop modes, O(n) in the mesh); ``"auto"`` (default): dense up to
+        :data:`pipeflow.reduced.AUTO_DENSE_ELEMENTS` elements, reduced beyond.
+    n_modes : int or None, optional
+        m of the reduced model (default :data:`pipeflow.reduced.DEFAULT_MODES`).
 
     Returns
     -------
     ClosedLoop
-        The multipliers, which are physical, and the continuous closed loop's eigenvalues.
+        The multipliers, which are physical, and the continuous closed loop's eigenvalues
+        (``model`` says which map).
 
     Notes
     -----
@@ -973,6 +988,13 @@ def closed_loop(pipe: Pipe, flow_speed: float, *, control: Control | None = None
     # the numerics resolved (and checked) exactly as a run's: one home for their defaults
     sim = Simulation(pipe, 0.0, 1.0 if dt is None else dt, **{k: v for k, v in given.items() if v is not None})
     kw = sim._core_kwargs(1)
+    from pipeflow.reduced import reduced_plant, use_reduced
+
+    if use_reduced(pipe, model):
+        red = reduced_plant(pipe, flow_speed, [], sim.dt, control=control, n_modes=n_modes,
+                            **{k: v for k, v in given.items() if v is not None and k != "dt"})
+        mu, _, cont, physical = red.closed_loop
+        return ClosedLoop(mu, physical, cont, sim.dt, "reduced")
     mu, _, cont, physical = _core.closed_loop(pipe._core_pipe, _speed(flow_speed), dt=sim.dt, formulation=kw["formulation"],
                                 integrator=kw["integrator"], beta=kw["beta"], gamma=kw["gamma"],
                                 rho_inf=kw["rho_inf"], control=None if control is None else control._core_control)

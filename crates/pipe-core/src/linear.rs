@@ -77,6 +77,7 @@
 pub mod arnoldi;
 pub mod band;
 pub mod pencil;
+pub mod reduced;
 pub mod track;
 
 use crate::error::{check_positive, Error, Result};

@@ -29,7 +29,8 @@ mod _core {
         actuator_matrix, base_inertia, closed_loop, closed_loop_base, critical_flow_speed,
         deflection_with_tip_w, dense_guard, dimensionless_critical_speed,
         dimensionless_eigenvalues, dimensionless_stability_boundaries, discrete_plant, eigenvalues,
-        global_matrices, modes, output_matrix, stability_boundaries, static_deflection,
+        global_matrices, modes, output_matrix, reduced_model, stability_boundaries,
+        static_deflection,
     };
     #[pymodule_export]
     use super::pipe::{lin_tsai_1997, CoreControl, CorePipe};

@@ -598,3 +598,100 @@ pub fn base_inertia<'py>(py_: Python<'py>, pipe: &CorePipe) -> Bound<'py, PyArra
     let model = Model::new(pipe.inner.section(0.0), Formulation::Paper);
     pipe_core::control::design::base_inertia(&model).into_pyarray(py_)
 }
+
+/// (V, P, retained eigenvalues, Φ_r, Γ_r, Γ_g, carries_f) of the reduced model, and its
+/// closed loop as [`closed_loop`] gives it.
+type Reduced<'py> = (
+    (
+        Bound<'py, PyAny>,
+        Bound<'py, PyAny>,
+        Bound<'py, PyArray1<Complex64>>,
+        Bound<'py, PyAny>,
+        Bound<'py, PyAny>,
+        Bound<'py, PyAny>,
+        bool,
+    ),
+    ClosedLoop<'py>,
+);
+
+/// The reduced (modal) design model on the `n_modes` slowest modes with a static
+/// correction ([`linear::reduced`]): with explicit moments at `actuators` (x/L, `control`
+/// None) or the closed loop of law (21) of `control`.
+#[pyfunction]
+#[pyo3(signature = (pipe, flow_speed, *, dt, formulation, integrator, beta, gamma, rho_inf, n_modes, actuators, control))]
+#[allow(clippy::too_many_arguments)]
+pub fn reduced_model<'py>(
+    py_: Python<'py>,
+    pipe: &CorePipe,
+    flow_speed: &Bound<'py, PyAny>,
+    dt: &Bound<'py, PyAny>,
+    formulation: &Bound<'py, PyAny>,
+    integrator: &Bound<'py, PyAny>,
+    beta: &Bound<'py, PyAny>,
+    gamma: &Bound<'py, PyAny>,
+    rho_inf: &Bound<'py, PyAny>,
+    n_modes: &Bound<'py, PyAny>,
+    actuators: &Bound<'py, PyAny>,
+    control: Option<PyRef<'py, CoreControl>>,
+) -> PyResult<Reduced<'py>> {
+    let flow_speed = f64_arg("flow_speed", flow_speed)?;
+    let dt = f64_arg("dt", dt)?;
+    let n_modes = usize_arg("n_modes", n_modes)?;
+    let s = section(pipe, flow_speed)?;
+    let form = choice_arg::<Formulation>(formulation)?;
+    let integrator = integrator_arg(integrator, beta, gamma, rho_inf)?;
+    py(integrator.coeffs(dt))?;
+    let spec = match &control {
+        Some(c) => Some(py(c.inner.resolve_for(
+            &pipe.inner,
+            flow_speed,
+            form,
+            integrator,
+            dt,
+        ))?),
+        None => None,
+    };
+    let nodes = match &spec {
+        Some(sp) => sp.nodes.clone(),
+        None => {
+            // none: the open loop
+            let acts = f64_vec_arg("actuators", actuators)?;
+            if acts.is_empty() {
+                vec![]
+            } else {
+                nodes_of(pipe, &acts)?
+            }
+        }
+    };
+    let res = interruptible_detached(py_, move || {
+        let red = linear::reduced::reduced_model(
+            &s,
+            form,
+            dt,
+            integrator,
+            n_modes,
+            &nodes,
+            spec.as_ref(),
+        )?;
+        let cl = red.closed_loop()?;
+        Ok::<_, pipe_core::Error>((red, cl))
+    })?;
+    let (red, cl) = py(res)?;
+    Ok((
+        (
+            faer_to_numpy(py_, &red.basis)?,
+            faer_to_numpy(py_, &red.projector)?,
+            complex_array(py_, &red.eigenvalues),
+            faer_to_numpy(py_, &red.phi)?,
+            faer_to_numpy(py_, &red.gamma)?,
+            faer_to_numpy(py_, &red.gamma_g)?,
+            red.carries_f,
+        ),
+        (
+            complex_array(py_, &cl.multipliers),
+            cl.spectral_radius,
+            complex_array(py_, &cl.continuous),
+            cl.physical.into_pyarray(py_),
+        ),
+    ))
+}

@@ -184,13 +184,14 @@ pub fn base_inertia(model: &Model) -> Vec<f64> {
 }
 
 /// A step map in the scaled state (D, Δt Ḋ, Δt² D̈, F, a_g) with its input columns.
-struct Map {
-    phi: Mat<f64>,
-    gamma: Mat<f64>,
-    scale: Vec<f64>,
-    a: Mat<f64>,
-    bending: Vec<usize>,
-    carries_f: bool,
+#[derive(Debug, Clone)]
+pub(crate) struct Map {
+    pub(crate) phi: Mat<f64>,
+    pub(crate) gamma: Mat<f64>,
+    pub(crate) scale: Vec<f64>,
+    pub(crate) a: Mat<f64>,
+    pub(crate) bending: Vec<usize>,
+    pub(crate) carries_f: bool,
 }
 
 /// Φ and the continuous closed-loop matrix A (2n × 2n on (D, Ḋ) of the bending DOFs):
@@ -204,6 +205,67 @@ fn step_map_and_loop(
 ) -> Result<(Mat<f64>, Mat<f64>)> {
     let map = build_map(section, formulation, dt, integrator, control, &[], false)?;
     Ok((map.phi, map.a))
+}
+
+/// The second-order system of a step map on its DOFs (the bending DOFs of the mesh, or
+/// the coordinates of a reduced model, [`crate::linear::reduced`]):
+/// M q̈ + C q̇ + K q = H F − M r a_g, with the law (21) in these coordinates when `qz` is
+/// set: F^{k+1} = −κ (QZ)ᵀ q^{k+1} (instantaneous) or −κ (QZ)ᵀ q^k (lagged).
+#[derive(Debug, Clone)]
+pub(crate) struct MapSystem {
+    pub m: Mat<f64>,
+    pub c: Mat<f64>,
+    pub k: Mat<f64>,
+    /// H (n × r): the moments' load.
+    pub h: Mat<f64>,
+    /// M r (n × 1): the base load per unit a_g.
+    pub mr: Mat<f64>,
+    /// The law: (QZ) (n × r), κ and the law; `None` for explicit moment inputs.
+    pub law: Option<(Mat<f64>, f64, ControlLaw)>,
+}
+
+/// QZ of law (21) on the bending DOFs `keep` of the full model (`n_full` DOFs) for Z
+/// (bending rows): Q Z with Q the law's state weight (Q* I, or the consistent weighting
+/// with its Δt factor), or (G_ref P)ᵀ for the reference weighting (then κ = 1). O(n r).
+pub(crate) fn law_qz(s: &ControlSpec, n_full: usize, keep: &[usize], z: &Mat<f64>) -> Mat<f64> {
+    let n = keep.len();
+    let r = s.r();
+    if s.q.reference.is_some() {
+        // F = −G_ref P D: qz = (G_ref P)ᵀ on the bending DOFs
+        let mut e = vec![0.0; n_full];
+        let mut out = Mat::<f64>::zeros(n, r);
+        for (ii, &j) in keep.iter().enumerate() {
+            e[j] = 1.0;
+            for i in 0..r {
+                out[(ii, i)] = s.reference_apply(&e, i);
+            }
+            e[j] = 0.0;
+        }
+        return out;
+    }
+    let mut out = Mat::<f64>::zeros(n, r);
+    let mut x = vec![0.0; n_full];
+    let mut y = vec![0.0; n_full];
+    for i in 0..r {
+        x.fill(0.0);
+        for (ii, &j) in keep.iter().enumerate() {
+            x[j] = z[(ii, i)];
+        }
+        s.apply_q(&x, &mut y);
+        for (ii, &j) in keep.iter().enumerate() {
+            out[(ii, i)] = y[j] * s.q.law_scale;
+        }
+    }
+    out
+}
+
+/// The law's κ: 1 for the reference weighting (its gain holds Q*/W), else (1 − α_f)/w.
+pub(crate) fn law_kappa(s: &ControlSpec, integrator: Integrator) -> f64 {
+    if s.q.reference.is_some() {
+        1.0
+    } else {
+        (1.0 - integrator.alphas().1) / s.w
+    }
 }
 
 /// The one builder of the step maps: with the law of `control`, or (without it) with
@@ -229,82 +291,92 @@ fn build_map(
     let n = keep.len();
     let pick = |x: &Mat<f64>| Mat::<f64>::from_fn(n, n, |i, j| x[(keep[i], keep[j])]);
     let (m, cm, k) = (pick(&m_full), pick(&c_full), pick(&k_full));
-    // bending index of a full DOF index (θ of node k: 3k − 1 → 2k − 1)
-    let bending = |dof: usize| {
-        keep.iter()
-            .position(|&g| g == dof)
-            .expect("actuators act on θ, a bending DOF")
-    };
-    let khat = &k * faer::Scale(wl) + &m * faer::Scale(wm * c[0]) + &cm * faer::Scale(wl * c[1]);
-    let lu = khat.partial_piv_lu();
-    let (r, kappa, law) = match control {
-        Some(s) if s.law.is_explicit() => {
-            return Err(Error::invalid(
-                "law",
-                format!("{:?}", s.law.name()),
-                "\"instantaneous\" or \"lagged\" for the closed-loop map of law (21); an explicit law's loop \
-                 is Φ − Γ K C of the exported plant (`state_space(...).discretize(...)`)",
-            ))
+    if let Some(s) = control {
+        if s.law.is_explicit() {
+            return Err(explicit_law_error(s));
         }
-        Some(s) if s.q.reference.is_some() => (s.r(), 1.0, s.law),
-        Some(s) => (s.r(), wl / s.w, s.law),
-        None => (inputs.len(), 0.0, ControlLaw::Instantaneous),
-    };
+    }
     let nodes: Vec<usize> = match control {
         Some(s) => s.nodes.clone(),
         None => inputs.to_vec(),
     };
-    let mut h = Mat::<f64>::zeros(n, r);
-    for i in 0..r {
-        if nodes[i] < 1 || nodes[i] > section.n_elements {
-            return Err(Error::invalid(
-                "actuators",
-                nodes[i],
-                "mesh nodes of this pipe",
-            ));
-        }
-        h[(bending(3 * nodes[i] - 1), i)] = 1.0;
-    }
-    let carries_f = af != 0.0 && r > 0;
-    let z = lu.solve(&h);
-    // Q Z with Q the law's state weight (Q* I, or the consistent weighting with its Δt factor)
-    let qz = match control {
-        None => z.clone(),
-        Some(s) if s.q.reference.is_some() => {
-            // F = −G_ref P D: qz = (G_ref P)ᵀ on the bending DOFs, with κ = 1 below
-            let n_full = m_full.nrows();
-            let mut gp = Mat::<f64>::zeros(n_full, r);
-            let mut e = vec![0.0; n_full];
-            for j in 0..n_full {
-                e.fill(0.0);
-                e[j] = 1.0;
-                for i in 0..r {
-                    gp[(j, i)] = s.reference_apply(&e, i);
-                }
-            }
-            Mat::<f64>::from_fn(n, r, |i, j| gp[(keep[i], j)])
-        }
+    let h = actuator_rows(section, &nodes)?;
+    let law = match control {
         Some(s) => {
-            let n_full = m_full.nrows();
-            let mut q_full = Mat::<f64>::zeros(n_full, n_full);
-            let mut e = vec![0.0; n_full];
-            let mut y = vec![0.0; n_full];
-            for j in 0..n_full {
-                e.fill(0.0);
-                e[j] = 1.0;
-                s.apply_q(&e, &mut y);
-                for i in 0..n_full {
-                    q_full[(i, j)] = y[i] * s.q.law_scale;
-                }
-            }
-            pick(&q_full) * &z
+            let khat =
+                &k * faer::Scale(wl) + &m * faer::Scale(wm * c[0]) + &cm * faer::Scale(wl * c[1]);
+            let z = khat.partial_piv_lu().solve(&h);
+            Some((
+                law_qz(s, m_full.nrows(), &keep, &z),
+                law_kappa(s, integrator),
+                s.law,
+            ))
         }
+        None => None,
     };
-    let s_mat = Mat::<f64>::identity(r, r) + qz.transpose() * &z * faer::Scale(kappa * wl);
-    let s_lu = s_mat.partial_piv_lu();
-    // the base load −M r a_g (r the rigid translation, root included)
     let mr_full = base_inertia(&model);
     let mr = Mat::<f64>::from_fn(n, 1, |i, _| mr_full[keep[i]]);
+    let sys = MapSystem {
+        m,
+        c: cm,
+        k,
+        h,
+        mr,
+        law,
+    };
+    let mut map = map_from(&sys, dt, integrator, with_base)?;
+    map.bending = keep;
+    Ok(map)
+}
+
+/// The refusal of an explicit law for the map of law (21).
+fn explicit_law_error(s: &ControlSpec) -> Error {
+    Error::invalid(
+        "law",
+        format!("{:?}", s.law.name()),
+        "\"instantaneous\" or \"lagged\" for the closed-loop map of law (21); an explicit law's loop \
+         is Φ − Γ K C of the exported plant (`state_space(...).discretize(...)`)",
+    )
+}
+
+/// H (2n × r) on the bending DOFs: a unit moment at θ of each node (1 … n).
+pub(crate) fn actuator_rows(section: &Section, nodes: &[usize]) -> Result<Mat<f64>> {
+    let mut h = Mat::<f64>::zeros(2 * section.n_elements, nodes.len());
+    for (i, &node) in nodes.iter().enumerate() {
+        if node < 1 || node > section.n_elements {
+            return Err(Error::invalid("actuators", node, "mesh nodes of this pipe"));
+        }
+        // θ of node k: full DOF 3k − 1, bending DOF 2k − 1
+        h[(2 * node - 1, i)] = 1.0;
+    }
+    Ok(h)
+}
+
+/// The step map of a [`MapSystem`] at Δt with `integrator` (module docs), in the scaled
+/// state (D, Δt Ḋ, Δt² D̈[, F, a_g]); the same code for the full mesh and a reduced model.
+pub(crate) fn map_from(
+    sys: &MapSystem,
+    dt: f64,
+    integrator: Integrator,
+    with_base: bool,
+) -> Result<Map> {
+    let c = integrator.coeffs(dt)?.a;
+    let (am, af) = integrator.alphas();
+    let (wm, wl) = (1.0 - am, 1.0 - af);
+    let (m, cm, k, h, mr) = (&sys.m, &sys.c, &sys.k, &sys.h, &sys.mr);
+    let n = m.nrows();
+    let r = h.ncols();
+    let khat = k * faer::Scale(wl) + m * faer::Scale(wm * c[0]) + cm * faer::Scale(wl * c[1]);
+    let lu = khat.partial_piv_lu();
+    let control = sys.law.is_some();
+    let (qz, kappa, law) = match &sys.law {
+        Some((qz, kappa, law)) => (qz.clone(), *kappa, *law),
+        None => (Mat::<f64>::zeros(n, r), 0.0, ControlLaw::Instantaneous),
+    };
+    let carries_f = af != 0.0 && r > 0;
+    let z = lu.solve(h);
+    let s_mat = Mat::<f64>::identity(r, r) + qz.transpose() * &z * faer::Scale(kappa * wl);
+    let s_lu = s_mat.partial_piv_lu();
     // The map is built for the scaled state (D, Δt Ḋ, Δt² D̈) (a similarity transform,
     // same multipliers) so that its entries are O(1): the step annihilates the
     // equilibrium residual M D̈ + C Ḋ + K D − R, and those zero multipliers would be
@@ -312,7 +384,7 @@ fn build_map(
     let rf = if carries_f { r } else { 0 };
     let ra = usize::from(carries_f && with_base);
     let dim = 3 * n + rf + ra;
-    let nu = if control.is_none() { r } else { 0 };
+    let nu = if control { 0 } else { r };
     let nb = usize::from(with_base);
     let mut scale = vec![1.0; dim];
     for i in 0..n {
@@ -335,18 +407,18 @@ fn build_map(
             * faer::Scale(wm);
         let y = (&d * faer::Scale(c[1]) + &v * faer::Scale(c[4]) + &a * faer::Scale(c[5]))
             * faer::Scale(wl);
-        let mut rhat = &m * &x + &cm * &y;
+        let mut rhat = m * &x + cm * &y;
         if carries_f || am != 0.0 {
-            rhat = rhat - &m * &a * faer::Scale(am) - (&k * &d + &cm * &v) * faer::Scale(af);
+            rhat = rhat - m * &a * faer::Scale(am) - (k * &d + cm * &v) * faer::Scale(af);
             if rf > 0 {
-                rhat += &h * &fprev * faer::Scale(af);
+                rhat += h * &fprev * faer::Scale(af);
             }
         }
         if with_base {
-            rhat -= &mr * faer::Scale(wl * ag_new + af * ag_prev);
+            rhat -= mr * faer::Scale(wl * ag_new + af * ag_prev);
         }
         let d0 = lu.solve(&rhat);
-        let f = if control.is_none() {
+        let f = if !control {
             u.clone()
         } else if r == 0 || kappa == 0.0 {
             Mat::<f64>::zeros(r, 1)
@@ -356,7 +428,7 @@ fn build_map(
                     s_lu.solve(&(qz.transpose() * &d0)) * faer::Scale(-kappa)
                 }
                 ControlLaw::Lagged => (qz.transpose() * &d) * faer::Scale(-kappa),
-                ControlLaw::Gain | ControlLaw::External => unreachable!("refused above"),
+                ControlLaw::Gain | ControlLaw::External => unreachable!("refused by the callers"),
             }
         };
         let dn = &d0 + &z * &f * faer::Scale(wl);
@@ -377,13 +449,13 @@ fn build_map(
         }
     }
     // the continuous loop: F = −G D with G = κ (QZ)ᵀ (the law in terms of the new state)
-    let khg = if control.is_none() || r == 0 || kappa == 0.0 {
+    let khg = if !control || r == 0 || kappa == 0.0 {
         k.clone()
     } else {
-        &k + &h * qz.transpose() * faer::Scale(kappa)
+        k + h * qz.transpose() * faer::Scale(kappa)
     };
     let m_lu = m.partial_piv_lu();
-    let (mk, mc) = (m_lu.solve(&khg), m_lu.solve(&cm));
+    let (mk, mc) = (m_lu.solve(&khg), m_lu.solve(cm));
     let mut a = Mat::<f64>::zeros(2 * n, 2 * n);
     for i in 0..n {
         a[(i, n + i)] = 1.0;
@@ -397,7 +469,7 @@ fn build_map(
         gamma,
         scale,
         a,
-        bending: keep,
+        bending: vec![],
         carries_f,
     })
 }
@@ -411,6 +483,12 @@ pub fn analyse(
     control: Option<&ControlSpec>,
 ) -> Result<ClosedLoop> {
     let (phi, a) = step_map_and_loop(section, formulation, dt, integrator, control)?;
+    classify(&phi, &a, dt)
+}
+
+/// The multipliers of a step map `phi` (scaled state), the eigenvalues of its continuous
+/// loop `a`, and which multipliers are physical ([`ClosedLoop::physical`]).
+pub(crate) fn classify(phi: &Mat<f64>, a: &Mat<f64>, dt: f64) -> Result<ClosedLoop> {
     for j in 0..phi.ncols() {
         for i in 0..phi.nrows() {
             if !phi[(i, j)].is_finite() {

@@ -55,6 +55,13 @@ fn assemble(model: &Model, with_loads: bool) -> [RealBand; 3] {
     out
 }
 
+/// The physical (unscaled) M, C, K of the bending block of the straight pipe `section`
+/// (flow terms at its speed, the end loads' geometric stiffness included), in band
+/// storage: the (w, θ) rows and columns of [`Model::linear_matrices`].
+pub fn bending_bands(section: &Section, formulation: Formulation) -> [RealBand; 3] {
+    assemble(&Model::new(*section, formulation), true)
+}
+
 /// The family P(λ; s) of the module docs, assembled once.
 #[derive(Debug, Clone)]
 pub struct BandPencil {
@@ -147,6 +154,11 @@ pub struct Quadratic {
 }
 
 impl Quadratic {
+    /// The pencil λ²M + λC + K of three band matrices of one order.
+    pub fn new(m: RealBand, c: RealBand, k: RealBand) -> Self {
+        let norms = [m.norm_inf(), c.norm_inf(), k.norm_inf()];
+        Quadratic { m, c, k, norms }
+    }
     /// Order (bending DOFs).
     pub fn n(&self) -> usize {
         self.m.n()
