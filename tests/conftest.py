@@ -56,7 +56,8 @@ TIME_BUDGETS: dict[str, float] = {
     "tests/test_data.py": 10,
     "tests/test_control.py": 10,
     "tests/test_open_loop.py": 10,  # plant export, explicit laws, checkpoints
-    "tests/test_design.py": 25,  # LQR, LQG, placement (10 + 15 linear cases, 10 runs of 0.9 s), H2, the comparison at 22 m/s
+    "tests/test_design.py": 25,
+    "tests/test_reduced.py": 30,  # reduced against dense designs (30 elements), convergence in m, 100/400-element loops  # LQR, LQG, placement (10 + 15 linear cases, 10 runs of 0.9 s), H2, the comparison at 22 m/s
     "tests/test_convergence.py": 10,
     "tests/test_plots_spectral.py": 10,
     "tests/test_figures.py": 15,  # every figure of the reproduction drawn and inspected

@@ -32,6 +32,7 @@ from pipeflow.linear import (
     stability_boundaries,
 )
 from pipeflow.model import Control, Pipe
+from pipeflow.reduced import ReducedPlant, reduced_plant
 from pipeflow.results import Diagnostics, SimulationResult, Stats, load
 from pipeflow.simulation import Simulation, Stepper, simulate, static_deflection
 from pipeflow.spectral import Spectrum, random_base_acceleration, spectrum
@@ -83,6 +84,8 @@ __all__ = [
     "check_convergence",
     "ConvergenceReport",
     "state_space",
+    "reduced_plant",
+    "ReducedPlant",
     "StateSpace",
     "DiscreteStateSpace",
     "dlqr",

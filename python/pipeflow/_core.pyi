@@ -297,6 +297,33 @@ def closed_loop_base(
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], bool]:
     """(Φ_cl, Γ_g, carries_f): the closed loop of law (21) with the base input."""
     ...
+def reduced_model(
+    pipe: CorePipe,
+    flow_speed: float,
+    *,
+    dt: float,
+    formulation: str,
+    integrator: str,
+    beta: float,
+    gamma: float,
+    rho_inf: float,
+    n_modes: int,
+    actuators: list[float],
+    control: CoreControl | None,
+) -> tuple[
+    tuple[
+        npt.NDArray[np.float64],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.complex128],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.float64],
+        bool,
+    ],
+    tuple[npt.NDArray[np.complex128], float, npt.NDArray[np.complex128], npt.NDArray[np.bool_]],
+]:
+    """((V, P, λ, Φ_r, Γ_r, Γ_g, carries_f), closed loop): the reduced (modal) design model."""
+    ...
 
 @final
 class Stepper:

@@ -238,12 +238,16 @@ def lqr(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
         R = float(R) * np.eye(nr)
     if not np.all(np.linalg.eigvalsh((R + R.T) / 2) > 0):
         raise _core.InvalidParameterError(f"`r` = {r!r} is invalid: expected a positive definite weight")
+    if reduced:  # solved on the scaled state S z_r (a similarity: the same gain and cost)
+        sc = red.scale
+        phi, gam, Q = phi * sc[:, None] / sc[None, :], gam * sc[:, None], Q / sc[:, None] / sc[None, :]
     try:
         K, P, poles = dlqr(phi, gam, Q, R)
     except (np.linalg.LinAlgError, ValueError) as e:
         raise _core.SolverError(f"the discrete Riccati equation has no stabilising solution: {e}") from None
     _check_stable(poles, "the LQR gain does not stabilise the plant (Φ − ΓK)", "`q`, `r` and `dt`")
     if reduced:
+        K, P = K * sc[None, :], P * sc[:, None] * sc[None, :]
         K = red.full_gain(K)
     acts = (actuators,) if isinstance(actuators, (int, float)) else tuple(actuators)
     control.setdefault("sensors", "state")
@@ -578,6 +582,9 @@ def lqg(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
     ctl = lqr(pipe, flow_speed, actuators, q, r, dt, **numerics, model=model, n_modes=n_modes, sensors=sens,
               noise=tuple(sigma), **control)
     K, _, k_poles = ctl.lqr  # type: ignore[attr-defined]
+    if reduced:  # on the scaled state, as the regulator: L = S⁻¹ L_s
+        sc = red.scale
+        phi, e, c = phi * sc[:, None] / sc[None, :], e * sc[:, None], c / sc[None, :]
     try:
         L, _, l_poles = dlqe(phi, e, c, [[process_noise**2]], np.diag(sigma**2))
     except (np.linalg.LinAlgError, ValueError) as err:
@@ -585,7 +592,7 @@ def lqg(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
     _check_stable(l_poles, "the Kalman filter gain does not stabilise the estimator (Φ − LC)",
                   "`noise`, `process_noise` and `dt`")
     if reduced:
-        L = red.full_columns(L)
+        L = red.full_columns(L / sc[:, None])
     out = Control(**{**ctl.to_dict(), "gain": K, "estimator": L})
     object.__setattr__(out, "lqg", (K, L, k_poles, l_poles))
     return out

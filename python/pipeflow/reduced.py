@@ -125,6 +125,14 @@ class ReducedPlant:
         """Bending DOFs of the full mesh (2n)."""
         return int(self.basis.shape[0])
 
+    @property
+    def scale(self) -> npt.NDArray[np.float64]:
+        """S = diag(1, Δt, Δt²[, 1]) per block: the scaled state S z_r = (q, Δt q̇, Δt² q̈[, F, a_g])
+        whose entries are of one size (the designs solve their Riccati equations on it)."""
+        s = np.ones(self.Phi.shape[0])
+        s[self.k:2 * self.k], s[2 * self.k:3 * self.k] = self.dt, self.dt**2
+        return s
+
     def _blocks(self, a: npt.NDArray[np.float64], full: bool) -> npt.NDArray[np.float64]:
         """a · diag(P, P, P, I) (`full` False: reduce columns) or diag(V, V, V, I) · a."""
         k, nb = self.k, self.n_bending
