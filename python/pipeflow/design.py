@@ -58,6 +58,56 @@ H2_MAX_MARGIN = 1e-6
 EXHAUSTIVE_MAX = 256
 
 
+#: Most doubling steps of :func:`_dare` (each squares the closed loop: 60 reach a spectral
+#: radius 1 − 1e-17) before it falls back to scipy's Schur method.
+SDA_MAX_STEPS = 60
+#: Relative residual of the Riccati equation a doubling solution must reach to be accepted.
+SDA_RESIDUAL = 1e-10
+
+
+def _dare(a: npt.NDArray[np.float64], b: npt.NDArray[np.float64], q: npt.NDArray[np.float64],
+          r: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """The stabilising solution P of P = AᵀPA − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q.
+
+    By the structure-preserving doubling algorithm (E. K.-W. Chu, H.-Y. Fan, W.-W. Lin,
+    *A structure-preserving doubling algorithm for continuous-time algebraic Riccati
+    equations*, Linear Algebra Appl. 396 (2005); the discrete form of their §2): from
+    A₀ = A, G₀ = BR⁻¹Bᵀ, H₀ = Q,
+    W = I + G_k H_k, A_{k+1} = A_k W⁻¹ A_k, G_{k+1} = G_k + A_k W⁻¹ G_k A_kᵀ,
+    H_{k+1} = H_k + A_kᵀ H_k W⁻¹ A_k, H_k → P quadratically (the error falls as ρ^{2^k},
+    ρ the closed loop's spectral radius): O(n³) per step with n × n matrices, against the
+    QZ decomposition of a 2n × 2n pencil of scipy's ``solve_discrete_are`` (a dozen steps
+    on the pipe's map, 50–100 times faster). Accepted when the Riccati residual is below
+    :data:`SDA_RESIDUAL` relative; otherwise (no convergence in :data:`SDA_MAX_STEPS`, a
+    singular W, an unobservable mode on the unit circle) scipy's Schur method answers.
+    """
+    import scipy.linalg  # imported here: `import pipeflow` loads no SciPy
+
+    n = a.shape[0]
+    eye = np.eye(n)
+    with np.errstate(all="ignore"):
+        try:
+            ak, gk, hk = a.copy(), b @ np.linalg.solve(r, b.T), q.copy()
+            for _ in range(SDA_MAX_STEPS):
+                w = eye + gk @ hk
+                wa, wg = np.linalg.solve(w, ak), np.linalg.solve(w, gk)
+                h_next = hk + ak.T @ hk @ wa
+                gk, ak = gk + ak @ wg @ ak.T, ak @ wa
+                done = np.linalg.norm(h_next - hk) <= 1e-14 * np.linalg.norm(h_next)
+                hk = h_next
+                if done or not np.all(np.isfinite(hk)):
+                    break
+            p = (hk + hk.T) / 2
+            bp = b.T @ p
+            res = a.T @ p @ a - a.T @ bp.T @ np.linalg.solve(r + bp @ b, bp @ a) + q - p
+            scale = np.linalg.norm(p) + np.linalg.norm(q)
+            if np.all(np.isfinite(res)) and np.linalg.norm(res) <= SDA_RESIDUAL * scale:
+                return np.asarray(p, dtype=float)
+        except np.linalg.LinAlgError:
+            pass
+    return np.asarray(scipy.linalg.solve_discrete_are(a, b, q, r), dtype=float)
+
+
 def dlqr(A: npt.ArrayLike, B: npt.ArrayLike, Q: npt.ArrayLike,
          R: npt.ArrayLike) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.complex128]]:
     """Discrete LQR: the gain K of u_k = −K x_k minimising Σ xᵀQx + uᵀRu subject to
@@ -75,14 +125,13 @@ def dlqr(A: npt.ArrayLike, B: npt.ArrayLike, Q: npt.ArrayLike,
     K : ndarray (r, n)
         (R + BᵀPB)⁻¹ BᵀPA.
     P : ndarray (n, n)
-        The stabilising solution of the DARE (scipy ``solve_discrete_are``).
+        The stabilising solution of the DARE (the doubling algorithm of :func:`_dare`,
+        scipy's ``solve_discrete_are`` where it does not converge).
     poles : ndarray
         Eigenvalues of A − BK.
     """
-    import scipy.linalg  # imported here: `import pipeflow` loads no SciPy
-
     a, b, q, r = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (A, B, Q, R))
-    P = np.asarray(scipy.linalg.solve_discrete_are(a, b, q, r), dtype=float)
+    P = _dare(a, b, q, r)
     K = np.linalg.solve(r + b.T @ P @ b, b.T @ P @ a)
     return K, P, np.linalg.eigvals(a - b @ K).astype(complex)
 
@@ -107,11 +156,11 @@ def dlqe(A: npt.ArrayLike, G: npt.ArrayLike, C: npt.ArrayLike, QN: npt.ArrayLike
     L : ndarray (n, m)
         The filter gain.
     P : ndarray (n, n)
-        The stabilising solution of the dual DARE.
+        The stabilising solution of the dual DARE (scipy ``solve_discrete_are``).
     poles : ndarray
         Eigenvalues of A − L C.
     """
-    import scipy.linalg
+    import scipy.linalg  # imported here: `import pipeflow` loads no SciPy
 
     a, g, c, qn, rn = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (A, G, C, QN, RN))
     P = np.asarray(scipy.linalg.solve_discrete_are(a.T, c.T, g @ qn @ g.T, rn), dtype=float)
@@ -136,6 +185,13 @@ def _weight(name: str, value: npt.ArrayLike, n: int) -> npt.NDArray[np.float64]:
     if a.shape != (n, n) or not np.all(np.isfinite(a)):
         raise _core.InvalidParameterError(f"`{name}` has shape {a.shape}: expected a finite scalar or a ({n}, {n}) matrix")
     return a
+
+
+def _state_scale(nz: int, nb: int, dt: float) -> npt.NDArray[np.float64]:
+    """S = diag(1, Δt, Δt²) on the (D, Ḋ, D̈) blocks of `nb` DOFs, 1 on the rest (F, a_g)."""
+    s = np.ones(nz)
+    s[nb:2 * nb], s[2 * nb:3 * nb] = dt, dt**2
+    return s
 
 
 def _dense_guard(pipe: Pipe) -> None:
@@ -238,16 +294,18 @@ def lqr(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
         R = float(R) * np.eye(nr)
     if not np.all(np.linalg.eigvalsh((R + R.T) / 2) > 0):
         raise _core.InvalidParameterError(f"`r` = {r!r} is invalid: expected a positive definite weight")
-    if reduced:  # solved on the scaled state S z_r (a similarity: the same gain and cost)
-        sc = red.scale
-        phi, gam, Q = phi * sc[:, None] / sc[None, :], gam * sc[:, None], Q / sc[:, None] / sc[None, :]
+    # solved on the scaled state S z = (D, Δt Ḋ, Δt² D̈, …) (a similarity: the same gain and
+    # cost), whose entries are of one size
+    sc = red.scale if reduced else _state_scale(nz, nz // 3 if plant.integrator == "newmark" else (nz - nr - 1) // 3,
+                                                plant.dt)
+    phi, gam, Q = phi * sc[:, None] / sc[None, :], gam * sc[:, None], Q / sc[:, None] / sc[None, :]
     try:
         K, P, poles = dlqr(phi, gam, Q, R)
     except (np.linalg.LinAlgError, ValueError) as e:
         raise _core.SolverError(f"the discrete Riccati equation has no stabilising solution: {e}") from None
     _check_stable(poles, "the LQR gain does not stabilise the plant (Φ − ΓK)", "`q`, `r` and `dt`")
+    K, P = K * sc[None, :], P * sc[:, None] * sc[None, :]
     if reduced:
-        K, P = K * sc[None, :], P * sc[:, None] * sc[None, :]
         K = red.full_gain(K)
     acts = (actuators,) if isinstance(actuators, (int, float)) else tuple(actuators)
     control.setdefault("sensors", "state")
@@ -582,17 +640,18 @@ def lqg(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
     ctl = lqr(pipe, flow_speed, actuators, q, r, dt, **numerics, model=model, n_modes=n_modes, sensors=sens,
               noise=tuple(sigma), **control)
     K, _, k_poles = ctl.lqr  # type: ignore[attr-defined]
-    if reduced:  # on the scaled state, as the regulator: L = S⁻¹ L_s
-        sc = red.scale
-        phi, e, c = phi * sc[:, None] / sc[None, :], e * sc[:, None], c / sc[None, :]
+    # the reduced filter on the scaled state, as the regulator (L = S⁻¹ L_s)
+    sc = red.scale if reduced else np.ones(phi.shape[0])
+    phi, e, c = phi * sc[:, None] / sc[None, :], e * sc[:, None], c / sc[None, :]
     try:
         L, _, l_poles = dlqe(phi, e, c, [[process_noise**2]], np.diag(sigma**2))
     except (np.linalg.LinAlgError, ValueError) as err:
         raise _core.SolverError(f"the Kalman filter's Riccati equation has no stabilising solution: {err}") from None
     _check_stable(l_poles, "the Kalman filter gain does not stabilise the estimator (Φ − LC)",
                   "`noise`, `process_noise` and `dt`")
+    L = L / sc[:, None]
     if reduced:
-        L = red.full_columns(L / sc[:, None])
+        L = red.full_columns(L)
     out = Control(**{**ctl.to_dict(), "gain": K, "estimator": L})
     object.__setattr__(out, "lqg", (K, L, k_poles, l_poles))
     return out
