@@ -108,7 +108,7 @@ def test_error_hierarchy():
     "call",
     [
         lambda p: pf.eigenvalues(pf.Pipe.lin_tsai_1997(n_elements=401), 1.0),
-        lambda p: pf.closed_loop(pf.Pipe.lin_tsai_1997(n_elements=151), 22.0),
+        lambda p: pf.closed_loop(pf.Pipe.lin_tsai_1997(n_elements=151), 22.0, model="dense"),
         lambda p: pf.stability_boundaries(p, v_max=30.0, n_scan=1),
         lambda p: pf.dimensionless_critical_speed(float("nan")),
         lambda p: pf.Simulation(p, 22.0, 0.1, initial_displacement=np.zeros(3)),

@@ -40,7 +40,7 @@ def test_lqr_matches_python_control(scheme):
     nz = d.Phi.shape[0]
     Q = np.diag(np.r_[2.0 * np.ones(20), np.zeros(nz - 20)])
     K_ct, _, _ = ct.dlqr(d.Phi, d.Gamma, Q, 0.5 * np.eye(2))
-    assert np.abs(K - K_ct).max() <= 1e-8 * np.abs(K_ct).max()  # measured 2e-17
+    assert np.abs(K - K_ct).max() <= 1e-8 * np.abs(K_ct).max()  # measured 6e-12 (the doubling algorithm; 2e-17 with scipy's Schur method)
     assert c.law == "gain" and c.sensors == ("state",) and K.shape == (2, nz)
     assert np.abs(np.linalg.eigvals(d.Phi - d.Gamma @ K)).max() < 1
 

@@ -79,7 +79,7 @@ def test_reduced_transfer_function_converges_in_m_to_the_dense_plants():
         got = np.array([tf(red.Phi, red.Gamma, red.C, w) for w in omegas])
         errors.append(float(np.max(np.abs(got - dense) / np.abs(dense))))
     assert all(b < a for a, b in zip(errors, errors[1:], strict=False)), errors
-    assert errors[-1] < 1e-4, errors  # measured: [2e-2, 2e-3, 8e-5, 3e-6]
+    assert errors[-1] < 1e-4, errors  # measured: [0.23, 4e-3, 2e-4, 2e-5]
 
 
 def _series_cost(phi_cl: np.ndarray, q: np.ndarray, r: float, gain: np.ndarray, z0: np.ndarray) -> float:

@@ -103,11 +103,12 @@ _DENSE_CALLS = {
     "global_matrices at a displacement": "pf.global_matrices(p, 0.0, displacement=np.zeros(3 * p.n_elements))",
     "state_space": "pf.state_space(p, 22.0, [0.5])",
     "state_space on every DOF": "pf.state_space(p, 22.0, [0.5], dofs='all')",
-    "lqr": "pf.lqr(p, 22.0, [0.5], 1.0, 1.0, 1e-3)",
-    "lqg": "pf.lqg(p, 22.0, [0.5], 1.0, 1.0, 1e-3, noise=1e-3)",
+    # (the designs and loops on the dense model: model="auto" takes the reduced one there)
+    "lqr": "pf.lqr(p, 22.0, [0.5], 1.0, 1.0, 1e-3, model='dense')",
+    "lqg": "pf.lqg(p, 22.0, [0.5], 1.0, 1.0, 1e-3, noise=1e-3, model='dense')",
     "eigenvalues": "pf.eigenvalues(p, 1.0)",
-    "closed_loop": "pf.closed_loop(p, 22.0, control=pf.Control([0.5]))",
-    "h2_norm": "pf.h2_norm(p, 22.0, pf.Control([0.5]))",
+    "closed_loop": "pf.closed_loop(p, 22.0, control=pf.Control([0.5]), model='dense')",
+    "h2_norm": "pf.h2_norm(p, 22.0, pf.Control([0.5]), model='dense')",
 }
 
 
@@ -185,7 +186,8 @@ _INTERRUPT_CALLS = {
     # (one dense eigen-solve, ~4 s at 400 elements: it runs on a detached worker, so the
     # call returns at the signal and the worker's result is dropped)
     "first eigen-analysis": "pf.eigenvalues(pf.Pipe.lin_tsai_1997(n_elements=400), 1.0)",
-    "closed loop": "pf.closed_loop(pf.Pipe.lin_tsai_1997(n_elements=150), 22.0, control=pf.Control([0.5]))",
+    "closed loop": "pf.closed_loop(pf.Pipe.lin_tsai_1997(n_elements=150), 22.0, control=pf.Control([0.5]), "
+                   "model='dense')",
     # (the dense loci: the band ones at 200 elements take milliseconds)
     "eigenvalue loci": "pf.eigenvalue_loci(pf.Pipe.lin_tsai_1997(n_elements=200), [0.0, 10.0, 20.0, 30.0], "
                        "method='dense')",
