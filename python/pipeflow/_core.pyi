@@ -36,6 +36,7 @@ __all__ = [
     "run_simulations",
     "run_external",
     "output_matrix",
+    "reduced_model",
     "actuator_matrix",
     "base_inertia",
     "discrete_plant",

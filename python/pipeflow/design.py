@@ -617,11 +617,11 @@ def lqg(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
     sens = (sensors,) if isinstance(sensors, str) else tuple(sensors)
     if reduced:
         red = reduced_plant(pipe, flow_speed, actuators, dt, outputs=sens, n_modes=n_modes, **numerics)
-        phi, e, c = red.Phi, red.E, red.C
+        phi, gam_g, c = red.Phi, red.E, red.C
     else:
         _dense_guard(pipe)
         plant = state_space(pipe, flow_speed, actuators, outputs=sens).discretize(dt, **numerics)
-        phi, e, c = plant.Phi, plant.E, plant.C
+        phi, gam_g, c = plant.Phi, plant.E, plant.C
     try:
         sigma = np.broadcast_to(_reals("noise", noise, "standard deviations > 0"), (len(sens),))
     except ValueError as e:
@@ -642,9 +642,9 @@ def lqg(pipe: Pipe, flow_speed: float, actuators: float | Sequence[float], q: np
     K, _, k_poles = ctl.lqr  # type: ignore[attr-defined]
     # the reduced filter on the scaled state, as the regulator (L = S⁻¹ L_s)
     sc = red.scale if reduced else np.ones(phi.shape[0])
-    phi, e, c = phi * sc[:, None] / sc[None, :], e * sc[:, None], c / sc[None, :]
+    phi, gam_g, c = phi * sc[:, None] / sc[None, :], gam_g * sc[:, None], c / sc[None, :]
     try:
-        L, _, l_poles = dlqe(phi, e, c, [[process_noise**2]], np.diag(sigma**2))
+        L, _, l_poles = dlqe(phi, gam_g, c, [[process_noise**2]], np.diag(sigma**2))
     except (np.linalg.LinAlgError, ValueError) as err:
         raise _core.SolverError(f"the Kalman filter's Riccati equation has no stabilising solution: {err}") from None
     _check_stable(l_poles, "the Kalman filter gain does not stabilise the estimator (Φ − LC)",
