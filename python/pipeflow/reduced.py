@@ -201,13 +201,12 @@ def reduced_plant(pipe: Pipe, flow_speed: float, actuators: float | Sequence[flo
     -------
     ReducedPlant
     """
-    from pipeflow.linear import _speed
     from pipeflow.simulation import Simulation
-    from pipeflow.statespace import _positive
 
-    sim = Simulation(pipe, 0.0, _positive("dt", dt), **numerics)
+    # Δt and the numerics resolved and checked as a run's (their one home and validator)
+    sim = Simulation(pipe, 0.0, 1.0, dt=dt, **numerics)
     kw = sim._core_kwargs(1)
-    v = _speed(flow_speed)
+    v = _core._real("flow_speed", flow_speed)  # the binding's one converter; the core checks the range
     acts = [] if control is not None or actuators is None or (isinstance(actuators, Sequence) and not actuators) \
         else list(_real_tuple("actuators", actuators, "actuator positions x/L"))
     outs = _str_tuple("outputs", outputs)
