@@ -78,8 +78,9 @@ def main() -> None:
         a.model, a.repeat, a.budget)
     law = pf.Control([0.5], q_over_w=6.0)
     row("closed_loop", a.loop_sizes, lambda p: pf.closed_loop(p, 22.0, control=law, model=a.model),
-        a.model, a.repeat, a.budget, show=lambda cl: (f"growth rate {cl.growth_rate:.3f} /s ({cl.model})" if cl.physical.any()
-                                      else f"no physical multiplier ({cl.model})"))
+        a.model, a.repeat, a.budget,
+        show=lambda cl: (f"growth rate {cl.growth_rate:.3f} /s ({cl.model})" if cl.physical.any()
+                         else f"no physical multiplier ({cl.model})"))
     if not a.skip_comparison:
         from pipeflow.paper.controllers import compare_controllers
 
