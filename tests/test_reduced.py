@@ -153,6 +153,11 @@ def test_closed_loop_growth_rate_is_mesh_independent(n):
     cl = pf.closed_loop(pipe(n), 22.0, control=c)
     assert cl.model == ("dense" if n <= 20 else "reduced")
     assert cl.growth_rate == pytest.approx(-15.2, rel=1e-2)  # measured -15.22, -15.09, -15.09, -15.09
+    # its frequency: the flutter mode of the cantilevered pipe, on the second mode's
+    # branch, between the first and third natural frequencies at rest (12.0 Hz; at rest
+    # 1.33, 8.34, 23.3 Hz)
+    f = pf.natural_frequencies(pipe(10))
+    assert f[0] < cl.frequency < f[2]
     if n <= 100:
         dense = pf.closed_loop(pipe(n), 22.0, control=c, model="dense")
         red = pf.closed_loop(pipe(n), 22.0, control=c, model="reduced")

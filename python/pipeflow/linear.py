@@ -922,6 +922,16 @@ class ClosedLoop:
         return math.log(self.spectral_radius) / self.dt
 
     @property
+    def frequency(self) -> float:
+        """Frequency [Hz] of the least-damped physical mode (the multiplier of
+        :attr:`growth_rate`), arg μ / (2π Δt) ≥ 0; NaN without a physical multiplier."""
+        mu = self.multipliers[self.physical]
+        if not mu.size:
+            return math.nan
+        z = mu[int(np.argmax(np.abs(mu)))]
+        return abs(math.atan2(z.imag, z.real)) / (2 * math.pi * self.dt)
+
+    @property
     def numerical_growth_rate(self) -> float:
         """ln ρ_numerical / Δt [1/s] of the numerical modes."""
         rho = self.numerical_spectral_radius
