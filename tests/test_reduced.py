@@ -200,23 +200,23 @@ def _decay_rate(t: np.ndarray, w: np.ndarray) -> float:
 
 
 def test_reduced_lqr_gain_decays_the_22_cycle_on_the_non_linear_pipe_like_the_dense_one():
-    """On the non-linear pipe at 22 m/s (flutter: a growing cycle without control) from
-    the paper's 0.05 m tip disturbance, the reduced LQR gain at 100 elements (where the
-    dense design takes minutes) decays the motion at the dense design's rate on a mesh
-    where it runs (40 elements), and at its own linear loop's rate."""
+    """On the non-linear pipe at 22 m/s (flutter: the linear open loop grows, the
+    uncontrolled run does not decay) from the paper's 0.05 m tip disturbance, the reduced
+    LQR gain at 100 elements decays the motion at the rate of the dense design on a mesh
+    where that runs fast (40 elements), within 5 %."""
     kw = dict(q=1.0, r=1.0, dt=DT, weighting="nodal")
     fine, coarse = pipe(100), pipe(40)
     red = pf.lqr(fine, 22.0, [0.5], **kw)
     dense = pf.lqr(coarse, 22.0, [0.5], model="dense", **kw)
     assert not hasattr(dense, "reduced") and hasattr(red, "reduced")
+    assert pf.closed_loop(fine, 22.0).growth_rate > 0  # the open loop: flutter (measured 2.98 /s)
     r_red = pf.Simulation(fine, 22.0, 0.3, control=red).run()
     r_dense = pf.Simulation(coarse, 22.0, 0.3, control=dense).run()
     free = pf.Simulation(coarse, 22.0, 0.3).run()
     k_red, k_dense = _decay_rate(r_red.t, r_red.tip[:, 1]), _decay_rate(r_dense.t, r_dense.tip[:, 1])
-    assert _decay_rate(free.t, free.tip[:, 1]) > -1.0  # the uncontrolled cycle does not decay
-    assert k_red < -5.0 and k_red == pytest.approx(k_dense, rel=0.05)
-    lin = pf.closed_loop(fine, 22.0).growth_rate  # the open loop: flutter
-    assert lin > 0
+    assert _decay_rate(free.t, free.tip[:, 1]) > 0  # measured 2.0 /s
+    assert k_red < -20.0 and k_red == pytest.approx(k_dense, rel=0.05)  # measured -34.7 and -35.9 /s
+    assert np.abs(r_red.tip[r_red.t > 0.25, 1]).max() < 1e-4  # measured 3e-6 m (from 0.05 m)
 
 
 def test_model_switch_is_validated_and_the_dense_cap_stays_for_model_dense():

@@ -150,16 +150,48 @@ class ReducedPlant:
         return out
 
     def full_gain(self, gain: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """A gain K_r over z_r as the gain over the stepper's state: K_r · diag(P, P, P[, I])."""
+        """A gain over z_r as the gain over the stepper's state.
+
+        Parameters
+        ----------
+        gain : array_like (r, n_z_r)
+            K_r, u = −K_r z_r.
+
+        Returns
+        -------
+        ndarray (r, n_z)
+            K = K_r · diag(P, P, P[, I]) over (D, Ḋ, D̈[, F, a_g]).
+        """
         return self._blocks(np.atleast_2d(np.asarray(gain, dtype=float)), full=False)
 
     def full_columns(self, x: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """Columns over z_r as columns over the full state: diag(V, V, V[, I]) · x."""
+        """Columns over z_r as columns over the full state.
+
+        Parameters
+        ----------
+        x : array_like (n_z_r, p)
+            Columns over z_r (e.g. a filter gain L_r).
+
+        Returns
+        -------
+        ndarray (n_z, p)
+            diag(V, V, V[, I]) · x.
+        """
         return self._blocks(np.atleast_2d(np.asarray(x, dtype=float)).reshape(self.Phi.shape[0], -1), full=True)
 
     def state_weight(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """A full state weight Q (or a scalar q: q·I on the displacements D) as the weight
-        Tᵀ Q T over z_r, T = diag(V, V, V[, I])."""
+        """A state weight over the full state as the weight over z_r.
+
+        Parameters
+        ----------
+        q : float or array_like (n_z, n_z)
+            Q over (D, Ḋ, D̈[, F, a_g]), or a scalar q: q·I on the displacements D.
+
+        Returns
+        -------
+        ndarray (n_z_r, n_z_r)
+            Tᵀ Q T, T = diag(V, V, V[, I]).
+        """
         qa = np.asarray(q, dtype=float)
         nz = self.Phi.shape[0]
         if qa.ndim == 0:
@@ -200,6 +232,7 @@ def reduced_plant(pipe: Pipe, flow_speed: float, actuators: float | Sequence[flo
     Returns
     -------
     ReducedPlant
+        The reduced map, its outputs, basis, projector and closed loop.
     """
     from pipeflow.simulation import Simulation
 
