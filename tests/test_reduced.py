@@ -164,6 +164,19 @@ def test_closed_loop_growth_rate_is_mesh_independent(n):
         assert red.growth_rate == pytest.approx(dense.growth_rate, rel=1e-3)
 
 
+@pytest.mark.parametrize("law", ["instantaneous", "lagged"])
+@pytest.mark.parametrize("weighting", ["reference", "nodal", "consistent"])
+@pytest.mark.parametrize("scheme", ["paper", "accurate"])
+def test_reduced_closed_loop_of_every_law_and_integrator_matches_the_dense_map(law, weighting, scheme):
+    """Law (21) instantaneous or lagged, every state weighting, Newmark and generalized-α:
+    the reduced loop's growth rate is the dense map's within 0.1 % (measured 1e-5)."""
+    p = pipe(40)
+    c = pf.Control([0.5], q_over_w=6.0, law=law, weighting=weighting)
+    dense = pf.closed_loop(p, 22.0, control=c, model="dense", scheme=scheme).growth_rate
+    red = pf.closed_loop(p, 22.0, control=c, model="reduced", scheme=scheme).growth_rate
+    assert red == pytest.approx(dense, rel=1e-3)
+
+
 def test_reduced_h2_norm_and_lqg_match_the_dense_ones():
     p = pipe(30)
     c = pf.Control([0.5], q_over_w=6.0)
