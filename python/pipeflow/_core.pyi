@@ -33,6 +33,7 @@ __all__ = [
     "_reals",
     "_stepper_from_snapshot",
     "n_steps_for",
+    "accurate_differences",
     "run_simulations",
     "run_external",
     "output_matrix",
@@ -202,6 +203,7 @@ def _reals(name: str, value: object) -> list[float]:
     ...
 
 def lin_tsai_1997() -> dict[str, Any]: ...
+def accurate_differences(sim: Simulation) -> list[str]: ...
 def n_steps_for(duration: float, dt: float) -> int: ...
 def run_simulations(
     simulations: list[Simulation], progress: Callable[[int], object] | None

@@ -33,11 +33,29 @@
 //! since the last *refresh* (a full shift-invert Arnoldi solve of the k nearest the
 //! origin, [`crate::linear::arnoldi::slowest`]) no pair moved by more than half the
 //! buffer's gap, (|λ_k| − B)/2, and the speed moved by at most `max_gap` (the driver's
-//! choice: fifty coarse steps). Otherwise the point is refreshed.
+//! choice: 500 resolutions of the scan). Otherwise the point is refreshed.
+//!
+//! A failed check is first answered by halving the step: the pairs are continued to the
+//! midpoint and from there to s, at most [`SUBSTEP_DEPTH`] halvings (a step that passes
+//! two eigenvalues close together, or where the secant predictor is poor, needs a shorter
+//! step; k Newton corrections are far cheaper than a refresh). Each substep passes the
+//! same checks; only when the shortest fails is the point refreshed. (Measured on the
+//! paper's pipe at 100 elements, 0–100 m/s: 30 refreshes instead of 57.)
 //!
 //! A branch entering the set from above the bound must cross the buffer (|λ| from
 //! |λ_k| down to B), and the buffer's modes move like it: before any tracked one has
-//! moved by half the gap there is a refresh, which sees the entering branch. At every
+//! moved by half the gap there is a refresh, which sees the entering branch. Why they
+//! move alike: above B a mode is a bending mode of wavenumber κ perturbed by the flow,
+//! ω² ≈ (EI κ⁴ − μf v² κ²)/m, so ω ≈ κ²√(EI/m) − μf v²/(2√(EI m)): the shift
+//! μf v²/(2√(EI m)) = B/2 (at the top speed) does not depend on the mode's order, and the
+//! Coriolis damping of such a mode is likewise of order μf v/m whatever κ. An untracked
+//! mode therefore moves by about what the buffer's top modes move, and it cannot reach B
+//! (a gap |λ_k| − B away) while they move by less than half the gap. How often this
+//! refreshes follows: about (B/2)/(gap/2) times per segment from the drift (a few), plus
+//! the backstop every 500 resolutions of the scan, plus the points where a check fails
+//! even after the halvings (near exceptional points, where a complex pair splits on the
+//! real axis). On the paper's pipe at 100 elements, 0–100 m/s: 30 refreshes for about
+//! 500 scan points. At every
 //! refresh the k nearest must keep at least BUFFER of them above 1.25 B (sorted by |λ|);
 //! when they do not, the set is too small: the tracker asks for a larger k and the
 //! search restarts with it ([`Tracker::take_enlarge`]).
@@ -60,6 +78,8 @@ pub const MIN_MODES: usize = 4;
 pub const BUFFER: usize = 2;
 /// Solved points kept as starts of the continuation.
 pub const CACHE: usize = 8;
+/// Most halvings of a continuation step before a failed check refreshes the set.
+pub const SUBSTEP_DEPTH: usize = 3;
 /// The enlarge rule keeps the buffer above this multiple of the bound.
 const BUFFER_MARGIN: f64 = 1.25;
 /// Relative distance below which two tracked eigenvalues are one.
@@ -219,21 +239,45 @@ impl Tracker {
             .map(|(i, _)| i);
         if let Some(i) = start {
             if (s - self.cache[i].anchor_s).abs() <= self.max_gap {
-                if let Some(p) = self.continued(&q, i, s) {
-                    let from = &self.cache[i];
-                    let solved = Solved {
-                        s,
-                        pairs: p.clone(),
-                        anchor_s: from.anchor_s,
-                        anchor: from.anchor.clone(),
-                        gap: from.gap,
-                    };
-                    self.remember(solved);
+                if let Some(p) = self.continued_in_steps(&q, i, s, SUBSTEP_DEPTH) {
                     return Ok(p);
                 }
             }
         }
         self.refresh(&q, s)
+    }
+
+    /// Continues from cache entry `i` to s and remembers the result; when a check fails,
+    /// continues to the midpoint first, at most `depth` halvings (module docs). `None` if
+    /// even the smallest step fails.
+    fn continued_in_steps(
+        &mut self,
+        q: &Quadratic,
+        i: usize,
+        s: f64,
+        depth: usize,
+    ) -> Option<Vec<Eigenpair>> {
+        if let Some(p) = self.continued(q, i, s) {
+            let from = &self.cache[i];
+            let solved = Solved {
+                s,
+                pairs: p.clone(),
+                anchor_s: from.anchor_s,
+                anchor: from.anchor.clone(),
+                gap: from.gap,
+            };
+            self.remember(solved);
+            return Some(p);
+        }
+        if depth == 0 {
+            return None;
+        }
+        let mid = 0.5 * (self.cache[i].s + s);
+        let qm = self.pencil.at(mid);
+        self.continued_in_steps(&qm, i, mid, depth - 1)?;
+        // the midpoint is the newest entry
+        let j = self.cache.len() - 1;
+        self.continued_in_steps(q, j, s, depth - 1)
     }
 
     fn remember(&mut self, p: Solved) {
