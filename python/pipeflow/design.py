@@ -366,7 +366,8 @@ def h2_norm(pipe: Pipe, flow_speed: float, control: Control, *, dt: float | None
     from pipeflow.reduced import reduced_plant, use_reduced
     from pipeflow.simulation import Simulation
 
-    sim = Simulation(pipe, 0.0, 1.0, **numerics, **({} if dt is None else {"dt": dt}))
+    opts: dict[str, Any] = dict(numerics) if dt is None else {**numerics, "dt": dt}
+    sim = Simulation(pipe, 0.0, 1.0, **opts)  # Δt and the numerics resolved as a run's
     kw = sim._core_kwargs(1)
     if use_reduced(pipe, model):
         red = reduced_plant(pipe, flow_speed, None, sim.dt, outputs=(output,), control=control,
