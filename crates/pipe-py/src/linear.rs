@@ -402,6 +402,65 @@ pub fn deflection_with_tip_w<'py>(
     Ok((f, d.into_pyarray(py_)))
 }
 
+/// What the closed-loop and reduced-model entry points share: the section at v, the
+/// formulation, the integrator, and the control setting resolved for them (`None`: no
+/// control).
+struct DesignInputs {
+    dt: f64,
+    section: Section,
+    formulation: Formulation,
+    integrator: Integrator,
+    control: Option<pipe_core::control::ControlSpec>,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn design_inputs(
+    pipe: &CorePipe,
+    flow_speed: &Bound<'_, PyAny>,
+    dt: &Bound<'_, PyAny>,
+    formulation: &Bound<'_, PyAny>,
+    integrator: &Bound<'_, PyAny>,
+    beta: &Bound<'_, PyAny>,
+    gamma: &Bound<'_, PyAny>,
+    rho_inf: &Bound<'_, PyAny>,
+    control: Option<&PyRef<'_, CoreControl>>,
+) -> PyResult<DesignInputs> {
+    let flow_speed = f64_arg("flow_speed", flow_speed)?;
+    let dt = f64_arg("dt", dt)?;
+    let section = section(pipe, flow_speed)?;
+    let formulation = choice_arg::<Formulation>(formulation)?;
+    let integrator = integrator_arg(integrator, beta, gamma, rho_inf)?;
+    let control = match control {
+        Some(c) => Some(py(c.inner.resolve_for(
+            &pipe.inner,
+            flow_speed,
+            formulation,
+            integrator,
+            dt,
+        ))?),
+        None => None,
+    };
+    Ok(DesignInputs {
+        dt,
+        section,
+        formulation,
+        integrator,
+        control,
+    })
+}
+
+fn closed_loop_tuple<'py>(
+    py_: Python<'py>,
+    cl: &pipe_core::control::design::ClosedLoop,
+) -> ClosedLoop<'py> {
+    (
+        complex_array(py_, &cl.multipliers),
+        cl.spectral_radius,
+        complex_array(py_, &cl.continuous),
+        cl.physical.clone().into_pyarray(py_),
+    )
+}
+
 /// (multipliers, spectral radius, continuous-time eigenvalues, physical flags).
 type ClosedLoop<'py> = (
     Bound<'py, PyArray1<Complex64>>,
@@ -427,31 +486,27 @@ pub fn closed_loop<'py>(
     rho_inf: &Bound<'py, PyAny>,
     control: Option<PyRef<'py, CoreControl>>,
 ) -> PyResult<ClosedLoop<'py>> {
-    let flow_speed = f64_arg("flow_speed", flow_speed)?;
-    let dt = f64_arg("dt", dt)?;
-    let s = section(pipe, flow_speed)?;
-    let form = choice_arg::<Formulation>(formulation)?;
-    let integrator = integrator_arg(integrator, beta, gamma, rho_inf)?;
-    let spec = match &control {
-        Some(c) => Some(py(c.inner.resolve_for(
-            &pipe.inner,
-            flow_speed,
-            form,
-            integrator,
-            dt,
-        ))?),
-        None => None,
-    };
+    let d = design_inputs(
+        pipe,
+        flow_speed,
+        dt,
+        formulation,
+        integrator,
+        beta,
+        gamma,
+        rho_inf,
+        control.as_ref(),
+    )?;
     let res = interruptible_detached(py_, move || {
-        pipe_core::control::design::analyse(&s, form, dt, integrator, spec.as_ref())
+        pipe_core::control::design::analyse(
+            &d.section,
+            d.formulation,
+            d.dt,
+            d.integrator,
+            d.control.as_ref(),
+        )
     })?;
-    let cl = py(res)?;
-    Ok((
-        complex_array(py_, &cl.multipliers),
-        cl.spectral_radius,
-        complex_array(py_, &cl.continuous),
-        cl.physical.into_pyarray(py_),
-    ))
+    Ok(closed_loop_tuple(py_, &py(res)?))
 }
 
 /// (C_D (m, n_dof), names, units) of the outputs on the straight pipe: y = C_D D over the
@@ -634,24 +689,20 @@ pub fn reduced_model<'py>(
     actuators: &Bound<'py, PyAny>,
     control: Option<PyRef<'py, CoreControl>>,
 ) -> PyResult<Reduced<'py>> {
-    let flow_speed = f64_arg("flow_speed", flow_speed)?;
-    let dt = f64_arg("dt", dt)?;
+    let d = design_inputs(
+        pipe,
+        flow_speed,
+        dt,
+        formulation,
+        integrator,
+        beta,
+        gamma,
+        rho_inf,
+        control.as_ref(),
+    )?;
     let n_modes = usize_arg("n_modes", n_modes)?;
-    let s = section(pipe, flow_speed)?;
-    let form = choice_arg::<Formulation>(formulation)?;
-    let integrator = integrator_arg(integrator, beta, gamma, rho_inf)?;
-    py(integrator.coeffs(dt))?;
-    let spec = match &control {
-        Some(c) => Some(py(c.inner.resolve_for(
-            &pipe.inner,
-            flow_speed,
-            form,
-            integrator,
-            dt,
-        ))?),
-        None => None,
-    };
-    let nodes = match &spec {
+    py(d.integrator.coeffs(d.dt))?;
+    let nodes = match &d.control {
         Some(sp) => sp.nodes.clone(),
         None => {
             // none: the open loop
@@ -665,13 +716,13 @@ pub fn reduced_model<'py>(
     };
     let res = interruptible_detached(py_, move || {
         let red = linear::reduced::reduced_model(
-            &s,
-            form,
-            dt,
-            integrator,
+            &d.section,
+            d.formulation,
+            d.dt,
+            d.integrator,
             n_modes,
             &nodes,
-            spec.as_ref(),
+            d.control.as_ref(),
         )?;
         let cl = red.closed_loop()?;
         Ok::<_, pipe_core::Error>((red, cl))
@@ -687,11 +738,6 @@ pub fn reduced_model<'py>(
             faer_to_numpy(py_, &red.gamma_g)?,
             red.carries_f,
         ),
-        (
-            complex_array(py_, &cl.multipliers),
-            cl.spectral_radius,
-            complex_array(py_, &cl.continuous),
-            cl.physical.into_pyarray(py_),
-        ),
+        closed_loop_tuple(py_, &cl),
     ))
 }
