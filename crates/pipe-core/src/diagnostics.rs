@@ -68,6 +68,24 @@ pub struct Diagnostics {
     pub high_frequency_share_late: f64,
 }
 
+/// The forces of the work–energy identity at one level, which the next level's pass
+/// ([`crate::step::Stepper::balance`]) needs for the trapezoidal work of the step between
+/// them. Empty at the start of a run.
+#[derive(Debug, Clone, Default)]
+pub struct Level {
+    /// Each element's assembled force (no inertia) in global components, the end load on
+    /// the tip element's second node.
+    pub force: Vec<[f64; 6]>,
+    /// Each element's ∂(½ v_lᵀ m v_l)/∂θ_j = perp(v_l)ᵀ m v_l.
+    pub mass_rate: Vec<f64>,
+    /// The chord angles θ_j.
+    pub theta: Vec<f64>,
+    /// The control moments.
+    pub nodal: Vec<f64>,
+    /// The displacements D.
+    pub d: Vec<f64>,
+}
+
 /// The running sums behind [`Diagnostics`].
 #[derive(Debug, Clone)]
 pub struct Accumulator {
@@ -75,11 +93,10 @@ pub struct Accumulator {
     prev2: Vec<f64>,
     k: usize,
     half: usize,
-    e0: f64,
     e_max: f64,
-    p_prev: f64,
-    work: f64,
-    res_max: f64,
+    kinetic: f64,
+    res_sum: f64,
+    time: f64,
     ax_max: f64,
     bk_max: f64,
     eps_max: f64,
@@ -92,21 +109,19 @@ pub struct Accumulator {
 
 impl Accumulator {
     /// Starts at t = 0 for a run of `n_steps` steps: the displacements `d` (global u, w, θ
-    /// of nodes 1 … n), their energy split `parts` and the non-conservative power `p0`;
-    /// `l` is the element length (the rotations' scale).
-    pub fn new(d: &[f64], parts: EnergyParts, p0: f64, n_steps: usize, l: f64) -> Self {
+    /// of nodes 1 … n) and their energy split `parts`; `l` is the element length (the
+    /// rotations' scale).
+    pub fn new(d: &[f64], parts: EnergyParts, n_steps: usize, l: f64) -> Self {
         let d = d.to_vec();
-        let e0 = parts.axial + parts.bending + parts.kinetic;
         Accumulator {
             prev2: d.clone(),
             prev: d,
             k: 0,
             half: n_steps / 2,
-            e0,
-            e_max: e0,
-            p_prev: p0,
-            work: 0.0,
-            res_max: 0.0,
+            e_max: parts.axial + parts.bending + parts.kinetic,
+            kinetic: parts.kinetic,
+            res_sum: 0.0,
+            time: 0.0,
             ax_max: parts.axial,
             bk_max: parts.bending + parts.kinetic,
             eps_max: parts.max_strain,
@@ -119,14 +134,15 @@ impl Accumulator {
     }
 
     /// Adds the state after a step of `dt`: the displacements `d`, their energy split
-    /// `parts` and the non-conservative power `p` (with a_g at the step's end).
-    pub fn update(&mut self, d: &[f64], parts: EnergyParts, p: f64, dt: f64) {
+    /// `parts` and the work of the assembled forces over the step, `work`
+    /// ([`crate::step::Stepper::balance`]).
+    pub fn update(&mut self, d: &[f64], parts: EnergyParts, work: f64, dt: f64) {
         self.k += 1;
+        self.time += dt;
         let e = parts.axial + parts.bending + parts.kinetic;
-        self.work += 0.5 * (self.p_prev + p) * dt;
-        self.p_prev = p;
+        self.res_sum += (parts.kinetic - self.kinetic - work).abs();
+        self.kinetic = parts.kinetic;
         self.e_max = self.e_max.max(e);
-        self.res_max = self.res_max.max((e - self.e0 - self.work).abs());
         self.ax_max = self.ax_max.max(parts.axial);
         self.bk_max = self.bk_max.max(parts.bending + parts.kinetic);
         self.eps_max = self.eps_max.max(parts.max_strain);
@@ -168,8 +184,8 @@ impl Accumulator {
             } else {
                 0.0
             },
-            energy_residual: if self.e_max > 0.0 {
-                self.res_max / self.e_max
+            energy_residual: if self.e_max > 0.0 && self.time > 0.0 {
+                self.res_sum / (self.e_max * self.time)
             } else {
                 0.0
             },

@@ -13,7 +13,7 @@
 //! after it started (divergence, cancellation) returns what it had recorded up to the
 //! last finite step in [`Failure::partial`].
 
-use crate::diagnostics::{Accumulator, Diagnostics};
+use crate::diagnostics::{Accumulator, Diagnostics, Level};
 use crate::error::{Error, Result};
 pub use crate::monitor::{Monitor, CHECK_EVERY};
 use crate::spec::{Record, Simulation};
@@ -45,8 +45,9 @@ impl Simulation {
         let mut out = Trajectory::new(&s, &self.record, self.record.n_samples(self.n_steps))
             .map_err(Failure::early)?;
         out.record(&s);
-        let (parts, p0) = s.energy_and_power(self.base_acceleration_at(0));
-        let mut diag = Accumulator::new(s.displacement(), parts, p0, self.n_steps, s.model().l);
+        let mut level = Level::default();
+        let (parts, _) = s.balance(self.base_acceleration_at(0), &mut level);
+        let mut diag = Accumulator::new(s.displacement(), parts, self.n_steps, s.model().l);
         let cost_scale = s.control().map_or(1.0, |c| c.q.cost_scale);
         let mut cost_integral = 0.0;
         let every = self.record.every;
@@ -77,8 +78,8 @@ impl Simulation {
                 }
                 return Err(Failure::late(error, out, (cost, cost_integral), &s, &diag));
             }
-            let (parts, p) = s.energy_and_power(self.base_acceleration_at(k));
-            diag.update(s.displacement(), parts, p, self.dt);
+            let (parts, work) = s.balance(self.base_acceleration_at(k), &mut level);
+            diag.update(s.displacement(), parts, work, self.dt);
             let j = s.sample_cost();
             cost += j * cost_scale;
             cost_integral += j * self.dt;

@@ -342,8 +342,9 @@ mod tests {
 
     #[test]
     fn the_end_loads_work_closes_the_energy_balance() {
-        // E(t) − E(0) = ∫ P dt (trapezoid) with the end load's power F · (u̇_L, ẇ_L), for a
-        // dead and a follower load (the follower's work is not a potential's)
+        // T(t) − T(0) = the work of the assembled forces (trapezoidal), the end load's
+        // F · (u̇_L, ẇ_L) among them, for a dead and a follower load (the follower's work is
+        // not a potential's)
         use crate::numerics::corrector::Corrector;
         use crate::spec::{Simulation, Start};
         for kind in [EndLoadKind::Dead, EndLoadKind::Follower] {
@@ -357,20 +358,21 @@ mod tests {
             sim.corrector = Corrector::Newton;
             sim.start = Start::Displacement(d0);
             let mut s = crate::step::Stepper::new(&sim).unwrap();
-            let energy = |s: &crate::step::Stepper| {
-                let (e, p) = s.energy_and_power(0.0);
-                (e.kinetic + e.bending + e.axial, p)
-            };
-            let (e0, mut p_prev) = energy(&s);
-            let (mut work, mut e_max, mut p_max) = (0.0, e0, 0.0f64);
+            let mut level = crate::diagnostics::Level::default();
+            let (e0, _) = s.balance(0.0, &mut level);
+            let (k0, mut e_max) = (e0.kinetic, e0.kinetic + e0.bending + e0.axial);
+            let (mut work, mut p_max) = (0.0, 0.0f64);
             for _ in 0..800 {
                 s.step(0.0).unwrap();
-                let (e, p) = energy(&s);
-                work += 0.5 * dt * (p + p_prev);
-                p_prev = p;
-                e_max = e_max.max(e);
-                p_max = p_max.max(p.abs());
-                let residual = e - e0 - work;
+                let (e, w) = s.balance(0.0, &mut level);
+                work += w;
+                e_max = e_max.max(e.kinetic + e.bending + e.axial);
+                // the end load's own power F · (u̇_L, ẇ_L)
+                let (d, v) = (s.displacement(), s.velocity());
+                let tip = d.len() - 3;
+                let (f, _) = tip_force(&s.model().section, d[tip + 2]).unwrap();
+                p_max = p_max.max((f[0] * v[tip] + f[1] * v[tip + 1]).abs());
+                let residual = e.kinetic - k0 - work;
                 assert!(
                     residual.abs() < 1e-3 * e_max,
                     "{kind:?}: {residual} of {e_max}"

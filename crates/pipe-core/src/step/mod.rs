@@ -54,7 +54,7 @@ pub mod actuation;
 pub mod pass;
 
 use crate::control::law::ControlSpec;
-use crate::diagnostics::EnergyParts;
+use crate::diagnostics::{EnergyParts, Level};
 use crate::error::{Error, Result};
 use crate::model::assembly::{Angle, FluidBasis, Model};
 use crate::model::element::{rigid_rotation, Vec6};
@@ -940,58 +940,111 @@ impl Stepper {
     }
 
     /// The energy split of the current state with its largest chord strains
-    /// ([`EnergyParts`]), and the power of the non-conservative loads on it \[W\]: the fluid
-    /// terms (−c v − k_f d, plus k_f d_rigid in the consistent formulation), the control
-    /// moments and the base excitation −M r a_g (`base_acc` = a_g now). With gravity
-    /// along the pipe, the axial energy and the mean stretch count the strain beyond the
-    /// straight pipe's static strain under its weight, ε_g = g_x (μ (L − x) + M_tip)/EA at
-    /// the element's middle (the weight's stretch is not a parasitic axial motion); the
-    /// bending energy keeps the rest, so that axial + bending is the strain energy.
+    /// ([`EnergyParts`]), and the work that the assembled forces did since the level in
+    /// `level` (see [`crate::diagnostics`], "work–energy identity"), which is then moved
+    /// to the current level; 0 on the first call (an empty [`Level`]). `base_acc` is a_g
+    /// now.
     ///
-    /// One element pass: each element's local displacements and velocities are formed
-    /// once, and m v serves the kinetic energy and the base-excitation power alike.
-    pub fn energy_and_power(&self, base_acc: f64) -> (EnergyParts, f64) {
+    /// One element pass computes, per element j at the current chord angle, the local force
+    /// that the step assembles, f_j = f_l(θ_j) − k d_l − c v_l − m r a_g (the fictitious
+    /// load (A7) with its fluid part, the elastic, fluid and damping terms, the weight and
+    /// the base), rotated to global components, with the control moments and the end
+    /// load on its second node; its work ½ (ΔD_j)ᵀ(f_jⁿ + f_jⁿ⁺¹) over the step; the
+    /// kinetic energy ½ v_lᵀ m v_l and the power of the rotating mass matrix
+    /// ½ vᵀ Ṁ v = Σ_j θ̇_j perp(v_l)ᵀ m v_l (trapezoidal in time, as the work); and the
+    /// strain energy ½ d_defᵀ k_p d_def. With gravity along the pipe, the axial energy and
+    /// the mean stretch count the strain beyond the straight pipe's static strain under
+    /// its weight, ε_g = g_x (μ (L − x) + M_tip)/EA at the element's middle (the weight's
+    /// stretch is not a parasitic axial motion); the bending energy keeps the rest, so
+    /// that axial + bending is the strain energy.
+    pub fn balance(&self, base_acc: f64, level: &mut Level) -> (EnergyParts, f64) {
         #[cfg(target_arch = "x86_64")]
         if self.wide {
             // SAFETY: `wide` is set only where the CPU reports AVX2 and FMA ([`Cpu::wide`]).
-            return unsafe { self.energy_and_power_avx2(base_acc) };
+            return unsafe { self.balance_avx2(base_acc, level) };
         }
-        self.energy_and_power_body(base_acc)
+        self.balance_body(base_acc, level)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn energy_and_power_avx2(&self, base_acc: f64) -> (EnergyParts, f64) {
-        self.energy_and_power_body(base_acc)
+    fn balance_avx2(&self, base_acc: f64, level: &mut Level) -> (EnergyParts, f64) {
+        self.balance_body(base_acc, level)
     }
 
     #[inline(always)]
-    fn energy_and_power_body(&self, base_acc: f64) -> (EnergyParts, f64) {
+    fn balance_body(&self, base_acc: f64, level: &mut Level) -> (EnergyParts, f64) {
         let model = &self.model;
         let st = &self.state;
         let (l, ea) = (model.l, model.section.ea);
         let inv_l = 1.0 / l;
         let sec = &model.section;
+        let ne = model.n_elements();
+        let started = level.force.len() == ne;
+        if !started {
+            level.force.resize(ne, [0.0; 6]);
+            level.mass_rate.resize(ne, 0.0);
+            level.theta.resize(ne, 0.0);
+            level.d.clear();
+            level.d.extend_from_slice(&st.d);
+        }
+        // the end load at the current level, on the tip element's second node
+        let mut nodal = None;
+        let tip = st.d.len() - 3;
+        if let Some((f, _)) = crate::model::loads::tip_force(sec, st.d[tip + 2]) {
+            nodal = Some([f[0], f[1]]);
+        }
         // ε_g,j = e₀ − j e₁, the straight pipe's static stretch under the loads
         let static_strain = crate::model::loads::static_strain(sec);
         let rg = model.rigid_load(base_acc);
         let moving_base = rg.iter().any(|&x| x != 0.0);
         let mut out = EnergyParts::default();
-        let (mut e_s, mut p, mut stretch, mut shortening) = (0.0, 0.0, 0.0, 0.0);
-        let dot = |a: &Vec6, b: &Vec6| (0..6).map(|i| a[i] * b[i]).sum::<f64>();
+        let (mut e_s, mut stretch, mut shortening) = (0.0, 0.0, 0.0);
+        let (mut work, mut mass_work) = (0.0, 0.0);
+        let dot = |a: &Vec6, b: &Vec6| {
+            (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
+        };
+        let d_prev = &level.d;
         for fr in ElementPass::new(model, &st.angles).frames() {
             let (cs, sn) = (fr.angle.cos, fr.angle.sin);
-            let (dl, vl) = (fr.gather(&st.d), fr.gather(&st.v));
+            let (dg, vg) = (fr.dofs(&st.d), fr.dofs(&st.v));
+            let (dl, vl) = (fr.local(&dg), fr.local(&vg));
             let rigid = rigid_rotation(l, fr.angle.theta, cs, sn);
             // the deformational part d_def = T D − d_rigid (see `Model::deformation`)
             let dd: Vec6 = std::array::from_fn(|i| dl[i] - rigid[i]);
-            // ddᵀ k_p dd, vᵀ m v, vᵀ c v and vᵀ (k − k_p) d
-            let (dkd, vmv, vcv, vkd) = self.sets.ops(model, fr.kind).forms(&dd, &vl, &dl);
-            e_s += dkd;
+            let (kd, cv, mv, kpd) = self.sets.ops(model, fr.kind).balance(&dl, &vl, &dd);
+            let fict = model.fictitious_load_local(fr.j, fr.angle);
+            let mut f: Vec6 = std::array::from_fn(|i| fict[i] - kd[i] - cv[i]);
+            if moving_base {
+                let mr = self.sets.ops(model, fr.kind).m(&fr.local(&rg));
+                for i in 0..6 {
+                    f[i] -= mr[i];
+                }
+            }
+            let mut fg = fr.global(&f);
+            if let (Some(nf), true) = (nodal, fr.j == ne - 1) {
+                fg[3] += nf[0];
+                fg[4] += nf[1];
+            }
+            e_s += dot(&dd, &kpd);
+            out.kinetic += dot(&vl, &mv);
+            let g = dot(&perp(&vl), &mv);
+            let j = fr.j;
+            if started {
+                let dp = fr.dofs(d_prev);
+                let fp = &level.force[j];
+                let ddg: Vec6 = std::array::from_fn(|i| dg[i] - dp[i]);
+                let fs: Vec6 = std::array::from_fn(|i| fp[i] + fg[i]);
+                work += dot(&ddg, &fs);
+                mass_work += (fr.angle.theta - level.theta[j]) * (level.mass_rate[j] + g);
+            }
+            level.force[j] = fg;
+            level.mass_rate[j] = g;
+            level.theta[j] = fr.angle.theta;
             let eps = (dd[3] - dd[0]) * inv_l;
             let eps_el = match static_strain {
                 None => eps,
-                Some((eg0, eg1)) => eps - (eg0 - fr.j as f64 * eg1),
+                Some((eg0, eg1)) => eps - (eg0 - j as f64 * eg1),
             };
             out.max_strain = out.max_strain.max(eps.abs());
             stretch += eps_el.abs();
@@ -1000,34 +1053,27 @@ impl Stepper {
             // stretch of a nearly inextensible pipe must stay far below.
             shortening += 1.0 - cs;
             out.axial += eps_el * eps_el;
-            out.kinetic += vmv;
-            // power: vᵀ(−c v − (k − k_p) d + k_f d_rigid − m r a_g)
-            p -= vcv + vkd;
-            let e = &model.kinds()[fr.kind];
-            if let Some(kf) = &e.kf_rigid {
-                p += dot(&vl, &model.mv(kf, &rigid));
-            }
-            if moving_base {
-                p -= dot(&vl, &model.mv(&e.m, &fr.local(&rg)));
+        }
+        // the control moments' work on the nodal rotations
+        if let Some(act) = &self.actuation {
+            let nf = level.nodal.len();
+            level.nodal.resize(st.force.len(), 0.0);
+            for (i, f) in st.force.iter().enumerate() {
+                let k = act.spec().dof(i);
+                if started && nf == st.force.len() {
+                    work += (st.d[k] - d_prev[k]) * (level.nodal[i] + f);
+                }
+                level.nodal[i] = *f;
             }
         }
-        let n = model.n_elements() as f64;
+        level.d.copy_from_slice(&st.d);
+        let n = ne as f64;
         out.mean_stretch = stretch / n;
         out.mean_shortening = shortening / n;
         out.axial *= 0.5 * ea * l;
         out.kinetic *= 0.5;
         out.bending = 0.5 * e_s - out.axial;
-        if let Some(act) = &self.actuation {
-            for (i, f) in st.force.iter().enumerate() {
-                p += f * st.v[act.spec().dof(i)];
-            }
-        }
-        // the end load's power F · (u̇_L, ẇ_L)
-        let tip = st.d.len() - 3;
-        if let Some((f, _)) = crate::model::loads::tip_force(sec, st.d[tip + 2]) {
-            p += f[0] * st.v[tip] + f[1] * st.v[tip + 1];
-        }
-        (out, p)
+        (out, 0.5 * (work + mass_work))
     }
 
     /// Total energy ½ ḊᵀMḊ + Σ ½ d_defᵀ k_p d_def \[J\].
@@ -1140,10 +1186,11 @@ mod tests {
                 (s, Vec::new())
             });
             for (s, energy) in runs.iter_mut() {
+                let mut level = crate::diagnostics::Level::default();
                 for _ in 0..n {
                     s.step(0.0).unwrap();
-                    let (parts, p) = s.energy_and_power(0.0);
-                    energy.push([parts.kinetic, parts.bending, parts.axial, p]);
+                    let (parts, w) = s.balance(0.0, &mut level);
+                    energy.push([parts.kinetic, parts.bending, parts.axial, w]);
                 }
             }
             let [(a, ea), (b, eb)] = &runs;

@@ -22,7 +22,7 @@
 //! the one place that chooses packed or dense products.
 
 use crate::model::assembly::{Angle, ElementLocal, Model};
-use crate::model::element::{axpy, Mat6, Split, SplitQuad, Vec6};
+use crate::model::element::{Mat6, Split, Vec6};
 use crate::model::transform::{to_global, to_local};
 use crate::numerics::banded::{Assembly, BandLu, Factored};
 use crate::numerics::newmark::NewmarkCoeffs;
@@ -201,7 +201,7 @@ impl ElementPass<'_> {
     }
 }
 
-/// An element's k̂, m, k, c, k_p and k_l − k_p packed for products ([`Split`]) (fields private).
+/// An element's k̂, m, k, c and k_p packed for products ([`Split`]) (fields private).
 #[derive(Debug, Clone, Copy)]
 pub struct Packed {
     /// k̂ unscaled (the Newton tangent's products).
@@ -209,11 +209,8 @@ pub struct Packed {
     m: Split,
     k: Split,
     c: Split,
-    kf: Split,
-    /// The quadratic forms of k_p, m and c (energies and damping power).
-    kp_form: SplitQuad,
-    m_form: SplitQuad,
-    c_form: SplitQuad,
+    /// k_p (the strain energy of the diagnostics).
+    kp: Split,
 }
 
 /// The per-kind element matrices of a stepper (see the module docs).
@@ -221,7 +218,6 @@ pub struct Packed {
 pub struct ElementSets {
     khat: Vec<Mat6>,
     scaled: Vec<Mat6>,
-    kf: Vec<Mat6>,
     packed: Vec<Packed>,
 }
 
@@ -241,7 +237,6 @@ impl ElementSets {
         let inv_l = 1.0 / model.l;
         self.khat.clear();
         self.scaled.clear();
-        self.kf.clear();
         self.packed.clear();
         let split = model.is_split();
         for e in model.kinds() {
@@ -250,7 +245,6 @@ impl ElementSets {
                     wl * e.k[p][q] + ((wm * a0) * e.m[p][q] + (wl * a1) * e.c[p][q])
                 })
             });
-            let kf = axpy(&e.k, -1.0, &e.kp);
             self.scaled.push(scale_rotations(&raw, inv_l));
             if split {
                 if let Some(pk) = (|| {
@@ -259,17 +253,13 @@ impl ElementSets {
                         m: Split::new(&e.m)?,
                         k: Split::new(&e.k)?,
                         c: Split::new(&e.c)?,
-                        kf: Split::new(&kf)?,
-                        kp_form: SplitQuad::new(&e.kp)?,
-                        m_form: SplitQuad::new(&e.m)?,
-                        c_form: SplitQuad::new(&e.c)?,
+                        kp: Split::new(&e.kp)?,
                     })
                 })() {
                     self.packed.push(pk);
                 }
             }
             self.khat.push(raw);
-            self.kf.push(kf);
         }
         // packed for every kind or for none: the products of one pass never mix
         if self.packed.len() != self.khat.len() {
@@ -298,7 +288,6 @@ impl ElementSets {
                 model,
                 e: &model.kinds()[kind],
                 khat: &self.khat[kind],
-                kf: &self.kf[kind],
             },
         }
     }
@@ -318,8 +307,6 @@ pub enum Ops<'a> {
         e: &'a ElementLocal,
         /// Its K̂.
         khat: &'a Mat6,
-        /// Its k_l − k_p.
-        kf: &'a Mat6,
     },
 }
 
@@ -374,22 +361,18 @@ impl Ops<'_> {
             Ops::Dense { model, khat, .. } => model.mv(khat, x),
         }
     }
-    /// The energies' forms of an element: (ddᵀ k_p dd, vᵀ m v, vᵀ c v, vᵀ (k − k_p) d).
+    /// The products of the work–energy balance ([`crate::diagnostics`]) of an element:
+    /// (k d, c v, m v, k_p d_def) at its local displacements `d`, velocities `v` and
+    /// deformation `dd`, with one choice of the product.
     #[inline(always)]
-    pub fn forms(&self, dd: &Vec6, v: &Vec6, d: &Vec6) -> (f64, f64, f64, f64) {
-        let dot = |a: &Vec6, b: &Vec6| (0..6).map(|i| a[i] * b[i]).sum::<f64>();
+    pub fn balance(&self, d: &Vec6, v: &Vec6, dd: &Vec6) -> (Vec6, Vec6, Vec6, Vec6) {
         match self {
-            Ops::Packed(p) => (
-                p.kp_form.eval(dd),
-                p.m_form.eval(v),
-                p.c_form.eval(v),
-                p.kf.bilinear(v, d),
-            ),
-            Ops::Dense { model, e, kf, .. } => (
-                dot(dd, &model.mv(&e.kp, dd)),
-                dot(v, &model.mv(&e.m, v)),
-                dot(v, &model.mv(&e.c, v)),
-                dot(v, &model.mv(kf, d)),
+            Ops::Packed(p) => (p.k.mul(d), p.c.mul(v), p.m.mul(v), p.kp.mul(dd)),
+            Ops::Dense { model, e, .. } => (
+                model.mv(&e.k, d),
+                model.mv(&e.c, v),
+                model.mv(&e.m, v),
+                model.mv(&e.kp, dd),
             ),
         }
     }
