@@ -194,3 +194,105 @@ impl Accumulator {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Level;
+    use crate::model::params::Pipe;
+    use crate::spec::{Simulation, Start};
+    use crate::step::Stepper;
+    use crate::Formulation;
+
+    /// The power of the fluid forces that the stepper assembles, Σ_j v_jᵀ(f_j(U) − f_j(0))
+    /// (the element forces of [`Stepper::balance`] at flow speed U less those at rest),
+    /// against Benjamin's result for a cantilever conveying fluid (linear case):
+    /// P = −MU(ẇ_L² + U ẇ_L w′_L) + MU² ∫ ẇ′ w′ dx (the last term is d/dt ½ MU² ∫ w′²).
+    /// On w = a (x/L)², ẇ = b (x/L)³, which Hermite cubics hold exactly, the two agree at
+    /// every mesh; on w = a (1 − cos κx), ẇ = b (1 − cos 2κx) the discrete outflow work
+    /// tends to Benjamin's as h → 0, as h⁴ (small a, b: the co-rotational terms are of higher
+    /// order).
+    #[test]
+    fn discrete_fluid_power_tends_to_benjamins_outflow_work() {
+        let pipe0 = Pipe::lin_tsai_1997();
+        let (len, u, mu_f) = (pipe0.length, 15.0, pipe0.mu_f());
+        let benjamin = |wl: f64, vl: f64, cross: f64| {
+            -mu_f * u * (vl * vl + u * vl * wl) + mu_f * u * u * cross
+        };
+        let (a, b) = (1e-6 * len, 1e-5);
+        let kappa = 1.3 * std::f64::consts::FRAC_PI_2 / len;
+        // (w, w′, ẇ, ẇ′) at x, and Benjamin's P of the field
+        type Field = fn(f64, f64, f64, f64, f64) -> [f64; 4];
+        let cubic: Field = |x, len, a, b, _k| {
+            let xi = x / len;
+            [
+                a * xi * xi,
+                2.0 * a * xi / len,
+                b * xi * xi * xi,
+                3.0 * b * xi * xi / len,
+            ]
+        };
+        let trig: Field = |x, _len, a, b, k| {
+            [
+                a * (1.0 - (k * x).cos()),
+                a * k * (k * x).sin(),
+                b * (1.0 - (2.0 * k * x).cos()),
+                2.0 * b * k * (2.0 * k * x).sin(),
+            ]
+        };
+        let exact_cubic = benjamin(2.0 * a / len, b, 1.5 * a * b / len);
+        let kl = kappa * len;
+        let exact_trig = benjamin(
+            a * kappa * kl.sin(),
+            b * (1.0 - (2.0 * kl).cos()),
+            a * b * kappa * (kl.sin() - (3.0 * kl).sin() / 3.0),
+        );
+        for formulation in [Formulation::Paper, Formulation::Consistent] {
+            let mut errs = Vec::new();
+            for n in [5, 10, 20, 40] {
+                let mut pipe = pipe0.clone();
+                pipe.n_elements = n;
+                let mut row = Vec::new();
+                for (field, exact) in [(cubic, exact_cubic), (trig, exact_trig)] {
+                    let mut d = vec![0.0; 3 * n];
+                    let mut v = vec![0.0; 3 * n];
+                    for i in 1..=n {
+                        let [w, w1, wd, wd1] = field(len * i as f64 / n as f64, len, a, b, kappa);
+                        (d[3 * i - 2], d[3 * i - 1]) = (w, w1);
+                        (v[3 * i - 2], v[3 * i - 1]) = (wd, wd1);
+                    }
+                    let force = |speed: f64| {
+                        let mut sim = Simulation::paper(pipe.clone(), speed, 1);
+                        sim.formulation = formulation;
+                        sim.start = Start::Displacement(d.clone());
+                        let mut s = Stepper::new(&sim).unwrap();
+                        let mut snap = s.snapshot();
+                        snap.floats[2 + 3 * n..2 + 6 * n].copy_from_slice(&v);
+                        s.restore(&snap).unwrap();
+                        let mut level = Level::default();
+                        s.balance(0.0, &mut level);
+                        level.force
+                    };
+                    let (fu, f0) = (force(u), force(0.0));
+                    let mut p = 0.0;
+                    for j in 0..n {
+                        let vj = crate::model::assembly::Model::gather_dofs(&v, j);
+                        for k in 0..6 {
+                            p += vj[k] * (fu[j][k] - f0[j][k]);
+                        }
+                    }
+                    row.push((p / exact - 1.0).abs());
+                }
+                errs.push(row);
+            }
+            assert!(
+                errs.iter().all(|r| r[0] < 1e-9),
+                "{formulation:?}: {errs:?}"
+            );
+            assert!(errs[3][1] < 1e-4, "{formulation:?}: {errs:?}");
+            assert!(
+                errs.windows(2).all(|w| w[1][1] < w[0][1] / 8.0),
+                "{formulation:?}: {errs:?}"
+            );
+        }
+    }
+}
