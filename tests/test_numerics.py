@@ -335,3 +335,37 @@ def test_a_warning_suggests_the_accurate_scheme_only_to_runs_not_on_it():
     assert all('scheme="accurate"' in p for p in bad.problems("paper"))
     on_it = bad.problems("accurate")
     assert len(on_it) == 2 and all("smaller dt" in p and 'scheme="accurate"' not in p for p in on_it)
+
+
+# ---------------------------------------------------------------------------------------
+# the work–energy identity of the assembled forces (energy_residual)
+# ---------------------------------------------------------------------------------------
+
+
+def _residual(v, duration, dt=1e-3, scheme="paper", tip=0.05, **kw):
+    res = pf.simulate(PIPE, v, duration, dt=dt, scheme=scheme, initial_tip_displacement=tip, record=("tip",), **kw)
+    assert res.success
+    return res.diagnostics.energy_residual
+
+
+@pytest.mark.parametrize("v", [0.0, 10.0])
+def test_energy_residual_closes_to_round_off_for_the_trapezoidal_rule_on_a_linear_vibration(v):
+    # average-acceleration Newmark gives ½ΔḊᵀMḊ = ΔDᵀM(D̈ⁿ + D̈ⁿ⁺¹)/2 exactly; at a 1e-8 m tip the
+    # model is linear (M D̈ = F at every level), so the identity closes to round-off, flow on or off
+    assert _residual(v, 1.0, scheme="custom", tip=1e-8) < 1e-8
+
+
+@pytest.mark.parametrize("v, tip, label", [(22.0, 0.05, "limit cycle"), (10.0, 1e-3, "damped free vibration")])
+def test_energy_residual_falls_at_the_integrators_order(v, tip, label):
+    # halving Δt: the paper's lagged scheme is first order (ratio 2), generalized-α with
+    # converged Newton passes second order (ratio 4; at Δt = 1 ms the free vibration's higher
+    # modes are not yet in the asymptotic range)
+    paper = [_residual(v, 1.0, dt=dt, tip=tip) for dt in (5e-4, 2.5e-4)]
+    accurate = [_residual(v, 1.0, dt=dt, scheme="accurate", tip=tip) for dt in (5e-4, 2.5e-4)]
+    assert 1.6 < paper[0] / paper[1] < 2.6, (label, paper)
+    assert accurate[0] / accurate[1] > 3.0, (label, accurate)
+
+
+def test_energy_residual_does_not_grow_with_the_run_length_on_a_limit_cycle():
+    short, long = _residual(22.0, 5.0), _residual(22.0, 10.0)
+    assert 0.8 < long / short < 1.25, (short, long)

@@ -97,10 +97,16 @@ class Diagnostics:
         max_t E_axial / max_t (E_bending + E_kinetic); a NumericalWarning above
         :data:`AXIAL_ENERGY_LIMIT`.
     energy_residual : float
-        max_t |E(t) − E(0) − W(t)| / max_t E(t), with W the work of the fluid terms, the
-        control and the base. Reported, not a warning: it also measures the integrator's
-        numerical dissipation and, with ``formulation="paper"``, the work of that
-        formulation's spurious load μf v²(θ − sin θ) on rotated elements.
+        Imbalance of the work–energy identity of the forces the stepper assembles, per
+        unit simulated time [1/s]: Σ_k |r_k| / (t · max_t E), r_k = T_{k+1} − T_k − W_k with
+        T = ½ ḊᵀMḊ and W_k the work over the step of every assembled force (elastic with the
+        fictitious loads (A7), fluid, damping, springs, weight, base, control, end load,
+        and the rotating mass matrix), by the trapezoidal rule in ΔD of average-acceleration
+        Newmark (see ``pipe_core::diagnostics``); E = T + strain energy. It closes to
+        round-off for the trapezoidal rule on a linear vibration, falls with Δt at the
+        scheme's order (first for the paper's lagged scheme, second or better with converged
+        correctors) and does not grow with the run length on a limit cycle. Reported, not a
+        warning.
     high_frequency_share : float
         Share of the response energy above a quarter of the sampling rate; a
         NumericalWarning above :data:`HIGH_FREQUENCY_LIMIT`.

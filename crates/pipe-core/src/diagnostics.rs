@@ -8,12 +8,21 @@
 //!                     inextensible pipe shows: the inextensible estimate of axial motion)
 //! energy split        E_ax = Σ ½ EA ε_j² l,  E_b = Σ ½ d_defᵀ k_p d_def − E_ax,  E_k = ½ ḊᵀMḊ
 //! axial energy ratio  max_t E_ax / max_t (E_b + E_k)
-//! energy balance      E(t) − E(0) − ∫ P dt,  P = Ḋᵀ(−C Ḋ − K_f D + K_f d_rigid) + Fᵀ θ̇_act − Ḋᵀ M r a_g
-//!                     (trapezoidal in time), relative to max_t E; C holds the Kelvin–Voigt and
-//!                     external damping, K − K_p the springs and the fluid terms, and r the
-//!                     weight's −g_x (so the work of the weight, of the springs and of the
-//!                     dissipation are in ∫ P dt); with gravity E_ax counts the strain beyond
-//!                     the straight pipe's static stretch under its weight
+//! work–energy identity T_{k+1} − T_k = ½ Σ_j (ΔD_j)ᵀ(f_jᵏ + f_jᵏ⁺¹) + ½ Σ_j Δθ_j (g_jᵏ + g_jᵏ⁺¹)
+//!                     T = ½ ḊᵀM(θ)Ḋ; f_j = T_jᵀ(f_l(θ_j) − k d_l − c v_l − m r a_g) the
+//!                     element force the step assembles (elastic with (A7), fluid, damping,
+//!                     springs, weight, base), the control moments and the end load on
+//!                     their nodes; g_j = perp(v_l)ᵀ m v_l = ∂(½ v_lᵀ m v_l)/∂θ_j, the power
+//!                     ½ ḊᵀṀḊ of the rotating mass matrix. The trapezoidal rule in ΔD is the
+//!                     one of average-acceleration Newmark: for a linear model it closes to
+//!                     round-off; otherwise each step leaves r_k, the integrator's error
+//! energy residual     Σ_k |r_k| / (t · max_t E), E = T + Σ ½ d_defᵀ k_p d_def  [1/s]
+//!                     (per unit simulated time: it does not grow with the run on a limit
+//!                     cycle, and falls at the scheme's order with Δt: 1st for the paper's
+//!                     lagged scheme, 2nd or better with converged correctors). Benjamin's
+//!                     outflow work −MU(ẇ_L² + U ẇ_L w′_L) + d/dt ½MU²∫w′² is the h → 0
+//!                     limit of the fluid part of Σ vᵀf (tested); the extensible pipe's
+//!                     ½MU²∫|r′|² is not split off: the identity keeps the fluid work whole
 //! high-frequency      L_k = (D_k + 2D_{k−1} + D_{k−2})/4,  H_k = (D_k − 2D_{k−1} + D_{k−2})/4
 //! share               Σ|H|² / Σ(|L|² + |H|²) (the two binomial filters cross over at a quarter
 //!                     of the sampling rate), rotations scaled by l, over the whole run; and
@@ -28,7 +37,7 @@
 //! grows, the energy balance.
 
 /// The energy split of the current state and its largest chord strains (see
-/// [`crate::step::Stepper::energy_and_power`]).
+/// [`crate::step::Stepper::balance`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct EnergyParts {
     /// Axial strain energy Σ ½ EA ε_j² l \[J\].
@@ -58,7 +67,8 @@ pub struct Diagnostics {
     pub max_inextensible_shortening: f64,
     /// max_t E_ax / max_t (E_b + E_k).
     pub axial_energy_ratio: f64,
-    /// max_t |E(t) − E(0) − W(t)| / max_t E(t) (W: work of fluid, control and base).
+    /// Σ_k |r_k| / (t · max_t E) \[1/s\]: the imbalance of the work–energy identity of the
+    /// assembled forces (see the module docs) per unit simulated time.
     pub energy_residual: f64,
     /// Share of the response energy above a quarter of the sampling rate, whole run.
     pub high_frequency_share: f64,

@@ -29,8 +29,8 @@
 //! The end load ([`crate::model::loads::tip_force`]) is a force F(θ_L) on the tip node:
 //! added to R̂ with the weight w_l at the pass's geometry (lagged at θᵗ in the paper's
 //! scheme, at the iterate in the correctors), to the generalized-α history at θⁿ, to
-//! Newton's residual with −w_l ∂F/∂θ_L in its tangent, and its power F·(u̇_L, ẇ_L) to the
-//! energy balance.
+//! Newton's residual with −w_l ∂F/∂θ_L in its tangent, and its work to the work–energy
+//! identity of the diagnostics ([`Stepper::balance`]).
 //!
 //! Unsteady flow ([`crate::spec::FlowSpeed::Sampled`]): before step k → k+1 the
 //! model and K̂'s element matrices are rebuilt for v_{k+1}, v̇_{k+1} (C, K and the
@@ -1005,42 +1005,48 @@ impl Stepper {
             (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
         };
         let d_prev = &level.d;
+        let (force, mass_rate, theta) = (
+            &mut level.force[..ne],
+            &mut level.mass_rate[..ne],
+            &mut level.theta[..ne],
+        );
         for fr in ElementPass::new(model, &st.angles).frames() {
             let (cs, sn) = (fr.angle.cos, fr.angle.sin);
+            let j = fr.j;
             let (dg, vg) = (fr.dofs(&st.d), fr.dofs(&st.v));
             let (dl, vl) = (fr.local(&dg), fr.local(&vg));
             let rigid = rigid_rotation(l, fr.angle.theta, cs, sn);
             // the deformational part d_def = T D − d_rigid (see `Model::deformation`)
             let dd: Vec6 = std::array::from_fn(|i| dl[i] - rigid[i]);
-            let (kd, cv, mv, kpd) = self.sets.ops(model, fr.kind).balance(&dl, &vl, &dd);
-            let fict = model.fictitious_load_local(fr.j, fr.angle);
+            let ops = self.sets.ops(model, fr.kind);
+            let (kd, cv, mv, kpd) = ops.balance(&dl, &vl, &dd);
+            let fict = model.fictitious_load_local(j, fr.angle);
             let mut f: Vec6 = std::array::from_fn(|i| fict[i] - kd[i] - cv[i]);
             if moving_base {
-                let mr = self.sets.ops(model, fr.kind).m(&fr.local(&rg));
+                let mr = ops.m(&fr.local(&rg));
                 for i in 0..6 {
                     f[i] -= mr[i];
                 }
             }
             let mut fg = fr.global(&f);
-            if let (Some(nf), true) = (nodal, fr.j == ne - 1) {
+            if let (Some(nf), true) = (nodal, j == ne - 1) {
                 fg[3] += nf[0];
                 fg[4] += nf[1];
             }
             e_s += dot(&dd, &kpd);
             out.kinetic += dot(&vl, &mv);
             let g = dot(&perp(&vl), &mv);
-            let j = fr.j;
             if started {
                 let dp = fr.dofs(d_prev);
-                let fp = &level.force[j];
+                let fp = &force[j];
                 let ddg: Vec6 = std::array::from_fn(|i| dg[i] - dp[i]);
                 let fs: Vec6 = std::array::from_fn(|i| fp[i] + fg[i]);
                 work += dot(&ddg, &fs);
-                mass_work += (fr.angle.theta - level.theta[j]) * (level.mass_rate[j] + g);
+                mass_work += (fr.angle.theta - theta[j]) * (mass_rate[j] + g);
             }
-            level.force[j] = fg;
-            level.mass_rate[j] = g;
-            level.theta[j] = fr.angle.theta;
+            force[j] = fg;
+            mass_rate[j] = g;
+            theta[j] = fr.angle.theta;
             let eps = (dd[3] - dd[0]) * inv_l;
             let eps_el = match static_strain {
                 None => eps,

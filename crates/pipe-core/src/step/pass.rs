@@ -17,7 +17,7 @@
 //! module beside this one, with the same kernel interface.
 //!
 //! [`ElementSets`] holds the per-kind element matrices the kernels multiply, K̂ = (1−α_m) a0
-//! m + (1−α_f)(a1 c + k) (3), its scaled copy for the band, k_l − k_p and, where every
+//! m + (1−α_f)(a1 c + k) (3), its scaled copy for the band and, where every
 //! element matrix has uncoupled axial and bending blocks, their packed forms; [`Ops`] is
 //! the one place that chooses packed or dense products.
 
