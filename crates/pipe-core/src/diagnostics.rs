@@ -8,12 +8,21 @@
 //!                     inextensible pipe shows: the inextensible estimate of axial motion)
 //! energy split        E_ax = Σ ½ EA ε_j² l,  E_b = Σ ½ d_defᵀ k_p d_def − E_ax,  E_k = ½ ḊᵀMḊ
 //! axial energy ratio  max_t E_ax / max_t (E_b + E_k)
-//! energy balance      E(t) − E(0) − ∫ P dt,  P = Ḋᵀ(−C Ḋ − K_f D + K_f d_rigid) + Fᵀ θ̇_act − Ḋᵀ M r a_g
-//!                     (trapezoidal in time), relative to max_t E; C holds the Kelvin–Voigt and
-//!                     external damping, K − K_p the springs and the fluid terms, and r the
-//!                     weight's −g_x (so the work of the weight, of the springs and of the
-//!                     dissipation are in ∫ P dt); with gravity E_ax counts the strain beyond
-//!                     the straight pipe's static stretch under its weight
+//! work–energy identity T_{k+1} − T_k = ½ Σ_j (ΔD_j)ᵀ(f_jᵏ + f_jᵏ⁺¹) + ½ Σ_j Δθ_j (g_jᵏ + g_jᵏ⁺¹)
+//!                     T = ½ ḊᵀM(θ)Ḋ; f_j = T_jᵀ(f_l(θ_j) − k d_l − c v_l − m r a_g) the
+//!                     element force the step assembles (elastic with (A7), fluid, damping,
+//!                     springs, weight, base), the control moments and the end load on
+//!                     their nodes; g_j = perp(v_l)ᵀ m v_l = ∂(½ v_lᵀ m v_l)/∂θ_j, the power
+//!                     ½ ḊᵀṀḊ of the rotating mass matrix. The trapezoidal rule in ΔD is the
+//!                     one of average-acceleration Newmark: for a linear model it closes to
+//!                     round-off; otherwise each step leaves r_k, the integrator's error
+//! energy residual     Σ_k |r_k| / (t · max_t E), E = T + Σ ½ d_defᵀ k_p d_def  [1/s]
+//!                     (per unit simulated time: it does not grow with the run on a limit
+//!                     cycle, and falls at the scheme's order with Δt: 1st for the paper's
+//!                     lagged scheme, 2nd or better with converged correctors). Benjamin's
+//!                     outflow work −MU(ẇ_L² + U ẇ_L w′_L) + d/dt ½MU²∫w′² is the h → 0
+//!                     limit of the fluid part of Σ vᵀf (tested); the extensible pipe's
+//!                     ½MU²∫|r′|² is not split off: the identity keeps the fluid work whole
 //! high-frequency      L_k = (D_k + 2D_{k−1} + D_{k−2})/4,  H_k = (D_k − 2D_{k−1} + D_{k−2})/4
 //! share               Σ|H|² / Σ(|L|² + |H|²) (the two binomial filters cross over at a quarter
 //!                     of the sampling rate), rotations scaled by l, over the whole run; and
@@ -28,7 +37,7 @@
 //! grows, the energy balance.
 
 /// The energy split of the current state and its largest chord strains (see
-/// [`crate::step::Stepper::energy_and_power`]).
+/// [`crate::step::Stepper::balance`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct EnergyParts {
     /// Axial strain energy Σ ½ EA ε_j² l \[J\].
@@ -58,7 +67,8 @@ pub struct Diagnostics {
     pub max_inextensible_shortening: f64,
     /// max_t E_ax / max_t (E_b + E_k).
     pub axial_energy_ratio: f64,
-    /// max_t |E(t) − E(0) − W(t)| / max_t E(t) (W: work of fluid, control and base).
+    /// Σ_k |r_k| / (t · max_t E) \[1/s\]: the imbalance of the work–energy identity of the
+    /// assembled forces (see the module docs) per unit simulated time.
     pub energy_residual: f64,
     /// Share of the response energy above a quarter of the sampling rate, whole run.
     pub high_frequency_share: f64,
@@ -68,6 +78,24 @@ pub struct Diagnostics {
     pub high_frequency_share_late: f64,
 }
 
+/// The forces of the work–energy identity at one level, which the next level's pass
+/// ([`crate::step::Stepper::balance`]) needs for the trapezoidal work of the step between
+/// them. Empty at the start of a run.
+#[derive(Debug, Clone, Default)]
+pub struct Level {
+    /// Each element's assembled force (no inertia) in global components, the end load on
+    /// the tip element's second node.
+    pub force: Vec<[f64; 6]>,
+    /// Each element's ∂(½ v_lᵀ m v_l)/∂θ_j = perp(v_l)ᵀ m v_l.
+    pub mass_rate: Vec<f64>,
+    /// The chord angles θ_j.
+    pub theta: Vec<f64>,
+    /// The control moments.
+    pub nodal: Vec<f64>,
+    /// The displacements D.
+    pub d: Vec<f64>,
+}
+
 /// The running sums behind [`Diagnostics`].
 #[derive(Debug, Clone)]
 pub struct Accumulator {
@@ -75,11 +103,10 @@ pub struct Accumulator {
     prev2: Vec<f64>,
     k: usize,
     half: usize,
-    e0: f64,
     e_max: f64,
-    p_prev: f64,
-    work: f64,
-    res_max: f64,
+    kinetic: f64,
+    res_sum: f64,
+    time: f64,
     ax_max: f64,
     bk_max: f64,
     eps_max: f64,
@@ -92,21 +119,19 @@ pub struct Accumulator {
 
 impl Accumulator {
     /// Starts at t = 0 for a run of `n_steps` steps: the displacements `d` (global u, w, θ
-    /// of nodes 1 … n), their energy split `parts` and the non-conservative power `p0`;
-    /// `l` is the element length (the rotations' scale).
-    pub fn new(d: &[f64], parts: EnergyParts, p0: f64, n_steps: usize, l: f64) -> Self {
+    /// of nodes 1 … n) and their energy split `parts`; `l` is the element length (the
+    /// rotations' scale).
+    pub fn new(d: &[f64], parts: EnergyParts, n_steps: usize, l: f64) -> Self {
         let d = d.to_vec();
-        let e0 = parts.axial + parts.bending + parts.kinetic;
         Accumulator {
             prev2: d.clone(),
             prev: d,
             k: 0,
             half: n_steps / 2,
-            e0,
-            e_max: e0,
-            p_prev: p0,
-            work: 0.0,
-            res_max: 0.0,
+            e_max: parts.axial + parts.bending + parts.kinetic,
+            kinetic: parts.kinetic,
+            res_sum: 0.0,
+            time: 0.0,
             ax_max: parts.axial,
             bk_max: parts.bending + parts.kinetic,
             eps_max: parts.max_strain,
@@ -119,14 +144,15 @@ impl Accumulator {
     }
 
     /// Adds the state after a step of `dt`: the displacements `d`, their energy split
-    /// `parts` and the non-conservative power `p` (with a_g at the step's end).
-    pub fn update(&mut self, d: &[f64], parts: EnergyParts, p: f64, dt: f64) {
+    /// `parts` and the work of the assembled forces over the step, `work`
+    /// ([`crate::step::Stepper::balance`]).
+    pub fn update(&mut self, d: &[f64], parts: EnergyParts, work: f64, dt: f64) {
         self.k += 1;
+        self.time += dt;
         let e = parts.axial + parts.bending + parts.kinetic;
-        self.work += 0.5 * (self.p_prev + p) * dt;
-        self.p_prev = p;
+        self.res_sum += (parts.kinetic - self.kinetic - work).abs();
+        self.kinetic = parts.kinetic;
         self.e_max = self.e_max.max(e);
-        self.res_max = self.res_max.max((e - self.e0 - self.work).abs());
         self.ax_max = self.ax_max.max(parts.axial);
         self.bk_max = self.bk_max.max(parts.bending + parts.kinetic);
         self.eps_max = self.eps_max.max(parts.max_strain);
@@ -168,13 +194,115 @@ impl Accumulator {
             } else {
                 0.0
             },
-            energy_residual: if self.e_max > 0.0 {
-                self.res_max / self.e_max
+            energy_residual: if self.e_max > 0.0 && self.time > 0.0 {
+                self.res_sum / (self.e_max * self.time)
             } else {
                 0.0
             },
             high_frequency_share: share(self.hh[0] + self.hh[1], self.hl[0] + self.hl[1]),
             high_frequency_share_late: share(self.hh[1], self.hl[0] + self.hl[1] + self.hh[0]),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Level;
+    use crate::model::params::Pipe;
+    use crate::spec::{Simulation, Start};
+    use crate::step::Stepper;
+    use crate::Formulation;
+
+    /// The power of the fluid forces that the stepper assembles, Σ_j v_jᵀ(f_j(U) − f_j(0))
+    /// (the element forces of [`Stepper::balance`] at flow speed U less those at rest),
+    /// against Benjamin's result for a cantilever conveying fluid (linear case):
+    /// P = −MU(ẇ_L² + U ẇ_L w′_L) + MU² ∫ ẇ′ w′ dx (the last term is d/dt ½ MU² ∫ w′²).
+    /// On w = a (x/L)², ẇ = b (x/L)³, which Hermite cubics hold exactly, the two agree at
+    /// every mesh; on w = a (1 − cos κx), ẇ = b (1 − cos 2κx) the discrete outflow work
+    /// tends to Benjamin's as h → 0, as h⁴ (small a, b: the co-rotational terms are of higher
+    /// order).
+    #[test]
+    fn discrete_fluid_power_tends_to_benjamins_outflow_work() {
+        let pipe0 = Pipe::lin_tsai_1997();
+        let (len, u, mu_f) = (pipe0.length, 15.0, pipe0.mu_f());
+        let benjamin = |wl: f64, vl: f64, cross: f64| {
+            -mu_f * u * (vl * vl + u * vl * wl) + mu_f * u * u * cross
+        };
+        let (a, b) = (1e-6 * len, 1e-5);
+        let kappa = 1.3 * std::f64::consts::FRAC_PI_2 / len;
+        // (w, w′, ẇ, ẇ′) at x, and Benjamin's P of the field
+        type Field = fn(f64, f64, f64, f64, f64) -> [f64; 4];
+        let cubic: Field = |x, len, a, b, _k| {
+            let xi = x / len;
+            [
+                a * xi * xi,
+                2.0 * a * xi / len,
+                b * xi * xi * xi,
+                3.0 * b * xi * xi / len,
+            ]
+        };
+        let trig: Field = |x, _len, a, b, k| {
+            [
+                a * (1.0 - (k * x).cos()),
+                a * k * (k * x).sin(),
+                b * (1.0 - (2.0 * k * x).cos()),
+                2.0 * b * k * (2.0 * k * x).sin(),
+            ]
+        };
+        let exact_cubic = benjamin(2.0 * a / len, b, 1.5 * a * b / len);
+        let kl = kappa * len;
+        let exact_trig = benjamin(
+            a * kappa * kl.sin(),
+            b * (1.0 - (2.0 * kl).cos()),
+            a * b * kappa * (kl.sin() - (3.0 * kl).sin() / 3.0),
+        );
+        for formulation in [Formulation::Paper, Formulation::Consistent] {
+            let mut errs = Vec::new();
+            for n in [5, 10, 20, 40] {
+                let mut pipe = pipe0.clone();
+                pipe.n_elements = n;
+                let mut row = Vec::new();
+                for (field, exact) in [(cubic, exact_cubic), (trig, exact_trig)] {
+                    let mut d = vec![0.0; 3 * n];
+                    let mut v = vec![0.0; 3 * n];
+                    for i in 1..=n {
+                        let [w, w1, wd, wd1] = field(len * i as f64 / n as f64, len, a, b, kappa);
+                        (d[3 * i - 2], d[3 * i - 1]) = (w, w1);
+                        (v[3 * i - 2], v[3 * i - 1]) = (wd, wd1);
+                    }
+                    let force = |speed: f64| {
+                        let mut sim = Simulation::paper(pipe.clone(), speed, 1);
+                        sim.formulation = formulation;
+                        sim.start = Start::Displacement(d.clone());
+                        let mut s = Stepper::new(&sim).unwrap();
+                        let mut snap = s.snapshot();
+                        snap.floats[2 + 3 * n..2 + 6 * n].copy_from_slice(&v);
+                        s.restore(&snap).unwrap();
+                        let mut level = Level::default();
+                        s.balance(0.0, &mut level);
+                        level.force
+                    };
+                    let (fu, f0) = (force(u), force(0.0));
+                    let mut p = 0.0;
+                    for j in 0..n {
+                        let vj = crate::model::assembly::Model::gather_dofs(&v, j);
+                        for k in 0..6 {
+                            p += vj[k] * (fu[j][k] - f0[j][k]);
+                        }
+                    }
+                    row.push((p / exact - 1.0).abs());
+                }
+                errs.push(row);
+            }
+            assert!(
+                errs.iter().all(|r| r[0] < 1e-9),
+                "{formulation:?}: {errs:?}"
+            );
+            assert!(errs[3][1] < 1e-4, "{formulation:?}: {errs:?}");
+            assert!(
+                errs.windows(2).all(|w| w[1][1] < w[0][1] / 8.0),
+                "{formulation:?}: {errs:?}"
+            );
         }
     }
 }
