@@ -15,6 +15,7 @@ it); its amplitude and its default window are those of
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -23,7 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from pipeflow._data import limit_cycle_amplitude, limit_cycle_tail
-from pipeflow.errors import DivergenceError, SolverError
+from pipeflow.errors import DivergenceError, InvalidParameterError, SolverError
 from pipeflow.linear import critical_flow_speed
 from pipeflow.model import Pipe
 from pipeflow.simulation import Simulation
@@ -72,6 +73,16 @@ def upward_crossings(t: npt.ArrayLike, w: npt.ArrayLike) -> npt.NDArray[np.float
     return out
 
 
+#: A window whose max |tip w| is below this share of the record's is at rest (round-off).
+AT_REST = 1e-9
+#: |growth rate| × window below this (the cycle peaks change by less than 1 % across the
+#: window) is a limit cycle; below −it the response is decaying, above it growing.
+STEADY = 0.01
+
+#: The states of :class:`LimitCycle`.
+STATES = ("limit cycle", "growing", "decaying", "at rest")
+
+
 @dataclass(frozen=True)
 class LimitCycle:
     """A limit cycle, measured over the last ``window`` seconds of a run.
@@ -79,16 +90,51 @@ class LimitCycle:
     Attributes
     ----------
     amplitude : float
-        Max |tip w| over the window [m].
+        Max |tip w| over the window [m] (:func:`pipeflow._data.limit_cycle_amplitude`).
     frequency : float
-        From the upward zero crossings of the tip w, linearly interpolated [Hz].
+        From the upward crossings of the window's mean, linearly interpolated [Hz]; NaN
+        when the window holds no oscillation (``state`` "at rest", or a decay without
+        two crossings; ``reason`` says which).
     window : float
         The final stretch measured [s].
+    state : str
+        ``"limit cycle"`` (the peaks of the cycles change by less than :data:`STEADY`
+        across the window), ``"growing"``, ``"decaying"`` (a sub-critical response: no
+        limit cycle, ``amplitude`` is only the size of the decaying transient), or
+        ``"at rest"`` (the window's max |tip w| is below :data:`AT_REST` times the
+        record's: round-off).
+    growth_rate : float
+        σ [1/s] of the cycles' half peak-to-peak, ∝ exp(σ t), fitted over the window's
+        cycles (least squares on the log); NaN with fewer than two cycles.
+    reason : str
+        Why the state is not ``"limit cycle"`` ("" when it is).
     """
 
     amplitude: float
     frequency: float
     window: float
+    state: str = "limit cycle"
+    growth_rate: float = math.nan
+    reason: str = ""
+
+    @property
+    def decaying(self) -> bool:
+        """True for a sub-critical response: ``state`` "decaying" or "at rest"."""
+        return self.state in ("decaying", "at rest")
+
+
+def _cycle_peaks(ts: np.ndarray, ws: np.ndarray, tz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mid-time and half the peak-to-peak of w in each interval between upward crossings
+    (independent of the window's mean, so unbiased for an exponential envelope)."""
+    idx = np.searchsorted(ts, tz)
+    tp, ap = [], []
+    for a, b in zip(idx[:-1], idx[1:], strict=True):
+        if b > a + 1:
+            seg = ws[a:b]
+            i, j = a + int(np.argmax(seg)), a + int(np.argmin(seg))
+            tp.append(0.5 * (ts[i] + ts[j]))
+            ap.append(0.5 * (ws[i] - ws[j]))
+    return np.asarray(tp, dtype=float), np.asarray(ap, dtype=float)
 
 
 def limit_cycle(result: Any, *, window: float | None = None) -> LimitCycle:
@@ -107,27 +153,56 @@ def limit_cycle(result: Any, *, window: float | None = None) -> LimitCycle:
     -------
     LimitCycle
         Amplitude max |tip w| over the window [m] (:func:`pipeflow._data.limit_cycle_amplitude`),
-        and frequency [Hz] from the upward crossings of the window's mean
-        (:func:`upward_crossings`): (number of crossings − 1) / (time from the first to the last).
+        frequency [Hz] from the upward crossings of the window's mean
+        (:func:`upward_crossings`): (number of crossings − 1) / (time from the first to the
+        last), and whether the response holds a cycle or decays (``state``,
+        ``growth_rate``, ``reason``). A response decayed to round-off (below v_cr) is
+        ``"at rest"`` with frequency NaN, never a frequency of the round-off.
 
     Raises
     ------
     pipeflow.InvalidParameterError
         `window` outside (0, duration] (a ``ValueError``).
     ValueError
-        Fewer than two upward crossings in the window (no oscillation to measure).
+        Fewer than two upward crossings in the window while |tip w| does not decay
+        (no oscillation to measure: e.g. a static deflection).
     """
     t, w = np.asarray(result.t, dtype=float), np.asarray(result.tip_displacement, dtype=float)
     sel, window = limit_cycle_tail(t, window)
     ts, ws = t[sel], w[sel]
+    amp = limit_cycle_amplitude(t, w, window)
+    peak = float(np.max(np.abs(w))) if w.size else 0.0
+    if not amp > AT_REST * peak:
+        return LimitCycle(amp, math.nan, window, "at rest", math.nan,
+                          f"max |tip w| over the last {window:g} s is {amp:.3g} m, below {AT_REST:g} of the "
+                          f"record's {peak:.3g} m: the response has decayed to round-off")
     tz = upward_crossings(ts, ws)
     if len(tz) < 2:
+        first, last = np.abs(ws[: max(1, ws.size // 4)]).max(), np.abs(ws[-max(1, ws.size // 4):]).max()
+        if last < first:
+            return LimitCycle(amp, math.nan, window, "decaying", math.nan,
+                              f"no oscillation in the last {window:g} s (fewer than two upward crossings of the "
+                              f"mean) and |tip w| falls from {first:.3g} m to {last:.3g} m")
         raise ValueError(
             f"no oscillation to measure: fewer than two upward zero crossings of the tip w in the last "
             f"`window` = {window!r} s"
         )
-    freq = (len(tz) - 1) / (tz[-1] - tz[0])
-    return LimitCycle(limit_cycle_amplitude(t, w, window), float(freq), window)
+    freq = float((len(tz) - 1) / (tz[-1] - tz[0]))
+    tp, ap = _cycle_peaks(ts, ws, tz)
+    sigma = math.nan
+    state, reason = "limit cycle", ""
+    if tp.size >= 2 and np.all(ap > 0):
+        sigma = float(np.polyfit(tp - tp[0], np.log(ap), 1)[0])
+        change = sigma * window
+        if change < -STEADY:
+            state = "decaying"
+            reason = (f"the cycle peaks decay at σ = {sigma:.3g} 1/s (by {-change:.1%} over the {window:g} s window): "
+                      f"no limit cycle")
+        elif change > STEADY:
+            state = "growing"
+            reason = (f"the cycle peaks grow at σ = {sigma:.3g} 1/s (by {change:.1%} over the {window:g} s window): "
+                      f"not yet on the limit cycle")
+    return LimitCycle(amp, freq, window, state, sigma, reason)
 
 
 @dataclass(frozen=True, eq=False)
@@ -142,17 +217,22 @@ class Bifurcation:
     flow_speed : ndarray (m,)
         The flow speeds [m/s].
     amplitude : ndarray (m,)
-        Limit-cycle amplitude at each speed [m] (:func:`limit_cycle`).
+        Limit-cycle amplitude at each speed [m] (:func:`limit_cycle`); 0 where the
+        response decays (``decaying``): no limit cycle.
     frequency : ndarray (m,)
-        Limit-cycle frequency at each speed [Hz].
+        Limit-cycle frequency at each speed [Hz]; NaN where the response decays.
     critical_speed : float
         v_cr of the linear analysis [m/s].
     formulation : str
         The runs' formulation.
     slope, intercept : float
-        The least-squares line amplitude² = slope·(v − v_cr) + intercept [m²/(m/s), m²].
+        The least-squares line amplitude² = slope·(v − v_cr) + intercept [m²/(m/s), m²],
+        fitted over the speeds with a cycle (NaN with fewer than two: ``states`` says why).
     r_squared : float
-        Coefficient of determination of that line.
+        Coefficient of determination of that line (NaN likewise).
+    states : tuple of str
+        :attr:`LimitCycle.state` at each speed ("limit cycle", "growing", "decaying",
+        "at rest").
     """
 
     flow_speed: npt.NDArray[np.float64]
@@ -163,10 +243,16 @@ class Bifurcation:
     slope: float
     intercept: float
     r_squared: float
+    states: tuple[str, ...] = ()
+
+    @property
+    def decaying(self) -> npt.NDArray[np.bool_]:
+        """True at the speeds whose response decays (sub-critical: no limit cycle)."""
+        return np.array([st in ("decaying", "at rest") for st in self.states], dtype=bool)
 
     @property
     def onset(self) -> float:
-        """Flow speed where the fitted amplitude² vanishes [m/s]."""
+        """Flow speed where the fitted amplitude² vanishes [m/s] (NaN without a fit)."""
         return self.critical_speed - self.intercept / self.slope
 
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> Any:
@@ -203,7 +289,8 @@ def bifurcation_simulations(
     pipe : Pipe
         The pipe.
     flow_speeds : sequence of float
-        At least two flow speeds [m/s], all above the critical speed.
+        At least two flow speeds [m/s], increasing; they may span the critical speed
+        (the sub-critical ones decay: :func:`bifurcation_diagram` reports them so).
     duration : float
         Length of each run [s].
     **options
@@ -218,13 +305,21 @@ def bifurcation_simulations(
 
     Raises
     ------
-    ValueError
-        Fewer than two speeds, or a speed at or below the critical speed.
+    pipeflow.InvalidParameterError
+        Not a sequence of at least two speeds, or not increasing (the message names the
+        offending speeds); a speed :class:`pipeflow.Simulation` refuses.
     """
     vs = np.asarray(flow_speeds, dtype=float)
-    vcr = critical_flow_speed(pipe)
-    if vs.ndim != 1 or vs.size < 2 or np.any(vs <= vcr):
-        raise ValueError(f"`flow_speeds` = {flow_speeds!r} is invalid: expected ≥ 2 speeds above v_cr = {vcr:.4f} m/s")
+    if vs.ndim != 1 or vs.size < 2:
+        raise InvalidParameterError(
+            f"`flow_speeds` has shape {vs.shape}: expected a sequence of at least two flow speeds [m/s]")
+    bad = np.flatnonzero(~(np.diff(vs) > 0))
+    if bad.size:
+        i = int(bad[0])
+        raise InvalidParameterError(
+            f"`flow_speeds`[{i + 1}] = {float(vs[i + 1])!r} m/s after `flow_speeds`[{i}] = {float(vs[i])!r} m/s is "
+            f"invalid: "
+            f"expected increasing speeds")
     return [
         Simulation(pipe, float(v), duration, **options)
         for v in vs
@@ -251,7 +346,7 @@ def bifurcation_diagram(results: Sequence[Any], *, window: float | None = None) 
     Raises
     ------
     ValueError
-        Fewer than two runs, or a run without a limit cycle to measure (:func:`limit_cycle`).
+        Fewer than two runs, or a run that neither oscillates nor decays (:func:`limit_cycle`).
     pipeflow.DivergenceError
         A run diverged (a :class:`pipeflow.FailedCase` among `results`).
     pipeflow.SolverError
@@ -267,13 +362,19 @@ def bifurcation_diagram(results: Sequence[Any], *, window: float | None = None) 
     vs = np.array([r.inputs.flow_speed for r in results], dtype=float)
     vcr = critical_flow_speed(spec.pipe)
     cycles = [limit_cycle(r, window=window) for r in results]
-    amp = np.array([c.amplitude for c in cycles])
-    freq = np.array([c.frequency for c in cycles])
-    x, y = vs - vcr, amp**2
-    slope, intercept = np.polyfit(x, y, 1)
-    resid = y - (slope * x + intercept)
-    r2 = 1.0 - float(np.sum(resid**2) / np.sum((y - y.mean()) ** 2))
-    return Bifurcation(vs, amp, freq, vcr, spec.formulation, float(slope), float(intercept), r2)
+    states = tuple(c.state for c in cycles)
+    decaying = np.array([c.decaying for c in cycles], dtype=bool)
+    amp = np.array([0.0 if d else c.amplitude for c, d in zip(cycles, decaying, strict=True)])
+    freq = np.array([math.nan if d else c.frequency for c, d in zip(cycles, decaying, strict=True)])
+    slope = intercept = r2 = math.nan
+    fit = ~decaying
+    if np.count_nonzero(fit) >= 2:
+        x, y = vs[fit] - vcr, amp[fit] ** 2
+        slope, intercept = (float(c) for c in np.polyfit(x, y, 1))
+        resid = y - (slope * x + intercept)
+        ss = float(np.sum((y - y.mean()) ** 2))
+        r2 = 1.0 - float(np.sum(resid**2)) / ss if ss > 0 else math.nan
+    return Bifurcation(vs, amp, freq, vcr, spec.formulation, slope, intercept, r2, states)
 
 
 def bifurcation(
@@ -292,7 +393,8 @@ def bifurcation(
     pipe : Pipe
         The pipe.
     flow_speeds : sequence of float
-        At least two flow speeds [m/s], all above the critical speed.
+        At least two flow speeds [m/s], increasing; a range spanning the critical speed
+        reports the sub-critical points as decaying (amplitude 0, ``decaying``).
     duration : float
         Length of each run [s].
     window : float, optional
