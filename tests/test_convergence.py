@@ -1,4 +1,4 @@
-"""``pipeflow.convergence.check_convergence`` (reruns at Δt/2 and 2n elements, observed orders, Richardson estimates).
+"""``pipeflow.convergence.check_convergence`` (reruns at Δt/2, Δt/4, 2n and 4n elements, observed orders, intervals).
 
 The reference numbers come from outside the time stepper:
 
@@ -9,8 +9,8 @@ The reference numbers come from outside the time stepper:
   λ comes from the FE eigenvalue problem (``pf.eigenvalues``), not from a run.
 * Generalized-α (Chung & Hulbert 1993) is second-order accurate.
 * The Hermite beam element's natural frequencies converge as h⁴ (checked here against
-  the FE eigenvalues at 10, 20, 40 and 80 elements), so the check's assumed mesh order 2
-  overstates the base run's mesh error by (4/3)/(16/15) = 1.25.
+  the FE eigenvalues at 10, 20, 40 and 80 elements): the check observes that order from
+  10, 20 and 40 elements.
 
 The linear case: the paper's pipe (10 elements) at 21.6 m/s, just below its flutter
 speed (21.63 m/s): the flutter mode λ = −0.259 + 62.97j 1/s (10.02 Hz) decays slowly and
@@ -30,7 +30,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pipeflow as pf
 import pytest
-from pipeflow.convergence import ConvergenceReport, check_convergence, richardson
+from pipeflow.convergence import ConvergenceReport, check_convergence, levels, richardson
 
 PIPE = pf.Pipe.lin_tsai_1997()
 V = 21.6
@@ -92,13 +92,21 @@ def test_mesh_change_is_the_fe_frequency_change(report):
     assert f.change_elements == pytest.approx(predicted, rel=0.05)
 
 
-def test_assumed_mesh_order_overstates_the_mesh_error_by_a_quarter(report):
+def test_observed_mesh_order_is_the_hermite_h4_and_gives_the_mesh_error(report):
     hz = [flutter_mode(n).imag / (2 * math.pi) for n in (10, 20, 40, 80)]
     orders = [math.log2((hz[i] - hz[i + 1]) / (hz[i + 1] - hz[i + 2])) for i in range(2)]
     assert orders == pytest.approx([4.0, 4.0], abs=0.1)  # Hermite frequencies: h⁴
-    f = report["frequency"]
     true_mesh_error = hz[0] - hz[3]  # 80 elements: converged to 2e-9 relative
-    assert f.error_elements / true_mesh_error == pytest.approx(1.25, abs=0.05)
+    f = report["frequency"]
+    # observed from 10, 20, 40 elements; against the nominal 2 it is flagged, not extrapolated
+    assert f.mesh_order == pytest.approx(4.0, abs=0.1)
+    assert not f.asymptotic and "not yet asymptotic" in f.note
+    assert f.error_elements / true_mesh_error == pytest.approx(1.0, abs=0.05)
+    # with the nominal order 4 the levels are asymptotic and the remainder is extrapolated
+    f4 = check_convergence(linear_case(), metrics=("frequency",), mesh_order=4.0)["frequency"]
+    assert f4.asymptotic and f4.note == ""
+    assert f4.error_elements / true_mesh_error == pytest.approx(1.0, abs=0.05)
+    assert f4.interval[1] - f4.interval[0] < f.interval[1] - f.interval[0]
 
 
 def test_errors_add_up_and_ok(report):
@@ -137,6 +145,28 @@ def test_richardson_on_known_sequences():
     assert (p, obs) == (1.0, False) and e == pytest.approx(0.1)
 
 
+def test_levels_on_known_sequences():
+    # second order, asymptotic: the remainder beyond h/4 is extrapolated, the interval holds 3
+    f = [3.0 + 0.7 * h**2 + 0.2 * h**3 for h in (0.1, 0.05, 0.025)]
+    lv = levels(*f, nominal=2.0)
+    assert lv.asymptotic and lv.observed and lv.order == pytest.approx(2.0, abs=0.1)
+    assert abs(f[0] - lv.error - 3.0) <= lv.half_width == pytest.approx(1.25 * abs(lv.tail))
+    # first order against a nominal 2: flagged, nothing extrapolated, U covers the truth
+    f = [1.0 + 0.1, 1.0 + 0.05, 1.0 + 0.025]
+    lv = levels(*f, nominal=2.0)
+    assert not lv.asymptotic and lv.order == pytest.approx(1.0) and lv.tail == 0.0
+    assert abs(f[0] - lv.error - 1.0) <= lv.half_width and "not yet asymptotic" in lv.note
+    # not monotone: no order, flagged
+    lv = levels(1.0, 1.1, 1.05)
+    assert lv.order is None and not lv.asymptotic and abs(1.0 - lv.error - 1.05) <= lv.half_width
+    # at round-off: converged
+    lv = levels(1.0, 1.0 + 1e-16, 1.0)
+    assert lv.asymptotic and lv.tail == 0.0 and lv.half_width < 1e-12
+    # an assumed order from two levels: Roache's two-grid factor 3
+    lv = levels(1.0 + 0.1, 1.0 + 0.025, order=2.0)
+    assert lv.error == pytest.approx(0.1) and lv.half_width == pytest.approx(3 * 0.025)
+
+
 def test_controlled_run_reports_cost_and_peak_moment():
     sim = pf.Simulation(PIPE, 22.0, 0.6, control=pf.Control([0.5], q_over_w=6.0), scheme="paper")
     rep = check_convergence(sim, window=0.5, dt_order=2.0)
@@ -153,10 +183,10 @@ def test_controlled_run_reports_cost_and_peak_moment():
 
 
 def test_failed_runs_are_reported():
-    """2n = 12 000 elements is above the largest mesh: those runs fail, named."""
+    """2n = 12 000 and 4n = 24 000 elements are above the largest mesh: those runs fail, named."""
     sim = pf.Simulation(PIPE.replace(n_elements=6000), 22.0, 0.004, scheme="paper")
     rep = check_convergence(sim, window=0.004, metrics=("frequency",), dt_order=2.0)
-    assert [f.run for f in rep.failures] == ["2n", "dt/2, 2n"]
+    assert [f.run for f in rep.failures] == ["2n", "4n", "dt/2, 2n"]
     assert all("n_elements" in f.message for f in rep.failures)
     assert not rep.ok(1.0)
     assert "FAILED run 2n" in rep.to_text()

@@ -7,7 +7,7 @@ SI units throughout.
 """
 
 from pipeflow._core import __version__
-from pipeflow.convergence import ConvergenceReport, check_convergence
+from pipeflow.convergence import Converged, ConvergenceReport, check_convergence, converge
 from pipeflow.design import Placement, dlqe, dlqr, h2_norm, lqg, lqr, place_actuators
 from pipeflow.errors import DivergenceError, InvalidParameterError, NoInstabilityError, NumericalWarning, SolverError
 from pipeflow.linear import (
@@ -84,6 +84,8 @@ __all__ = [
     "StoredCase",
     "check_convergence",
     "ConvergenceReport",
+    "converge",
+    "Converged",
     "state_space",
     "gain_control",
     "StateSpace",

@@ -1,0 +1,98 @@
+"""Converged references for the error estimates of ``pipeflow.check_convergence``.
+
+    python benches/convergence_refs.py [--cases plain,standing] [--out tests/reference/convergence_refs.json]
+
+Cases: the paper's pipe, ``pf.Pipe.lin_tsai_1997()`` (horizontal, no gravity: "plain"), the
+same standing under gravity (``orientation="standing"``, g = 9.81 m/s²: "standing") and with a
+tip mass of 10 % of (μp + μf)L ("tip_mass"), each at 22, 24 and 26 m/s, 5 s from the default
+0.05 m static start, the default (accurate) scheme, the limit cycle over the last 1 s
+(``pipeflow.analysis.limit_cycle``: max |tip w| and the upward mean-crossing frequency).
+
+Each reference is the run at 160 elements, Δt = 0.125 ms; the run at 80 elements,
+Δt = 0.25 ms is written too (their difference is the reference's own uncertainty). A case is
+written only if it is periodic: the 160-element amplitude over 3–4 s and 4–5 s agree to 1e-4
+(relative). Every case's settings are written with its numbers. About a minute per case
+family on one core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pipeflow as pf
+from pipeflow._io import atomic_write_text
+from pipeflow.analysis import limit_cycle
+
+SPEEDS = (22.0, 24.0, 26.0)
+DURATION, WINDOW = 5.0, 1.0
+LEVELS = ((80, 2.5e-4), (160, 1.25e-4))
+PERIODIC = 1e-4
+
+
+def pipes() -> dict[str, tuple[pf.Pipe, dict[str, float | str]]]:
+    p = pf.Pipe.lin_tsai_1997()
+    m_tip = 0.1 * (p.pipe_mass_per_length + p.fluid_mass_per_length) * p.length
+    return {
+        "plain": (p, {}),
+        "standing": (p.replace(orientation="standing"), {"orientation": "standing", "gravity": p.gravity}),
+        "tip_mass": (p.replace(tip_mass=m_tip), {"tip_mass": m_tip}),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", default="plain,standing", help="comma-separated among plain, standing, tip_mass")
+    ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "tests/reference/convergence_refs.json"))
+    args = ap.parse_args(argv)
+    table = pipes()
+    out: dict[str, object] = {
+        "about": "converged limit cycles of the paper's pipe for tests/test_convergence.py, written by "
+                 "benches/convergence_refs.py",
+        "pipeflow": pf.__version__,
+        "settings": {"pipe": "pf.Pipe.lin_tsai_1997() with the changes of each case", "duration": DURATION,
+                     "window": WINDOW, "scheme": "accurate (default)", "start": "default static 0.05 m",
+                     "reference": {"n_elements": LEVELS[1][0], "dt": LEVELS[1][1]},
+                     "check": {"n_elements": LEVELS[0][0], "dt": LEVELS[0][1]},
+                     "periodic": f"160-element amplitude over 3-4 s and 4-5 s within {PERIODIC:g}"},
+        "cases": [],
+    }
+    cases: list[dict[str, object]] = []
+    for name in args.cases.split(","):
+        pipe, changes = table[name]
+        for v in SPEEDS:
+            row: dict[str, object] = {"case": name, "pipe_changes": changes, "flow_speed": v}
+            periodic = True
+            for n, dt in LEVELS:
+                t0 = time.perf_counter()
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", pf.NumericalWarning)
+                    r = pf.Simulation(pipe.replace(n_elements=n), v, DURATION, dt=dt, record=("tip",)).run()
+                lc = limit_cycle(r, window=WINDOW)
+                sel = (r.t >= DURATION - 2 * WINDOW) & (r.t < DURATION - WINDOW)
+                earlier = float(np.max(np.abs(r.tip_displacement[sel])))
+                drift = (lc.amplitude - earlier) / lc.amplitude
+                key = "reference" if n == LEVELS[1][0] else "check"
+                row[key] = {"n_elements": n, "dt": dt, "amplitude": lc.amplitude, "frequency": lc.frequency,
+                            "drift": drift, "seconds": round(time.perf_counter() - t0, 2)}
+                if key == "reference":
+                    periodic = abs(drift) < PERIODIC
+                print(f"{name} {v:g} m/s {n} el dt={dt:g}: A = {lc.amplitude:.7f} m, f = {lc.frequency:.6f} Hz, "
+                      f"drift {drift:+.1e}", flush=True)
+            if periodic:
+                cases.append(row)
+            else:
+                print(f"{name} {v:g} m/s: not periodic, not written", flush=True)
+    out["cases"] = cases
+    atomic_write_text(args.out, json.dumps(out, indent=1) + "\n")
+    print(f"wrote {len(cases)} cases to {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
