@@ -3,10 +3,19 @@
 //!
 //! ```text
 //! fixed point   ‖D_{i+1} − D_i‖∞ ≤ CORRECTOR_TOL · L
-//! Newton        ‖S(D_{i+1} − D_i)‖∞ ≤ NEWTON_RTOL · max(‖S D_{i+1}‖∞, 1e-3 L)
+//! newton_full   ‖S(D_{i+1} − D_i)‖∞ ≤ NEWTON_RTOL · max(‖S D_{i+1}‖∞, 1e-3 L)
 //!               (S scales the rotations by the element length l), or the round-off floor:
 //!               the increment stopped halving below NEWTON_FLOOR of the state
+//! newton        the same, or, from the second pass, θ/(1 − θ) δ ≤ NEWTON_LOCAL · e, with
+//!               δ = ‖S(D_{i+1} − D_i)‖∞, θ = δ/δ_prev the contraction of the last two
+//!               increments (θ/(1 − θ) δ bounds the iterate's remaining error, Hairer &
+//!               Wanner 1996, IV.8) and e the step's own local time-discretisation error
+//!               (Zienkiewicz & Xie 1991): e = |β − 1/6| Δt² ‖S(a_{n+1} − a_n)‖∞ with
+//!               a_{n+1} of (7) at D_{i+1}
 //! ```
+//!
+//! Once the iterate's remaining error is a hundredth of the step's truncation error,
+//! further passes change the step by far less than its own error.
 
 use crate::names::named_enum;
 
@@ -15,6 +24,9 @@ pub const CORRECTOR_TOL: f64 = 1e-10;
 /// Newton corrector tolerance: ‖ΔD‖∞ ≤ NEWTON_RTOL · max(‖D‖∞, 1e-3 L), with the rotation
 /// DOFs scaled by the element length so that one tolerance fits u, w and θ at any mesh.
 pub const NEWTON_RTOL: f64 = 1e-9;
+/// The step-accuracy Newton corrector stops when the iterate's estimated remaining error is
+/// below this share of the step's local time-discretisation error.
+pub const NEWTON_LOCAL: f64 = 1e-2;
 /// A Newton increment that stops shrinking (less than halved) below this share of the
 /// state has reached the round-off floor of the step (fine meshes): the step is converged.
 pub const NEWTON_FLOOR: f64 = 1e-6;
@@ -25,9 +37,14 @@ named_enum! {
     #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
     pub enum Corrector("corrector") {
         /// Newton's method on the step residual with the tangent of the formulation (the
-        /// geometric terms included); stops when the increment, rotations scaled by the
-        /// element length, is below [`NEWTON_RTOL`] of the state.
+        /// geometric terms included), at the step's accuracy: stops when the increment,
+        /// rotations scaled by the element length, is below [`NEWTON_LOCAL`] of the step's
+        /// local time-discretisation error, or below [`NEWTON_RTOL`] of the state.
         Newton = "newton",
+        /// The same Newton iteration converged to [`NEWTON_RTOL`] of the state or the
+        /// round-off floor at every step, whatever the step's own error (for shooting on
+        /// periodic orbits and other uses that need each step's equations solved exactly).
+        NewtonFull = "newton_full",
         /// The earlier fixed-point corrector: rebuild the geometry, K̂ and R_f from the latest
         /// D and re-solve, until ‖ΔD‖∞ ≤ 1e-10 L (kept for the cross-check with the
         /// independent NumPy reference).
@@ -70,9 +87,10 @@ impl ConvergenceTest {
         }
     }
 
-    /// The status after a pass that moved the iterate from `old` to `new`.
+    /// The status after a pass that moved the iterate from `old` to `new`; `local` is the
+    /// step's local error estimate e (used by [`Corrector::Newton`] only).
     #[inline(always)]
-    pub fn status(&mut self, new: &[f64], old: &[f64]) -> Convergence {
+    pub fn status(&mut self, new: &[f64], old: &[f64], local: f64) -> Convergence {
         let (delta, tol, floor) = match self.corrector {
             Corrector::FixedPoint => {
                 let delta = new
@@ -82,7 +100,7 @@ impl ConvergenceTest {
                     .fold(0.0, f64::max);
                 (delta, CORRECTOR_TOL * self.length, 0.0)
             }
-            Corrector::Newton => {
+            Corrector::Newton | Corrector::NewtonFull => {
                 let l = self.l;
                 let mut delta: f64 = 0.0;
                 let mut size: f64 = 0.0;
@@ -92,6 +110,15 @@ impl ConvergenceTest {
                     size = size.max((x * s).abs());
                 }
                 let scale = size.max(1e-3 * self.length);
+                if self.corrector == Corrector::Newton && self.prev.is_finite() {
+                    // the iterate's remaining error: θ/(1 − θ) of the increment, θ the
+                    // contraction of the last two increments (Hairer & Wanner IV.8)
+                    let theta = delta / self.prev;
+                    if theta < 1.0 && delta * theta / (1.0 - theta) <= NEWTON_LOCAL * local {
+                        self.prev = delta;
+                        return Convergence::Converged;
+                    }
+                }
                 (delta, NEWTON_RTOL * scale, NEWTON_FLOOR * scale)
             }
         };

@@ -554,6 +554,25 @@ impl Stepper {
         Ok(())
     }
 
+    /// The step's local time-discretisation error at the iterate `d_new` (Zienkiewicz &
+    /// Xie 1991): e = |β − 1/6| Δt² ‖S(a_{n+1} − a_n)‖∞, with a_{n+1} of (7) at `d_new`
+    /// and S scaling the rotations by the element length, the Newton norm.
+    #[inline(always)]
+    fn local_error(&self, d_new: &[f64]) -> f64 {
+        let c = &self.scheme.coeffs.a;
+        let dt = self.scheme.coeffs.dt;
+        let l = self.model.l;
+        let st = &self.state;
+        let mut e: f64 = 0.0;
+        for (i, (((dn, d), v), a)) in d_new.iter().zip(&st.d).zip(&st.v).zip(&st.a).enumerate() {
+            let an = c[0] * (dn - d) - c[2] * v - c[3] * a;
+            let s = if i % 3 == 2 { l } else { 1.0 };
+            e = e.max(((an - a) * s).abs());
+        }
+        // β Δt² = 1/a0
+        (1.0 / c[0] - dt * dt / 6.0).abs() * e
+    }
+
     /// Advances one step to t + Δt. `base_acc` is a_g(t+Δt) [m/s²] (0 without excitation).
     /// On error (a non-finite state or |D| > 10 L) the state is left at t.
     pub fn step(&mut self, base_acc: f64) -> Result<()> {
@@ -771,28 +790,8 @@ impl Stepper {
         std::mem::swap(&mut self.work.d_new, &mut self.work.d_try);
         std::mem::swap(&mut self.state.force, &mut self.work.force_try);
         let length = self.model.section.length;
-        let mut test = ConvergenceTest::new(self.scheme.corrector, length, self.model.l);
-        let mut converged = self.scheme.iterations == 0;
-        for _ in 0..self.scheme.iterations {
-            match self.scheme.corrector {
-                Corrector::FixedPoint => self.solve_pass(true, &rg, step, time)?,
-                Corrector::Newton => self.newton_pass(&rg, step, time)?,
-            }
-            self.apply_control(active, moments);
-            self.stats.iterations += 1;
-            let status = test.status(&self.work.d_try, &self.work.d_new);
-            std::mem::swap(&mut self.work.d_new, &mut self.work.d_try);
-            std::mem::swap(&mut self.state.force, &mut self.work.force_try);
-            match status {
-                Convergence::Continue => continue,
-                Convergence::Converged => {
-                    converged = true;
-                    break;
-                }
-                // the state check below reports it
-                Convergence::Diverged => break,
-            }
-        }
+        let converged =
+            self.scheme.iterations == 0 || self.correct(&rg, step, time, active, moments)?;
         check_state(length, step, time, &self.work.d_new)?;
         if !converged {
             self.stats.unconverged += 1;
@@ -826,6 +825,76 @@ impl Stepper {
             self.stats.saturated = act.controller.saturated;
         }
         Ok(())
+    }
+
+    /// The corrector passes of a step (at most `iterations`): whether they converged. Out
+    /// of the step's body (the paper scheme's step, without passes, stays small), on the
+    /// same AVX2 code path as the step.
+    #[inline(never)]
+    fn correct(
+        &mut self,
+        rg: &Vec6,
+        step: usize,
+        time: f64,
+        active: bool,
+        moments: Moments<'_>,
+    ) -> Result<bool> {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is set only where the CPU reports AVX2 and FMA ([`Cpu::wide`]).
+            return unsafe { self.correct_avx2(rg, step, time, active, moments) };
+        }
+        self.correct_body(rg, step, time, active, moments)
+    }
+
+    /// [`Stepper::correct_body`] compiled for AVX2 and FMA (as [`Stepper::step_avx2`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn correct_avx2(
+        &mut self,
+        rg: &Vec6,
+        step: usize,
+        time: f64,
+        active: bool,
+        moments: Moments<'_>,
+    ) -> Result<bool> {
+        self.correct_body(rg, step, time, active, moments)
+    }
+
+    #[inline(always)]
+    fn correct_body(
+        &mut self,
+        rg: &Vec6,
+        step: usize,
+        time: f64,
+        active: bool,
+        moments: Moments<'_>,
+    ) -> Result<bool> {
+        let length = self.model.section.length;
+        let mut test = ConvergenceTest::new(self.scheme.corrector, length, self.model.l);
+        for _ in 0..self.scheme.iterations {
+            match self.scheme.corrector {
+                Corrector::FixedPoint => self.solve_pass(true, rg, step, time)?,
+                Corrector::Newton | Corrector::NewtonFull => self.newton_pass(rg, step, time)?,
+            }
+            self.apply_control(active, moments);
+            self.stats.iterations += 1;
+            let local = if self.scheme.corrector == Corrector::Newton {
+                self.local_error(&self.work.d_try)
+            } else {
+                0.0
+            };
+            let status = test.status(&self.work.d_try, &self.work.d_new, local);
+            std::mem::swap(&mut self.work.d_new, &mut self.work.d_try);
+            std::mem::swap(&mut self.state.force, &mut self.work.force_try);
+            match status {
+                Convergence::Continue => continue,
+                Convergence::Converged => return Ok(true),
+                // the state check of the step reports it
+                Convergence::Diverged => return Ok(false),
+            }
+        }
+        Ok(false)
     }
 
     /// The control load of this step's pass: F^{k+1} into `force_try` and the response
