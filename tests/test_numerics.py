@@ -9,8 +9,8 @@ import warnings
 
 import numpy as np
 import pipeflow as pf
-from pipeflow.analysis import limit_cycle
 import pytest
+from pipeflow.analysis import limit_cycle
 
 PIPE = pf.Pipe.lin_tsai_1997()
 
