@@ -136,3 +136,41 @@ impl ConvergenceTest {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Iterates of a quadratically converging sequence toward x* = (0.1, 0.1, 0.1) (errors
+    /// 1e-1, 1e-3, 1e-6, 1e-12): the step-accuracy Newton stops at the third increment, the
+    /// first whose θ/(1 − θ)·δ is below 1 % of the local error; the full one goes on to
+    /// 1e-9 of the state.
+    #[test]
+    fn step_accuracy_newton_stops_when_the_remaining_error_is_below_the_local_error() {
+        let errs = [1e-3, 1e-6, 1e-12];
+        let it = |e: f64| [0.1 + e, 0.1 + e, 0.1 + e];
+        let local = 1e-5; // the step's truncation error: far above the 2nd iterate's error
+        let mut step = ConvergenceTest::new(Corrector::Newton, 1.0, 0.1);
+        let mut full = ConvergenceTest::new(Corrector::NewtonFull, 1.0, 0.1);
+        let x0 = it(1e-1);
+        let x1 = it(errs[0]);
+        // the first increment alone (no contraction yet) never stops either
+        assert_eq!(step.status(&x1, &x0, local), Convergence::Continue);
+        assert_eq!(full.status(&x1, &x0, local), Convergence::Continue);
+        let x2 = it(errs[1]);
+        // θ ≈ 1e-2, θ/(1 − θ)·δ ≈ 1e-5 > 1e-7: not yet; then θ ≈ 1e-3, ≈ 1e-9 < 1e-7: stop
+        assert_eq!(step.status(&x2, &x1, local), Convergence::Continue);
+        assert_eq!(full.status(&x2, &x1, local), Convergence::Continue);
+        let x3 = it(errs[2]);
+        assert_eq!(step.status(&x3, &x2, local), Convergence::Converged);
+        // the full corrector's increment 1e-6 is above 1e-9 of the state (0.1): go on
+        assert_eq!(full.status(&x3, &x2, local), Convergence::Continue);
+        let x4 = it(0.0);
+        assert_eq!(full.status(&x4, &x3, local), Convergence::Converged);
+        // with no local error to compare with, the step-accuracy test is the full one
+        let mut strict = ConvergenceTest::new(Corrector::Newton, 1.0, 0.1);
+        for (a, b) in [(&x1, &x0), (&x2, &x1), (&x3, &x2)] {
+            assert_eq!(strict.status(a, b, 0.0), Convergence::Continue);
+        }
+    }
+}
