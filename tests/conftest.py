@@ -59,7 +59,7 @@ TIME_BUDGETS: dict[str, float] = {
     "tests/test_open_loop.py": 10,  # plant export, explicit laws, checkpoints
     "tests/test_design.py": 25,  # LQR, LQG, placement (10 + 15 linear cases, 10 runs of 0.9 s), H2, the comparison at 22 m/s
     "tests/test_convergence.py": 10,
-    "tests/test_error_estimates.py": 60,  # converge from 10 elements on six limit cycles against the references
+    "tests/test_error_estimates.py": 30,  # converge from 10 elements on six limit cycles against the references
     "tests/test_plots_spectral.py": 10,
     "tests/test_figures.py": 15,  # every figure of the reproduction drawn and inspected
     "tests/test_report.py": 35,  # the report of one reproduction sweep, md and html, the gravity map

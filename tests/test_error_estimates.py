@@ -4,7 +4,7 @@ converged references.
 The references (``tests/reference/convergence_refs.json``, written by
 ``benches/convergence_refs.py`` with their settings) are the limit cycles of 5 s runs at 160
 elements and Δt = 0.125 ms on the default scheme, with the 80-element, 0.25 ms run beside
-each (within 2e-5 of it in amplitude): the paper's pipe horizontal and standing under
+each (within 1.5e-5 m, 7e-5 relative, in amplitude): the paper's pipe horizontal and standing under
 gravity, at 22, 24 and 26 m/s, the last second. They come from runs far finer than any level
 of the checks below (at most 80 elements at 1 ms), not from the estimator.
 
