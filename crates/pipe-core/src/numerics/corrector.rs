@@ -3,10 +3,19 @@
 //!
 //! ```text
 //! fixed point   ‖D_{i+1} − D_i‖∞ ≤ CORRECTOR_TOL · L
-//! Newton        ‖S(D_{i+1} − D_i)‖∞ ≤ NEWTON_RTOL · max(‖S D_{i+1}‖∞, 1e-3 L)
+//! newton_full   ‖S(D_{i+1} − D_i)‖∞ ≤ NEWTON_RTOL · max(‖S D_{i+1}‖∞, 1e-3 L)
 //!               (S scales the rotations by the element length l), or the round-off floor:
 //!               the increment stopped halving below NEWTON_FLOOR of the state
+//! newton        the same, or, from the second pass, θ/(1 − θ) δ ≤ NEWTON_LOCAL · e, with
+//!               δ = ‖S(D_{i+1} − D_i)‖∞, θ = δ/δ_prev the contraction of the last two
+//!               increments (θ/(1 − θ) δ bounds the iterate's remaining error, Hairer &
+//!               Wanner 1996, IV.8) and e the step's own local time-discretisation error
+//!               (Zienkiewicz & Xie 1991): e = |β − 1/6| Δt² ‖S(a_{n+1} − a_n)‖∞ with
+//!               a_{n+1} of (7) at D_{i+1}
 //! ```
+//!
+//! Once the iterate's remaining error is a hundredth of the step's truncation error,
+//! further passes change the step by far less than its own error.
 
 use crate::names::named_enum;
 
@@ -15,6 +24,9 @@ pub const CORRECTOR_TOL: f64 = 1e-10;
 /// Newton corrector tolerance: ‖ΔD‖∞ ≤ NEWTON_RTOL · max(‖D‖∞, 1e-3 L), with the rotation
 /// DOFs scaled by the element length so that one tolerance fits u, w and θ at any mesh.
 pub const NEWTON_RTOL: f64 = 1e-9;
+/// The step-accuracy Newton corrector stops when the iterate's estimated remaining error is
+/// below this share of the step's local time-discretisation error.
+pub const NEWTON_LOCAL: f64 = 1e-2;
 /// A Newton increment that stops shrinking (less than halved) below this share of the
 /// state has reached the round-off floor of the step (fine meshes): the step is converged.
 pub const NEWTON_FLOOR: f64 = 1e-6;
@@ -25,9 +37,14 @@ named_enum! {
     #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
     pub enum Corrector("corrector") {
         /// Newton's method on the step residual with the tangent of the formulation (the
-        /// geometric terms included); stops when the increment, rotations scaled by the
-        /// element length, is below [`NEWTON_RTOL`] of the state.
+        /// geometric terms included), at the step's accuracy: stops when the increment,
+        /// rotations scaled by the element length, is below [`NEWTON_LOCAL`] of the step's
+        /// local time-discretisation error, or below [`NEWTON_RTOL`] of the state.
         Newton = "newton",
+        /// The same Newton iteration converged to [`NEWTON_RTOL`] of the state or the
+        /// round-off floor at every step, whatever the step's own error (for shooting on
+        /// periodic orbits and other uses that need each step's equations solved exactly).
+        NewtonFull = "newton_full",
         /// The earlier fixed-point corrector: rebuild the geometry, K̂ and R_f from the latest
         /// D and re-solve, until ‖ΔD‖∞ ≤ 1e-10 L (kept for the cross-check with the
         /// independent NumPy reference).
@@ -70,9 +87,10 @@ impl ConvergenceTest {
         }
     }
 
-    /// The status after a pass that moved the iterate from `old` to `new`.
+    /// The status after a pass that moved the iterate from `old` to `new`; `local` is the
+    /// step's local error estimate e (used by [`Corrector::Newton`] only).
     #[inline(always)]
-    pub fn status(&mut self, new: &[f64], old: &[f64]) -> Convergence {
+    pub fn status(&mut self, new: &[f64], old: &[f64], local: f64) -> Convergence {
         let (delta, tol, floor) = match self.corrector {
             Corrector::FixedPoint => {
                 let delta = new
@@ -82,7 +100,7 @@ impl ConvergenceTest {
                     .fold(0.0, f64::max);
                 (delta, CORRECTOR_TOL * self.length, 0.0)
             }
-            Corrector::Newton => {
+            Corrector::Newton | Corrector::NewtonFull => {
                 let l = self.l;
                 let mut delta: f64 = 0.0;
                 let mut size: f64 = 0.0;
@@ -92,6 +110,15 @@ impl ConvergenceTest {
                     size = size.max((x * s).abs());
                 }
                 let scale = size.max(1e-3 * self.length);
+                if self.corrector == Corrector::Newton && self.prev.is_finite() {
+                    // the iterate's remaining error: θ/(1 − θ) of the increment, θ the
+                    // contraction of the last two increments (Hairer & Wanner IV.8)
+                    let theta = delta / self.prev;
+                    if theta < 1.0 && delta * theta / (1.0 - theta) <= NEWTON_LOCAL * local {
+                        self.prev = delta;
+                        return Convergence::Converged;
+                    }
+                }
                 (delta, NEWTON_RTOL * scale, NEWTON_FLOOR * scale)
             }
         };
@@ -106,6 +133,44 @@ impl ConvergenceTest {
             Convergence::Converged
         } else {
             Convergence::Continue
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Iterates of a quadratically converging sequence toward x* = (0.1, 0.1, 0.1) (errors
+    /// 1e-1, 1e-3, 1e-6, 1e-12): the step-accuracy Newton stops at the third increment, the
+    /// first whose θ/(1 − θ)·δ is below 1 % of the local error; the full one goes on to
+    /// 1e-9 of the state.
+    #[test]
+    fn step_accuracy_newton_stops_when_the_remaining_error_is_below_the_local_error() {
+        let errs = [1e-3, 1e-6, 1e-12];
+        let it = |e: f64| [0.1 + e, 0.1 + e, 0.1 + e];
+        let local = 1e-5; // the step's truncation error: far above the 2nd iterate's error
+        let mut step = ConvergenceTest::new(Corrector::Newton, 1.0, 0.1);
+        let mut full = ConvergenceTest::new(Corrector::NewtonFull, 1.0, 0.1);
+        let x0 = it(1e-1);
+        let x1 = it(errs[0]);
+        // the first increment alone (no contraction yet) never stops either
+        assert_eq!(step.status(&x1, &x0, local), Convergence::Continue);
+        assert_eq!(full.status(&x1, &x0, local), Convergence::Continue);
+        let x2 = it(errs[1]);
+        // θ ≈ 1e-2, θ/(1 − θ)·δ ≈ 1e-5 > 1e-7: not yet; then θ ≈ 1e-3, ≈ 1e-9 < 1e-7: stop
+        assert_eq!(step.status(&x2, &x1, local), Convergence::Continue);
+        assert_eq!(full.status(&x2, &x1, local), Convergence::Continue);
+        let x3 = it(errs[2]);
+        assert_eq!(step.status(&x3, &x2, local), Convergence::Converged);
+        // the full corrector's increment 1e-6 is above 1e-9 of the state (0.1): go on
+        assert_eq!(full.status(&x3, &x2, local), Convergence::Continue);
+        let x4 = it(0.0);
+        assert_eq!(full.status(&x4, &x3, local), Convergence::Converged);
+        // with no local error to compare with, the step-accuracy test is the full one
+        let mut strict = ConvergenceTest::new(Corrector::Newton, 1.0, 0.1);
+        for (a, b) in [(&x1, &x0), (&x2, &x1), (&x3, &x2)] {
+            assert_eq!(strict.status(a, b, 0.0), Convergence::Continue);
         }
     }
 }
