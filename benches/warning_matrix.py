@@ -4,8 +4,11 @@ imbalance per unit time, 1/s), unconverged steps and whether it warns.
 
     python benches/warning_matrix.py            # the table (about two minutes on one core)
 
-The table of 2026-12-24 (branch i27-energy, before the tangential Coriolis block of issue 26) is
-benches/warning_matrix.txt.
+benches/warning_matrix.txt is the table of 2026-12-24 on main after the tangential Coriolis block
+(the axial-growth fix): no clean case warns (before it, 28 m/s on 10 elements and the hanging pipe
+with a tip mass did); the paper's scheme where it drifts does not warn either. An energy-balance
+limit of 0.5/s would separate these rows (the paper's 22 m/s run 0.19/s, the drifting ones
+0.9–2.8/s) but fires on the paper's controlled 0.9 s runs (0.73/s), so none is applied.
 
 Clean cases: the default (accurate) scheme at the paper's speeds and at 28–30 m/s on 10 and 20
 elements, and the model options (gravity, tip mass, springs, damping, end loads, control, the
