@@ -90,17 +90,15 @@ fn norm(a: &[c64]) -> f64 {
 }
 
 /// Residual inverse iterations of the residual-inverse method with the one factorisation
-/// P(λ₀) (module docs); `None` when they stall (the caller then takes Newton's steps).
+/// P(λ₀), normalised by cᴴx = 1 (module docs); `None` when they stall, with `lu` left
+/// holding P(λ₀) for the caller's Newton steps.
 fn residual_inverse(
     q: &Quadratic,
     lu: &mut ComplexBandLu,
-    lam0: c64,
-    x0: &[c64],
+    (lam0, x0, c): (c64, &[c64], &[c64]),
     steps: &mut usize,
 ) -> Option<Eigenpair> {
     let n = q.n();
-    let nn = x0.iter().map(|z| z.norm_sqr()).sum::<f64>();
-    let c: Vec<c64> = x0.iter().map(|z| *z / nn).collect();
     *steps += 1;
     if q.factor(lu, lam0).is_err() {
         // exactly singular: λ₀ is an eigenvalue to working precision
@@ -116,7 +114,7 @@ fn residual_inverse(
     // the first step is Newton's (inverse iteration at λ₀, where P is factorised)
     q.apply_derivative(lam0, x0, &mut r);
     lu.solve(&mut r);
-    let d = dot(&c, &r);
+    let d = dot(c, &r);
     if d.norm() == 0.0 || !d.norm().is_finite() {
         return None;
     }
@@ -134,7 +132,7 @@ fn residual_inverse(
             kx[i] = c64::new(a, b);
         }
         // λ: the root nearest the last of cᴴP(λ)x = a λ² + b λ + d = 0
-        let (a, b, d) = (dot(&c, &mx), dot(&c, &cx), dot(&c, &kx));
+        let (a, b, d) = (dot(c, &mx), dot(c, &cx), dot(c, &kx));
         if a.norm() == 0.0 {
             return None;
         }
@@ -184,7 +182,7 @@ fn residual_inverse(
         for (xi, ri) in x.iter_mut().zip(&r) {
             *xi -= *ri;
         }
-        let s = dot(&c, &x);
+        let s = dot(c, &x);
         if s.norm() == 0.0 || !s.norm().is_finite() {
             return None;
         }
@@ -208,18 +206,20 @@ pub fn newton(
     if nn <= 0.0 || !nn.is_finite() {
         return None;
     }
-    if let Some(e) = residual_inverse(q, lu, lam0, x0, steps) {
+    let c: Vec<c64> = x0.iter().map(|z| *z / nn).collect();
+    if let Some(e) = residual_inverse(q, lu, (lam0, x0, &c), steps) {
         return Some(e);
     }
-
-    let c: Vec<c64> = x0.iter().map(|z| *z / nn).collect();
     let mut lam = lam0;
     let mut x = x0.to_vec();
     let mut t = vec![c64::new(0.0, 0.0); n];
     let mut best: Option<(f64, Eigenpair)> = None;
-    for _ in 0..MAX_NEWTON {
-        *steps += 1;
-        if q.factor(lu, lam).is_err() {
+    for k in 0..MAX_NEWTON {
+        // the first step's P(λ₀) is already factorised (by the residual inverse iteration)
+        if k > 0 {
+            *steps += 1;
+        }
+        if k > 0 && q.factor(lu, lam).is_err() {
             // exactly singular: λ is an eigenvalue to working precision
             return Some(Eigenpair { lambda: lam, x });
         }
