@@ -75,7 +75,7 @@
 //! an 80-bit (long double) Newton refinement of the same matrices they are within 2e-10
 //! relative up to 100 elements (the scaled band pencil), where the dense solver of the
 //! Cholesky-reduced state matrix is off by up to 7e-7 (≈ ε (ω_max/|λ|)²). The crossings of
-//! the two paths agree to 1e-11 relative at 20 elements and 3e-10 at 50.
+//! the two paths agree to 1e-11 relative at 20 elements and 1.6e-10 at 50.
 
 pub mod arnoldi;
 pub mod band;

@@ -37,12 +37,12 @@
 //! |λ₀ − λ*| / (distance to the next eigenvalue), i.e. in two or three solves from the
 //! continuation's predictor. It ends by the same test as Newton's (residual at
 //! [`BACKWARD_TOL`], or |Δλ| ≤ [`NEWTON_TOL`] |λ| with the residual ≤ [`ACCEPT_RESIDUAL`]),
-//! or, when the λ step stops shrinking (the functional's round-off floor, about
-//! ε (ω_max/|λ|)² as for any backward-stable solver), with its best residual if that is
+//! or, when the λ step stops shrinking (the functional's round-off floor), with its best
+//! residual if that is
 //! ≤ [`ACCEPT_RESIDUAL`]; otherwise (a poor start, a near-double eigenvalue) Newton's
 //! steps take over from λ₀. On the paper's pipe at 100 elements this cut the stability
 //! search over 0–100 m/s from 1.43 s to 0.78 s of CPU at the same crossings (band against
-//! dense: 9e-13 relative at 20 elements, 3e-10 at 50).
+//! dense: 9e-13 relative at 20 elements, 3e-10 at 50, with crossings refined to 1e-9 then).
 //!
 //! The shift is σ = 0 (the origin: for the pipe's lightly damped spectrum the eigenvalues
 //! nearest it are those of lowest frequency |Im λ|, the modes that lose stability first).
