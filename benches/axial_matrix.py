@@ -15,12 +15,16 @@ Per case and mesh the table prints: the tip amplitude max |w| over the last seco
 the cycle's frequency [Hz] (``pipeflow.analysis.limit_cycle``); "per" the change of the
 amplitude from the second-to-last to the last second [%] (periodic: ≤ 0.2 %); "mesh" the
 change from n to 2n elements [%]; "Δt" the change from Δt = 1 ms to 0.5 ms at 20 elements
-[%]; the diagnostics' axial energy ratio and whether the run raised a
-``pipeflow.NumericalWarning`` (or diverged). Controlled runs decay to rest: their amplitude is
-max |w| over the last second, and no frequency or periodicity is given.
+[%]; the diagnostics' axial energy ratio; the largest chord strain over the last 2 s; the
+``limit_cycle`` state; whether the run raised a ``pipeflow.NumericalWarning``; and a verdict:
+"clean" (periodic, a limit cycle, no warning), "10 el unresolved" (the 10-element run warns and
+the 20-element one is clean: the warning's remedy), or "no periodic reference" (EXUDYN's
+response is irregular too, or runs away, or its solver stops). Controlled runs decay to rest or
+settle: their amplitude is max |w| over the last second, and no frequency or periodicity is given.
+Cases just above v_cr run 40 s (``Case.durations``).
 
-The EXUDYN references (ALE-ANCF cable, ``benches/exudyn_tip.py``: the 10 %-tip cases at 19.5
-and 26 m/s, the 30 %-tip ones at 10 and 12 m/s, no tip at 30 m/s) are printed beside their rows.
+The EXUDYN references (ALE-ANCF cable, ``benches/exudyn_tip.py``: ``EXUDYN`` and
+``EXUDYN_IRREGULAR``) are printed beside their rows.
 A few seconds of CPU per case (``--duration`` 8 s by default).
 """
 
@@ -37,8 +41,17 @@ from pipeflow.analysis import limit_cycle
 
 #: EXUDYN 1.13.6 (ALE-ANCF cable, settings in tests/test_default_scheme_matrix.py's EXUDYN):
 #: (tip share, v) → (amplitude [m], frequency [Hz]) at its finest mesh (32, 16 elements)
-EXUDYN = {(0.1, 19.5): (0.10409, 12.972), (0.1, 26.0): (0.20855, 12.314), (0.0, 30.0): (0.19530, 14.992),
-          (0.3, 10.0): (0.13011, 4.572), (0.3, 12.0): (0.21532, 4.392)}
+EXUDYN = {(0.1, 19.5): (0.10409, 12.972), (0.1, 26.0): (0.20876, 12.305), (0.0, 30.0): (0.19530, 14.992),
+          (0.3, 10.0): (0.13011, 4.572), (0.3, 12.0): (0.21532, 4.392), (0.3, 8.8): (0.04922, 5.043)}
+#: … and where EXUDYN's response is not periodic or runs away (same settings; the last second,
+#: the second before, the largest axial strain over the last 2 s: arc length over reference length)
+EXUDYN_IRREGULAR = {
+    (0.3, 15.0): "irregular: 102.43 mm after 148.25 mm, 12.9 Hz, strain 9.1e-3 (16 el); 185.46 after 209.46 mm, "
+                 "9.1 Hz, 7.4e-3 (32 el)",
+    (0.3, 22.0): "runs away: strain 29.5, 412 Hz (16 el, 3 s)",
+    (0.3, 30.0): "its solver stops (16 el)",
+    (0.1, 30.0): "runs away: strain 20.7 (8 el, 4 s), 23 (16 el, 3 s)",
+}
 
 
 def pipe(n: int, tip: float = 0.0, **kw) -> pf.Pipe:
@@ -56,6 +69,8 @@ class Case:
     pipe_kw: dict = field(default_factory=dict)
     sim_kw: dict = field(default_factory=dict)
     controlled: bool = False
+    #: run length [s] where the cycle takes longer than ``--duration`` to settle (just above v_cr)
+    durations: dict = field(default_factory=dict)
 
 
 def cases(v_cr: dict[str, float]) -> dict[str, list[Case]]:
@@ -66,7 +81,8 @@ def cases(v_cr: dict[str, float]) -> dict[str, list[Case]]:
     return {
         "tip0": [Case("no tip", 0.0, above("tip0", 24.0, 26.0, 30.0))],
         "tip10": [Case("tip 10 %", 0.1, (18.5, 19.0, 19.5, 21.0, 24.0, 26.0, 30.0))],
-        "tip30": [Case("tip 30 %", 0.3, above("tip30", 10.0, 12.0, 15.0, 22.0, 30.0))],
+        "tip30": [Case("tip 30 %", 0.3, above("tip30", 10.0, 12.0, 15.0, 22.0, 30.0),
+                       durations={above("tip30")[0]: 40.0})],
         "gravity": [Case("hanging", 0.0, above("hanging", 26.0, 30.0), dict(orientation="hanging")),
                     Case("standing", 0.0, above("standing", 26.0, 30.0), dict(orientation="standing")),
                     Case("hanging, tip 10 %", 0.1, (above("hanging10")[0], 22.0, 26.0), dict(orientation="hanging"))],
@@ -78,25 +94,33 @@ def cases(v_cr: dict[str, float]) -> dict[str, list[Case]]:
     }
 
 
-def run(p: pf.Pipe, v: float, duration: float, dt: float, sim_kw: dict):
+def run(p: pf.Pipe, v: float, duration: float, dt: float, sim_kw: dict, record=("tip",)):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            r = pf.simulate(p, v, duration, dt=dt, record=("tip",), progress=False, **sim_kw)
+            r = pf.simulate(p, v, duration, dt=dt, record=record, progress=False, **sim_kw)
         except pf.DivergenceError:
             return None, True
     return r, any(issubclass(w.category, pf.NumericalWarning) for w in caught)
 
 
+def chord_strain(r, p: pf.Pipe) -> float:
+    """Largest chord strain |ε| of any element over the last two seconds (from the record)."""
+    l = p.length / p.n_elements
+    d = r.displacement[r.t > r.t[-1] - 2.0]
+    return float(np.abs(np.hypot(l + d[:, 1:, 0] - d[:, :-1, 0], d[:, 1:, 1] - d[:, :-1, 1]) / l - 1).max())
+
+
 def measure(r, controlled: bool):
-    """(amplitude [m], frequency [Hz] or nan, change second-to-last → last second [%] or nan)."""
+    """(amplitude [m], frequency [Hz] or nan, change second-to-last → last second [%] or nan,
+    limit_cycle's state or "controlled")."""
     t, w = r.t, r.tip_displacement
     last = np.abs(w[t > t[-1] - 1.0]).max()
     if controlled:
-        return last, float("nan"), float("nan")
+        return last, float("nan"), float("nan"), "controlled"
     lc = limit_cycle(r, window=1.0)
     prev = np.abs(w[(t > t[-1] - 2.0) & (t <= t[-1] - 1.0)]).max()
-    return lc.amplitude, lc.frequency, 100 * abs(lc.amplitude / prev - 1)
+    return lc.amplitude, lc.frequency, 100 * abs(lc.amplitude / prev - 1), lc.state
 
 
 def peaks(x: np.ndarray, dt: float, fmin: float, count: int = 6) -> list[tuple[float, float]]:
@@ -162,22 +186,39 @@ def main() -> None:
     print("critical speeds (40 el) [m/s]: " + ", ".join(f"{k} {v:.2f}" for k, v in v_cr.items())
           + f", tip10 {pf.critical_flow_speed(pipe(40, 0.1)):.2f}")
     print(f"{'case':30s} {'v':>5s} {'n':>3s} {'amp [mm]':>9s} {'f [Hz]':>7s} {'per %':>6s} {'mesh %':>7s} "
-          f"{'Δt %':>6s} {'ratio':>7s} warned")
-    bad = 0
+          f"{'Δt %':>6s} {'ratio':>7s} {'strain':>8s} {'state':12s} warned  verdict")
+    tally: dict[str, int] = {}
     for key in args.cases.split(","):
         for c in cases(v_cr)[key]:
             for v in c.speeds:
                 res = {}
+                duration = c.durations.get(v, args.duration)
                 for n, dt in ((10, 1e-3), (20, 1e-3), (40, 1e-3), (20, 5e-4)):
-                    r, warned = run(pipe(n, c.tip, **c.pipe_kw), v, args.duration, dt, c.sim_kw)
+                    p = pipe(n, c.tip, **c.pipe_kw)
+                    r, warned = run(p, v, duration, dt, c.sim_kw, record=("tip", "displacement"))
                     res[n, dt] = (None if r is None else measure(r, c.controlled), warned,
-                                  None if r is None else r.diagnostics.axial_energy_ratio)
+                                  None if r is None else r.diagnostics.axial_energy_ratio,
+                                  None if r is None else chord_strain(r, p))
                 for n in (10, 20, 40):
-                    m, warned, ratio = res[n, 1e-3]
-                    ok = m is not None and not warned and (c.controlled or m[2] <= 0.2)
-                    bad += not ok
+                    m, warned, ratio, strain = res[n, 1e-3]
+                    clean = m is not None and not warned and (c.controlled or (m[2] <= 0.2 and m[3] == "limit cycle"))
+                    m20 = res[20, 1e-3]
+                    finer_clean = (m20[0] is not None and not m20[1]
+                                   and (c.controlled or (m20[0][2] <= 0.2 and m20[0][3] == "limit cycle")))
+                    ref_irregular = (c.tip, v) in EXUDYN_IRREGULAR and not c.pipe_kw and not c.controlled
+                    if clean:
+                        verdict = "clean"
+                    elif n == 10 and warned and finer_clean:
+                        verdict = "10 el unresolved: warns, 20 el clean"
+                    elif ref_irregular:
+                        verdict = "no periodic reference" + (" (diverges; its note: a smaller dt)" if m is None
+                                                            else " (warns)" if warned else "")
+                    else:
+                        verdict = "FAIL"
+                    tally[verdict.split(" (")[0]] = tally.get(verdict.split(" (")[0], 0) + 1
                     if m is None:
-                        print(f"{c.label:30s} {v:5.1f} {n:3d}   diverged")
+                        print(f"{c.label:30s} {v:5.1f} {n:3d}   diverged{'':74s}{verdict}  EXUDYN {EXUDYN_IRREGULAR[c.tip, v]}"
+                              if ref_irregular else f"{c.label:30s} {v:5.1f} {n:3d}   diverged{'':74s}{verdict}")
                         continue
                     nxt = res.get((2 * n, 1e-3), (None,))[0]
                     mesh = f"{100 * abs(nxt[0] / m[0] - 1):7.2f}" if nxt else " " * 7
@@ -188,9 +229,12 @@ def main() -> None:
                         ea, ef = EXUDYN[c.tip, v]
                         ref = (f"  EXUDYN {ea * 1e3:.2f} mm, {ef:.3f} Hz: "
                                f"{100 * (m[0] / ea - 1):+.2f} %, {100 * (m[1] / ef - 1):+.2f} %")
+                    elif ref_irregular:
+                        ref = f"  EXUDYN {EXUDYN_IRREGULAR[c.tip, v]}"
                     print(f"{c.label:30s} {v:5.1f} {n:3d} {m[0] * 1e3:9.2f} {m[1]:7.3f} {m[2]:6.3f} {mesh} {dtc} "
-                          f"{ratio:7.4f} {'yes' if warned else 'no'}{ref}", flush=True)
-    print(f"\n{bad} case-meshes not periodic, warned or diverged; CPU {time.process_time() - t0:.0f} s")
+                          f"{ratio:7.4f} {strain:8.1e} {m[3]:12s} {'yes' if warned else 'no ':3s}     {verdict}{ref}",
+                          flush=True)
+    print("\n" + ", ".join(f"{k}: {v}" for k, v in tally.items()) + f" case-meshes; CPU {time.process_time() - t0:.0f} s")
 
 
 if __name__ == "__main__":

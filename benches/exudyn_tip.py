@@ -8,8 +8,9 @@ The model of benches/vs_exudyn.py (ALECable2D elements sharing one ALE coordinat
 movingMassFactor μf/(μp + μf), root clamped) with a MassPoint2D of TIP_SHARE (μp + μf)L on the
 tip node; released at rest from the static shape under the transverse tip force that gives
 tip w = 0.05 m (secant); generalized-α at RHO_INF, full Newton 1e-8/1e-10, adaptive step from DT.
-Prints the amplitude max |tip w| and the frequency over the last second, and the amplitude of
-the second before.
+Prints the amplitude max |tip w| and the frequency over the last second, the amplitude of
+the second before, and the largest axial strain |ε| of any element over the last two seconds
+(arc length over reference length, ``arc_strain``).
 """
 import sys
 import time
@@ -62,10 +63,39 @@ def model(base, m_tip, v, tip_force, init=None):
     if tip_force:
         mbs.AddLoad(LoadForceVector(markerNumber=mbs.AddMarker(MarkerNodePosition(nodeNumber=nodes[-1])),
                                     loadVector=[0, tip_force, 0]))
-    sensor = mbs.AddSensor(SensorNode(nodeNumber=nodes[-1], storeInternal=True,
-                                      outputVariableType=exu.OutputVariableType.Displacement))
+    sensors = [mbs.AddSensor(SensorNode(nodeNumber=nd, storeInternal=True,
+                                        outputVariableType=exu.OutputVariableType.Displacement)) for nd in nodes]
+    sensors += [mbs.AddSensor(SensorNode(nodeNumber=nd, storeInternal=True,
+                                         outputVariableType=exu.OutputVariableType.Coordinates)) for nd in nodes]
     mbs.Assemble()
-    return mbs, nodes, sensor
+    return mbs, nodes, sensors
+
+
+def arc_strain(base, coords):
+    """Axial strain of every element, (samples, n): its arc length over its reference length, − 1.
+
+    The ANCF cable interpolates the position by cubic Hermite polynomials of the nodal positions
+    and slopes (Point2DS1 coordinates: x, y and the slope's two components, as displacements from
+    the reference (l·i, 0, 1, 0)); the arc length is Gauss–Legendre quadrature (8 points) of |r′|.
+    Its chord would miss the arc's excess over the chord, about (κl)²/24 of the chord on a bent
+    element, which on these meshes is of the size of the axial strain itself."""
+    le = base.length / base.n_elements
+    xi, wq = np.polynomial.legendre.leggauss(8)
+    xi = 0.5 * (xi + 1.0)
+    # derivatives of the Hermite shape functions in ξ ∈ [0, 1]
+    dh = np.stack([6 * xi**2 - 6 * xi, 3 * xi**2 - 4 * xi + 1, -6 * xi**2 + 6 * xi, 3 * xi**2 - 2 * xi])
+    out = []
+    for i in range(base.n_elements):
+        a, b = coords[i], coords[i + 1]
+        r1 = np.stack([le * i + a[:, 0], a[:, 1]], -1)
+        s1 = np.stack([1.0 + a[:, 2], a[:, 3]], -1)
+        r2 = np.stack([le * (i + 1) + b[:, 0], b[:, 1]], -1)
+        s2 = np.stack([1.0 + b[:, 2], b[:, 3]], -1)
+        # dr/dξ at the quadrature points: (samples, points, 2)
+        drdxi = (dh[0][None, :, None] * r1[:, None] + dh[1][None, :, None] * le * s1[:, None]
+                 + dh[2][None, :, None] * r2[:, None] + dh[3][None, :, None] * le * s2[:, None])
+        out.append(0.5 * (np.linalg.norm(drdxi, axis=-1) * wq).sum(-1) / le - 1.0)
+    return np.stack(out, axis=1)
 
 
 def static(base, m_tip, force):
@@ -96,7 +126,7 @@ def main() -> None:
         fa, wa, fb = fb, wb, fb + (W0 - wb) * (fb - fa) / (wb - wa)
     init = static(base, m_tip, fb)
     t0 = time.process_time()
-    mbs, _, sensor = model(base, m_tip, v, 0.0, init)
+    mbs, _, sensors = model(base, m_tip, v, 0.0, init)
     s = exu.SimulationSettings()
     s.solution.file.write = False
     s.solution.sensors.writePeriod = 0.5 * dt
@@ -108,13 +138,18 @@ def main() -> None:
     ti.generalizedAlpha.spectralRadius = rho
     s.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     mbs.SolveDynamic(s)
-    d = mbs.GetSensorStoredData(sensor)
+    n1 = len(sensors) // 2
+    data = [mbs.GetSensorStoredData(sn) for sn in sensors[:n1]]
+    coords = [mbs.GetSensorStoredData(sn)[:, 1:5] for sn in sensors[n1:]]
+    d = data[-1]
     t, w = d[:, 0], d[:, 2]
+    strain = arc_strain(base, coords)
+    late = t > duration - 2.0
     lc = limit_cycle(SimpleNamespace(t=t, tip_displacement=w), window=1.0)
     prev = np.abs(w[(t > duration - 2.0) & (t <= duration - 1.0)]).max()
     print(f"EXUDYN tip {tip_share:g} (mu_p + mu_f) L, v = {v:g} m/s, {int(n)} elements, dt = {dt:g} s, rho_inf = {rho:g}: "
           f"{lc.amplitude * 1e3:.2f} mm, {lc.frequency:.3f} Hz (the second before: {prev * 1e3:.2f} mm); "
-          f"CPU {time.process_time() - t0:.0f} s")
+          f"largest axial strain over the last 2 s {np.abs(strain[late]).max():.2e}; CPU {time.process_time() - t0:.0f} s")
 
 
 if __name__ == "__main__":

@@ -47,6 +47,21 @@ def test_limit_cycle_of_a_decaying_signal_says_so_and_gives_its_decay_rate():
     assert lc.state == "at rest" and lc.decaying and np.isnan(lc.frequency) and "round-off" in lc.reason
 
 
+def test_limit_cycle_calls_a_quasi_periodic_signal_irregular_and_a_period_doubled_one_periodic():
+    """Two incommensurate tones (10 Hz and 10(√5 − 1) ≈ 12.36 Hz, beating) never repeat: irregular,
+    with a reason. A cycle whose second half-wave differs from its first (a 10 Hz wave plus its
+    5 Hz subharmonic: the peaks alternate, every second crossing interval repeats) and one with
+    strong harmonics stay limit cycles."""
+    t = np.arange(0, 5.0 + 1e-12, 1e-3)
+    tones = 0.05 * np.sin(2 * np.pi * 10.0 * t) + 0.02 * np.sin(2 * np.pi * 10.0 * (np.sqrt(5) - 1) * t)
+    lc = limit_cycle(SimpleNamespace(t=t, tip_displacement=tones), window=2.0)
+    assert lc.state == "irregular" and not lc.decaying and "do not repeat" in lc.reason
+    doubled = 0.05 * np.sin(2 * np.pi * 10.0 * t) + 0.01 * np.sin(2 * np.pi * 5.0 * t + 0.4)
+    assert limit_cycle(SimpleNamespace(t=t, tip_displacement=doubled), window=2.0).state == "limit cycle"
+    harmonics = 0.05 * np.sin(2 * np.pi * 10.0 * t) + 0.01 * np.sin(2 * np.pi * 30.0 * t + 0.7)
+    assert limit_cycle(SimpleNamespace(t=t, tip_displacement=harmonics), window=2.0).state == "limit cycle"
+
+
 def least_damped(pipe, v):
     lam = [x for x, axial in zip(pf.eigenvalues(pipe, v), pf.axial_flags(pipe, v), strict=True) if not axial]
     return max(lam, key=lambda x: x.real)

@@ -12,6 +12,8 @@ A ``pipeflow.NumericalWarning`` fails any of these tests (pytest's filterwarning
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pipeflow as pf
 import pytest
@@ -31,11 +33,32 @@ from pipeflow.results import AXIAL_ENERGY_LIMIT
 #: 13.0 Hz at 16 and 32 elements for the first.
 EXUDYN = {
     (0.1, 19.5): {16: (0.10397, 12.976), 32: (0.10409, 12.972)},
-    (0.1, 26.0): {16: (0.20855, 12.314)},
+    (0.1, 26.0): {16: (0.20855, 12.314), 32: (0.20876, 12.305)},
     (0.0, 30.0): {16: (0.19606, 14.955), 32: (0.19530, 14.992)},
     (0.3, 10.0): {16: (0.13011, 4.572)},
     (0.3, 12.0): {16: (0.21529, 4.392), 32: (0.21532, 4.392)},
+    (0.3, 8.8): {16: (0.04922, 5.043)},  # 40 s: the cycle just above v_cr = 8.49 m/s settles slowly
 }
+#: EXUDYN's largest axial strain |ε| of any element over the last 2 s (arc length of the cubic
+#: ANCF element over its reference length, − 1; benches/exudyn_tip.py) at its finest mesh:
+#: (tip share, v) → (elements, strain).
+EXUDYN_STRAIN = {(0.1, 19.5): (32, 8.40e-4), (0.1, 26.0): (32, 1.15e-3), (0.0, 30.0): (32, 6.47e-4),
+                 (0.3, 10.0): (16, 2.67e-4), (0.3, 12.0): (16, 4.35e-4), (0.3, 8.8): (16, 6.24e-5)}
+#: Run lengths [s] other than 8 s (the same for EXUDYN's run).
+DURATION = {(0.3, 8.8): 40.0}
+#: Where EXUDYN's response (same settings) is not periodic: (tip share, v) → {elements: (max |tip w|
+#: over the last second [m], over the second before [m], upward-crossing frequency of the last
+#: second [Hz], largest axial strain |ε| of any element over the last 2 s: arc length of the
+#: cubic ANCF element over its reference length, − 1)}. Beyond these EXUDYN's axial motion runs
+#: away (a 30 % tip at 22 m/s: strain 29.5 at 16 elements within 3 s; a 10 % tip at 30 m/s: 20.7
+#: and 23 at 8 and 16 elements) or its solver stops (a 30 % tip at 30 m/s), so no reference exists
+#: there (docs/theory.md).
+EXUDYN_IRREGULAR = {
+    (0.3, 15.0): {16: (0.10243, 0.14825, 12.909, 9.10e-3), 32: (0.18546, 0.20946, 9.094, 7.37e-3)},
+}
+#: EXUDYN's largest axial strain over the last 2 s of the periodic 30 %-tip cycle at 12 m/s
+#: (16 elements, as above).
+EXUDYN_STRAIN_12 = 4.35e-4
 
 
 def pipe(n: int, tip: float = 0.0, **kw) -> pf.Pipe:
@@ -44,9 +67,17 @@ def pipe(n: int, tip: float = 0.0, **kw) -> pf.Pipe:
     return pf.Pipe.lin_tsai_1997(n_elements=n, tip_mass=tip * mu * base.length, **kw)
 
 
-def cycle(p: pf.Pipe, v: float, duration: float = 8.0, dt: float = 1e-3, **kw):
+def chord_strain(r, p: pf.Pipe) -> float:
+    """The largest axial strain |ε| of any element over the last 2 s of `r` (recorded with its
+    displacement): the co-rotational element's chord stretch."""
+    l = p.length / p.n_elements
+    d = r.displacement[r.t > r.t[-1] - 2.0]
+    return float(np.abs(np.hypot(l + d[:, 1:, 0] - d[:, :-1, 0], d[:, 1:, 1] - d[:, :-1, 1]) / l - 1).max())
+
+
+def cycle(p: pf.Pipe, v: float, duration: float = 8.0, dt: float = 1e-3, record=("tip",), **kw):
     """(amplitude over the last second, frequency, amplitude over the second before, result)."""
-    r = pf.simulate(p, v, duration, dt=dt, record=("tip",), progress=False, **kw)
+    r = pf.simulate(p, v, duration, dt=dt, record=record, progress=False, **kw)
     lc = limit_cycle(r, window=1.0)
     prev = np.abs(r.tip_displacement[(r.t > duration - 2.0) & (r.t <= duration - 1.0)]).max()
     return lc.amplitude, lc.frequency, prev, r
@@ -54,20 +85,26 @@ def cycle(p: pf.Pipe, v: float, duration: float = 8.0, dt: float = 1e-3, **kw):
 
 @pytest.mark.parametrize("tip, v", sorted(EXUDYN))
 def test_heavy_tip_cycle_matches_exudyn_without_a_warning(tip, v):
-    """40 elements: EXUDYN's cycle (its finest mesh) within 0.5 % in amplitude and frequency,
-    periodic, no warning: a 10 % tip at 19.5 m/s (critical speed 18.08 m/s) and 26 m/s, a 30 %
-    tip at 10 and 12 m/s (critical speed 8.49 m/s), no tip at 30 m/s.
+    """40 elements: EXUDYN's cycle (its finest mesh) within 0.5 % in amplitude and frequency and
+    its largest axial strain within 5 %, periodic, no warning: a 10 % tip at 19.5 m/s (critical speed 18.08 m/s) and 26 m/s, a 30 %
+    tip at 8.8 (40 s), 10 and 12 m/s (critical speed 8.49 m/s), no tip at 30 m/s.
     (20 elements: 103.51 mm at 19.5 m/s, -0.56 % off EXUDYN's 32-element cycle, its own mesh
     error 0.39 %: see test_heavy_tip_cycle_is_converged_in_dt_within_the_mesh_error.)"""
     n = 40
-    amp, f, prev, r = cycle(pipe(n, tip), v)
+    p = pipe(n, tip)
+    amp, f, prev, r = cycle(p, v, duration=DURATION.get((tip, v), 8.0), record=("tip", "displacement"))
     ref_amp, ref_f = EXUDYN[tip, v][max(EXUDYN[tip, v])]
+    strain, ref_strain = chord_strain(r, p), EXUDYN_STRAIN[tip, v][1]
     print(f"\n[tip {tip:.0%}, {v} m/s, {n} el] {amp * 1e3:.2f} mm ({100 * (amp / ref_amp - 1):+.2f} %), "
-          f"{f:.3f} Hz ({100 * (f / ref_f - 1):+.2f} %), axial ratio {r.diagnostics.axial_energy_ratio:.4f}")
+          f"{f:.3f} Hz ({100 * (f / ref_f - 1):+.2f} %), axial strain {strain:.3e} ({100 * (strain / ref_strain - 1):+.1f} %), "
+          f"axial ratio {r.diagnostics.axial_energy_ratio:.4f}")
     # measured (amplitude / frequency): 10 % tip 19.5 m/s -0.17 % / +0.01 %, 26 m/s +0.09 % / -0.15 %;
     # 30 % tip 10 m/s +0.03 % / 0.00 %, 12 m/s -0.01 % / 0.00 %; no tip 30 m/s -0.14 % / +0.09 %
     assert amp == pytest.approx(ref_amp, rel=5e-3)
     assert f == pytest.approx(ref_f, rel=5e-3)
+    # the axial dynamics the growth was about: the largest stretch of the cycle is EXUDYN's to
+    # 5 % (measured -2.7 … +1.3 %; EXUDYN's own 16 → 32-element change at 19.5 m/s: 2.5 %)
+    assert strain == pytest.approx(ref_strain, rel=5e-2)
     assert abs(amp / prev - 1) <= 2e-3
     assert r.diagnostics.axial_energy_ratio < AXIAL_ENERGY_LIMIT / 3
 
@@ -133,25 +170,29 @@ def test_tip_actuator_at_the_papers_weights_runs_without_a_warning(q):
 
 
 # -- the warnings' remedies ------------------------------------------------------------------
-RHO0 = dict(scheme="custom", formulation="consistent", integrator="generalized_alpha", rho_inf=0.0, iterations=4,
-            corrector="newton")
 
 
-@pytest.mark.parametrize("n, tip, v, control", [(10, 0.1, 26.0, None), (10, 0.0, 22.0, 6.0)])
-def test_the_axial_warnings_remedy_on_the_default_scheme_lowers_the_axial_energy(n, tip, v, control):
-    """A default-scheme run that warns of a parasitic axial oscillation (a 10 % tip at 26 m/s;
-    a tip actuator at Q*/W = 6; both on 10 elements) names ρ∞ = 0 as the remedy: the same run
-    with it has a lower axial energy ratio, below the limit."""
+@pytest.mark.parametrize("tip, v, control", [(0.1, 26.0, None), (0.0, 22.0, 6.0)])
+def test_the_axial_warnings_remedy_on_the_default_scheme_lowers_the_axial_energy(tip, v, control):
+    """A default-scheme run on 10 elements that warns of strong stretching (a 10 % tip at
+    26 m/s; a tip actuator at Q*/W = 6) names the refined mesh as the remedy: the same run on
+    20 elements has a lower axial energy ratio, below the limit, and at 26 m/s its cycle is
+    EXUDYN's (208.55 mm at 16 elements) within 0.5 %, where the 10-element one is not."""
     kw = dict(record=("tip",), progress=False)
+    duration = 8.0 if control is None else 3.0
     if control:
         kw["control"] = pf.Control(actuators=(1.0,), q_over_w=control)
-    with pytest.warns(pf.NumericalWarning, match="rho_inf=0") as caught:
-        r = pf.simulate(pipe(n, tip), v, 6.0 if control is None else 3.0, **kw)
-    assert "parasitic axial oscillation" in str(caught[0].message)
-    fixed = pf.simulate(pipe(n, tip), v, 6.0 if control is None else 3.0, **kw, **RHO0)
+    with pytest.warns(pf.NumericalWarning, match="refine the mesh") as caught:
+        r = pf.simulate(pipe(10, tip), v, duration, **kw)
+    assert "n_elements=20" in str(caught[0].message)
+    fixed = pf.simulate(pipe(20, tip), v, duration, **kw)
     print(f"\n[remedy] ratio {r.diagnostics.axial_energy_ratio:.4f} -> {fixed.diagnostics.axial_energy_ratio:.4f}")
     assert fixed.diagnostics.axial_energy_ratio < r.diagnostics.axial_energy_ratio
     assert fixed.diagnostics.axial_energy_ratio < AXIAL_ENERGY_LIMIT
+    if control is None:
+        ref = EXUDYN[tip, v][16][0]
+        assert limit_cycle(fixed, window=1.0).amplitude == pytest.approx(ref, rel=5e-3)
+        assert abs(limit_cycle(r, window=1.0).amplitude / ref - 1) > 5e-2
 
 
 def test_the_axial_warnings_remedy_on_the_paper_scheme_lowers_the_axial_energy():
@@ -180,3 +221,62 @@ def test_the_unconverged_steps_remedy_lowers_the_unconverged_count():
           f"dt/2: {finer.stats.unconverged} of {finer.stats.steps}")
     assert more.stats.unconverged < r.stats.unconverged
     assert finer.stats.unconverged / finer.stats.steps < r.stats.unconverged / r.stats.steps
+
+
+def test_the_high_frequency_warnings_remedy_lowers_the_high_frequency_share():
+    """The default scheme at Δt = 8 ms (22 m/s, 10 elements; a quarter of the sampling rate is
+    31 Hz, three times the ~10 Hz flutter) warns of unresolved high-frequency motion and, being
+    on the accurate scheme already, names "a smaller dt": at Δt = 4 ms the share of the response
+    energy above a quarter of the sampling rate falls below the limit."""
+    from pipeflow.results import HIGH_FREQUENCY_LIMIT
+
+    with pytest.warns(pf.NumericalWarning, match="use a smaller dt") as caught:
+        r = pf.simulate(pipe(10), 22.0, 5.0, dt=8e-3, record=("tip",), progress=False)
+    assert "unresolved high-frequency motion" in str(caught[0].message)
+    fixed = pf.simulate(pipe(10), 22.0, 5.0, dt=4e-3, record=("tip",), progress=False)
+    print(f"\n[remedy, high frequency] share {r.diagnostics.high_frequency_share:.3g} -> "
+          f"{fixed.diagnostics.high_frequency_share:.3g}")
+    assert r.diagnostics.high_frequency_share > HIGH_FREQUENCY_LIMIT
+    assert fixed.diagnostics.high_frequency_share < HIGH_FREQUENCY_LIMIT
+
+
+def test_a_heavy_tip_far_above_its_critical_speed_moves_irregularly_and_stretches_as_exudyns_does():
+    """A 30 % tip at 15 m/s (1.8 v_cr): EXUDYN's response is not periodic (its last two seconds
+    differ by 31 % and 12 % at 16 and 32 elements) and stretches 17-21 times as much as its
+    periodic cycle at 12 m/s. The default scheme says the same: ``limit_cycle`` calls the
+    response irregular at 20 and 40 elements, its largest axial strain is more than 10 times
+    EXUDYN's at 12 m/s, and the run warns that the pipe stretches more than its cycle explains;
+    the warning's own test (refine the mesh) keeps the ratio above the limit on 40 elements,
+    which the warning reads as physical."""
+    ref = EXUDYN_IRREGULAR[0.3, 15.0]
+    assert all(abs(last / prev - 1) > 0.1 and strain > 10 * EXUDYN_STRAIN_12 for last, prev, _, strain in ref.values())
+    for n in (20, 40):
+        p = pipe(n, 0.3)
+        with pytest.warns(pf.NumericalWarning, match="refine the mesh"):
+            r = pf.simulate(p, 15.0, 8.0, record=("tip", "displacement"), progress=False)
+        lc = limit_cycle(r, window=1.0)
+        l = p.length / n
+        d = r.displacement[r.t > 6.0]
+        strain = np.abs(np.hypot(l + d[:, 1:, 0] - d[:, :-1, 0], d[:, 1:, 1] - d[:, :-1, 1]) / l - 1).max()
+        print(f"\n[30 % tip, 15 m/s, {n} el] {lc.state}, {lc.amplitude * 1e3:.1f} mm, strain {strain:.2e}, "
+              f"ratio {r.diagnostics.axial_energy_ratio:.3f}")
+        assert lc.state == "irregular"
+        assert strain > 10 * EXUDYN_STRAIN_12
+        assert r.diagnostics.axial_energy_ratio > AXIAL_ENERGY_LIMIT
+
+
+def test_a_divergence_names_a_smaller_dt_and_the_smaller_dt_runs_through():
+    """A 30 % tip at 22 m/s (2.6 v_cr), 20 elements: at Δt = 1 ms the default scheme loses the
+    motion within 0.6 s (the state passes 10 L) and the error's note names a smaller dt
+    (1/4); at Δt = 0.25 ms the same 2 s run stays bounded (|tip| < L). (EXUDYN's axial motion
+    runs away at this case: no reference says what the bounded motion should be.)"""
+    p = pipe(20, 0.3)
+    with pytest.raises(pf.DivergenceError) as caught:
+        pf.simulate(p, 22.0, 2.0, record=("tip",), progress=False)
+    notes = " ".join(getattr(caught.value, "__notes__", []))
+    assert "use a smaller dt" in notes and "0.00025" in notes
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", pf.NumericalWarning)  # it stretches strongly: see above
+        r = pf.simulate(p, 22.0, 2.0, dt=2.5e-4, record=("tip",), progress=False)
+    assert r.stats.steps == r.inputs.n_steps
+    assert np.abs(r.tip[:, :2]).max() < p.length  # (u, w) of the tip

@@ -354,12 +354,12 @@ def test_a_warning_suggests_the_accurate_scheme_only_to_runs_not_on_it():
                                  axial_energy_ratio=0.5, energy_residual=0.0, high_frequency_share=0.5,
                                  high_frequency_share_late=0.5, passes_per_step=1.0, unconverged_steps=0)
     assert all('scheme="accurate"' in p for p in bad.problems("paper"))
-    on_it = bad.problems("accurate")
+    on_it = bad.problems("accurate", 10)
     assert len(on_it) == 2 and all('scheme="accurate"' not in p for p in on_it)
-    # on the accurate scheme the axial oscillation's remedy is rho_inf = 0 (a smaller dt makes
+    # on the accurate scheme the axial warning's remedy is the refined mesh (a smaller dt makes
     # it no better: tests/test_default_scheme_matrix.py), the high-frequency motion's a smaller dt
     axial, high = on_it
-    assert "rho_inf=0" in axial and "does not help" in axial
+    assert "n_elements=20" in axial and "smaller dt" not in axial
     assert "use a smaller dt" in high
 
 

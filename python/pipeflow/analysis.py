@@ -79,8 +79,12 @@ AT_REST = 1e-9
 #: window) is a limit cycle; below −it the response is decaying, above it growing.
 STEADY = 0.01
 
+#: The longest repeat, in intervals between upward crossings of the mean, that a periodic
+#: response may have (a cycle whose harmonics cross the mean twice or three times a period).
+REPEAT = 3
+
 #: The states of :class:`LimitCycle`.
-STATES = ("limit cycle", "growing", "decaying", "at rest")
+STATES = ("limit cycle", "growing", "decaying", "at rest", "irregular")
 
 
 @dataclass(frozen=True)
@@ -102,7 +106,9 @@ class LimitCycle:
         across the window), ``"growing"``, ``"decaying"`` (a sub-critical response: no
         limit cycle, ``amplitude`` is only the size of the decaying transient), or
         ``"at rest"`` (the window's max |tip w| is below :data:`AT_REST` times the
-        record's: round-off).
+        record's: round-off), or ``"irregular"`` (the peaks, with their exponential trend
+        removed, do not repeat to :data:`STEADY` after 1, 2 or 3 crossing intervals: a
+        quasi-periodic or chaotic response, of which ``amplitude`` is only the window's max).
     growth_rate : float
         σ [1/s] of the cycles' half peak-to-peak, ∝ exp(σ t), fitted over the window's
         cycles (least squares on the log); NaN with fewer than two cycles.
@@ -135,6 +141,16 @@ def _cycle_peaks(ts: np.ndarray, ws: np.ndarray, tz: np.ndarray) -> tuple[np.nda
             tp.append(0.5 * (ts[i] + ts[j]))
             ap.append(0.5 * (ws[i] - ws[j]))
     return np.asarray(tp, dtype=float), np.asarray(ap, dtype=float)
+
+
+def _scatter(r: np.ndarray) -> float:
+    """How far the detrended log-peaks `r` are from repeating: min over p = 1 … REPEAT (with at
+    least two comparisons) of max_i |r_{i+p} − r_i|; 0 with too few peaks to tell."""
+    out = math.inf
+    for p in range(1, REPEAT + 1):
+        if r.size >= p + 2:
+            out = min(out, float(np.max(np.abs(r[p:] - r[:-p]))))
+    return 0.0 if math.isinf(out) else out
 
 
 def limit_cycle(result: Any, *, window: float | None = None) -> LimitCycle:
@@ -192,9 +208,16 @@ def limit_cycle(result: Any, *, window: float | None = None) -> LimitCycle:
     sigma = math.nan
     state, reason = "limit cycle", ""
     if tp.size >= 2 and np.all(ap > 0):
-        sigma = float(np.polyfit(tp - tp[0], np.log(ap), 1)[0])
+        slope, icpt = np.polyfit(tp - tp[0], np.log(ap), 1)
+        sigma = float(slope)
         change = sigma * window
-        if change < -STEADY:
+        scatter = _scatter(np.log(ap) - (slope * (tp - tp[0]) + icpt))
+        if scatter > STEADY:
+            state = "irregular"
+            reason = (f"the cycle peaks do not repeat: with their trend removed they differ by {scatter:.1%} or more "
+                      f"after 1 to {REPEAT} crossing intervals over the {window:g} s window (a quasi-periodic or "
+                      f"irregular response; the amplitude is the window's max |tip w|)")
+        elif change < -STEADY:
             state = "decaying"
             reason = (f"the cycle peaks decay at σ = {sigma:.3g} 1/s (by {-change:.1%} over the {window:g} s window): "
                       f"no limit cycle")
@@ -227,12 +250,13 @@ class Bifurcation:
         The runs' formulation.
     slope, intercept : float
         The least-squares line amplitude² = slope·(v − v_cr) + intercept [m²/(m/s), m²],
-        fitted over the speeds with a cycle (NaN with fewer than two: ``states`` says why).
+        fitted over the speeds with a cycle, growing or settled (not the decaying or irregular
+        ones; NaN with fewer than two: ``states`` says why).
     r_squared : float
         Coefficient of determination of that line (NaN likewise).
     states : tuple of str
         :attr:`LimitCycle.state` at each speed ("limit cycle", "growing", "decaying",
-        "at rest").
+        "at rest", "irregular").
     """
 
     flow_speed: npt.NDArray[np.float64]
@@ -367,7 +391,7 @@ def bifurcation_diagram(results: Sequence[Any], *, window: float | None = None) 
     amp = np.array([0.0 if d else c.amplitude for c, d in zip(cycles, decaying, strict=True)])
     freq = np.array([math.nan if d else c.frequency for c, d in zip(cycles, decaying, strict=True)])
     slope = intercept = r2 = math.nan
-    fit = ~decaying
+    fit = ~decaying & np.array([st != "irregular" for st in states], dtype=bool)
     if np.count_nonzero(fit) >= 2:
         x, y = vs[fit] - vcr, amp[fit] ** 2
         slope, intercept = (float(c) for c in np.polyfit(x, y, 1))

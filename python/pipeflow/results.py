@@ -78,6 +78,32 @@ AXIAL_ENERGY_LIMIT = 1e-2
 HIGH_FREQUENCY_LIMIT = 1e-3
 
 
+def divergence_remedy(scheme: str | None, dt: float) -> str:
+    """The remedy a :class:`pipeflow.DivergenceError` of a run carries as a note.
+
+    A pipe whose motion stays bounded never reaches 10 L: a divergence is the time
+    integration losing the motion (measured: a 30 % tip mass at 22 m/s, 20 elements,
+    diverges at Δt = 1 ms within 0.6 s and runs bounded at 0.25 ms; docs/theory.md).
+
+    Parameters
+    ----------
+    scheme : str or None
+        The run's ``scheme``.
+    dt : float
+        The run's time step [s].
+
+    Returns
+    -------
+    str
+        One sentence naming a smaller step (and the accurate scheme off it).
+    """
+    text = (f"the time integration lost the motion (a bounded pipe never reaches 10 L): use a smaller dt "
+            f"(dt = {dt:g} s; try {dt / 4:g} s)")
+    if scheme != "accurate":
+        text += ' or the accurate scheme (scheme="accurate")'
+    return text
+
+
 @dataclass(frozen=True)
 class Diagnostics:
     """What a run says about its own trustworthiness, from the full-rate internal state
@@ -145,7 +171,7 @@ class Diagnostics:
             return self.max_mean_stretch / self.max_inextensible_shortening
         return 0.0
 
-    def problems(self, scheme: str | None = None) -> list[str]:
+    def problems(self, scheme: str | None = None, n_elements: int | None = None) -> list[str]:
         """What makes the run untrustworthy, each with its remedy.
 
         Parameters
@@ -153,6 +179,8 @@ class Diagnostics:
         scheme : str, optional
             The run's ``scheme``; the remedy suggests the accurate scheme only to a run
             that is not on it.
+        n_elements : int, optional
+            The run's mesh; the axial warning of the accurate scheme names the refined one.
 
         Returns
         -------
@@ -165,19 +193,24 @@ class Diagnostics:
         else:
             remedy = ("use the accurate scheme (scheme=\"accurate\": generalized-α with Newton iterations) or a "
                       "smaller dt")
-        if scheme == "accurate":
-            # measured (benches/axial_matrix.py): ρ∞ = 0 lowers the ratio of every warning run
-            # of the default scheme (0.0144 → 0.0016 with a 10 % tip at 26 m/s, 10 el; 0.0568 →
-            # 0.0101 at 30 m/s, 20 el; 0.0128 → 0.0069 with a tip actuator at Q*/W = 6), a
-            # smaller dt does not (0.0128 → 0.0127; 0.047 → 0.122 with a 30 % tip at 15 m/s)
-            axial_remedy = ("damp it numerically with generalized-α at rho_inf=0 (scheme=\"custom\", "
-                            "formulation=\"consistent\", integrator=\"generalized_alpha\", rho_inf=0, iterations=4, "
-                            "corrector=\"newton\"); a smaller dt does not help")
-        else:
-            axial_remedy = remedy
         if self.axial_energy_ratio > AXIAL_ENERGY_LIMIT:
-            out.append(f"axial strain energy is {self.axial_energy_ratio:.3g} of the bending and kinetic energy "
-                       f"(limit {AXIAL_ENERGY_LIMIT:g}; physically ~1e-3): a parasitic axial oscillation; {axial_remedy}")
+            head = (f"axial strain energy is {self.axial_energy_ratio:.3g} of the bending and kinetic energy "
+                    f"(limit {AXIAL_ENERGY_LIMIT:g}; ~1e-3 on the limit cycles of this nearly inextensible pipe)")
+            if scheme == "accurate":
+                # measured (benches/axial_matrix.py, docs/theory.md): where the accurate scheme
+                # warns on 10 elements (a 10 % tip at 26 m/s: 0.0144; a tip actuator at Q*/W = 6:
+                # 0.0128) 20 elements are clean (0.0025, 0.0063) and off the 10-element response
+                # by 10-18 %; where it warns on every mesh (a 30 % tip at 15 m/s: 0.078 at 20 el,
+                # 0.070 at 40) EXUDYN's ALE-ANCF pipe stretches as much (chord strain 1.5e-2) and
+                # moves as irregularly: the stretching is physical. A smaller dt is no remedy
+                # (0.0128 → 0.0127), nor ρ∞ = 0, which hides both and picks another cycle at 15 m/s.
+                finer = f"n_elements={2 * n_elements}" if n_elements else "twice the elements"
+                out.append(f"{head}: the pipe stretches more than its cycle explains — axial motion the mesh does "
+                           f"not resolve, or real axial motion (a heavy tip far above its critical speed moves "
+                           f"irregularly and stretches strongly; see docs/theory.md); refine the mesh ({finer}): "
+                           f"if the ratio stays above the limit on the finer mesh, the stretching is physical")
+            else:
+                out.append(f"{head}: a parasitic axial oscillation; {remedy}")
         if self.high_frequency_share > HIGH_FREQUENCY_LIMIT:
             out.append(f"{self.high_frequency_share:.3g} of the response energy lies above a quarter of the sampling "
                        f"rate (limit {HIGH_FREQUENCY_LIMIT:g}): unresolved high-frequency motion; {remedy}")
@@ -278,7 +311,8 @@ class SimulationResult:
                     "non-finite or exceeded 10 L in the next")
         if status == 0:
             return "the run finished: every step taken, every corrector converged, no numerical warning"
-        problems = [] if self.diagnostics is None else self.diagnostics.problems(self.inputs.scheme)
+        problems = ([] if self.diagnostics is None
+                    else self.diagnostics.problems(self.inputs.scheme, self.inputs.pipe.n_elements))
         return "the run finished, but its numbers are not trustworthy: " + ("; ".join(problems) or "see diagnostics")
 
     # ------------------------------------------------------------------------------

@@ -52,7 +52,7 @@ from pipeflow._data import flow_speed_text
 from pipeflow._progress import progress as _progress
 from pipeflow.errors import NumericalWarning
 from pipeflow.model import Control, Pipe
-from pipeflow.results import Diagnostics, SimulationResult, Stats, _set_inputs_factory
+from pipeflow.results import Diagnostics, SimulationResult, Stats, _set_inputs_factory, divergence_remedy
 
 __all__ = ["Simulation", "Stepper", "simulate", "static_deflection", "initial_state", "n_steps_for", "run_all",
            "DEFAULT_RECORD", "RECORD_CHANNELS", "PROGRESS_THRESHOLD", "MAX_RECORD_BYTES", "error_message"]
@@ -720,14 +720,14 @@ def _result(sim: Simulation, raw: dict[str, Any], success: bool | None = None,
     stats = Stats(**raw["stats"])
     diag = Diagnostics(**raw["diagnostics"], passes_per_step=stats.solves / max(stats.steps, 1),
                        unconverged_steps=stats.unconverged)
-    if stats.unconverged:
+    if stats.unconverged and success is None:  # a failed run's error says what happened
         warnings.warn(
             f"{stats.unconverged} of {stats.steps} steps did not converge within "
             f"iterations={sim.iterations} corrector passes",
             RuntimeWarning,
             stacklevel=4,
         )
-    problems = [p for p in diag.problems(sim.scheme) if "did not converge" not in p]
+    problems = [p for p in diag.problems(sim.scheme, sim.pipe.n_elements) if "did not converge" not in p]
     if problems and success is None:
         warnings.warn(f"{sim!r}: " + "; ".join(problems), NumericalWarning, stacklevel=4)
     ok = stats.steps == sim.n_steps and not diag.problems() if success is None else success
@@ -884,6 +884,8 @@ def run_all(
     for i, (sim, raw) in enumerate(zip(sims, raws, strict=True)):
         if isinstance(raw, tuple):
             err, partial = raw
+            if isinstance(err, _core.DivergenceError):
+                err.add_note(divergence_remedy(sim.scheme, sim.dt))
             if partial is not None:
                 err.result = _result(sim, partial, success=False,  # type: ignore[attr-defined]  # DivergenceError
                                      failure=error_message(err))
