@@ -8,16 +8,18 @@ pipe (``pf.Pipe.lin_tsai_1997``) with a tip mass of 0, 10 and 30 % of (μp + μf
 standing under its weight, with Kelvin–Voigt damping (E* = 2e4 Pa·s), at speeds from just above
 its own critical speed to 30 m/s; and the 10 %-tip pipe, and the bare pipe, under the paper's
 instantaneous optimal control with a tip actuator at Q*/W = 1 … 6 (W = 1). Every case runs from
-the default 0.05 m static start at 10, 20 and 40 elements with Δt = 1 ms, and at 20 elements
-with Δt = 0.5 ms.
+the default 0.05 m static start at 10, 20 and 40 elements with the default Δt, and at 20
+elements with half of it.
 
 Per case and mesh the table prints: the tip amplitude max |w| over the last second [mm] and
-the cycle's frequency [Hz] (``pipeflow.analysis.limit_cycle``); "per" the change of the
+the cycle's frequency [Hz] (``pipeflow.analysis.limit_cycle``), at the default step
+(``pipeflow.simulation.default_dt``: 1 ms, 0.25 ms with a tip mass); "per" the change of the
 amplitude from the second-to-last to the last second [%] (periodic: ≤ 0.2 %); "mesh" the
-change from n to 2n elements [%]; "Δt" the change from Δt = 1 ms to 0.5 ms at 20 elements
-[%]; the diagnostics' axial energy ratio; the largest chord strain over the last 2 s; the
+change from n to 2n elements [%]; "Δt" the change from the default Δt to half of it at 20
+elements [%]; the diagnostics' axial energy ratio; the largest chord strain over the last 2 s; the
 ``limit_cycle`` state; whether the run raised a ``pipeflow.NumericalWarning``; and a verdict:
-"clean" (periodic, a limit cycle, no warning), "10 el unresolved" (the 10-element run warns and
+"clean" (periodic, a limit cycle, no warning, the Δt change within the 20 → 40-element one
+or 0.2 %), "10 el unresolved" (the 10-element run warns and
 the 20-element one is clean: the warning's remedy), or "no periodic reference" (EXUDYN's
 response is irregular too, or runs away, or its solver stops). Controlled runs decay to rest or
 settle: their amplitude is max |w| over the last second, and no frequency or periodicity is given.
@@ -38,19 +40,22 @@ from dataclasses import dataclass, field
 import numpy as np
 import pipeflow as pf
 from pipeflow.analysis import limit_cycle
+from pipeflow.simulation import default_dt
 
-#: EXUDYN 1.13.6 (ALE-ANCF cable, settings in tests/test_default_scheme_matrix.py's EXUDYN):
-#: (tip share, v) → (amplitude [m], frequency [Hz]) at its finest mesh (32, 16 elements)
-EXUDYN = {(0.1, 19.5): (0.10409, 12.972), (0.1, 26.0): (0.20876, 12.305), (0.0, 30.0): (0.19530, 14.992),
-          (0.3, 10.0): (0.13011, 4.572), (0.3, 12.0): (0.21532, 4.392), (0.3, 8.8): (0.04922, 5.043)}
-#: … and where EXUDYN's response is not periodic or runs away (same settings; the last second,
-#: the second before, the largest axial strain over the last 2 s: arc length over reference length)
+#: EXUDYN 1.13.6 (ALE-ANCF cable, settings in tests/test_default_scheme_matrix.py's EXUDYN; Δt from
+#: 0.125 ms with a tip mass, 1 ms without): (tip share, v) → (amplitude [m], frequency [Hz]) at
+#: its finest mesh (32 or 16 elements)
+EXUDYN = {(0.1, 19.5): (0.10408, 12.978), (0.0, 30.0): (0.19530, 14.992), (0.3, 10.0): (0.13008, 4.573),
+          (0.3, 12.0): (0.21527, 4.393), (0.3, 8.8): (0.04922, 5.043)}
+#: … and where EXUDYN has no converged periodic answer: irregular, not mesh-converged, runs away
+#: or stops (the last second, the second before, the largest axial strain over the last 2 s)
 EXUDYN_IRREGULAR = {
-    (0.3, 15.0): "irregular: 102.43 mm after 148.25 mm, 12.9 Hz, strain 9.1e-3 (16 el); 185.46 after 209.46 mm, "
-                 "9.1 Hz, 7.4e-3 (32 el)",
-    (0.3, 22.0): "runs away: strain 29.5, 412 Hz (16 el, 3 s)",
-    (0.3, 30.0): "its solver stops (16 el)",
-    (0.1, 30.0): "runs away: strain 20.7 (8 el, 4 s), 23 (16 el, 3 s)",
+    (0.1, 26.0): "not mesh-converged near the axial resonance: 228.95 mm (16 el), 221.07 mm (32 el) at 0.125 ms "
+                 "(208.6 mm at 1 ms)",
+    (0.3, 15.0): "no converged cycle: 102-244 mm, 4.5-12.9 Hz over 16/32 el and 1/0.125 ms, strain 7e-3-1.1e-2",
+    (0.3, 22.0): "runs away at 1 ms: strain 29.5, 412 Hz (16 el, 3 s)",
+    (0.3, 30.0): "its solver stops (16 el, 1 ms)",
+    (0.1, 30.0): "runs away at 1 ms: strain 20.7 (8 el, 4 s), 23 (16 el, 3 s)",
 }
 
 
@@ -193,17 +198,22 @@ def main() -> None:
             for v in c.speeds:
                 res = {}
                 duration = c.durations.get(v, args.duration)
-                for n, dt in ((10, 1e-3), (20, 1e-3), (40, 1e-3), (20, 5e-4)):
+                dt0 = default_dt(pipe(10, c.tip, **c.pipe_kw))
+                for n, dt in ((10, dt0), (20, dt0), (40, dt0), (20, dt0 / 2)):
                     p = pipe(n, c.tip, **c.pipe_kw)
                     r, warned = run(p, v, duration, dt, c.sim_kw, record=("tip", "displacement"))
                     res[n, dt] = (None if r is None else measure(r, c.controlled), warned,
                                   None if r is None else r.diagnostics.axial_energy_ratio,
                                   None if r is None else chord_strain(r, p))
+                # converged in Δt: the 20-element change at Δt/2 within the 20 → 40 change (or 0.2 %)
+                a20, a40, ah = (res[k][0] for k in ((20, dt0), (40, dt0), (20, dt0 / 2)))
+                dt_ok = None not in (a20, a40, ah) and abs(ah[0] / a20[0] - 1) <= max(abs(a40[0] / a20[0] - 1), 2e-3)
                 for n in (10, 20, 40):
-                    m, warned, ratio, strain = res[n, 1e-3]
-                    clean = m is not None and not warned and (c.controlled or (m[2] <= 0.2 and m[3] == "limit cycle"))
-                    m20 = res[20, 1e-3]
-                    finer_clean = (m20[0] is not None and not m20[1]
+                    m, warned, ratio, strain = res[n, dt0]
+                    clean = (m is not None and not warned and dt_ok
+                             and (c.controlled or (m[2] <= 0.2 and m[3] == "limit cycle")))
+                    m20 = res[20, dt0]
+                    finer_clean = (m20[0] is not None and not m20[1] and dt_ok
                                    and (c.controlled or (m20[0][2] <= 0.2 and m20[0][3] == "limit cycle")))
                     ref_irregular = (c.tip, v) in EXUDYN_IRREGULAR and not c.pipe_kw and not c.controlled
                     if clean:
@@ -213,6 +223,8 @@ def main() -> None:
                     elif ref_irregular:
                         verdict = "no periodic reference" + (" (diverges; its note: a smaller dt)" if m is None
                                                             else " (warns)" if warned else "")
+                    elif not dt_ok and m is not None and not warned:
+                        verdict = "FAIL: not converged in dt"
                     else:
                         verdict = "FAIL"
                     tally[verdict.split(" (")[0]] = tally.get(verdict.split(" (")[0], 0) + 1
@@ -220,9 +232,9 @@ def main() -> None:
                         print(f"{c.label:30s} {v:5.1f} {n:3d}   diverged{'':74s}{verdict}  EXUDYN {EXUDYN_IRREGULAR[c.tip, v]}"
                               if ref_irregular else f"{c.label:30s} {v:5.1f} {n:3d}   diverged{'':74s}{verdict}")
                         continue
-                    nxt = res.get((2 * n, 1e-3), (None,))[0]
+                    nxt = res.get((2 * n, dt0), (None,))[0]
                     mesh = f"{100 * abs(nxt[0] / m[0] - 1):7.2f}" if nxt else " " * 7
-                    half = res[20, 5e-4][0]
+                    half = res[20, dt0 / 2][0]
                     dtc = f"{100 * abs(half[0] / m[0] - 1):6.2f}" if (n == 20 and half) else " " * 6
                     ref = ""
                     if (c.tip, v) in EXUDYN and not c.pipe_kw and not c.controlled:

@@ -5,13 +5,18 @@
 Cases: the paper's pipe, ``pf.Pipe.lin_tsai_1997()`` (horizontal, no gravity: "plain"), the
 same standing under gravity (``orientation="standing"``, g = 9.81 m/s²: "standing") and with a
 tip mass of 10 % of (μp + μf)L ("tip_mass"), each at 22, 24 and 26 m/s, 5 s from the default
-0.05 m static start, the default (accurate) scheme, the limit cycle over the last 1 s
+0.05 m static start (10 s for the tip mass: ``DURATIONS``; a case row then carries its
+``duration``), the default (accurate) scheme, the limit cycle over the last 1 s
 (``pipeflow.analysis.limit_cycle``: max |tip w| and the upward mean-crossing frequency).
 
 Each reference is the run at 160 elements, Δt = 0.125 ms; the run at 80 elements,
 Δt = 0.25 ms is written too (their difference is the reference's own uncertainty). A case is
-written only if it is periodic: the 160-element amplitude over 3–4 s and 4–5 s agree to 1e-4
-(relative). Every case's settings are written with its numbers. About a minute per case
+written only if it is periodic: the 160-element amplitudes over the last two seconds agree to 1e-4
+(relative), and the 80-element check agrees with it to 2e-4 (``AGREE``). Every case's
+settings are written with its numbers. With a 10 % tip the 22 m/s cycle drifts with Δt at
+the 1e-3 level (the tip's axial modes enter as the step resolves them: 156.86, 156.70, 156.64,
+156.48, 156.32 mm at 1, 0.5, 0.25, 0.125, 0.0625 ms on 40 elements) and the 26 m/s one sits on
+the first axial mode's resonance (not periodic): only 24 m/s is written. About a minute per case
 family on one core.
 """
 
@@ -31,8 +36,12 @@ from pipeflow.analysis import limit_cycle
 
 SPEEDS = (22.0, 24.0, 26.0)
 DURATION, WINDOW = 5.0, 1.0
+#: Run lengths [s] other than DURATION, per case family (a 10 % tip settles more slowly)
+DURATIONS = {"tip_mass": 10.0}
 LEVELS = ((80, 2.5e-4), (160, 1.25e-4))
 PERIODIC = 1e-4
+#: … and only if the check level's amplitude agrees with the reference's to this (relative)
+AGREE = 2e-4
 
 
 def pipes() -> dict[str, tuple[pf.Pipe, dict[str, float | str]]]:
@@ -59,22 +68,25 @@ def main(argv: list[str] | None = None) -> int:
                      "window": WINDOW, "scheme": "accurate (default)", "start": "default static 0.05 m",
                      "reference": {"n_elements": LEVELS[1][0], "dt": LEVELS[1][1]},
                      "check": {"n_elements": LEVELS[0][0], "dt": LEVELS[0][1]},
-                     "periodic": f"160-element amplitude over 3-4 s and 4-5 s within {PERIODIC:g}"},
+                     "periodic": f"160-element amplitude over the last two seconds within {PERIODIC:g}"},
         "cases": [],
     }
     cases: list[dict[str, object]] = []
     for name in args.cases.split(","):
         pipe, changes = table[name]
         for v in SPEEDS:
+            duration = DURATIONS.get(name, DURATION)
             row: dict[str, object] = {"case": name, "pipe_changes": changes, "flow_speed": v}
+            if duration != DURATION:
+                row["duration"] = duration
             periodic = True
             for n, dt in LEVELS:
                 t0 = time.perf_counter()
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore", pf.NumericalWarning)
-                    r = pf.Simulation(pipe.replace(n_elements=n), v, DURATION, dt=dt, record=("tip",)).run()
+                    r = pf.Simulation(pipe.replace(n_elements=n), v, duration, dt=dt, record=("tip",)).run()
                 lc = limit_cycle(r, window=WINDOW)
-                sel = (r.t >= DURATION - 2 * WINDOW) & (r.t < DURATION - WINDOW)
+                sel = (r.t >= duration - 2 * WINDOW) & (r.t < duration - WINDOW)
                 earlier = float(np.max(np.abs(r.tip_displacement[sel])))
                 drift = (lc.amplitude - earlier) / lc.amplitude
                 key = "reference" if n == LEVELS[1][0] else "check"
@@ -84,10 +96,16 @@ def main(argv: list[str] | None = None) -> int:
                     periodic = abs(drift) < PERIODIC
                 print(f"{name} {v:g} m/s {n} el dt={dt:g}: A = {lc.amplitude:.7f} m, f = {lc.frequency:.6f} Hz, "
                       f"drift {drift:+.1e}", flush=True)
-            if periodic:
+            ref, chk = row["reference"], row["check"]
+            agree = abs(chk["amplitude"] / ref["amplitude"] - 1) <= AGREE  # type: ignore[index]
+            if periodic and agree:
                 cases.append(row)
-            else:
+            elif not periodic:
                 print(f"{name} {v:g} m/s: not periodic, not written", flush=True)
+            else:
+                print(f"{name} {v:g} m/s: the {LEVELS[0][0]}- and {LEVELS[1][0]}-element amplitudes differ by "
+                      f"{abs(chk['amplitude'] / ref['amplitude'] - 1):.1e} (more than {AGREE:g}): not converged, "
+                      f"not written", flush=True)  # type: ignore[index]
     out["cases"] = cases
     atomic_write_text(args.out, json.dumps(out, indent=1) + "\n")
     print(f"wrote {len(cases)} cases to {args.out}")

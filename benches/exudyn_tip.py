@@ -8,7 +8,7 @@ The model of benches/vs_exudyn.py (ALECable2D elements sharing one ALE coordinat
 movingMassFactor μf/(μp + μf), root clamped) with a MassPoint2D of TIP_SHARE (μp + μf)L on the
 tip node; released at rest from the static shape under the transverse tip force that gives
 tip w = 0.05 m (secant); generalized-α at RHO_INF, full Newton 1e-8/1e-10, adaptive step from DT.
-Prints the amplitude max |tip w| and the frequency over the last second, the amplitude of
+Prints the amplitude max |tip w|, the frequency and ``limit_cycle``'s state over the last second, the amplitude of
 the second before, and the largest axial strain |ε| of any element over the last two seconds
 (arc length over reference length, ``arc_strain``).
 """
@@ -148,7 +148,7 @@ def main() -> None:
     lc = limit_cycle(SimpleNamespace(t=t, tip_displacement=w), window=1.0)
     prev = np.abs(w[(t > duration - 2.0) & (t <= duration - 1.0)]).max()
     print(f"EXUDYN tip {tip_share:g} (mu_p + mu_f) L, v = {v:g} m/s, {int(n)} elements, dt = {dt:g} s, rho_inf = {rho:g}: "
-          f"{lc.amplitude * 1e3:.2f} mm, {lc.frequency:.3f} Hz (the second before: {prev * 1e3:.2f} mm); "
+          f"{lc.amplitude * 1e3:.2f} mm, {lc.frequency:.3f} Hz, {lc.state} (the second before: {prev * 1e3:.2f} mm); "
           f"largest axial strain over the last 2 s {np.abs(strain[late]).max():.2e}; CPU {time.process_time() - t0:.0f} s")
 
 

@@ -60,7 +60,7 @@ TIME_BUDGETS: dict[str, float] = {
     "tests/test_design.py": 25,  # LQR, LQG, placement (10 + 15 linear cases, 10 runs of 0.9 s), H2, the comparison at 22 m/s
     "tests/test_reduced.py": 30,  # reduced against dense designs (30 elements), convergence in m, 100/400-element loops
     "tests/test_convergence.py": 10,
-    "tests/test_default_scheme_matrix.py": 20,  # the model-option matrix of the default scheme (~8 s), the remedies
+    "tests/test_default_scheme_matrix.py": 45,  # the model-option matrix (tip masses at the 0.25-ms default step), the remedies
     "tests/test_error_estimates.py": 30,  # converge from 10 elements on six limit cycles against the references
     "tests/test_plots_spectral.py": 10,
     "tests/test_figures.py": 15,  # every figure of the reproduction drawn and inspected

@@ -26,39 +26,39 @@ from pipeflow.results import AXIAL_ENERGY_LIMIT
 #: horizontal, undamped), the tip mass a MassPoint2D on the tip node, root clamped (x, y and the
 #: slope's y), released at rest from the static shape under the transverse tip force that gives
 #: tip w = 0.05 m; generalized-α ρ∞ = 0.9, full Newton (tolerances 1e-8 / 1e-10), adaptive step
-#: from Δt = 1 ms, EigenSparse, 8 s. Measured: max |tip w| [m] and the frequency [Hz] from the
-#: upward crossings, over the last second (the second before agrees to 0.01 %). The model is
-#: benches/vs_exudyn.py's with the point mass added. Key: (tip mass / ((μp + μf)L), v [m/s]);
-#: value: {elements: (amplitude, frequency)}. The issue that asked for them quoted 0.104 m and
-#: 13.0 Hz at 16 and 32 elements for the first.
+#: from Δt = 0.125 ms with a tip mass (1 ms without: that cycle changes by under 0.05 % at
+#: 0.125 ms in pipeflow), EigenSparse, 8 s (`python benches/exudyn_tip.py TIP V N 8 DT 0.9`).
+#: Measured: max |tip w| [m] and the frequency [Hz] from the upward crossings, over the last
+#: second (the second before agrees to 0.04 %). The model is benches/vs_exudyn.py's with the
+#: point mass added. Key: (tip mass / ((μp + μf)L), v [m/s]); value: {elements: (amplitude,
+#: frequency)}. The issue that asked for them quoted 0.104 m and 13.0 Hz at 16 and 32 elements
+#: for the first.
 EXUDYN = {
-    (0.1, 19.5): {16: (0.10397, 12.976), 32: (0.10409, 12.972)},
-    (0.1, 26.0): {16: (0.20855, 12.314), 32: (0.20876, 12.305)},
+    (0.1, 19.5): {16: (0.10392, 12.980), 32: (0.10408, 12.978)},
     (0.0, 30.0): {16: (0.19606, 14.955), 32: (0.19530, 14.992)},
-    (0.3, 10.0): {16: (0.13011, 4.572)},
-    (0.3, 12.0): {16: (0.21529, 4.392), 32: (0.21532, 4.392)},
-    (0.3, 8.8): {16: (0.04922, 5.043)},  # 40 s: the cycle just above v_cr = 8.49 m/s settles slowly
+    (0.3, 10.0): {16: (0.13008, 4.573)},
+    (0.3, 12.0): {16: (0.21527, 4.393)},
+    (0.3, 8.8): {16: (0.04922, 5.043)},  # 40 s, Δt = 1 ms: the cycle just above v_cr = 8.49 m/s settles slowly
 }
 #: EXUDYN's largest axial strain |ε| of any element over the last 2 s (arc length of the cubic
 #: ANCF element over its reference length, − 1; benches/exudyn_tip.py) at its finest mesh:
 #: (tip share, v) → (elements, strain).
-EXUDYN_STRAIN = {(0.1, 19.5): (32, 8.40e-4), (0.1, 26.0): (32, 1.15e-3), (0.0, 30.0): (32, 6.47e-4),
-                 (0.3, 10.0): (16, 2.67e-4), (0.3, 12.0): (16, 4.35e-4), (0.3, 8.8): (16, 6.24e-5)}
+EXUDYN_STRAIN = {(0.1, 19.5): (32, 8.10e-4), (0.0, 30.0): (32, 6.47e-4), (0.3, 10.0): (16, 2.67e-4),
+                 (0.3, 12.0): (16, 4.36e-4), (0.3, 8.8): (16, 6.24e-5)}
 #: Run lengths [s] other than 8 s (the same for EXUDYN's run).
 DURATION = {(0.3, 8.8): 40.0}
-#: Where EXUDYN's response (same settings) is not periodic: (tip share, v) → {elements: (max |tip w|
+#: EXUDYN (settings above) for a 30 % tip at 15 m/s (1.8 v_cr), 8 s: {(elements, Δt [s]): (max |tip w|
 #: over the last second [m], over the second before [m], upward-crossing frequency of the last
 #: second [Hz], largest axial strain |ε| of any element over the last 2 s: arc length of the
-#: cubic ANCF element over its reference length, − 1)}. Beyond these EXUDYN's axial motion runs
-#: away (a 30 % tip at 22 m/s: strain 29.5 at 16 elements within 3 s; a 10 % tip at 30 m/s: 20.7
-#: and 23 at 8 and 16 elements) or its solver stops (a 30 % tip at 30 m/s), so no reference exists
-#: there (docs/theory.md).
-EXUDYN_IRREGULAR = {
-    (0.3, 15.0): {16: (0.10243, 0.14825, 12.909, 9.10e-3), 32: (0.18546, 0.20946, 9.094, 7.37e-3)},
+#: cubic ANCF element over its reference length, − 1)}. Beyond it EXUDYN's axial motion runs
+#: away at Δt = 1 ms (a 30 % tip at 22 m/s: strain 29.5 at 16 elements within 3 s; a 10 % tip at
+#: 30 m/s: 20.7 and 23 at 8 and 16 elements) or its solver stops (a 30 % tip at 30 m/s), so no
+#: reference exists there (docs/theory.md).
+EXUDYN_STRETCHING = {
+    (16, 1e-3): (0.10243, 0.14825, 12.909, 9.10e-3),
+    (32, 1e-3): (0.18546, 0.20946, 9.094, 7.37e-3),
+    (16, 1.25e-4): (0.24360, 0.24519, 4.530, 1.11e-2),
 }
-#: EXUDYN's largest axial strain over the last 2 s of the periodic 30 %-tip cycle at 12 m/s
-#: (16 elements, as above).
-EXUDYN_STRAIN_12 = 4.35e-4
 
 
 def pipe(n: int, tip: float = 0.0, **kw) -> pf.Pipe:
@@ -75,7 +75,7 @@ def chord_strain(r, p: pf.Pipe) -> float:
     return float(np.abs(np.hypot(l + d[:, 1:, 0] - d[:, :-1, 0], d[:, 1:, 1] - d[:, :-1, 1]) / l - 1).max())
 
 
-def cycle(p: pf.Pipe, v: float, duration: float = 8.0, dt: float = 1e-3, record=("tip",), **kw):
+def cycle(p: pf.Pipe, v: float, duration: float = 8.0, dt: float | None = None, record=("tip",), **kw):
     """(amplitude over the last second, frequency, amplitude over the second before, result)."""
     r = pf.simulate(p, v, duration, dt=dt, record=record, progress=False, **kw)
     lc = limit_cycle(r, window=1.0)
@@ -110,10 +110,12 @@ def test_heavy_tip_cycle_matches_exudyn_without_a_warning(tip, v):
 
 
 def test_heavy_tip_cycle_is_converged_in_dt_within_the_mesh_error():
-    """10 % tip, 19.5 m/s, 20 elements: halving Δt changes the amplitude by less than doubling
-    the elements does (0.12 % against 0.39 %), and the 20-element cycle is within 1 % of EXUDYN's."""
-    amp, *_ = cycle(pipe(20, 0.1), 19.5)
-    half, *_ = cycle(pipe(20, 0.1), 19.5, dt=5e-4)
+    """10 % tip, 19.5 m/s, 20 elements at the default step (0.25 ms with a tip mass): halving Δt
+    changes the amplitude by less than doubling the elements does, and the 20-element cycle is
+    within 1 % of EXUDYN's."""
+    p = pipe(20, 0.1)
+    amp, *_ = cycle(p, 19.5)
+    half, *_ = cycle(p, 19.5, dt=pf.Simulation(p, 19.5, 8.0).dt / 2)
     finer, *_ = cycle(pipe(40, 0.1), 19.5)
     assert abs(half - amp) <= abs(finer - amp)
     assert amp == pytest.approx(EXUDYN[0.1, 19.5][32][0], rel=1e-2)
@@ -172,27 +174,22 @@ def test_tip_actuator_at_the_papers_weights_runs_without_a_warning(q):
 # -- the warnings' remedies ------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("tip, v, control", [(0.1, 26.0, None), (0.0, 22.0, 6.0)])
-def test_the_axial_warnings_remedy_on_the_default_scheme_lowers_the_axial_energy(tip, v, control):
-    """A default-scheme run on 10 elements that warns of strong stretching (a 10 % tip at
-    26 m/s; a tip actuator at Q*/W = 6) names the refined mesh as the remedy: the same run on
-    20 elements has a lower axial energy ratio, below the limit, and at 26 m/s its cycle is
-    EXUDYN's (208.55 mm at 16 elements) within 0.5 %, where the 10-element one is not."""
-    kw = dict(record=("tip",), progress=False)
-    duration = 8.0 if control is None else 3.0
-    if control:
-        kw["control"] = pf.Control(actuators=(1.0,), q_over_w=control)
+def test_the_axial_warnings_remedy_on_the_default_scheme_lowers_the_axial_energy():
+    """A default-scheme run on 10 elements that warns of strong stretching (a tip actuator at
+    Q*/W = 6, 22 m/s; its response 12-18 % off the 20-element one) names the refined mesh as
+    the remedy: the same run on 20 elements has a lower axial energy ratio, below the limit,
+    and its response is within 5 % of the 40-element one."""
+    kw = dict(record=("tip",), progress=False, control=pf.Control(actuators=(1.0,), q_over_w=6.0))
     with pytest.warns(pf.NumericalWarning, match="refine the mesh") as caught:
-        r = pf.simulate(pipe(10, tip), v, duration, **kw)
+        r = pf.simulate(pipe(10), 22.0, 3.0, **kw)
     assert "n_elements=20" in str(caught[0].message)
-    fixed = pf.simulate(pipe(20, tip), v, duration, **kw)
+    fixed = pf.simulate(pipe(20), 22.0, 3.0, **kw)
+    finer = pf.simulate(pipe(40), 22.0, 3.0, **kw)
     print(f"\n[remedy] ratio {r.diagnostics.axial_energy_ratio:.4f} -> {fixed.diagnostics.axial_energy_ratio:.4f}")
     assert fixed.diagnostics.axial_energy_ratio < r.diagnostics.axial_energy_ratio
     assert fixed.diagnostics.axial_energy_ratio < AXIAL_ENERGY_LIMIT
-    if control is None:
-        ref = EXUDYN[tip, v][16][0]
-        assert limit_cycle(fixed, window=1.0).amplitude == pytest.approx(ref, rel=5e-3)
-        assert abs(limit_cycle(r, window=1.0).amplitude / ref - 1) > 5e-2
+    w10, w20, w40 = (np.abs(x.tip_displacement[x.t > 2.0]).max() for x in (r, fixed, finer))
+    assert abs(w20 / w40 - 1) < 5e-2 < abs(w10 / w40 - 1)
 
 
 def test_the_axial_warnings_remedy_on_the_paper_scheme_lowers_the_axial_energy():
@@ -240,39 +237,40 @@ def test_the_high_frequency_warnings_remedy_lowers_the_high_frequency_share():
     assert fixed.diagnostics.high_frequency_share < HIGH_FREQUENCY_LIMIT
 
 
-def test_a_heavy_tip_far_above_its_critical_speed_moves_irregularly_and_stretches_as_exudyns_does():
-    """A 30 % tip at 15 m/s (1.8 v_cr): EXUDYN's response is not periodic (its last two seconds
-    differ by 31 % and 12 % at 16 and 32 elements) and stretches 17-21 times as much as its
-    periodic cycle at 12 m/s. The default scheme says the same: ``limit_cycle`` calls the
-    response irregular at 20 and 40 elements, its largest axial strain is more than 10 times
-    EXUDYN's at 12 m/s, and the run warns that the pipe stretches more than its cycle explains;
-    the warning's own test (refine the mesh) keeps the ratio above the limit on 40 elements,
-    which the warning reads as physical."""
-    ref = EXUDYN_IRREGULAR[0.3, 15.0]
-    assert all(abs(last / prev - 1) > 0.1 and strain > 10 * EXUDYN_STRAIN_12 for last, prev, _, strain in ref.values())
+def test_a_heavy_tip_far_above_its_critical_speed_stretches_strongly_with_no_converged_cycle_in_exudyn_either():
+    """A 30 % tip at 15 m/s (1.8 v_cr): EXUDYN has no converged cycle (102-244 mm, 4.5-12.9 Hz
+    over its meshes and steps, irregular at 1 ms) and stretches more than 10 times as much as its
+    periodic cycle at 12 m/s (axial strain 7e-3 to 1.1e-2 against 4.4e-4). The default scheme
+    says the same: its response is no limit cycle at 20 and 40 elements, its largest axial strain
+    is more than 10 times EXUDYN's at 12 m/s, and the run warns that the pipe stretches more than
+    its cycle explains; the warning's own test (refine the mesh) keeps the ratio above the limit
+    on 40 elements, which the warning reads as physical."""
+    ref = EXUDYN_STRETCHING
+    amps = [a for a, *_ in ref.values()]
+    assert max(amps) / min(amps) > 2.0
+    assert all(strain > 10 * EXUDYN_STRAIN[0.3, 12.0][1] for *_, strain in ref.values())
     for n in (20, 40):
         p = pipe(n, 0.3)
         with pytest.warns(pf.NumericalWarning, match="refine the mesh"):
             r = pf.simulate(p, 15.0, 8.0, record=("tip", "displacement"), progress=False)
         lc = limit_cycle(r, window=1.0)
-        l = p.length / n
-        d = r.displacement[r.t > 6.0]
-        strain = np.abs(np.hypot(l + d[:, 1:, 0] - d[:, :-1, 0], d[:, 1:, 1] - d[:, :-1, 1]) / l - 1).max()
+        strain = chord_strain(r, p)
         print(f"\n[30 % tip, 15 m/s, {n} el] {lc.state}, {lc.amplitude * 1e3:.1f} mm, strain {strain:.2e}, "
               f"ratio {r.diagnostics.axial_energy_ratio:.3f}")
-        assert lc.state == "irregular"
-        assert strain > 10 * EXUDYN_STRAIN_12
+        assert lc.state != "limit cycle"
+        assert strain > 10 * EXUDYN_STRAIN[0.3, 12.0][1]
         assert r.diagnostics.axial_energy_ratio > AXIAL_ENERGY_LIMIT
 
 
 def test_a_divergence_names_a_smaller_dt_and_the_smaller_dt_runs_through():
-    """A 30 % tip at 22 m/s (2.6 v_cr), 20 elements: at Δt = 1 ms the default scheme loses the
-    motion within 0.6 s (the state passes 10 L) and the error's note names a smaller dt
-    (1/4); at Δt = 0.25 ms the same 2 s run stays bounded (|tip| < L). (EXUDYN's axial motion
+    """A 30 % tip at 22 m/s (2.6 v_cr), 20 elements: at Δt = 1 ms (explicit; the default with a tip
+    mass is 0.25 ms) the accurate scheme loses the motion within 0.6 s (the state passes 10 L)
+    and the error's note names a smaller dt (1/4); at Δt = 0.25 ms the same 2 s run stays
+    bounded (|tip| < L). (EXUDYN's axial motion
     runs away at this case: no reference says what the bounded motion should be.)"""
     p = pipe(20, 0.3)
     with pytest.raises(pf.DivergenceError) as caught:
-        pf.simulate(p, 22.0, 2.0, record=("tip",), progress=False)
+        pf.simulate(p, 22.0, 2.0, dt=1e-3, record=("tip",), progress=False)
     notes = " ".join(getattr(caught.value, "__notes__", []))
     assert "use a smaller dt" in notes and "0.00025" in notes
     with warnings.catch_warnings():
@@ -280,3 +278,24 @@ def test_a_divergence_names_a_smaller_dt_and_the_smaller_dt_runs_through():
         r = pf.simulate(p, 22.0, 2.0, dt=2.5e-4, record=("tip",), progress=False)
     assert r.stats.steps == r.inputs.n_steps
     assert np.abs(r.tip[:, :2]).max() < p.length  # (u, w) of the tip
+
+
+#: EXUDYN (settings above) near the first axial mode's resonance, a 10 % tip at 26 m/s, 8 s:
+#: {(elements, Δt [s]): max |tip w| over the last second [m]}. At Δt = 1 ms the step detunes the
+#: axial mode (the integrator's frequency error there is 7-9 %) and the cycle is 9-10 % smaller.
+EXUDYN_RESONANCE = {(16, 1.25e-4): 0.22895, (32, 1.25e-4): 0.22107, (16, 1e-3): 0.20855, (32, 1e-3): 0.20876}
+
+
+def test_near_the_axial_resonance_the_default_step_follows_exudyns_converged_step():
+    """A 10 % tip at 26 m/s: EXUDYN at Δt = 0.125 ms gives 228.95 and 221.07 mm at 16 and 32
+    elements, 9.8 % and 5.9 % above its own 1-ms cycles: a 1-ms step misses the resonance of
+    the first axial mode with the cycle's harmonics. The default step (0.25 ms with a tip
+    mass) has it: 20 and 40 elements within 2 % of EXUDYN's 16 and 32 elements at its fine
+    step, while an explicit 1-ms step gives the detuned cycle (within 0.5 % of EXUDYN's)."""
+    fine = {n: cycle(pipe(n, 0.1), 26.0)[0] for n in (20, 40)}
+    coarse = cycle(pipe(20, 0.1), 26.0, dt=1e-3)[0]
+    print(f"\n[10 % tip, 26 m/s] default step: {fine[20] * 1e3:.2f} / {fine[40] * 1e3:.2f} mm at 20 / 40 el; "
+          f"1 ms: {coarse * 1e3:.2f} mm at 20 el")
+    assert fine[20] == pytest.approx(EXUDYN_RESONANCE[16, 1.25e-4], rel=2e-2)
+    assert fine[40] == pytest.approx(EXUDYN_RESONANCE[32, 1.25e-4], rel=2e-2)
+    assert coarse == pytest.approx(EXUDYN_RESONANCE[32, 1e-3], rel=5e-3)

@@ -32,7 +32,7 @@ RTOL = 1e-3
 
 def simulation(case: dict, n_elements: int) -> pf.Simulation:
     pipe = pf.Pipe.lin_tsai_1997(n_elements=n_elements).replace(**case["pipe_changes"])
-    return pf.Simulation(pipe, case["flow_speed"], DURATION)
+    return pf.Simulation(pipe, case["flow_speed"], case.get("duration", DURATION))
 
 
 @pytest.fixture(scope="module")
@@ -115,3 +115,21 @@ def test_converge_bad_input():
         pf.converge(sim, 0.0)
     with pytest.raises(ValueError, match="max_refinements"):
         pf.converge(sim, 1e-3, max_refinements=-1)
+
+
+def test_a_level_whose_response_is_irregular_gives_no_cycle_metric():
+    """A level that does not settle on a cycle (two incommensurate tones: ``limit_cycle`` calls
+    it irregular) is not compared: its amplitude and frequency raise, with the level and the
+    reason, so the metric has no estimate and ``converge`` cannot meet a tolerance on it."""
+    from types import SimpleNamespace
+
+    import numpy as np
+    from pipeflow.convergence import _amplitude, _frequency
+
+    t = np.arange(0, 5.0 + 1e-12, 1e-3)
+    w = 0.05 * np.sin(2 * np.pi * 10.0 * t) + 0.02 * np.sin(2 * np.pi * 10.0 * (np.sqrt(5) - 1) * t)
+    res = SimpleNamespace(t=t, tip_displacement=w,
+                          inputs=SimpleNamespace(pipe=SimpleNamespace(n_elements=20), dt=1e-3))
+    for fn in (_amplitude, _frequency):
+        with pytest.raises(ValueError, match="20 elements, dt = 0.001 s: the cycle peaks do not repeat"):
+            fn(res, 1.0)

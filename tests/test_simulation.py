@@ -220,3 +220,32 @@ def test_ctrl_c_stops_a_long_run_promptly():
     assert elapsed < 2.0, elapsed
     assert p.returncode == 0
     assert math.isfinite(float(out.split()[1]))
+
+
+def test_the_default_step_resolves_the_first_axial_mode_of_a_pipe_with_a_tip_mass():
+    """Without a tip mass the default step is the paper's 1 ms; with one it is the largest
+    1 ms/k with ω₁ Δt ≤ 0.25, ω₁ the fixed-free rod's first axial frequency with the tip mass,
+    which equals the root of βL tan βL = μL/M solved here by SciPy (and π/2 √(EA/μ)/L without a
+    mass) and the first axial eigenvalue of the assembled model at rest; an explicit dt and the
+    paper's scheme keep theirs."""
+    from scipy.optimize import brentq
+
+    from pipeflow.simulation import AXIAL_OMEGA_DT, default_dt, first_axial_frequency
+
+    p = pf.Pipe.lin_tsai_1997(n_elements=40)
+    mu = p.pipe_mass_per_length + p.fluid_mass_per_length
+    speed = np.sqrt(p.axial_stiffness / mu)
+    assert first_axial_frequency(p) == pytest.approx(0.5 * np.pi * speed / p.length, rel=1e-12)
+    assert pf.Simulation(p, 22.0, 1.0).dt == 1e-3
+    for share in (0.02, 0.1, 0.3, 3.0):
+        q = p.replace(tip_mass=share * mu * p.length)
+        beta_l = brentq(lambda x, r=1.0 / share: x * np.tan(x) - r, 1e-9, 0.5 * np.pi - 1e-12, xtol=1e-15)
+        omega = first_axial_frequency(q)
+        assert omega == pytest.approx(beta_l * speed / p.length, rel=1e-10)
+        modes = pf.modes(q, 0.0)
+        axial = np.abs(np.asarray(modes.eigenvalues)[np.asarray(modes.is_axial)].imag)
+        assert omega == pytest.approx(axial.min(), rel=1e-3)  # 40 linear elements: 4e-5 at 10 %
+        dt = pf.Simulation(q, 22.0, 1.0).dt
+        assert dt == default_dt(q) and omega * dt <= AXIAL_OMEGA_DT < omega * 2 * dt
+        assert pf.Simulation(q, 22.0, 1.0, dt=1e-3).dt == 1e-3
+        assert pf.Simulation(q, 22.0, 1.0, scheme="paper").dt == 1e-3

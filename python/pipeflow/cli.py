@@ -134,7 +134,8 @@ def _parser() -> argparse.ArgumentParser:
 
     num = sim.add_argument_group("numerics", "Time step and scheme (defaults from pipeflow.Simulation).")
     num.add_argument("--dt", type=_finite_float, default=None, metavar="S",
-                     help=f"time step [s] (default {_sim_default('dt'):g})")
+                     help="time step [s] (default: pipeflow.simulation.default_dt, the paper's 1 ms, "
+                          "or a step that resolves the first axial mode with a tip mass)")
     num.add_argument("--scheme", default=None, choices=(*SCHEMES, "custom"),
                      help=f"numerical scheme (default {_sim_default('scheme')}; \"custom\" to set the options below)")
     num.add_argument("--formulation", default=None, choices=_core.FORMULATIONS,

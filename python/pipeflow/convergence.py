@@ -89,7 +89,7 @@ from typing import Any
 
 import numpy as np
 
-from pipeflow.analysis import limit_cycle
+from pipeflow.analysis import LimitCycle, limit_cycle
 from pipeflow.results import SimulationResult
 from pipeflow.simulation import Simulation
 from pipeflow.sweep import FailedCase, sweep
@@ -117,12 +117,21 @@ RUNS: dict[str, tuple[int, int]] = {
 }
 
 
+def _cycle(res: SimulationResult, window: float) -> LimitCycle:
+    """The limit cycle of a level, or a ValueError when its response has none to converge
+    (irregular: its amplitude and frequency are not a cycle's, the level cannot be compared)."""
+    lc = limit_cycle(res, window=window)
+    if lc.state == "irregular":
+        raise ValueError(f"{res.inputs.pipe.n_elements} elements, dt = {res.inputs.dt:g} s: {lc.reason}")
+    return lc
+
+
 def _amplitude(res: SimulationResult, window: float) -> float:
-    return limit_cycle(res, window=window).amplitude
+    return _cycle(res, window).amplitude
 
 
 def _frequency(res: SimulationResult, window: float) -> float:
-    lc = limit_cycle(res, window=window)
+    lc = _cycle(res, window)
     if not math.isfinite(lc.frequency):
         raise ValueError(lc.reason)
     return lc.frequency

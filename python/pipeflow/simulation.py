@@ -39,6 +39,7 @@ with :meth:`Simulation.from_dict`, which this module hands to it.
 from __future__ import annotations
 
 import json
+import math
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import KW_ONLY, dataclass, field, fields, replace
@@ -55,6 +56,7 @@ from pipeflow.model import Control, Pipe
 from pipeflow.results import Diagnostics, SimulationResult, Stats, _set_inputs_factory, divergence_remedy
 
 __all__ = ["Simulation", "Stepper", "simulate", "static_deflection", "initial_state", "n_steps_for", "run_all",
+           "default_dt", "first_axial_frequency",
            "DEFAULT_RECORD", "RECORD_CHANNELS", "PROGRESS_THRESHOLD", "MAX_RECORD_BYTES", "error_message"]
 
 #: Every output a run can record (``record=``), as the core names them.
@@ -95,6 +97,88 @@ _PYTHON_ONLY = ("duration", "scheme")
 #: the numerics chosen by name, with their names as the core declares them
 _NUMERIC_CHOICES = {"formulation": _core.FORMULATIONS, "integrator": _core.INTEGRATORS,
                     "corrector": _core.CORRECTORS}
+
+
+class _FromPipe(float):
+    """The default of ``Simulation.dt`` before it is resolved: :func:`default_dt` of the pipe."""
+
+    def __repr__(self) -> str:
+        return "default_dt(pipe)"
+
+
+_FROM_PIPE = _FromPipe("nan")
+
+#: The paper's time step [s].
+PAPER_DT = 1e-3
+#: The largest ω Δt the default step leaves the first axial mode of a pipe with a tip mass
+#: (relative frequency error of the trapezoidal family ≈ (ω Δt)²/12 = 0.5 %).
+AXIAL_OMEGA_DT = 0.25
+#: The divisors of the paper's step the default may use (decimal steps: any duration in whole
+#: milliseconds stays a whole number of steps).
+_DT_DIVISORS = (1, 2, 4, 5, 8, 10, 20, 25, 40, 50, 100, 200, 250, 500, 1000)
+
+
+def first_axial_frequency(pipe: Pipe) -> float:
+    """The first axial natural frequency of the straight pipe at rest [rad/s]: a fixed-free rod
+    of stiffness EA and mass μp + μf per length with the tip mass M at its end,
+    βL tan βL = (μp + μf)L / M, ω = β √(EA / (μp + μf)) (π/2 for M = 0).
+
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe.
+
+    Returns
+    -------
+    float
+        ω₁ [rad/s].
+    """
+    mu = pipe.pipe_mass_per_length + pipe.fluid_mass_per_length
+    length, m_tip = pipe.length, pipe.tip_mass
+    x = math.pi / 2
+    if m_tip > 0.0:
+        ratio = mu * length / m_tip
+        x = 0.5 * math.pi * ratio / (1.0 + ratio) + 1e-3  # in (0, π/2), where x tan x rises from 0 to ∞
+        for _ in range(60):  # Newton on f(x) = x sin x − r cos x, monotone on (0, π/2)
+            f = x * math.sin(x) - ratio * math.cos(x)
+            x_new = x - f / ((1.0 + ratio) * math.sin(x) + x * math.cos(x))
+            x = min(max(x_new, 1e-12), math.pi / 2)
+            if abs(f) < 1e-14 * (1.0 + ratio):
+                break
+    return x / length * math.sqrt(pipe.axial_stiffness / mu)
+
+
+def default_dt(pipe: Pipe, scheme: str = "accurate") -> float:
+    """The default time step of a run [s] (the one rule for ``Simulation(dt=None)``).
+
+    The paper's 1 ms (always on ``scheme="paper"``). With a tip mass, the largest divisor
+    step 1 ms/k with ω₁ Δt ≤ :data:`AXIAL_OMEGA_DT`, ω₁ the first axial frequency
+    (:func:`first_axial_frequency`): a tip mass leaves that mode weakly damped (the axial
+    Coriolis term's μf v acts on the tip against the whole axial mass) and heavy enough to be
+    driven by the even harmonics of the bending cycle, and a 1-ms step, at which the
+    integrator's frequency error there is 7-9 %, can detune it from such a resonance. Measured
+    (the paper's pipe with a 10 % tip at 26 m/s, 20 elements, docs/theory.md): 209.2 mm at
+    1 ms, 231.5 mm at 0.25 ms and 231.6 mm at 0.125 ms; EXUDYN 208.6 mm at 1 ms and 229.0 mm at
+    0.125 ms. Without a tip mass the paper's pipe converges at 1 ms (changes ≤ 0.05 % at
+    0.125 ms from 22 to 30 m/s, with and without gravity).
+
+    Parameters
+    ----------
+    pipe : Pipe
+        The pipe.
+    scheme : str, default "accurate"
+        The run's scheme.
+
+    Returns
+    -------
+    float
+        Δt [s]: 1e-3, or 2.5e-4 for the paper's pipe with any tip mass.
+    """
+    if scheme == "paper" or pipe.tip_mass <= 0.0:
+        return PAPER_DT
+    need = first_axial_frequency(pipe) * PAPER_DT / AXIAL_OMEGA_DT
+    k = next((d for d in _DT_DIVISORS if d >= need), _DT_DIVISORS[-1])
+    return PAPER_DT / k
 
 
 def _resolve_numerics(sim: Simulation) -> None:
@@ -173,8 +257,11 @@ class Simulation:
         The control law (21) uses the K̂ of each step, so it follows v(t).
     duration : float
         Simulated time [s]; N = duration/dt must be an integer (to 1e-9 N).
-    dt : float, default 1e-3
-        Time step Δt [s] (the paper's 1 ms).
+    dt : float or None, default from the pipe (:func:`default_dt`)
+        Time step Δt [s]: the paper's 1 ms, or with a tip mass a step that resolves the
+        first axial mode (0.25 ms for the paper's pipe: a 1-ms step detunes that mode by
+        7-9 % and, with a 10 % tip at 26 m/s, misses its resonance with the cycle's
+        harmonics, 209 mm against the converged 231 mm; docs/theory.md).
     initial_tip_displacement : float, default 0.05
         Tip w of the static start shape [m], |w| < L (0: straight at rest): the
         non-linear static shape at v = 0 under the transverse tip dead force that gives
@@ -248,7 +335,7 @@ class Simulation:
     flow_speed: float | np.ndarray | Callable[[float], float]
     duration: float
     _: KW_ONLY
-    dt: float = 1e-3
+    dt: float = _FROM_PIPE
     initial_tip_displacement: float = 0.05
     initial_displacement: Any = None
     scheme: str = "accurate"
@@ -274,6 +361,8 @@ class Simulation:
                 f"`control` = {self.control!r} is invalid: expected a pipeflow.Control or None"
             )
         _resolve_numerics(self)
+        if self.dt is None or self.dt is _FROM_PIPE:  # the default: from the pipe (default_dt)
+            object.__setattr__(self, "dt", default_dt(self.pipe, self.scheme))
         rec = (self.record,) if isinstance(self.record, str) else self.record
         try:
             rec = tuple(str(r) for r in rec)
@@ -727,10 +816,11 @@ def _result(sim: Simulation, raw: dict[str, Any], success: bool | None = None,
             RuntimeWarning,
             stacklevel=4,
         )
-    problems = [p for p in diag.problems(sim.scheme, sim.pipe.n_elements) if "did not converge" not in p]
+    found = diag.problems(sim.scheme, sim.pipe.n_elements)
+    problems = [p for p in found if "did not converge" not in p]
     if problems and success is None:
         warnings.warn(f"{sim!r}: " + "; ".join(problems), NumericalWarning, stacklevel=4)
-    ok = stats.steps == sim.n_steps and not diag.problems() if success is None else success
+    ok = stats.steps == sim.n_steps and not found if success is None else success
     return SimulationResult(
         t=raw["t"],
         cost_history=raw["cost_history"],

@@ -71,7 +71,7 @@ ill-conditioned"); :func:`pipeflow.lqr`'s scalar ``q`` is that weight, Q = q·di
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -482,7 +482,7 @@ def gain_control(plant: StateSpace | DiscreteStateSpace, gain: npt.ArrayLike, *,
     >>> K, _, _ = control.dlqr(plant.to_control(), Q, 1e-4 * np.eye(1))  # doctest: +SKIP
     >>> pf.simulate(pipe, 22.0, 0.5, control=pf.gain_control(plant, K))  # doctest: +SKIP
     """
-    from pipeflow.simulation import Simulation
+    from pipeflow.simulation import default_dt
 
     numerics: dict[str, Any] = {k: v for k, v in dict(scheme=scheme, integrator=integrator, beta=beta, gamma=gamma,
                                                        rho_inf=rho_inf).items() if v is not None}
@@ -520,8 +520,8 @@ def gain_control(plant: StateSpace | DiscreteStateSpace, gain: npt.ArrayLike, *,
         kz, target = k, plant
     else:
         step: Any = dt
-        if step is None:  # Simulation's default Δt, from its one home
-            step = next(f.default for f in fields(Simulation) if f.name == "dt")
+        if step is None:  # the runs' default Δt, from its one home (the pipe's rule)
+            step = default_dt(source.pipe, str(numerics.get("scheme", "accurate")))
         target = source.discretize(_positive("dt", step), **numerics)
         kz = np.zeros((r, target.A.shape[0]))
         kz[:, :nx] = k  # (D, Ḋ) lead z in the same order; D̈ (and F, a_g) get zero columns
