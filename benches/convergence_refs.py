@@ -10,7 +10,8 @@ tip mass of 10 % of (μp + μf)L ("tip_mass"), each at 22, 24 and 26 m/s, 5 s fr
 (``pipeflow.analysis.limit_cycle``: max |tip w| and the upward mean-crossing frequency).
 
 Each reference is the run at 160 elements, Δt = 0.125 ms; the run at 80 elements,
-Δt = 0.25 ms is written too (their difference is the reference's own uncertainty). A case is
+Δt = 0.25 ms is written too (their difference is the reference's own uncertainty); for the
+tip mass 320 and 160 elements at 0.0625 and 0.125 ms (``FAMILY_LEVELS``). A case is
 written only if it is periodic: the 160-element amplitudes over the last two seconds agree to 1e-4
 (relative), and the 80-element check agrees with it to 2e-4 (``AGREE``). Every case's
 settings are written with its numbers. With a 10 % tip the 22 m/s cycle drifts with Δt at
@@ -39,6 +40,9 @@ DURATION, WINDOW = 5.0, 1.0
 #: Run lengths [s] other than DURATION, per case family (a 10 % tip settles more slowly)
 DURATIONS = {"tip_mass": 10.0}
 LEVELS = ((80, 2.5e-4), (160, 1.25e-4))
+#: (check, reference) levels other than LEVELS, per case family: the tip mass's frequency
+#: converges more slowly in the mesh (80 → 160 elements: 1.8e-4), so its levels are one finer
+FAMILY_LEVELS = {"tip_mass": ((160, 1.25e-4), (320, 6.25e-5))}
 PERIODIC = 1e-4
 #: … and only if the check level's amplitude agrees with the reference's to this (relative)
 AGREE = 2e-4
@@ -57,6 +61,7 @@ def pipes() -> dict[str, tuple[pf.Pipe, dict[str, float | str]]]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default="plain,standing", help="comma-separated among plain, standing, tip_mass")
+    ap.add_argument("--speeds", default=",".join(f"{v:g}" for v in SPEEDS), help="comma-separated flow speeds [m/s]")
     ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "tests/reference/convergence_refs.json"))
     args = ap.parse_args(argv)
     table = pipes()
@@ -68,19 +73,22 @@ def main(argv: list[str] | None = None) -> int:
                      "window": WINDOW, "scheme": "accurate (default)", "start": "default static 0.05 m",
                      "reference": {"n_elements": LEVELS[1][0], "dt": LEVELS[1][1]},
                      "check": {"n_elements": LEVELS[0][0], "dt": LEVELS[0][1]},
-                     "periodic": f"160-element amplitude over the last two seconds within {PERIODIC:g}"},
+                     "periodic": f"160-element amplitude over the last two seconds within {PERIODIC:g}",
+                     "agree": f"the 80-element check's amplitude within {AGREE:g} of the reference's",
+                     "durations": DURATIONS, "levels": {k: [list(x) for x in v] for k, v in FAMILY_LEVELS.items()}},
         "cases": [],
     }
     cases: list[dict[str, object]] = []
     for name in args.cases.split(","):
         pipe, changes = table[name]
-        for v in SPEEDS:
+        levels = FAMILY_LEVELS.get(name, LEVELS)
+        for v in (float(x) for x in args.speeds.split(",")):
             duration = DURATIONS.get(name, DURATION)
             row: dict[str, object] = {"case": name, "pipe_changes": changes, "flow_speed": v}
             if duration != DURATION:
                 row["duration"] = duration
             periodic = True
-            for n, dt in LEVELS:
+            for n, dt in levels:
                 t0 = time.perf_counter()
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore", pf.NumericalWarning)
@@ -89,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
                 sel = (r.t >= duration - 2 * WINDOW) & (r.t < duration - WINDOW)
                 earlier = float(np.max(np.abs(r.tip_displacement[sel])))
                 drift = (lc.amplitude - earlier) / lc.amplitude
-                key = "reference" if n == LEVELS[1][0] else "check"
+                key = "reference" if n == levels[1][0] else "check"
                 row[key] = {"n_elements": n, "dt": dt, "amplitude": lc.amplitude, "frequency": lc.frequency,
                             "drift": drift, "seconds": round(time.perf_counter() - t0, 2)}
                 if key == "reference":
@@ -103,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
             elif not periodic:
                 print(f"{name} {v:g} m/s: not periodic, not written", flush=True)
             else:
-                print(f"{name} {v:g} m/s: the {LEVELS[0][0]}- and {LEVELS[1][0]}-element amplitudes differ by "
+                print(f"{name} {v:g} m/s: the {levels[0][0]}- and {levels[1][0]}-element amplitudes differ by "
                       f"{abs(chk['amplitude'] / ref['amplitude'] - 1):.1e} (more than {AGREE:g}): not converged, "
                       f"not written", flush=True)  # type: ignore[index]
     out["cases"] = cases

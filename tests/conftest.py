@@ -61,7 +61,7 @@ TIME_BUDGETS: dict[str, float] = {
     "tests/test_reduced.py": 30,  # reduced against dense designs (30 elements), convergence in m, 100/400-element loops
     "tests/test_convergence.py": 10,
     "tests/test_default_scheme_matrix.py": 45,  # the model-option matrix (tip masses at the 0.25-ms default step), the remedies
-    "tests/test_error_estimates.py": 30,  # converge from 10 elements on six limit cycles against the references
+    "tests/test_error_estimates.py": 50,  # converge from 10 elements on seven limit cycles (one 10 s with a tip mass)
     "tests/test_plots_spectral.py": 10,
     "tests/test_figures.py": 15,  # every figure of the reproduction drawn and inspected
     "tests/test_report.py": 35,  # the report of one reproduction sweep, md and html, the gravity map

@@ -5,7 +5,10 @@ The references (``tests/reference/convergence_refs.json``, written by
 ``benches/convergence_refs.py`` with their settings) are the limit cycles of 5 s runs at 160
 elements and Δt = 0.125 ms on the default scheme, with the 80-element, 0.25 ms run beside
 each (within 1.5e-5 m, 7e-5 relative, in amplitude): the paper's pipe horizontal and standing under
-gravity, at 22, 24 and 26 m/s, the last second. They come from runs far finer than any level
+gravity, at 22, 24 and 26 m/s, the last second; and with a 10 % tip mass at 24 m/s (10 s runs;
+at 22 m/s that cycle drifts with Δt at the 1e-3 level as the step resolves the tip's axial
+modes, at 26 m/s it sits on the first axial mode's resonance: no reference is written there,
+see the bench). They come from runs far finer than any level
 of the checks below (at most 80 elements at 1 ms), not from the estimator.
 
 Measured when written: from 10 elements the observed mesh order of the amplitude is 4.5 at
@@ -38,7 +41,8 @@ def simulation(case: dict, n_elements: int) -> pf.Simulation:
 @pytest.fixture(scope="module")
 def checks() -> dict:
     """For every case: ``converge`` from 10 elements and the checks from 10 and 20 elements
-    at 1 ms (taken from converge's own checks where it made them)."""
+    at the default step (1 ms; 0.25 ms with a tip mass), taken from converge's own checks where
+    it made them, keyed (n, "default")."""
     out = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", pf.NumericalWarning)
@@ -46,9 +50,11 @@ def checks() -> dict:
             conv = pf.converge(simulation(case, 10), RTOL, window=WINDOW)
             reports = {(r.simulation.pipe.n_elements, r.simulation.dt): r for r in conv.reports}
             for n in (10, 20):
-                if (n, 1e-3) not in reports:
-                    reports[n, 1e-3] = pf.check_convergence(simulation(case, n), metrics=("amplitude", "frequency"),
-                                                            window=WINDOW)
+                dt = simulation(case, n).dt  # the default step (0.25 ms with a tip mass)
+                if (n, dt) not in reports:
+                    reports[n, dt] = pf.check_convergence(simulation(case, n), metrics=("amplitude", "frequency"),
+                                                          window=WINDOW)
+                reports[n, "default"] = reports[n, dt]
             out[key] = (conv, reports)
     return out
 
@@ -66,7 +72,7 @@ def test_references_are_periodic_and_agree_with_the_coarser_reference():
 @pytest.mark.parametrize("key", sorted(CASES), ids=lambda k: f"{k[0]}-{k[1]:g}")
 def test_interval_holds_the_converged_amplitude_and_frequency(checks, key, n_elements):
     _, reports = checks[key]
-    rep = reports[n_elements, 1e-3]
+    rep = reports[n_elements, "default"]
     for metric in ("amplitude", "frequency"):
         m = rep[metric]
         lo, hi = m.interval
@@ -83,13 +89,13 @@ def test_non_asymptotic_mesh_orders_are_flagged(checks):
     reference's own differences: 10→20→40 elements halve the error, 20→40→80 quarter it),
     so the levels are flagged; from 20 elements they are asymptotic (order ~1.8)."""
     _, reports = checks["plain", 24.0]
-    coarse, fine = reports[10, 1e-3]["amplitude"], reports[20, 1e-3]["amplitude"]
+    coarse, fine = reports[10, "default"]["amplitude"], reports[20, "default"]["amplitude"]
     assert not coarse.asymptotic and "not yet asymptotic" in coarse.note
     assert coarse.mesh_order == pytest.approx(1.1, abs=0.2)
     assert fine.asymptotic and fine.mesh_order == pytest.approx(1.85, abs=0.2)
     # the true error of each level against the reference: the order between them grows
     ref = CASES["plain", 24.0]["reference"]["amplitude"]
-    err = [abs(reports[n, 1e-3]["amplitude"].base - ref) for n in (10, 20)]
+    err = [abs(reports[n, "default"]["amplitude"].base - ref) for n in (10, 20)]
     assert 1.0 < err[0] / err[1] < 3.0
 
 
@@ -103,7 +109,7 @@ def test_converge_meets_the_tolerance_against_the_reference(checks, key):
         assert abs(chosen - ref[metric]) <= RTOL * abs(ref[metric]), metric
     # what it chose and what it cost
     n, dt = conv.simulation.pipe.n_elements, conv.simulation.dt
-    assert conv.history[-1][:2] == (n, dt) and conv.history[0][:2] == (10, 1e-3)
+    assert conv.history[-1][:2] == (n, dt) and conv.history[0][:2] == (10, simulation(CASES[key], 10).dt)
     assert conv.runs >= 6 and conv.element_steps > 0 and conv.seconds > 0
     text = conv.to_text()
     assert f"with {n} elements and Δt = {dt:g} s" in text and "met" in text
