@@ -4,6 +4,9 @@ imbalance per unit time, 1/s), unconverged steps and whether it warns.
 
     python benches/warning_matrix.py            # the table (about two minutes on one core)
 
+A run returned with ``on_failure="return"`` after a divergence does not warn: its status (−1)
+and message say it (the "warns" column names that).
+
 benches/warning_matrix.txt is the table of 2026-12-24 on main after the tangential Coriolis block
 (the axial-growth fix): no clean case warns (before it, 28 m/s on 10 elements and the hanging pipe
 with a tip mass did); the paper's scheme where it drifts does not warn either. An energy-balance
@@ -59,8 +62,9 @@ def main() -> None:
         d = res.diagnostics
         warned = any(issubclass(w.category, (pf.NumericalWarning, RuntimeWarning)) for w in caught)
         fail = "" if res.success else " (failed)"
+        says = "yes" if warned else "diverged (status -1, its message)" if res.status == -1 else "no"
         print(f"| {label}{fail} | {kind} | {d.axial_energy_ratio:.3g} | {d.high_frequency_share:.3g} | "
-              f"{d.energy_residual:.3g} | {d.unconverged_steps} | {'yes' if warned else 'no'} |", flush=True)
+              f"{d.energy_residual:.3g} | {d.unconverged_steps} | {says} |", flush=True)
 
 
 if __name__ == "__main__":
