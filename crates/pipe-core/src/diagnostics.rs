@@ -55,6 +55,8 @@ pub struct EnergyParts {
     pub mean_shortening: f64,
 }
 
+use crate::numerics::lanes::P;
+
 /// The diagnostics of a run (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -99,6 +101,7 @@ pub struct Level {
 /// The running sums behind [`Diagnostics`].
 #[derive(Debug, Clone)]
 pub struct Accumulator {
+    /// D_{k−1}, D_{k−2} with the rotations scaled by l.
     prev: Vec<f64>,
     prev2: Vec<f64>,
     k: usize,
@@ -122,7 +125,12 @@ impl Accumulator {
     /// of nodes 1 … n) and their energy split `parts`; `l` is the element length (the
     /// rotations' scale).
     pub fn new(d: &[f64], parts: EnergyParts, n_steps: usize, l: f64) -> Self {
-        let d = d.to_vec();
+        // the displacements with the rotations scaled by l (see `update`)
+        let d: Vec<f64> = d
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| if i % 3 == 2 { x * l } else { x })
+            .collect();
         Accumulator {
             prev2: d.clone(),
             prev: d,
@@ -158,28 +166,73 @@ impl Accumulator {
         self.eps_max = self.eps_max.max(parts.max_strain);
         self.stretch_max = self.stretch_max.max(parts.mean_stretch);
         self.short_max = self.short_max.max(parts.mean_shortening);
+        // the filters on the scaled displacements (rotations by l), each scaled once: the
+        // history keeps them. The factor ¼ of L and H is left out: it is exact (a power of
+        // two), so Σ|L|², Σ|H|² are 16 times the filters' sums to the bit, and the shares
+        // are ratios of them.
+        let scale = self.scale_theta;
         if self.k >= 2 {
             let (mut l2, mut h2) = (0.0, 0.0);
-            let scale = [1.0, 1.0, self.scale_theta];
-            for ((x, y), z) in d
-                .chunks_exact(3)
-                .zip(self.prev.chunks_exact(3))
-                .zip(self.prev2.chunks_exact(3))
+            // two nodes (three pairs of DOFs) at a time, lane by lane the scalar operations;
+            // the sums in DOF order
+            let (s0, s1, s2) = (P::splat(1.0), P::new(scale, 1.0), P::new(1.0, scale));
+            let two = P::splat(2.0);
+            let mut add = |x: P, y: &mut [f64], z: &mut [f64], s: P| {
+                let a = x * s;
+                let (b, c) = (P::new(y[0], y[1]), P::new(z[0], z[1]));
+                let lo = a + two * b + c;
+                let hi = a - two * b + c;
+                let (lo2, hi2) = (lo * lo, hi * hi);
+                l2 += lo2.lo();
+                l2 += lo2.hi();
+                h2 += hi2.lo();
+                h2 += hi2.hi();
+                // the history moves on: D_{k−1} → D_{k−2}, D_k → D_{k−1}
+                (z[0], z[1]) = (b.lo(), b.hi());
+                (y[0], y[1]) = (a.lo(), a.hi());
+            };
+            let n6 = d.len() / 6 * 6;
+            let (y, yt) = self.prev.split_at_mut(n6);
+            let (z, zt) = self.prev2.split_at_mut(n6);
+            for ((x, y), z) in d[..n6]
+                .chunks_exact(6)
+                .zip(y.chunks_exact_mut(6))
+                .zip(z.chunks_exact_mut(6))
             {
+                let (y0, y1) = y.split_at_mut(2);
+                let (y1, y2) = y1.split_at_mut(2);
+                let (z0, z1) = z.split_at_mut(2);
+                let (z1, z2) = z1.split_at_mut(2);
+                add(P::new(x[0], x[1]), y0, z0, s0);
+                add(P::new(x[2], x[3]), y1, z1, s1);
+                add(P::new(x[4], x[5]), y2, z2, s2);
+            }
+            // an odd last node
+            for ((x, y), z) in d[n6..]
+                .chunks_exact(3)
+                .zip(yt.chunks_exact_mut(3))
+                .zip(zt.chunks_exact_mut(3))
+            {
+                let a = [x[0], x[1], x[2] * scale];
                 for i in 0..3 {
-                    let (a, b, c) = (x[i] * scale[i], y[i] * scale[i], z[i] * scale[i]);
-                    let lo = 0.25 * (a + 2.0 * b + c);
-                    let hi = 0.25 * (a - 2.0 * b + c);
+                    let (b, c) = (y[i], z[i]);
+                    let lo = a[i] + 2.0 * b + c;
+                    let hi = a[i] - 2.0 * b + c;
                     l2 += lo * lo;
                     h2 += hi * hi;
+                    z[i] = b;
+                    y[i] = a[i];
                 }
             }
             let late = usize::from(self.k > self.half);
             self.hl[late] += l2;
             self.hh[late] += h2;
+        } else {
+            std::mem::swap(&mut self.prev2, &mut self.prev);
+            for (y, x) in self.prev.chunks_exact_mut(3).zip(d.chunks_exact(3)) {
+                y.copy_from_slice(&[x[0], x[1], x[2] * scale]);
+            }
         }
-        std::mem::swap(&mut self.prev2, &mut self.prev);
-        self.prev.copy_from_slice(d);
     }
 
     /// The diagnostics so far.

@@ -8,10 +8,12 @@
 //! | [`corrector`] | the correctors' convergence test (beyond the paper) |
 //! | [`banded`] | band LU of K̂ (3) and its solves |
 //! | [`cpu`] | the step's CPU code path |
+//! | [`lanes`] | pairs of `f64` lanes (SSE2 on x86-64) with the scalar operations' numbers |
 
 pub mod banded;
 pub mod corrector;
 pub mod cpu;
+pub mod lanes;
 pub mod newmark;
 
 pub use banded::{BandLu, Factored};

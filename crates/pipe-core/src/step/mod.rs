@@ -51,6 +51,7 @@
 //! refuses a spent band).
 
 pub mod actuation;
+pub mod pairs;
 pub mod pass;
 
 use crate::control::law::ControlSpec;
@@ -61,9 +62,11 @@ use crate::model::element::{rigid_rotation, Vec6};
 use crate::numerics::banded::{BandLu, Factored};
 use crate::numerics::corrector::{Convergence, ConvergenceTest, Corrector};
 use crate::numerics::cpu::Cpu;
+use crate::numerics::lanes::P;
 use crate::numerics::newmark::{Integrator, NewmarkCoeffs};
 use crate::spec::{FlowSpeed, Simulation};
 use actuation::Actuation;
+use pairs::Local;
 use pass::{perp, perp_t, rotation_scale, scale_rotations, ElementPass, ElementSets};
 
 /// A displacement beyond this multiple of L is a divergence.
@@ -799,6 +802,7 @@ impl Stepper {
         // (7), (8)
         let c = self.scheme.coeffs.a;
         let st = &mut self.state;
+        let mut probe = 0.0;
         for (((d, v), a), dn) in
             st.d.iter_mut()
                 .zip(st.v.iter_mut())
@@ -809,9 +813,13 @@ impl Stepper {
             *v += c[6] * *a + c[7] * an;
             *a = an;
             *d = *dn;
+            // x − x is 0 for a finite x and NaN otherwise
+            probe += (*v - *v) + (an - an);
         }
         self.model.chord_angles(&st.d, &mut st.angles);
-        if let Some(x) = st.v.iter().chain(&st.a).find(|x| !x.is_finite()) {
+        if probe != 0.0 {
+            let x = st.v.iter().chain(&st.a).find(|x| !x.is_finite());
+            let x = x.copied().unwrap_or(probe);
             return Err(Error::Divergence {
                 step,
                 time,
@@ -1079,7 +1087,63 @@ impl Stepper {
             &mut level.mass_rate[..ne],
             &mut level.theta[..ne],
         );
-        for fr in ElementPass::new(model, &st.angles).frames() {
+        let fast = !moving_base && self.sets.pairs(0).is_some();
+        for fr in ElementPass::new(model, &st.angles)
+            .frames()
+            .filter(|_| fast)
+        {
+            // the pass below in pair layout (`pairs`): the same operations, lane by lane
+            let (cs, sn) = (fr.angle.cos, fr.angle.sin);
+            let j = fr.j;
+            let ops = self.sets.pairs(fr.kind).unwrap();
+            let (pc, ps, pn) = (P::splat(cs), P::splat(sn), P::splat(-sn));
+            let (dg, vg) = (Local::dofs(&st.d, j), Local::dofs(&st.v, j));
+            let (dl, vl) = (dg.to_local(pc, ps, pn), vg.to_local(pc, ps, pn));
+            let th = fr.angle.theta;
+            let rigid = Local {
+                a: P::new(0.0, l * (1.0 - cs)),
+                w: P::new(0.0, l * sn),
+                t: P::splat(th),
+            };
+            let dd = dl - rigid;
+            let (kd, cv, mv, kpd) = (
+                ops.k.mul(&dl),
+                ops.c.mul(&vl),
+                ops.m.mul(&vl),
+                ops.kp.mul(&dd),
+            );
+            let fict = Local::from_vec6(&model.fictitious_load_local(j, fr.angle));
+            let mut fg = ((fict - kd) - cv).to_global(pc, ps);
+            if let (Some(nf), true) = (nodal, j == ne - 1) {
+                // −0 leaves every number as it is
+                fg.a = fg.a + P::new(-0.0, nf[0]);
+                fg.w = fg.w + P::new(-0.0, nf[1]);
+            }
+            e_s += dd.dot(kpd);
+            out.kinetic += vl.dot(mv);
+            let g = vl.perp().dot(mv);
+            if started {
+                let (dp, fp) = (Local::dofs(d_prev, j), Local::from_vec6(&force[j]));
+                work += (dg - dp).dot(fp + fg);
+                mass_work += (th - theta[j]) * (mass_rate[j] + g);
+            }
+            force[j] = fg.to_vec6();
+            mass_rate[j] = g;
+            theta[j] = th;
+            let eps = (dd.a.hi() - dd.a.lo()) * inv_l;
+            let eps_el = match static_strain {
+                None => eps,
+                Some((eg0, eg1)) => eps - (eg0 - j as f64 * eg1),
+            };
+            out.max_strain = out.max_strain.max(eps.abs());
+            stretch += eps_el.abs();
+            shortening += 1.0 - cs;
+            out.axial += eps_el * eps_el;
+        }
+        for fr in ElementPass::new(model, &st.angles)
+            .frames()
+            .filter(|_| !fast)
+        {
             let (cs, sn) = (fr.angle.cos, fr.angle.sin);
             let j = fr.j;
             let (dg, vg) = (fr.dofs(&st.d), fr.dofs(&st.v));

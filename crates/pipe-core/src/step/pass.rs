@@ -21,6 +21,7 @@
 //! element matrix has uncoupled axial and bending blocks, their packed forms; [`Ops`] is
 //! the one place that chooses packed or dense products.
 
+use super::pairs::PairSplit;
 use crate::model::assembly::{Angle, ElementLocal, Model};
 use crate::model::element::{Mat6, Split, Vec6};
 use crate::model::transform::{to_global, to_local};
@@ -213,12 +214,28 @@ pub struct Packed {
     kp: Split,
 }
 
+/// An element's k, c, m and k_p in pair layout, for the element pass of the run
+/// diagnostics ([`super::Stepper::balance`]).
+#[derive(Debug, Clone, Copy)]
+pub struct BalancePairs {
+    /// k.
+    pub k: PairSplit,
+    /// c.
+    pub c: PairSplit,
+    /// m.
+    pub m: PairSplit,
+    /// k_p.
+    pub kp: PairSplit,
+}
+
 /// The per-kind element matrices of a stepper (see the module docs).
 #[derive(Debug, Clone, Default)]
 pub struct ElementSets {
     khat: Vec<Mat6>,
     scaled: Vec<Mat6>,
     packed: Vec<Packed>,
+    /// Where `packed` is: the diagnostics' matrices in pair layout.
+    pairs: Vec<BalancePairs>,
 }
 
 impl ElementSets {
@@ -238,6 +255,7 @@ impl ElementSets {
         self.khat.clear();
         self.scaled.clear();
         self.packed.clear();
+        self.pairs.clear();
         let split = model.is_split();
         for e in model.kinds() {
             let raw: Mat6 = std::array::from_fn(|p| {
@@ -257,6 +275,12 @@ impl ElementSets {
                     })
                 })() {
                     self.packed.push(pk);
+                    self.pairs.push(BalancePairs {
+                        k: PairSplit::new(&e.k),
+                        c: PairSplit::new(&e.c),
+                        m: PairSplit::new(&e.m),
+                        kp: PairSplit::new(&e.kp),
+                    });
                 }
             }
             self.khat.push(raw);
@@ -264,6 +288,7 @@ impl ElementSets {
         // packed for every kind or for none: the products of one pass never mix
         if self.packed.len() != self.khat.len() {
             self.packed.clear();
+            self.pairs.clear();
         }
     }
 
@@ -271,6 +296,12 @@ impl ElementSets {
     #[inline(always)]
     pub fn scaled(&self, kind: usize) -> &Mat6 {
         &self.scaled[kind]
+    }
+
+    /// The diagnostics' matrices of kind `kind` in pair layout, where the model is split.
+    #[inline(always)]
+    pub fn pairs(&self, kind: usize) -> Option<&BalancePairs> {
+        self.pairs.get(kind)
     }
 
     /// K̂ of kind `kind`, unscaled.

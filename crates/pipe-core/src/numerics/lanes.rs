@@ -1,0 +1,186 @@
+//! Pairs of `f64` lanes: on x86-64 an SSE2 register (SSE2 is part of the baseline target,
+//! so every code path has it), elsewhere two `f64`. Each operation is the scalar one in
+//! each lane, so code on pairs gives the scalar code's numbers to the bit (Rust never
+//! fuses a · b + c). Used where an element pass runs two lanes at a time (the run
+//! diagnostics' pass and filters).
+
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+mod imp {
+    use std::arch::x86_64::{
+        __m128d, _mm_add_pd, _mm_cvtsd_f64, _mm_move_sd, _mm_mul_pd, _mm_set1_pd, _mm_set_pd,
+        _mm_setzero_pd, _mm_sub_pd, _mm_unpackhi_pd, _mm_unpacklo_pd, _mm_xor_pd,
+    };
+
+    /// Two lanes (lo, hi).
+    #[derive(Clone, Copy)]
+    pub struct P(__m128d);
+
+    // SAFETY (every `unsafe` block of this module): the intrinsics need SSE2 only, which
+    // the build target enables (the module's cfg); none touches memory.
+    impl P {
+        /// (lo, hi).
+        #[inline(always)]
+        pub fn new(lo: f64, hi: f64) -> P {
+            P(unsafe { _mm_set_pd(hi, lo) })
+        }
+        /// (x, x).
+        #[inline(always)]
+        pub fn splat(x: f64) -> P {
+            P(unsafe { _mm_set1_pd(x) })
+        }
+        /// (0, 0).
+        #[inline(always)]
+        pub fn zero() -> P {
+            P(unsafe { _mm_setzero_pd() })
+        }
+        /// The low lane.
+        #[inline(always)]
+        pub fn lo(self) -> f64 {
+            unsafe { _mm_cvtsd_f64(self.0) }
+        }
+        /// The high lane.
+        #[inline(always)]
+        pub fn hi(self) -> f64 {
+            unsafe { _mm_cvtsd_f64(_mm_unpackhi_pd(self.0, self.0)) }
+        }
+        /// (lo, lo).
+        #[inline(always)]
+        pub fn dup_lo(self) -> P {
+            P(unsafe { _mm_unpacklo_pd(self.0, self.0) })
+        }
+        /// (hi, hi).
+        #[inline(always)]
+        pub fn dup_hi(self) -> P {
+            P(unsafe { _mm_unpackhi_pd(self.0, self.0) })
+        }
+        /// (a.lo, b.lo).
+        #[inline(always)]
+        pub fn los(a: P, b: P) -> P {
+            P(unsafe { _mm_unpacklo_pd(a.0, b.0) })
+        }
+        /// (a.hi, b.hi).
+        #[inline(always)]
+        pub fn his(a: P, b: P) -> P {
+            P(unsafe { _mm_unpackhi_pd(a.0, b.0) })
+        }
+        /// (a.lo, b.hi).
+        #[inline(always)]
+        pub fn lo_hi(a: P, b: P) -> P {
+            P(unsafe { _mm_move_sd(b.0, a.0) })
+        }
+        /// The sign flipped (exact).
+        #[inline(always)]
+        pub fn neg(self) -> P {
+            P(unsafe { _mm_xor_pd(self.0, _mm_set1_pd(-0.0)) })
+        }
+    }
+    impl std::ops::Add for P {
+        type Output = P;
+        #[inline(always)]
+        fn add(self, b: P) -> P {
+            P(unsafe { _mm_add_pd(self.0, b.0) })
+        }
+    }
+    impl std::ops::Sub for P {
+        type Output = P;
+        #[inline(always)]
+        fn sub(self, b: P) -> P {
+            P(unsafe { _mm_sub_pd(self.0, b.0) })
+        }
+    }
+    impl std::ops::Mul for P {
+        type Output = P;
+        #[inline(always)]
+        fn mul(self, b: P) -> P {
+            P(unsafe { _mm_mul_pd(self.0, b.0) })
+        }
+    }
+}
+
+#[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
+mod imp {
+    /// Two lanes (lo, hi).
+    #[derive(Clone, Copy)]
+    pub struct P([f64; 2]);
+
+    impl P {
+        /// (lo, hi).
+        #[inline(always)]
+        pub fn new(lo: f64, hi: f64) -> P {
+            P([lo, hi])
+        }
+        /// (x, x).
+        #[inline(always)]
+        pub fn splat(x: f64) -> P {
+            P([x, x])
+        }
+        /// (0, 0).
+        #[inline(always)]
+        pub fn zero() -> P {
+            P([0.0, 0.0])
+        }
+        /// The low lane.
+        #[inline(always)]
+        pub fn lo(self) -> f64 {
+            self.0[0]
+        }
+        /// The high lane.
+        #[inline(always)]
+        pub fn hi(self) -> f64 {
+            self.0[1]
+        }
+        /// (lo, lo).
+        #[inline(always)]
+        pub fn dup_lo(self) -> P {
+            P([self.0[0], self.0[0]])
+        }
+        /// (hi, hi).
+        #[inline(always)]
+        pub fn dup_hi(self) -> P {
+            P([self.0[1], self.0[1]])
+        }
+        /// (a.lo, b.lo).
+        #[inline(always)]
+        pub fn los(a: P, b: P) -> P {
+            P([a.0[0], b.0[0]])
+        }
+        /// (a.hi, b.hi).
+        #[inline(always)]
+        pub fn his(a: P, b: P) -> P {
+            P([a.0[1], b.0[1]])
+        }
+        /// (a.lo, b.hi).
+        #[inline(always)]
+        pub fn lo_hi(a: P, b: P) -> P {
+            P([a.0[0], b.0[1]])
+        }
+        /// The sign flipped (exact).
+        #[inline(always)]
+        pub fn neg(self) -> P {
+            P([-self.0[0], -self.0[1]])
+        }
+    }
+    impl std::ops::Add for P {
+        type Output = P;
+        #[inline(always)]
+        fn add(self, b: P) -> P {
+            P([self.0[0] + b.0[0], self.0[1] + b.0[1]])
+        }
+    }
+    impl std::ops::Sub for P {
+        type Output = P;
+        #[inline(always)]
+        fn sub(self, b: P) -> P {
+            P([self.0[0] - b.0[0], self.0[1] - b.0[1]])
+        }
+    }
+    impl std::ops::Mul for P {
+        type Output = P;
+        #[inline(always)]
+        fn mul(self, b: P) -> P {
+            P([self.0[0] * b.0[0], self.0[1] * b.0[1]])
+        }
+    }
+}
+
+pub use imp::P;
