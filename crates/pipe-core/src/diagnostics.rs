@@ -260,7 +260,68 @@ impl Accumulator {
 
 #[cfg(test)]
 mod tests {
-    use super::Level;
+    use super::{Accumulator, EnergyParts, Level};
+
+    /// The high-frequency shares of [`Accumulator`] are those of the binomial filters
+    /// L = (D_k + 2D_{k−1} + D_{k−2})/4, H = (D_k − 2D_{k−1} + D_{k−2})/4 as written, to the
+    /// bit, on odd and even node counts (the filters run two nodes at a time); and a
+    /// sampled sinusoid of ω Δt = π/4 gives the filters' gain ratio
+    /// sin⁴(ω/2) / (sin⁴(ω/2) + cos⁴(ω/2)) (on D_k = cos ωk, L_k = cos²(ω/2) cos ω(k−1)
+    /// and H_k = −sin²(ω/2) cos ω(k−1)).
+    #[test]
+    fn high_frequency_share_is_that_of_the_binomial_filters() {
+        let l = 0.07;
+        for nodes in [1, 2, 3, 4, 5] {
+            let n = 3 * nodes;
+            let d = |k: usize| -> Vec<f64> {
+                (0..n)
+                    .map(|i| {
+                        (0.37 * k as f64 + 1.3 * i as f64).sin() * 1e-3 * (1.0 + (i % 3) as f64)
+                    })
+                    .collect()
+            };
+            let steps = 41;
+            let mut acc = Accumulator::new(&d(0), EnergyParts::default(), steps, l);
+            let (mut lo, mut hi) = ([0.0; 2], [0.0; 2]);
+            for k in 1..=steps {
+                acc.update(&d(k), EnergyParts::default(), 0.0, 1e-3);
+                if k >= 2 {
+                    let (x, y, z) = (d(k), d(k - 1), d(k - 2));
+                    let (mut l2, mut h2) = (0.0, 0.0);
+                    for i in 0..n {
+                        let s = if i % 3 == 2 { l } else { 1.0 };
+                        let (a, b, c) = (x[i] * s, y[i] * s, z[i] * s);
+                        let (fl, fh) = (0.25 * (a + 2.0 * b + c), 0.25 * (a - 2.0 * b + c));
+                        l2 += fl * fl;
+                        h2 += fh * fh;
+                    }
+                    let late = usize::from(k > steps / 2);
+                    lo[late] += l2;
+                    hi[late] += h2;
+                }
+            }
+            let out = acc.finish();
+            let (h, t) = (hi[0] + hi[1], lo[0] + lo[1]);
+            assert_eq!(out.high_frequency_share, h / (h + t), "{nodes} nodes");
+            let rest = lo[0] + lo[1] + hi[0];
+            assert_eq!(
+                out.high_frequency_share_late,
+                hi[1] / (hi[1] + rest),
+                "{nodes} nodes"
+            );
+        }
+        // one DOF: D_k = cos(ω k)
+        let w = std::f64::consts::FRAC_PI_4;
+        let steps = 8 * 200 + 2;
+        let node = |k: usize| [(w * k as f64).cos(), 0.0, 0.0];
+        let mut acc = Accumulator::new(&node(0), EnergyParts::default(), steps, l);
+        for k in 1..=steps {
+            acc.update(&node(k), EnergyParts::default(), 0.0, 1e-3);
+        }
+        let (s4, c4) = ((w / 2.0).sin().powi(4), (w / 2.0).cos().powi(4));
+        let share = acc.finish().high_frequency_share;
+        assert!((share / (s4 / (s4 + c4)) - 1.0).abs() < 1e-9, "{share}");
+    }
     use crate::model::params::Pipe;
     use crate::spec::{Simulation, Start};
     use crate::step::Stepper;
