@@ -84,7 +84,7 @@ impl Simulation {
             cost += j * cost_scale;
             cost_integral += j * self.dt;
             if k % every == 0 {
-                out.record(&s);
+                out.record_costed(&s, j);
             }
         }
         monitor.add_done(self.n_steps - reported);
@@ -264,6 +264,11 @@ impl Trajectory {
     }
     /// Appends the stepper's current sample.
     pub fn record(&mut self, s: &Stepper) {
+        self.record_costed(s, s.sample_cost());
+    }
+    /// [`Trajectory::record`] with the sample's cost (15) `cost` = `s.sample_cost()`
+    /// already computed (the run loop sums it at every step).
+    fn record_costed(&mut self, s: &Stepper, cost: f64) {
         self.t.push(s.t());
         for (out, x) in [
             (&mut self.d, s.displacement()),
@@ -282,7 +287,7 @@ impl Trajectory {
         if let Some(f) = &mut self.control_input {
             f.extend_from_slice(s.control_input());
         }
-        self.cost.push(s.sample_cost());
+        self.cost.push(cost);
         if let Some(m) = &mut self.moment {
             let k = m.len();
             m.resize(k + self.n_nodes, 0.0);
