@@ -9,6 +9,12 @@ start, the static shape and Python's fixed costs cancel:
 
 Per step = (I(2700) − I(900)) / 1800. The wheel has no symbols: the diagnostics' share is
 counted by ``crates/pipe-core/examples/diagnostics_cost.rs`` (``run`` against ``steps``).
+
+NumPy's OpenBLAS is held to one thread (``OPENBLAS_NUM_THREADS=1``): its idle worker thread
+spins for as long as the process runs, so under valgrind it added instructions in proportion
+to the wall-clock time, not to the steps (about 800 per step on a quiet machine and several
+thousand on a loaded one; ``valgrind --separate-threads=yes`` shows it as
+``blas_thread_server``), none of them on the ``simulate()`` path.
 """
 
 from __future__ import annotations
@@ -34,7 +40,7 @@ def call(n_steps: int) -> None:
 def count(n_steps: int) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "cg.out")
-        env = dict(os.environ, PIPEFLOW_CPU="baseline")
+        env = dict(os.environ, PIPEFLOW_CPU="baseline", OPENBLAS_NUM_THREADS="1")
         run = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable,
                               __file__, "--steps", str(n_steps)], env=env, check=True, capture_output=True, text=True)
     return int(re.search(r"Collected : (\d+)", run.stderr).group(1))
