@@ -9,7 +9,7 @@
 //! | layer | modules | paper |
 //! |---|---|---|
 //! | errors, names, cancellation, the dense-size guard | [`error`], [`names`], [`monitor`], [`dense`] | |
-//! | numerics | [`numerics::newmark`], [`numerics::corrector`], [`numerics::banded`], [`numerics::cpu`] | (5), (9); corrector convergence; band LU of K̂ (3); the CPU path |
+//! | numerics | [`numerics::newmark`], [`numerics::corrector`], [`numerics::banded`], [`numerics::cpu`], [`numerics::lanes`] | (5), (9); corrector convergence; band LU of K̂ (3); the CPU path; SSE2 lane pairs |
 //! | model | [`model::params`], [`model::element`], [`model::loads`], [`model::transform`], [`model::assembly`] | §4; (A1)–(A7); the weight, base acceleration and end load; (2a), (2b) |
 //! | analyses | [`statics`], [`linear`] (with [`linear::band`], [`linear::pencil`], [`linear::arnoldi`]) | large static deflection (Kohnke); linear stability (dense, and the slowest eigenvalues by shift-invert on the band) |
 //! | control | [`control::law`], [`control::sensors`], [`control::design`] | §3, (15)–(21); sensors; the discrete plant |

@@ -70,7 +70,7 @@ mod imp {
         }
         /// The sign flipped (exact).
         #[inline(always)]
-        pub fn neg(self) -> P {
+        pub fn negated(self) -> P {
             P(unsafe { _mm_xor_pd(self.0, _mm_set1_pd(-0.0)) })
         }
     }
@@ -156,7 +156,7 @@ mod imp {
         }
         /// The sign flipped (exact).
         #[inline(always)]
-        pub fn neg(self) -> P {
+        pub fn negated(self) -> P {
             P([-self.0[0], -self.0[1]])
         }
     }

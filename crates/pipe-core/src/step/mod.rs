@@ -39,8 +39,10 @@
 //! (one element set per element). The control law uses the step's K̂.
 //!
 //! The step is in layers: [`pass`] is the one element pass (chord angle → rotation →
-//! gather → local product → scatter) with the element operators it applies, and
-//! [`actuation`] the control law, sensors, actuator model and estimator. The corrector's
+//! gather → local product → scatter) with the element operators it applies, [`pairs`] the
+//! element vectors and matrices in pair layout of the diagnostics' pass
+//! ([`Stepper::balance`]), and [`actuation`] the control law, sensors, actuator model and
+//! estimator. The corrector's
 //! convergence test is [`crate::numerics::corrector::ConvergenceTest`].
 //!
 //! Two invariants of the band are held by types: element blocks reach K̂ only through a
@@ -813,8 +815,8 @@ impl Stepper {
             *v += c[6] * *a + c[7] * an;
             *a = an;
             *d = *dn;
-            // x − x is 0 for a finite x and NaN otherwise
-            probe += (*v - *v) + (an - an);
+            // 0 · x is ±0 for a finite x and NaN otherwise
+            probe += *v * 0.0 + an * 0.0;
         }
         self.model.chord_angles(&st.d, &mut st.angles);
         if probe != 0.0 {
@@ -1034,6 +1036,9 @@ impl Stepper {
     /// its weight, ε_g = g_x (μ (L − x) + M_tip)/EA at the element's middle (the weight's
     /// stretch is not a parasitic axial motion); the bending energy keeps the rest, so
     /// that axial + bending is the strain energy.
+    ///
+    /// Where the element matrices are split and the base does not move, the pass runs in
+    /// pair layout ([`pairs`]: two lanes at a time, the same numbers to the bit).
     pub fn balance(&self, base_acc: f64, level: &mut Level) -> (EnergyParts, f64) {
         #[cfg(target_arch = "x86_64")]
         if self.wide {

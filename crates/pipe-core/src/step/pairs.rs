@@ -113,7 +113,7 @@ impl Local {
     pub fn perp(self) -> Local {
         Local {
             a: self.w,
-            w: self.a.neg(),
+            w: self.a.negated(),
             t: P::zero(),
         }
     }
