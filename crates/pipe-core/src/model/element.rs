@@ -173,6 +173,7 @@ pub struct Split {
 
 impl Split {
     /// The packed form of `a`, `None` unless [`is_split`].
+    #[inline]
     pub fn new(a: &Mat6) -> Option<Self> {
         if !is_split(a) {
             return None;

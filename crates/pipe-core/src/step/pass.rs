@@ -234,7 +234,8 @@ pub struct ElementSets {
     khat: Vec<Mat6>,
     scaled: Vec<Mat6>,
     packed: Vec<Packed>,
-    /// Where `packed` is: the diagnostics' matrices in pair layout.
+    /// Where `packed` is, and only as built by [`ElementSets::new`]: the diagnostics'
+    /// matrices in pair layout.
     pairs: Vec<BalancePairs>,
 }
 
@@ -244,11 +245,25 @@ impl ElementSets {
     pub fn new(model: &Model, coeffs: &NewmarkCoeffs, wm: f64, wl: f64) -> Self {
         let mut s = ElementSets::default();
         s.refresh(model, coeffs, wm, wl);
+        if !s.packed.is_empty() {
+            s.pairs = model
+                .kinds()
+                .iter()
+                .map(|e| BalancePairs {
+                    k: PairSplit::new(&e.k),
+                    c: PairSplit::new(&e.c),
+                    m: PairSplit::new(&e.m),
+                    kp: PairSplit::new(&e.kp),
+                })
+                .collect();
+        }
         s
     }
 
     /// The same in place, without allocation once the vectors have the room (an
-    /// unsteady flow sets them anew at every step).
+    /// unsteady flow sets them anew at every step), without the diagnostics' pair forms
+    /// (building them at every step would cost more than they save: the diagnostics of
+    /// an unsteady flow take the scalar pass).
     pub fn refresh(&mut self, model: &Model, coeffs: &NewmarkCoeffs, wm: f64, wl: f64) {
         let [a0, a1, ..] = coeffs.a;
         let inv_l = 1.0 / model.l;
@@ -275,12 +290,6 @@ impl ElementSets {
                     })
                 })() {
                     self.packed.push(pk);
-                    self.pairs.push(BalancePairs {
-                        k: PairSplit::new(&e.k),
-                        c: PairSplit::new(&e.c),
-                        m: PairSplit::new(&e.m),
-                        kp: PairSplit::new(&e.kp),
-                    });
                 }
             }
             self.khat.push(raw);
