@@ -55,6 +55,8 @@ pub struct EnergyParts {
     pub mean_shortening: f64,
 }
 
+use crate::numerics::lanes::P;
+
 /// The diagnostics of a run (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -99,6 +101,7 @@ pub struct Level {
 /// The running sums behind [`Diagnostics`].
 #[derive(Debug, Clone)]
 pub struct Accumulator {
+    /// D_{k−1}, D_{k−2} with the rotations scaled by l.
     prev: Vec<f64>,
     prev2: Vec<f64>,
     k: usize,
@@ -122,7 +125,12 @@ impl Accumulator {
     /// of nodes 1 … n) and their energy split `parts`; `l` is the element length (the
     /// rotations' scale).
     pub fn new(d: &[f64], parts: EnergyParts, n_steps: usize, l: f64) -> Self {
-        let d = d.to_vec();
+        // the displacements with the rotations scaled by l (see `update`)
+        let d: Vec<f64> = d
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| if i % 3 == 2 { x * l } else { x })
+            .collect();
         Accumulator {
             prev2: d.clone(),
             prev: d,
@@ -158,28 +166,73 @@ impl Accumulator {
         self.eps_max = self.eps_max.max(parts.max_strain);
         self.stretch_max = self.stretch_max.max(parts.mean_stretch);
         self.short_max = self.short_max.max(parts.mean_shortening);
+        // the filters on the scaled displacements (rotations by l), each scaled once: the
+        // history keeps them. The factor ¼ of L and H is left out: it is exact (a power of
+        // two), so Σ|L|², Σ|H|² are 16 times the filters' sums to the bit, and the shares
+        // are ratios of them.
+        let scale = self.scale_theta;
         if self.k >= 2 {
             let (mut l2, mut h2) = (0.0, 0.0);
-            let scale = [1.0, 1.0, self.scale_theta];
-            for ((x, y), z) in d
-                .chunks_exact(3)
-                .zip(self.prev.chunks_exact(3))
-                .zip(self.prev2.chunks_exact(3))
+            // two nodes (three pairs of DOFs) at a time, lane by lane the scalar operations;
+            // the sums in DOF order
+            let (s0, s1, s2) = (P::splat(1.0), P::new(scale, 1.0), P::new(1.0, scale));
+            let two = P::splat(2.0);
+            let mut add = |x: P, y: &mut [f64], z: &mut [f64], s: P| {
+                let a = x * s;
+                let (b, c) = (P::new(y[0], y[1]), P::new(z[0], z[1]));
+                let lo = a + two * b + c;
+                let hi = a - two * b + c;
+                let (lo2, hi2) = (lo * lo, hi * hi);
+                l2 += lo2.lo();
+                l2 += lo2.hi();
+                h2 += hi2.lo();
+                h2 += hi2.hi();
+                // the history moves on: D_{k−1} → D_{k−2}, D_k → D_{k−1}
+                (z[0], z[1]) = (b.lo(), b.hi());
+                (y[0], y[1]) = (a.lo(), a.hi());
+            };
+            let n6 = d.len() / 6 * 6;
+            let (y, yt) = self.prev.split_at_mut(n6);
+            let (z, zt) = self.prev2.split_at_mut(n6);
+            for ((x, y), z) in d[..n6]
+                .chunks_exact(6)
+                .zip(y.chunks_exact_mut(6))
+                .zip(z.chunks_exact_mut(6))
             {
+                let (y0, y1) = y.split_at_mut(2);
+                let (y1, y2) = y1.split_at_mut(2);
+                let (z0, z1) = z.split_at_mut(2);
+                let (z1, z2) = z1.split_at_mut(2);
+                add(P::new(x[0], x[1]), y0, z0, s0);
+                add(P::new(x[2], x[3]), y1, z1, s1);
+                add(P::new(x[4], x[5]), y2, z2, s2);
+            }
+            // an odd last node
+            for ((x, y), z) in d[n6..]
+                .chunks_exact(3)
+                .zip(yt.chunks_exact_mut(3))
+                .zip(zt.chunks_exact_mut(3))
+            {
+                let a = [x[0], x[1], x[2] * scale];
                 for i in 0..3 {
-                    let (a, b, c) = (x[i] * scale[i], y[i] * scale[i], z[i] * scale[i]);
-                    let lo = 0.25 * (a + 2.0 * b + c);
-                    let hi = 0.25 * (a - 2.0 * b + c);
+                    let (b, c) = (y[i], z[i]);
+                    let lo = a[i] + 2.0 * b + c;
+                    let hi = a[i] - 2.0 * b + c;
                     l2 += lo * lo;
                     h2 += hi * hi;
+                    z[i] = b;
+                    y[i] = a[i];
                 }
             }
             let late = usize::from(self.k > self.half);
             self.hl[late] += l2;
             self.hh[late] += h2;
+        } else {
+            std::mem::swap(&mut self.prev2, &mut self.prev);
+            for (y, x) in self.prev.chunks_exact_mut(3).zip(d.chunks_exact(3)) {
+                y.copy_from_slice(&[x[0], x[1], x[2] * scale]);
+            }
         }
-        std::mem::swap(&mut self.prev2, &mut self.prev);
-        self.prev.copy_from_slice(d);
     }
 
     /// The diagnostics so far.
@@ -207,7 +260,68 @@ impl Accumulator {
 
 #[cfg(test)]
 mod tests {
-    use super::Level;
+    use super::{Accumulator, EnergyParts, Level};
+
+    /// The high-frequency shares of [`Accumulator`] are those of the binomial filters
+    /// L = (D_k + 2D_{k−1} + D_{k−2})/4, H = (D_k − 2D_{k−1} + D_{k−2})/4 as written, to the
+    /// bit, on odd and even node counts (the filters run two nodes at a time); and a
+    /// sampled sinusoid of ω Δt = π/4 gives the filters' gain ratio
+    /// sin⁴(ω/2) / (sin⁴(ω/2) + cos⁴(ω/2)) (on D_k = cos ωk, L_k = cos²(ω/2) cos ω(k−1)
+    /// and H_k = −sin²(ω/2) cos ω(k−1)).
+    #[test]
+    fn high_frequency_share_is_that_of_the_binomial_filters() {
+        let l = 0.07;
+        for nodes in [1, 2, 3, 4, 5] {
+            let n = 3 * nodes;
+            let d = |k: usize| -> Vec<f64> {
+                (0..n)
+                    .map(|i| {
+                        (0.37 * k as f64 + 1.3 * i as f64).sin() * 1e-3 * (1.0 + (i % 3) as f64)
+                    })
+                    .collect()
+            };
+            let steps = 41;
+            let mut acc = Accumulator::new(&d(0), EnergyParts::default(), steps, l);
+            let (mut lo, mut hi) = ([0.0; 2], [0.0; 2]);
+            for k in 1..=steps {
+                acc.update(&d(k), EnergyParts::default(), 0.0, 1e-3);
+                if k >= 2 {
+                    let (x, y, z) = (d(k), d(k - 1), d(k - 2));
+                    let (mut l2, mut h2) = (0.0, 0.0);
+                    for i in 0..n {
+                        let s = if i % 3 == 2 { l } else { 1.0 };
+                        let (a, b, c) = (x[i] * s, y[i] * s, z[i] * s);
+                        let (fl, fh) = (0.25 * (a + 2.0 * b + c), 0.25 * (a - 2.0 * b + c));
+                        l2 += fl * fl;
+                        h2 += fh * fh;
+                    }
+                    let late = usize::from(k > steps / 2);
+                    lo[late] += l2;
+                    hi[late] += h2;
+                }
+            }
+            let out = acc.finish();
+            let (h, t) = (hi[0] + hi[1], lo[0] + lo[1]);
+            assert_eq!(out.high_frequency_share, h / (h + t), "{nodes} nodes");
+            let rest = lo[0] + lo[1] + hi[0];
+            assert_eq!(
+                out.high_frequency_share_late,
+                hi[1] / (hi[1] + rest),
+                "{nodes} nodes"
+            );
+        }
+        // one DOF: D_k = cos(ω k)
+        let w = std::f64::consts::FRAC_PI_4;
+        let steps = 8 * 200 + 2;
+        let node = |k: usize| [(w * k as f64).cos(), 0.0, 0.0];
+        let mut acc = Accumulator::new(&node(0), EnergyParts::default(), steps, l);
+        for k in 1..=steps {
+            acc.update(&node(k), EnergyParts::default(), 0.0, 1e-3);
+        }
+        let (s4, c4) = ((w / 2.0).sin().powi(4), (w / 2.0).cos().powi(4));
+        let share = acc.finish().high_frequency_share;
+        assert!((share / (s4 / (s4 + c4)) - 1.0).abs() < 1e-9, "{share}");
+    }
     use crate::model::params::Pipe;
     use crate::spec::{Simulation, Start};
     use crate::step::Stepper;

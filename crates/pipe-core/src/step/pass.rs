@@ -21,6 +21,7 @@
 //! element matrix has uncoupled axial and bending blocks, their packed forms; [`Ops`] is
 //! the one place that chooses packed or dense products.
 
+use super::pairs::PairSplit;
 use crate::model::assembly::{Angle, ElementLocal, Model};
 use crate::model::element::{Mat6, Split, Vec6};
 use crate::model::transform::{to_global, to_local};
@@ -213,12 +214,29 @@ pub struct Packed {
     kp: Split,
 }
 
+/// An element's k, c, m and k_p in pair layout, for the element pass of the run
+/// diagnostics ([`super::Stepper::balance`]).
+#[derive(Debug, Clone, Copy)]
+pub struct BalancePairs {
+    /// k.
+    pub k: PairSplit,
+    /// c.
+    pub c: PairSplit,
+    /// m.
+    pub m: PairSplit,
+    /// k_p.
+    pub kp: PairSplit,
+}
+
 /// The per-kind element matrices of a stepper (see the module docs).
 #[derive(Debug, Clone, Default)]
 pub struct ElementSets {
     khat: Vec<Mat6>,
     scaled: Vec<Mat6>,
     packed: Vec<Packed>,
+    /// Where `packed` is, and only as built by [`ElementSets::new`]: the diagnostics'
+    /// matrices in pair layout.
+    pairs: Vec<BalancePairs>,
 }
 
 impl ElementSets {
@@ -227,17 +245,32 @@ impl ElementSets {
     pub fn new(model: &Model, coeffs: &NewmarkCoeffs, wm: f64, wl: f64) -> Self {
         let mut s = ElementSets::default();
         s.refresh(model, coeffs, wm, wl);
+        if !s.packed.is_empty() {
+            s.pairs = model
+                .kinds()
+                .iter()
+                .map(|e| BalancePairs {
+                    k: PairSplit::new(&e.k),
+                    c: PairSplit::new(&e.c),
+                    m: PairSplit::new(&e.m),
+                    kp: PairSplit::new(&e.kp),
+                })
+                .collect();
+        }
         s
     }
 
     /// The same in place, without allocation once the vectors have the room (an
-    /// unsteady flow sets them anew at every step).
+    /// unsteady flow sets them anew at every step), without the diagnostics' pair forms
+    /// (building them at every step would cost more than they save: the diagnostics of
+    /// an unsteady flow take the scalar pass).
     pub fn refresh(&mut self, model: &Model, coeffs: &NewmarkCoeffs, wm: f64, wl: f64) {
         let [a0, a1, ..] = coeffs.a;
         let inv_l = 1.0 / model.l;
         self.khat.clear();
         self.scaled.clear();
         self.packed.clear();
+        self.pairs.clear();
         let split = model.is_split();
         for e in model.kinds() {
             let raw: Mat6 = std::array::from_fn(|p| {
@@ -264,6 +297,7 @@ impl ElementSets {
         // packed for every kind or for none: the products of one pass never mix
         if self.packed.len() != self.khat.len() {
             self.packed.clear();
+            self.pairs.clear();
         }
     }
 
@@ -271,6 +305,12 @@ impl ElementSets {
     #[inline(always)]
     pub fn scaled(&self, kind: usize) -> &Mat6 {
         &self.scaled[kind]
+    }
+
+    /// The diagnostics' matrices of kind `kind` in pair layout, where the model is split.
+    #[inline(always)]
+    pub fn pairs(&self, kind: usize) -> Option<&BalancePairs> {
+        self.pairs.get(kind)
     }
 
     /// K̂ of kind `kind`, unscaled.
