@@ -46,17 +46,28 @@ from pipeflow.simulation import default_dt
 #: 0.125 ms with a tip mass, 1 ms without): (tip share, v) → (amplitude [m], frequency [Hz]) at
 #: its finest mesh (32 or 16 elements)
 EXUDYN = {(0.1, 19.5): (0.10408, 12.978), (0.0, 30.0): (0.19530, 14.992), (0.3, 10.0): (0.13008, 4.573),
-          (0.3, 12.0): (0.21527, 4.393), (0.3, 8.8): (0.04922, 5.043)}
+          (0.3, 12.0): (0.21527, 4.393), (0.3, 8.8): (0.04922, 5.043),
+          (0.1, 22.0, "hanging"): (0.15064, 13.034), (0.0, 26.0, "hanging"): (0.22998, 11.199)}
 #: … and where EXUDYN has no converged periodic answer: irregular, not mesh-converged, runs away
 #: or stops (the last second, the second before, the largest axial strain over the last 2 s)
 EXUDYN_IRREGULAR = {
     (0.1, 26.0): "not mesh-converged near the axial resonance: 228.95 mm (16 el), 221.07 mm (32 el) at 0.125 ms "
                  "(208.6 mm at 1 ms)",
+    (0.1, 26.0, "hanging"): "irregular near the axial resonance: 214.93 mm (16 el), 213.78 mm (32 el) at 0.125 ms",
     (0.3, 15.0): "no converged cycle: 102-244 mm, 4.5-12.9 Hz over 16/32 el and 1/0.125 ms, strain 7e-3-1.1e-2",
     (0.3, 22.0): "runs away at 1 ms: strain 29.5, 412 Hz (16 el, 3 s)",
     (0.3, 30.0): "its solver stops (16 el, 1 ms)",
     (0.1, 30.0): "runs away at 1 ms: strain 20.7 (8 el, 4 s), 23 (16 el, 3 s)",
 }
+
+
+def ref_key(c, v: float):
+    """The key of a case's EXUDYN reference: (tip share, v) horizontal, (tip share, v, orientation)
+    under gravity; None where EXUDYN has no such model (damping, control)."""
+    if c.controlled or set(c.pipe_kw) - {"orientation"}:
+        return None
+    o = c.pipe_kw.get("orientation", "horizontal")
+    return (c.tip, v) if o == "horizontal" else (c.tip, v, o)
 
 
 def pipe(n: int, tip: float = 0.0, **kw) -> pf.Pipe:
@@ -215,7 +226,8 @@ def main() -> None:
                     m20 = res[20, dt0]
                     finer_clean = (m20[0] is not None and not m20[1] and dt_ok
                                    and (c.controlled or (m20[0][2] <= 0.2 and m20[0][3] == "limit cycle")))
-                    ref_irregular = (c.tip, v) in EXUDYN_IRREGULAR and not c.pipe_kw and not c.controlled
+                    key = ref_key(c, v)
+                    ref_irregular = key in EXUDYN_IRREGULAR
                     if clean:
                         verdict = "clean"
                     elif n == 10 and warned and finer_clean:
@@ -229,7 +241,7 @@ def main() -> None:
                         verdict = "FAIL"
                     tally[verdict.split(" (")[0]] = tally.get(verdict.split(" (")[0], 0) + 1
                     if m is None:
-                        print(f"{c.label:30s} {v:5.1f} {n:3d}   diverged{'':74s}{verdict}  EXUDYN {EXUDYN_IRREGULAR[c.tip, v]}"
+                        print(f"{c.label:30s} {v:5.1f} {n:3d}   diverged{'':74s}{verdict}  EXUDYN {EXUDYN_IRREGULAR[key]}"
                               if ref_irregular else f"{c.label:30s} {v:5.1f} {n:3d}   diverged{'':74s}{verdict}")
                         continue
                     nxt = res.get((2 * n, dt0), (None,))[0]
@@ -237,12 +249,12 @@ def main() -> None:
                     half = res[20, dt0 / 2][0]
                     dtc = f"{100 * abs(half[0] / m[0] - 1):6.2f}" if (n == 20 and half) else " " * 6
                     ref = ""
-                    if (c.tip, v) in EXUDYN and not c.pipe_kw and not c.controlled:
-                        ea, ef = EXUDYN[c.tip, v]
+                    if key in EXUDYN:
+                        ea, ef = EXUDYN[key]
                         ref = (f"  EXUDYN {ea * 1e3:.2f} mm, {ef:.3f} Hz: "
                                f"{100 * (m[0] / ea - 1):+.2f} %, {100 * (m[1] / ef - 1):+.2f} %")
                     elif ref_irregular:
-                        ref = f"  EXUDYN {EXUDYN_IRREGULAR[c.tip, v]}"
+                        ref = f"  EXUDYN {EXUDYN_IRREGULAR[key]}"
                     print(f"{c.label:30s} {v:5.1f} {n:3d} {m[0] * 1e3:9.2f} {m[1]:7.3f} {m[2]:6.3f} {mesh} {dtc} "
                           f"{ratio:7.4f} {strain:8.1e} {m[3]:12s} {'yes' if warned else 'no ':3s}     {verdict}{ref}",
                           flush=True)

@@ -1,13 +1,14 @@
 """EXUDYN references for the paper's pipe with a tip mass (the data of tests/test_default_scheme_matrix.py).
 
     pip install exudyn            # the `bench` extra
-    python benches/exudyn_tip.py TIP_SHARE V N_ELEMENTS DURATION DT RHO_INF
+    python benches/exudyn_tip.py TIP_SHARE V N_ELEMENTS DURATION DT RHO_INF [GRAVITY]
     python benches/exudyn_tip.py 0.1 19.5 32 8 1e-3 0.9     # 104.09 mm, 12.972 Hz (9 s of CPU)
 
 The model of benches/vs_exudyn.py (ALECable2D elements sharing one ALE coordinate held at v,
 movingMassFactor μf/(μp + μf), root clamped) with a MassPoint2D of TIP_SHARE (μp + μf)L on the
 tip node; released at rest from the static shape under the transverse tip force that gives
-tip w = 0.05 m (secant); generalized-α at RHO_INF, full Newton 1e-8/1e-10, adaptive step from DT.
+tip w = 0.05 m (secant); GRAVITY [m/s²] (> 0 hanging, < 0 standing; default 0) loads pipe, fluid and
+tip mass along the pipe's axis in the static start and the run; generalized-α at RHO_INF, full Newton 1e-8/1e-10, adaptive step from DT.
 Prints the amplitude max |tip w|, the frequency and ``limit_cycle``'s state over the last second, the amplitude of
 the second before, and the largest axial strain |ε| of any element over the last two seconds
 (arc length over reference length, ``arc_strain``).
@@ -23,6 +24,8 @@ from exudyn.itemInterface import (
     ALECable2D,
     CoordinateConstraint,
     LoadForceVector,
+    LoadMassProportional,
+    MarkerBodyMass,
     MarkerNodeCoordinate,
     MarkerNodePosition,
     MassPoint2D,
@@ -36,7 +39,7 @@ from pipeflow.analysis import limit_cycle
 W0 = 0.05
 
 
-def model(base, m_tip, v, tip_force, init=None):
+def model(base, m_tip, v, tip_force, init=None, gravity=0.0):
     """The pipe as ALE-ANCF cables with a point mass at the tip; `init`: (n+1, 4) nodal displacements."""
     n = base.n_elements
     mp, mf = base.pipe_mass_per_length, base.fluid_mass_per_length
@@ -51,15 +54,23 @@ def model(base, m_tip, v, tip_force, init=None):
     nodes = [mbs.AddNode(Point2DS1(referenceCoordinates=[le * i, 0, 1, 0],
                                    initialCoordinates=[0, 0, 0, 0] if init is None else list(init[i])))
              for i in range(n + 1)]
+    cables = []
     for i in range(n):
-        mbs.AddObject(ALECable2D(length=le, massPerLength=mp + mf, movingMassFactor=mf / (mp + mf),
+        cables.append(mbs.AddObject(ALECable2D(length=le, massPerLength=mp + mf, movingMassFactor=mf / (mp + mf),
                                  bendingStiffness=base.bending_stiffness, axialStiffness=base.axial_stiffness,
-                                 nodeNumbers=[nodes[i], nodes[i + 1], ale]))
+                                 nodeNumbers=[nodes[i], nodes[i + 1], ale])))
+    if gravity:  # the weight of pipe and fluid along the pipe's axis (+x: hanging), and of the tip mass
+        for c in cables:
+            mbs.AddLoad(LoadMassProportional(markerNumber=mbs.AddMarker(MarkerBodyMass(bodyNumber=c)),
+                                             loadVector=[gravity, 0, 0]))
     for c in (0, 1, 3):  # clamped root: x, y and the slope's y component
         mbs.AddObject(CoordinateConstraint(markerNumbers=[ground, mbs.AddMarker(
             MarkerNodeCoordinate(nodeNumber=nodes[0], coordinate=c))]))
     if m_tip > 0:
         mbs.AddObject(MassPoint2D(mass=m_tip, nodeNumber=nodes[-1]))
+        if gravity:
+            mbs.AddLoad(LoadForceVector(markerNumber=mbs.AddMarker(MarkerNodePosition(nodeNumber=nodes[-1])),
+                                        loadVector=[m_tip * gravity, 0, 0]))
     if tip_force:
         mbs.AddLoad(LoadForceVector(markerNumber=mbs.AddMarker(MarkerNodePosition(nodeNumber=nodes[-1])),
                                     loadVector=[0, tip_force, 0]))
@@ -98,35 +109,37 @@ def arc_strain(base, coords):
     return np.stack(out, axis=1)
 
 
-def static(base, m_tip, force):
-    mbs, nodes, _ = model(base, m_tip, 0.0, force)
+def static(base, m_tip, force, gravity=0.0):
+    mbs, nodes, _ = model(base, m_tip, 0.0, force, gravity=gravity)
     s = exu.SimulationSettings()
     s.solution.file.write = False
     s.solution.sensors.writePeriod = 1.0
     s.staticSolver.verboseMode = 0
     s.staticSolver.numberOfLoadSteps = 5
+    # with the weight the residual's scale grows with the mesh: 1e-12 absolute is below round-off at 32 el
     s.staticSolver.newton.relativeTolerance = 1e-10
-    s.staticSolver.newton.absoluteTolerance = 1e-12
+    s.staticSolver.newton.absoluteTolerance = 1e-9 if gravity else 1e-12
     mbs.SolveStatic(s)
     return np.array([mbs.GetNodeOutput(nd, exu.OutputVariableType.Coordinates) for nd in nodes])
 
 
 def main() -> None:
     tip_share, v, n, duration, dt, rho = (float(x) for x in sys.argv[1:7])
+    gravity = float(sys.argv[7]) if len(sys.argv) > 7 else 0.0  # m/s², > 0 hanging, < 0 standing
     base = pf.Pipe.lin_tsai_1997(n_elements=int(n))
     m_tip = tip_share * (base.pipe_mass_per_length + base.fluid_mass_per_length) * base.length
     # the tip force of the 0.05 m static start (secant from the linear beam's)
     fa = 3 * base.bending_stiffness * W0 / base.length ** 3
-    wa = static(base, m_tip, fa)[-1, 1]
+    wa = static(base, m_tip, fa, gravity)[-1, 1]
     fb = fa * W0 / wa
     for _ in range(6):
-        wb = static(base, m_tip, fb)[-1, 1]
+        wb = static(base, m_tip, fb, gravity)[-1, 1]
         if abs(wb - W0) < 1e-12:
             break
         fa, wa, fb = fb, wb, fb + (W0 - wb) * (fb - fa) / (wb - wa)
-    init = static(base, m_tip, fb)
+    init = static(base, m_tip, fb, gravity)
     t0 = time.process_time()
-    mbs, _, sensors = model(base, m_tip, v, 0.0, init)
+    mbs, _, sensors = model(base, m_tip, v, 0.0, init, gravity)
     s = exu.SimulationSettings()
     s.solution.file.write = False
     s.solution.sensors.writePeriod = 0.5 * dt

@@ -39,12 +39,16 @@ EXUDYN = {
     (0.3, 10.0): {16: (0.13008, 4.573)},
     (0.3, 12.0): {16: (0.21527, 4.393)},
     (0.3, 8.8): {16: (0.04922, 5.043)},  # 40 s, Δt = 1 ms: the cycle just above v_cr = 8.49 m/s settles slowly
+    # hanging (the weight of pipe, fluid and tip along the axis, g = 9.81 m/s², in the static start too)
+    (0.1, 22.0, "hanging"): {32: (0.15064, 13.034)},
+    (0.0, 26.0, "hanging"): {32: (0.22998, 11.199)},
 }
 #: EXUDYN's largest axial strain |ε| of any element over the last 2 s (arc length of the cubic
 #: ANCF element over its reference length, − 1; benches/exudyn_tip.py) at its finest mesh:
 #: (tip share, v) → (elements, strain).
 EXUDYN_STRAIN = {(0.1, 19.5): (32, 8.10e-4), (0.0, 30.0): (32, 6.47e-4), (0.3, 10.0): (16, 2.67e-4),
-                 (0.3, 12.0): (16, 4.36e-4), (0.3, 8.8): (16, 6.24e-5)}
+                 (0.3, 12.0): (16, 4.36e-4), (0.3, 8.8): (16, 6.24e-5), (0.1, 22.0, "hanging"): (32, 1.10e-3),
+                 (0.0, 26.0, "hanging"): (32, 5.36e-4)}
 #: Run lengths [s] other than 8 s (the same for EXUDYN's run).
 DURATION = {(0.3, 8.8): 40.0}
 #: EXUDYN (settings above) for a 30 % tip at 15 m/s (1.8 v_cr), 8 s: {(elements, Δt [s]): (max |tip w|
@@ -83,19 +87,21 @@ def cycle(p: pf.Pipe, v: float, duration: float = 8.0, dt: float | None = None, 
     return lc.amplitude, lc.frequency, prev, r
 
 
-@pytest.mark.parametrize("tip, v", sorted(EXUDYN))
-def test_heavy_tip_cycle_matches_exudyn_without_a_warning(tip, v):
+@pytest.mark.parametrize("key", sorted(EXUDYN, key=str), ids=str)
+def test_heavy_tip_cycle_matches_exudyn_without_a_warning(key):
     """40 elements: EXUDYN's cycle (its finest mesh) within 0.5 % in amplitude and frequency and
     its largest axial strain within 5 %, periodic, no warning: a 10 % tip at 19.5 m/s (critical speed 18.08 m/s) and 26 m/s, a 30 %
-    tip at 8.8 (40 s), 10 and 12 m/s (critical speed 8.49 m/s), no tip at 30 m/s.
+    tip at 8.8 (40 s), 10 and 12 m/s (critical speed 8.49 m/s), no tip at 30 m/s; hanging, a 10 %
+    tip at 22 m/s and none at 26 m/s.
     (20 elements: 103.51 mm at 19.5 m/s, -0.56 % off EXUDYN's 32-element cycle, its own mesh
     error 0.39 %: see test_heavy_tip_cycle_is_converged_in_dt_within_the_mesh_error.)"""
     n = 40
-    p = pipe(n, tip)
-    amp, f, prev, r = cycle(p, v, duration=DURATION.get((tip, v), 8.0), record=("tip", "displacement"))
-    ref_amp, ref_f = EXUDYN[tip, v][max(EXUDYN[tip, v])]
-    strain, ref_strain = chord_strain(r, p), EXUDYN_STRAIN[tip, v][1]
-    print(f"\n[tip {tip:.0%}, {v} m/s, {n} el] {amp * 1e3:.2f} mm ({100 * (amp / ref_amp - 1):+.2f} %), "
+    tip, v, *orientation = key
+    p = pipe(n, tip, **(dict(orientation=orientation[0]) if orientation else {}))
+    amp, f, prev, r = cycle(p, v, duration=DURATION.get(key, 8.0), record=("tip", "displacement"))
+    ref_amp, ref_f = EXUDYN[key][max(EXUDYN[key])]
+    strain, ref_strain = chord_strain(r, p), EXUDYN_STRAIN[key][1]
+    print(f"\n[{key}, {n} el] {amp * 1e3:.2f} mm ({100 * (amp / ref_amp - 1):+.2f} %), "
           f"{f:.3f} Hz ({100 * (f / ref_f - 1):+.2f} %), axial strain {strain:.3e} ({100 * (strain / ref_strain - 1):+.1f} %), "
           f"axial ratio {r.diagnostics.axial_energy_ratio:.4f}")
     # measured (amplitude / frequency): 10 % tip 19.5 m/s -0.17 % / +0.01 %, 26 m/s +0.09 % / -0.15 %;
@@ -299,3 +305,14 @@ def test_near_the_axial_resonance_the_default_step_follows_exudyns_converged_ste
     assert fine[20] == pytest.approx(EXUDYN_RESONANCE[16, 1.25e-4], rel=2e-2)
     assert fine[40] == pytest.approx(EXUDYN_RESONANCE[32, 1.25e-4], rel=2e-2)
     assert coarse == pytest.approx(EXUDYN_RESONANCE[32, 1e-3], rel=5e-3)
+
+
+def test_near_the_axial_resonance_under_gravity_the_response_is_irregular_as_exudyns():
+    """Hanging, a 10 % tip at 26 m/s: EXUDYN at Δt = 0.125 ms is not a clean cycle
+    (``limit_cycle``: irregular; 214.93 and 213.78 mm at 16 and 32 elements). The default scheme
+    at 40 elements is within 1 % of EXUDYN's 32 elements and not a limit cycle either."""
+    r = cycle(pipe(40, 0.1, orientation="hanging"), 26.0)[3]
+    lc = limit_cycle(r, window=1.0)
+    print(f"\n[hanging, 10 % tip, 26 m/s, 40 el] {lc.amplitude * 1e3:.2f} mm, {lc.state}")
+    assert lc.amplitude == pytest.approx(0.21378, rel=1e-2)
+    assert lc.state == "irregular"
