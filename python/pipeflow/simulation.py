@@ -204,19 +204,25 @@ class Simulation:
         Spectral radius at infinity ρ∞ of the generalized-α integrator (Chung & Hulbert
         1993; 0.9 in the accurate scheme).
     iterations : int or None, default from `scheme`
-        Maximum corrector passes per step (0: the paper's one solve per step); a pass
-        rebuilds the geometry, K̂, R_f and the control force from the latest D^{t+Δt}.
+        Maximum corrector passes per step beyond its first solve (0: the paper's one solve
+        per step); a pass rebuilds the geometry, K̂, R_f and the control force from the
+        latest D^{t+Δt}.
         Unconverged steps are counted in ``stats`` and warned about.
     corrector : {"newton", "newton_full", "fixed_point"} or None, default from `scheme`
         How a corrector pass updates D^{t+Δt}: Newton with the formulation's tangent,
-        or fixed-point substitution. ``"newton"`` (the accurate scheme's) stops a step once
-        the iterate's estimated remaining error, θ/(1 − θ) of the last increment, is below
-        1 % of the step's own local time-discretisation error |β − 1/6| Δt² |Δa|
-        (Zienkiewicz & Xie 1991), or below 1e-9 of the state: 2 Newton passes per step on
-        the paper's pipe, where converging further changes the limit cycle by less than
-        1e-9. ``"newton_full"`` converges every step to 1e-9 of the state (or the round-off
-        floor) whatever its own error, for uses that need each step's equations solved
-        exactly (shooting on periodic orbits).
+        or fixed-point substitution. ``"newton"`` (the accurate scheme's) starts each step
+        with a Newton pass from the predictor Dⁿ + Δt Ḋⁿ + Δt²/2 D̈ⁿ instead of the paper's
+        lagged solve, then takes chord passes on that pass's factorised tangent (the later
+        passes full Newton ones), and stops once the iterate's estimated remaining error,
+        θ/(1 − θ) of the last increment, is below 1 % of the step's own local
+        time-discretisation error |β − 1/6| Δt² |Δa| (Zienkiewicz & Xie 1991), or below 1e-9
+        of the state: 2 solves per step on the paper's pipe (one factorisation), where
+        converging further changes the limit cycle by less than 1e-6 of the run's own Δt
+        error. A step whose predictor is off or whose passes do not converge starts again
+        from the lagged solve (both attempts' solves counted). ``"newton_full"`` converges
+        every step from the lagged solve to 1e-9 of the state (or the round-off floor),
+        whatever its own error, for uses that need each step's equations solved exactly
+        (shooting on periodic orbits).
     control : Control or None, default None
         Instantaneous optimal control (21), or an explicit law: a gain on measured
         outputs evaluated in Rust, or a Python callable ``law(t, y) -> moments`` called

@@ -16,6 +16,24 @@
 //!
 //! Once the iterate's remaining error is a hundredth of the step's truncation error,
 //! further passes change the step by far less than its own error.
+//!
+//! The passes of a step (`crate::step`): `fixed_point` and `newton_full` start from the
+//! paper's lagged solve D₀ = K̂(θⁿ)⁻¹R̂(θⁿ) and iterate from it (`newton_full` with a new
+//! tangent every pass). `newton` starts instead from the predictor
+//! D_p = Dⁿ + Δt Ḋⁿ + Δt²/2 D̈ⁿ ((7), (8) with D̈^{n+1} = D̈ⁿ, any β, γ, α_m, α_f), whose
+//! error β Δt² |D̈^{n+1} − D̈ⁿ| is O(Δt³) on a smooth motion: its first solve is a Newton
+//! pass from D_p (tangent J(D_p) factorised), whose increment is the first of the test, and
+//! its second a chord pass, the residual at the new iterate solved with the same factorised
+//! J(D_p). The second increment gives the contraction θ, and on the paper's pipe the test
+//! stops there: two solves per step, one factorisation. The chord pass's contraction,
+//! ‖J(D_p)⁻¹(J(D_p) − J(D*))‖ ≈ c ‖D_p − D*‖, is of the order of the Newton contraction the
+//! test measures, so the θ/(1 − θ) δ estimate holds for it; later passes (where the test
+//! has not stopped) are full Newton passes. Where the predictor is off (a first pass from it
+//! moving the iterate by more than `crate::step::PREDICTOR_SHARE` of the step's motion,
+//! e.g. the stiff acceleration content of a start on a fine mesh) or the passes do not
+//! converge, the step starts again from the lagged solve with full Newton passes; the
+//! solves of both attempts are counted, and a step is unconverged only if the second one
+//! is.
 
 use crate::names::named_enum;
 
@@ -37,13 +55,16 @@ named_enum! {
     #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
     pub enum Corrector("corrector") {
         /// Newton's method on the step residual with the tangent of the formulation (the
-        /// geometric terms included), at the step's accuracy: stops when the increment,
-        /// rotations scaled by the element length, is below [`NEWTON_LOCAL`] of the step's
-        /// local time-discretisation error, or below [`NEWTON_RTOL`] of the state.
+        /// geometric terms included), at the step's accuracy: from the predictor, a Newton
+        /// pass then chord passes on its factorisation (module docs); stops when the
+        /// iterate's estimated remaining error, rotations scaled by the element length, is
+        /// below [`NEWTON_LOCAL`] of the step's local time-discretisation error, or the
+        /// increment below [`NEWTON_RTOL`] of the state.
         Newton = "newton",
-        /// The same Newton iteration converged to [`NEWTON_RTOL`] of the state or the
-        /// round-off floor at every step, whatever the step's own error (for shooting on
-        /// periodic orbits and other uses that need each step's equations solved exactly).
+        /// Full Newton (a new tangent every pass) from the paper's lagged solve, converged
+        /// to [`NEWTON_RTOL`] of the state or the round-off floor at every step, whatever the
+        /// step's own error (for shooting on periodic orbits and other uses that need each
+        /// step's equations solved exactly).
         NewtonFull = "newton_full",
         /// The earlier fixed-point corrector: rebuild the geometry, K̂ and R_f from the latest
         /// D and re-solve, until ‖ΔD‖∞ ≤ 1e-10 L (kept for the cross-check with the

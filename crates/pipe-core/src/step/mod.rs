@@ -66,6 +66,11 @@ use crate::spec::{FlowSpeed, Simulation};
 use actuation::Actuation;
 use pass::{perp, perp_t, rotation_scale, scale_rotations, ElementPass, ElementSets};
 
+/// The step-accuracy Newton's predictor is used only where the first pass from it moves
+/// the iterate by at most this share of the step's motion ‖S(D^{n+1} − Dⁿ)‖∞; otherwise the
+/// step starts again from the lagged solve.
+pub const PREDICTOR_SHARE: f64 = 0.1;
+
 /// A displacement beyond this multiple of L is a divergence.
 pub const DIVERGENCE_LIMIT: f64 = 10.0;
 
@@ -554,6 +559,62 @@ impl Stepper {
         Ok(())
     }
 
+    /// A chord (modified Newton) pass about the iterate D = `d_new`: the step residual r(D)
+    /// of [`Stepper::newton_pass`] solved with the tangent factorised by the last pass,
+    /// D₀ = D − J₀⁻¹ r(D), into the pass's solution (no tangent assembled, no factorisation).
+    #[inline(always)]
+    fn chord_pass(&mut self, rg: &Vec6) {
+        let model = &self.model;
+        let work = &mut self.work;
+        model.chord_angles(&work.d_new, &mut work.angles);
+        let pass = ElementPass::new(model, &work.angles);
+        let wl = self.scheme.wl;
+        let root = [-wl * rg[0], -wl * rg[1], -wl * rg[2]];
+        let sets = &self.sets;
+        let (hx, hy, hist, d_new) = (&work.hx, &work.hy, &work.hist, &work.d_new);
+        let res = &mut work.d_try;
+        let tip = d_new.len() - 3;
+        let end = crate::model::loads::tip_force(&model.section, d_new[tip + 2]);
+        self.stats.solves += 1;
+        pass.assemble(
+            res,
+            #[inline(always)]
+            |fr| {
+                let ops = sets.ops(model, fr.kind);
+                let de = fr.dofs(d_new);
+                let (x, y) = fr.dofs_rooted2(hx, root, hy, [0.0; 3]);
+                let (yd, yx, yy) = (fr.local(&de), fr.local(&x), fr.local(&y));
+                let (kd, mx, cy) = ops.khat_m_c(&yd, &yx, &yy);
+                let load = step_load(&mx, &cy, &model.fictitious_load_local(fr.j, fr.angle), wl);
+                std::array::from_fn(|i| kd[i] - load[i])
+            },
+        );
+        for (r, h) in res.iter_mut().zip(hist) {
+            *r -= h;
+        }
+        if let Some((f, _)) = end {
+            res[tip] -= wl * f[0];
+            res[tip + 1] -= wl * f[1];
+        }
+        self.lu.solve(res);
+        for (r, dn) in res.iter_mut().zip(d_new) {
+            *r = dn - *r;
+        }
+    }
+
+    /// The predictor of Newton's first pass, D = Dⁿ + Δt Ḋⁿ + Δt²/2 D̈ⁿ into the iterate:
+    /// (7), (8) with D̈^{n+1} = D̈ⁿ (for any β, γ, α_m, α_f), off the step's solution by
+    /// β Δt² |D̈^{n+1} − D̈ⁿ|, within Newton's quadratic range.
+    #[inline(always)]
+    fn predict(&mut self) {
+        let dt = self.scheme.coeffs.dt;
+        let h = 0.5 * dt * dt;
+        let st = &self.state;
+        for (((dn, d), v), a) in self.work.d_new.iter_mut().zip(&st.d).zip(&st.v).zip(&st.a) {
+            *dn = d + dt * v + h * a;
+        }
+    }
+
     /// The step's local time-discretisation error at the iterate `d_new` (Zienkiewicz &
     /// Xie 1991): e = |β − 1/6| Δt² ‖S(a_{n+1} − a_n)‖∞, with a_{n+1} of (7) at `d_new`
     /// and S scaling the rotations by the element length, the Newton norm.
@@ -785,13 +846,18 @@ impl Stepper {
         }
         let rg = self.model.rigid_load(base_acc);
         self.history_terms(&rg);
-        self.solve_pass(false, &rg, step, time)?;
-        self.apply_control(active, moments);
-        std::mem::swap(&mut self.work.d_new, &mut self.work.d_try);
-        std::mem::swap(&mut self.state.force, &mut self.work.force_try);
+        let newton = self.scheme.iterations > 0 && self.scheme.corrector == Corrector::Newton;
+        // the step-accuracy Newton's first solve is a pass from the predictor
+        // (`correct_body`); where that iteration does not converge, the step starts again
+        // from the lagged solve, as the other correctors always do
+        let converged = (newton && self.correct(&rg, step, time, active, moments, true)?) || {
+            self.solve_pass(false, &rg, step, time)?;
+            self.apply_control(active, moments);
+            std::mem::swap(&mut self.work.d_new, &mut self.work.d_try);
+            std::mem::swap(&mut self.state.force, &mut self.work.force_try);
+            self.scheme.iterations == 0 || self.correct(&rg, step, time, active, moments, false)?
+        };
         let length = self.model.section.length;
-        let converged =
-            self.scheme.iterations == 0 || self.correct(&rg, step, time, active, moments)?;
         check_state(length, step, time, &self.work.d_new)?;
         if !converged {
             self.stats.unconverged += 1;
@@ -838,13 +904,14 @@ impl Stepper {
         time: f64,
         active: bool,
         moments: Moments<'_>,
+        predicted: bool,
     ) -> Result<bool> {
         #[cfg(target_arch = "x86_64")]
         if self.wide {
             // SAFETY: `wide` is set only where the CPU reports AVX2 and FMA ([`Cpu::wide`]).
-            return unsafe { self.correct_avx2(rg, step, time, active, moments) };
+            return unsafe { self.correct_avx2(rg, step, time, active, moments, predicted) };
         }
-        self.correct_body(rg, step, time, active, moments)
+        self.correct_body(rg, step, time, active, moments, predicted)
     }
 
     /// [`Stepper::correct_body`] compiled for AVX2 and FMA (as [`Stepper::step_avx2`]).
@@ -857,8 +924,9 @@ impl Stepper {
         time: f64,
         active: bool,
         moments: Moments<'_>,
+        predicted: bool,
     ) -> Result<bool> {
-        self.correct_body(rg, step, time, active, moments)
+        self.correct_body(rg, step, time, active, moments, predicted)
     }
 
     #[inline(always)]
@@ -869,21 +937,47 @@ impl Stepper {
         time: f64,
         active: bool,
         moments: Moments<'_>,
+        predicted: bool,
     ) -> Result<bool> {
         let length = self.model.section.length;
-        let mut test = ConvergenceTest::new(self.scheme.corrector, length, self.model.l);
-        for _ in 0..self.scheme.iterations {
-            match self.scheme.corrector {
+        let corrector = self.scheme.corrector;
+        let mut test = ConvergenceTest::new(corrector, length, self.model.l);
+        // the step-accuracy Newton: the step's first solve is a Newton pass from the
+        // predictor, whose increment is the first of the convergence test (which has the
+        // contraction from the second on), and the second solve a chord pass on the first
+        // one's factorised tangent; the later passes are full Newton passes
+        let first = if predicted {
+            self.predict();
+            1
+        } else {
+            0
+        };
+        for k in 0..self.scheme.iterations + first {
+            match corrector {
                 Corrector::FixedPoint => self.solve_pass(true, rg, step, time)?,
+                Corrector::Newton if predicted && k == 1 => self.chord_pass(rg),
                 Corrector::Newton | Corrector::NewtonFull => self.newton_pass(rg, step, time)?,
             }
             self.apply_control(active, moments);
-            self.stats.iterations += 1;
+            if k >= first {
+                self.stats.iterations += 1;
+            }
             let local = if self.scheme.corrector == Corrector::Newton {
                 self.local_error(&self.work.d_try)
             } else {
                 0.0
             };
+            if predicted && k == 0 {
+                // the predictor is trusted only within PREDICTOR_SHARE of the step's motion
+                // (a start's stiff acceleration content throws it off on fine meshes)
+                let l = self.model.l;
+                let (w, d) = (&self.work, &self.state.d);
+                if scaled_distance(&w.d_try, &w.d_new, l)
+                    > PREDICTOR_SHARE * scaled_distance(&w.d_try, d, l)
+                {
+                    return Ok(false);
+                }
+            }
             let status = test.status(&self.work.d_try, &self.work.d_new, local);
             std::mem::swap(&mut self.work.d_new, &mut self.work.d_try);
             std::mem::swap(&mut self.state.force, &mut self.work.force_try);
@@ -1156,6 +1250,16 @@ impl Stepper {
         self.model.kinetic_energy(&self.state.d, &self.state.v)
             + self.model.strain_energy(&self.state.d)
     }
+}
+
+/// ‖S(a − b)‖∞, S scaling the rotations by the element length `l` (the Newton norm).
+#[inline(always)]
+fn scaled_distance(a: &[f64], b: &[f64], l: f64) -> f64 {
+    a.iter()
+        .zip(b)
+        .enumerate()
+        .map(|(i, (x, y))| ((x - y) * if i % 3 == 2 { l } else { 1.0 }).abs())
+        .fold(0.0, f64::max)
 }
 
 /// Adds w F(θ_L) of the end load ([`crate::model::loads::tip_force`]) to the tip node's
