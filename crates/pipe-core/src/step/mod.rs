@@ -846,10 +846,14 @@ impl Stepper {
         }
         let rg = self.model.rigid_load(base_acc);
         self.history_terms(&rg);
-        let newton = self.scheme.iterations > 0 && self.scheme.corrector == Corrector::Newton;
         // the step-accuracy Newton's first solve is a pass from the predictor
         // (`correct_body`); where that iteration does not converge, the step starts again
-        // from the lagged solve, as the other correctors always do
+        // from the lagged solve, as the other correctors always do. Not while the law (21)
+        // computes this step's moments from its own solution: that feedback makes the
+        // motion's acceleration far from smooth, and the predictor is off at every step
+        let law = matches!(moments, Moments::Law) && active && self.actuation.is_some();
+        let newton =
+            self.scheme.iterations > 0 && self.scheme.corrector == Corrector::Newton && !law;
         let converged = (newton && self.correct(&rg, step, time, active, moments, true)?) || {
             self.solve_pass(false, &rg, step, time)?;
             self.apply_control(active, moments);
@@ -967,7 +971,8 @@ impl Stepper {
             } else {
                 0.0
             };
-            if predicted && k == 0 {
+            let status = test.status(&self.work.d_try, &self.work.d_new, local);
+            if predicted && k == 0 && status == Convergence::Continue {
                 // the predictor is trusted only within PREDICTOR_SHARE of the step's motion
                 // (a start's stiff acceleration content throws it off on fine meshes)
                 let l = self.model.l;
@@ -978,7 +983,6 @@ impl Stepper {
                     return Ok(false);
                 }
             }
-            let status = test.status(&self.work.d_try, &self.work.d_new, local);
             std::mem::swap(&mut self.work.d_new, &mut self.work.d_try);
             std::mem::swap(&mut self.state.force, &mut self.work.force_try);
             match status {
