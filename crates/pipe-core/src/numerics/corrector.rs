@@ -33,7 +33,10 @@
 //! e.g. the stiff acceleration content of a start on a fine mesh) or the passes do not
 //! converge, the step starts again from the lagged solve with full Newton passes; the
 //! solves of both attempts are counted, and a step is unconverged only if the second one
-//! is.
+//! is. A step whose control moments the law (21) computes from its own solution always
+//! starts from the lagged solve: that feedback makes the acceleration far from smooth and
+//! puts the predictor off at every step (3.50 solves per step of the paper's controlled
+//! run over its first second with the predictor, 2.50 without).
 
 use crate::names::named_enum;
 

@@ -17,7 +17,12 @@
 //!
 //! Beyond the paper, `iterations = k` adds at most k corrector passes that rebuild the
 //! geometry, K̂, R_f and the control force from the latest D^{t+Δt} and re-solve (the
-//! history terms keep Dᵗ, Ḋᵗ, D̈ᵗ), until ‖ΔD‖∞ ≤ 1e-10 L.
+//! history terms keep Dᵗ, Ḋᵗ, D̈ᵗ), until ‖ΔD‖∞ ≤ 1e-10 L (fixed point) or the Newton
+//! tests of [`crate::numerics::corrector`]. The step-accuracy Newton corrector replaces the
+//! lagged first solve by a Newton pass from the predictor Dᵗ + Δt Ḋᵗ + Δt²/2 D̈ᵗ and takes
+//! its second solve on the same factorisation (a chord pass); it falls back to the lagged
+//! solve where the predictor is off, where its passes do not converge, and while the law
+//! (21) computes the step's moments.
 //!
 //! Base excitation: a transverse base acceleration a_g enters as −Mᵗ r a_g with r the rigid
 //! transverse translation of every node, root included (fluid mass included, as M holds it);
