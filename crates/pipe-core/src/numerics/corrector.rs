@@ -29,8 +29,9 @@
 //! ‖J(D_p)⁻¹(J(D_p) − J(D*))‖ ≈ c ‖D_p − D*‖, is of the order of the Newton contraction the
 //! test measures, so the θ/(1 − θ) δ estimate holds for it; later passes (where the test
 //! has not stopped) are full Newton passes. Where the predictor is off (a first pass from it
-//! moving the iterate by more than `crate::step::PREDICTOR_SHARE` of the step's motion,
-//! e.g. the stiff acceleration content of a start on a fine mesh) or the passes do not
+//! moving the iterate by more than `crate::step::PREDICTOR_ANGLE` = 0.05 of the element
+//! length, i.e. chord angles off by more than about 0.05 rad, outside Newton's range: the
+//! stiff acceleration content of a start on a fine mesh) or the passes do not
 //! converge, the step starts again from the lagged solve with full Newton passes; the
 //! solves of both attempts are counted, and a step is unconverged only if the second one
 //! is. A step whose control moments the law (21) computes from its own solution always

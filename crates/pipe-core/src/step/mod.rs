@@ -72,9 +72,10 @@ use actuation::Actuation;
 use pass::{perp, perp_t, rotation_scale, scale_rotations, ElementPass, ElementSets};
 
 /// The step-accuracy Newton's predictor is used only where the first pass from it moves
-/// the iterate by at most this share of the step's motion ‖S(D^{n+1} − Dⁿ)‖∞; otherwise the
-/// step starts again from the lagged solve.
-pub const PREDICTOR_SHARE: f64 = 0.1;
+/// the iterate by at most this share of the element length l, ‖S(D₁ − D_p)‖∞ ≤ 0.05 l (the
+/// chord angles within about 0.05 rad); otherwise the step starts again from the lagged
+/// solve.
+pub const PREDICTOR_ANGLE: f64 = 0.05;
 
 /// A displacement beyond this multiple of L is a divergence.
 pub const DIVERGENCE_LIMIT: f64 = 10.0;
@@ -978,13 +979,11 @@ impl Stepper {
             };
             let status = test.status(&self.work.d_try, &self.work.d_new, local);
             if predicted && k == 0 && status == Convergence::Continue {
-                // the predictor is trusted only within PREDICTOR_SHARE of the step's motion
-                // (a start's stiff acceleration content throws it off on fine meshes)
+                // the predictor is trusted within PREDICTOR_ANGLE of the element length
+                // (chord angles within that many rad: Newton's range; a start's stiff
+                // acceleration content throws the predictor far off on fine meshes)
                 let l = self.model.l;
-                let (w, d) = (&self.work, &self.state.d);
-                if scaled_distance(&w.d_try, &w.d_new, l)
-                    > PREDICTOR_SHARE * scaled_distance(&w.d_try, d, l)
-                {
+                if scaled_distance(&self.work.d_try, &self.work.d_new, l) > PREDICTOR_ANGLE * l {
                     return Ok(false);
                 }
             }
