@@ -34,10 +34,8 @@
 //! stiff acceleration content of a start on a fine mesh) or the passes do not
 //! converge, the step starts again from the lagged solve with full Newton passes; the
 //! solves of both attempts are counted, and a step is unconverged only if the second one
-//! is. A step whose control moments the law (21) computes from its own solution always
-//! starts from the lagged solve: that feedback makes the acceleration far from smooth and
-//! puts the predictor off at every step (3.50 solves per step of the paper's controlled
-//! run over its first second with the predictor, 2.50 without).
+//! is. The control law (21), solved with each pass, takes K̂⁻¹H from the pass's factorised
+//! matrix, the tangent at the predictor after the chord pass.
 
 use crate::names::named_enum;
 

@@ -21,8 +21,7 @@
 //! tests of [`crate::numerics::corrector`]. The step-accuracy Newton corrector replaces the
 //! lagged first solve by a Newton pass from the predictor Dᵗ + Δt Ḋᵗ + Δt²/2 D̈ᵗ and takes
 //! its second solve on the same factorisation (a chord pass); it falls back to the lagged
-//! solve where the predictor is off, where its passes do not converge, and while the law
-//! (21) computes the step's moments.
+//! solve where the predictor is off or its passes do not converge.
 //!
 //! Base excitation: a transverse base acceleration a_g enters as −Mᵗ r a_g with r the rigid
 //! transverse translation of every node, root included (fluid mass included, as M holds it);
@@ -854,12 +853,8 @@ impl Stepper {
         self.history_terms(&rg);
         // the step-accuracy Newton's first solve is a pass from the predictor
         // (`correct_body`); where that iteration does not converge, the step starts again
-        // from the lagged solve, as the other correctors always do. Not while the law (21)
-        // computes this step's moments from its own solution: that feedback makes the
-        // motion's acceleration far from smooth, and the predictor is off at every step
-        let law = matches!(moments, Moments::Law) && active && self.actuation.is_some();
-        let newton =
-            self.scheme.iterations > 0 && self.scheme.corrector == Corrector::Newton && !law;
+        // from the lagged solve, as the other correctors always do
+        let newton = self.scheme.iterations > 0 && self.scheme.corrector == Corrector::Newton;
         let converged = (newton && self.correct(&rg, step, time, active, moments, true)?) || {
             self.solve_pass(false, &rg, step, time)?;
             self.apply_control(active, moments);
