@@ -70,10 +70,11 @@ use crate::spec::{FlowSpeed, Simulation};
 use actuation::Actuation;
 use pass::{perp, perp_t, rotation_scale, scale_rotations, ElementPass, ElementSets};
 
-/// The step-accuracy Newton's predictor is used only where the first pass from it moves
-/// the iterate by at most this share of the element length l, ‖S(D₁ − D_p)‖∞ ≤ 0.05 l (the
-/// chord angles within about 0.05 rad); otherwise the step starts again from the lagged
-/// solve.
+/// The step-accuracy Newton's predictor D_p is used only where the first pass from it, to
+/// D₁, moves the iterate by at most this share of the element length l and no more than the
+/// step's motion: ‖S(D₁ − D_p)‖∞ ≤ min(0.05 l, ‖S(D₁ − Dⁿ)‖∞) (the chord angles within about
+/// 0.05 rad, and the predictor nearer than Dⁿ); otherwise the step starts again from the
+/// lagged solve.
 pub const PREDICTOR_ANGLE: f64 = 0.05;
 
 /// A displacement beyond this multiple of L is a divergence.
@@ -974,11 +975,13 @@ impl Stepper {
             };
             let status = test.status(&self.work.d_try, &self.work.d_new, local);
             if predicted && k == 0 && status == Convergence::Continue {
-                // the predictor is trusted within PREDICTOR_ANGLE of the element length
-                // (chord angles within that many rad: Newton's range; a start's stiff
-                // acceleration content throws the predictor far off on fine meshes)
-                let l = self.model.l;
-                if scaled_distance(&self.work.d_try, &self.work.d_new, l) > PREDICTOR_ANGLE * l {
+                // the predictor is trusted where it was nearer the step's solution than Dⁿ
+                // (undamped stiff acceleration content puts it farther off: Newmark runs,
+                // a decaying motion) and within PREDICTOR_ANGLE of the element length
+                // (chord angles within that many rad: Newton's range; a start on a fine mesh)
+                let (w, l) = (&self.work, self.model.l);
+                let off = scaled_distance(&w.d_try, &w.d_new, l);
+                if off > PREDICTOR_ANGLE * l || off > scaled_distance(&w.d_try, &self.state.d, l) {
                     return Ok(false);
                 }
             }
