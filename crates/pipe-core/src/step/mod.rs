@@ -71,10 +71,11 @@ use actuation::Actuation;
 use pass::{perp, perp_t, rotation_scale, scale_rotations, ElementPass, ElementSets};
 
 /// The step-accuracy Newton's predictor D_p is used only where the first pass from it, to
-/// D₁, moves the iterate by at most this share of the element length l and no more than the
-/// step's motion: ‖S(D₁ − D_p)‖∞ ≤ min(0.05 l, ‖S(D₁ − Dⁿ)‖∞) (the chord angles within about
-/// 0.05 rad, and the predictor nearer than Dⁿ); otherwise the step starts again from the
-/// lagged solve.
+/// D₁, moves the iterate by at most this share of the element length l,
+/// ‖S(D₁ − D_p)‖∞ ≤ 0.05 l (the chord angles within about 0.05 rad); otherwise the step starts
+/// again from the lagged solve. Where it moves it by more than the step's motion
+/// ‖S(D₁ − Dⁿ)‖∞ (the predictor farther off than Dⁿ) the step's passes are full Newton ones
+/// converged to [`crate::numerics::corrector::NEWTON_RTOL`] of the state.
 pub const PREDICTOR_ANGLE: f64 = 0.05;
 
 /// A displacement beyond this multiple of L is a divergence.
@@ -958,31 +959,38 @@ impl Stepper {
         } else {
             0
         };
+        let mut strict = false;
         for k in 0..self.scheme.iterations + first {
             match corrector {
                 Corrector::FixedPoint => self.solve_pass(true, rg, step, time)?,
-                Corrector::Newton if predicted && k == 1 => self.chord_pass(rg),
+                Corrector::Newton if predicted && k == 1 && !strict => self.chord_pass(rg),
                 Corrector::Newton | Corrector::NewtonFull => self.newton_pass(rg, step, time)?,
             }
             self.apply_control(active, moments);
             if k >= first {
                 self.stats.iterations += 1;
             }
-            let local = if self.scheme.corrector == Corrector::Newton {
+            let local = if self.scheme.corrector == Corrector::Newton && !strict {
                 self.local_error(&self.work.d_try)
             } else {
                 0.0
             };
             let status = test.status(&self.work.d_try, &self.work.d_new, local);
             if predicted && k == 0 && status == Convergence::Continue {
-                // the predictor is trusted where it was nearer the step's solution than Dⁿ
-                // (undamped stiff acceleration content puts it farther off: Newmark runs,
-                // a decaying motion) and within PREDICTOR_ANGLE of the element length
-                // (chord angles within that many rad: Newton's range; a start on a fine mesh)
+                // the predictor is trusted within PREDICTOR_ANGLE of the element length
+                // (chord angles within that many rad: Newton's range; not so at a start on
+                // a fine mesh: start again from the lagged solve), and the step-accuracy stop
+                // only where it was nearer the step's solution than Dⁿ (undamped stiff
+                // acceleration content puts it farther off, in Newmark runs, a decaying or a
+                // controlled motion, where the two-increment contraction is no estimate):
+                // otherwise full Newton passes to NEWTON_RTOL of the state
                 let (w, l) = (&self.work, self.model.l);
                 let off = scaled_distance(&w.d_try, &w.d_new, l);
-                if off > PREDICTOR_ANGLE * l || off > scaled_distance(&w.d_try, &self.state.d, l) {
+                if off > PREDICTOR_ANGLE * l {
                     return Ok(false);
+                }
+                if off > scaled_distance(&w.d_try, &self.state.d, l) {
+                    strict = true;
                 }
             }
             std::mem::swap(&mut self.work.d_new, &mut self.work.d_try);
