@@ -219,7 +219,8 @@ class Simulation:
         of the state: 2 solves per step on the paper's pipe (one factorisation), where
         converging further changes the limit cycle by less than 1e-6 of the run's own Δt
         error. A step whose predictor is off or whose passes do not converge starts again
-        from the lagged solve (both attempts' solves counted). ``"newton_full"`` converges
+        from the lagged solve (both attempts' solves counted); one whose predictor is farther
+        off than Dⁿ is converged to 1e-9 of the state. ``"newton_full"`` converges
         every step from the lagged solve to 1e-9 of the state (or the round-off floor),
         whatever its own error, for uses that need each step's equations solved exactly
         (shooting on periodic orbits).

@@ -963,7 +963,7 @@ impl Stepper {
         for k in 0..self.scheme.iterations + first {
             match corrector {
                 Corrector::FixedPoint => self.solve_pass(true, rg, step, time)?,
-                Corrector::Newton if predicted && k == 1 && !strict => self.chord_pass(rg),
+                Corrector::Newton if predicted && k == 1 => self.chord_pass(rg),
                 Corrector::Newton | Corrector::NewtonFull => self.newton_pass(rg, step, time)?,
             }
             self.apply_control(active, moments);
