@@ -37,10 +37,11 @@
 //! is. Where the first pass moves the iterate by more than the step's motion ‖S(D₁ − Dⁿ)‖∞
 //! (the predictor farther off than Dⁿ: undamped stiff acceleration content in a Newmark
 //! run, a decaying or controlled motion), two increments are no estimate of the contraction
-//! and the step goes on with full Newton passes to `NEWTON_RTOL` of the state (without
-//! this, Beck's follower-load runs on average-acceleration Newmark drifted by 12 % in
-//! amplitude over 10 periods). The control law (21), solved with each pass, takes K̂⁻¹H from the pass's factorised
-//! matrix, the tangent at the predictor after the chord pass.
+//! and the step goes on (the chord pass, then Newton passes) to `NEWTON_RTOL` of the
+//! state (without this, Beck's follower-load runs on average-acceleration Newmark drifted
+//! by 12 % in amplitude over 10 periods). The control law (21), solved with each pass,
+//! takes K̂⁻¹H from the pass's factorised matrix, the tangent at the predictor after the
+//! chord pass.
 
 use crate::names::named_enum;
 

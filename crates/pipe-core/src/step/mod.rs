@@ -74,8 +74,8 @@ use pass::{perp, perp_t, rotation_scale, scale_rotations, ElementPass, ElementSe
 /// D₁, moves the iterate by at most this share of the element length l,
 /// ‖S(D₁ − D_p)‖∞ ≤ 0.05 l (the chord angles within about 0.05 rad); otherwise the step starts
 /// again from the lagged solve. Where it moves it by more than the step's motion
-/// ‖S(D₁ − Dⁿ)‖∞ (the predictor farther off than Dⁿ) the step's passes are full Newton ones
-/// converged to [`crate::numerics::corrector::NEWTON_RTOL`] of the state.
+/// ‖S(D₁ − Dⁿ)‖∞ (the predictor farther off than Dⁿ) the step is converged to
+/// [`crate::numerics::corrector::NEWTON_RTOL`] of the state.
 pub const PREDICTOR_ANGLE: f64 = 0.05;
 
 /// A displacement beyond this multiple of L is a divergence.
@@ -983,7 +983,7 @@ impl Stepper {
                 // only where it was nearer the step's solution than Dⁿ (undamped stiff
                 // acceleration content puts it farther off, in Newmark runs, a decaying or a
                 // controlled motion, where the two-increment contraction is no estimate):
-                // otherwise full Newton passes to NEWTON_RTOL of the state
+                // otherwise the step is converged to NEWTON_RTOL of the state
                 let (w, l) = (&self.work, self.model.l);
                 let off = scaled_distance(&w.d_try, &w.d_new, l);
                 if off > PREDICTOR_ANGLE * l {
