@@ -900,7 +900,8 @@ impl Stepper {
         Ok(())
     }
 
-    /// The corrector passes of a step (at most `iterations`): whether they converged. Out
+    /// The corrector passes of a step (at most `iterations`; with `predicted`, after the
+    /// step's first solve, a Newton pass from the predictor): whether they converged. Out
     /// of the step's body (the paper scheme's step, without passes, stays small), on the
     /// same AVX2 code path as the step.
     #[inline(never)]
