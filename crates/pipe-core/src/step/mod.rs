@@ -17,7 +17,11 @@
 //!
 //! Beyond the paper, `iterations = k` adds at most k corrector passes that rebuild the
 //! geometry, K̂, R_f and the control force from the latest D^{t+Δt} and re-solve (the
-//! history terms keep Dᵗ, Ḋᵗ, D̈ᵗ), until ‖ΔD‖∞ ≤ 1e-10 L.
+//! history terms keep Dᵗ, Ḋᵗ, D̈ᵗ), until ‖ΔD‖∞ ≤ 1e-10 L (fixed point) or the Newton
+//! tests of [`crate::numerics::corrector`]. The step-accuracy Newton corrector replaces the
+//! lagged first solve by a Newton pass from the predictor Dᵗ + Δt Ḋᵗ + Δt²/2 D̈ᵗ and takes
+//! its second solve on the same factorisation (a chord pass); it falls back to the lagged
+//! solve where the predictor is off or its passes do not converge.
 //!
 //! Base excitation: a transverse base acceleration a_g enters as −Mᵗ r a_g with r the rigid
 //! transverse translation of every node, root included (fluid mass included, as M holds it);
@@ -70,6 +74,14 @@ use crate::spec::{FlowSpeed, Simulation};
 use actuation::Actuation;
 use pairs::Local;
 use pass::{perp, perp_t, rotation_scale, scale_rotations, ElementPass, ElementSets};
+
+/// The step-accuracy Newton's predictor D_p is used only where the first pass from it, to
+/// D₁, moves the iterate by at most this share of the element length l,
+/// ‖S(D₁ − D_p)‖∞ ≤ 0.05 l (the chord angles within about 0.05 rad); otherwise the step starts
+/// again from the lagged solve. Where it moves it by more than the step's motion
+/// ‖S(D₁ − Dⁿ)‖∞ (the predictor farther off than Dⁿ) the step is converged to
+/// [`crate::numerics::corrector::NEWTON_RTOL`] of the state.
+pub const PREDICTOR_ANGLE: f64 = 0.05;
 
 /// A displacement beyond this multiple of L is a divergence.
 pub const DIVERGENCE_LIMIT: f64 = 10.0;
@@ -559,6 +571,62 @@ impl Stepper {
         Ok(())
     }
 
+    /// A chord (modified Newton) pass about the iterate D = `d_new`: the step residual r(D)
+    /// of [`Stepper::newton_pass`] solved with the tangent factorised by the last pass,
+    /// D₀ = D − J₀⁻¹ r(D), into the pass's solution (no tangent assembled, no factorisation).
+    #[inline(always)]
+    fn chord_pass(&mut self, rg: &Vec6) {
+        let model = &self.model;
+        let work = &mut self.work;
+        model.chord_angles(&work.d_new, &mut work.angles);
+        let pass = ElementPass::new(model, &work.angles);
+        let wl = self.scheme.wl;
+        let root = [-wl * rg[0], -wl * rg[1], -wl * rg[2]];
+        let sets = &self.sets;
+        let (hx, hy, hist, d_new) = (&work.hx, &work.hy, &work.hist, &work.d_new);
+        let res = &mut work.d_try;
+        let tip = d_new.len() - 3;
+        let end = crate::model::loads::tip_force(&model.section, d_new[tip + 2]);
+        self.stats.solves += 1;
+        pass.assemble(
+            res,
+            #[inline(always)]
+            |fr| {
+                let ops = sets.ops(model, fr.kind);
+                let de = fr.dofs(d_new);
+                let (x, y) = fr.dofs_rooted2(hx, root, hy, [0.0; 3]);
+                let (yd, yx, yy) = (fr.local(&de), fr.local(&x), fr.local(&y));
+                let (kd, mx, cy) = ops.khat_m_c(&yd, &yx, &yy);
+                let load = step_load(&mx, &cy, &model.fictitious_load_local(fr.j, fr.angle), wl);
+                std::array::from_fn(|i| kd[i] - load[i])
+            },
+        );
+        for (r, h) in res.iter_mut().zip(hist) {
+            *r -= h;
+        }
+        if let Some((f, _)) = end {
+            res[tip] -= wl * f[0];
+            res[tip + 1] -= wl * f[1];
+        }
+        self.lu.solve(res);
+        for (r, dn) in res.iter_mut().zip(d_new) {
+            *r = dn - *r;
+        }
+    }
+
+    /// The predictor of Newton's first pass, D = Dⁿ + Δt Ḋⁿ + Δt²/2 D̈ⁿ into the iterate:
+    /// (7), (8) with D̈^{n+1} = D̈ⁿ (for any β, γ, α_m, α_f), off the step's solution by
+    /// β Δt² |D̈^{n+1} − D̈ⁿ|, within Newton's quadratic range.
+    #[inline(always)]
+    fn predict(&mut self) {
+        let dt = self.scheme.coeffs.dt;
+        let h = 0.5 * dt * dt;
+        let st = &self.state;
+        for (((dn, d), v), a) in self.work.d_new.iter_mut().zip(&st.d).zip(&st.v).zip(&st.a) {
+            *dn = d + dt * v + h * a;
+        }
+    }
+
     /// The step's local time-discretisation error at the iterate `d_new` (Zienkiewicz &
     /// Xie 1991): e = |β − 1/6| Δt² ‖S(a_{n+1} − a_n)‖∞, with a_{n+1} of (7) at `d_new`
     /// and S scaling the rotations by the element length, the Newton norm.
@@ -790,13 +858,18 @@ impl Stepper {
         }
         let rg = self.model.rigid_load(base_acc);
         self.history_terms(&rg);
-        self.solve_pass(false, &rg, step, time)?;
-        self.apply_control(active, moments);
-        std::mem::swap(&mut self.work.d_new, &mut self.work.d_try);
-        std::mem::swap(&mut self.state.force, &mut self.work.force_try);
+        // the step-accuracy Newton's first solve is a pass from the predictor
+        // (`correct_body`); where that iteration does not converge, the step starts again
+        // from the lagged solve, as the other correctors always do
+        let newton = self.scheme.iterations > 0 && self.scheme.corrector == Corrector::Newton;
+        let converged = (newton && self.correct(&rg, step, time, active, moments, true)?) || {
+            self.solve_pass(false, &rg, step, time)?;
+            self.apply_control(active, moments);
+            std::mem::swap(&mut self.work.d_new, &mut self.work.d_try);
+            std::mem::swap(&mut self.state.force, &mut self.work.force_try);
+            self.scheme.iterations == 0 || self.correct(&rg, step, time, active, moments, false)?
+        };
         let length = self.model.section.length;
-        let converged =
-            self.scheme.iterations == 0 || self.correct(&rg, step, time, active, moments)?;
         check_state(length, step, time, &self.work.d_new)?;
         if !converged {
             self.stats.unconverged += 1;
@@ -837,7 +910,8 @@ impl Stepper {
         Ok(())
     }
 
-    /// The corrector passes of a step (at most `iterations`): whether they converged. Out
+    /// The corrector passes of a step (at most `iterations`; with `predicted`, after the
+    /// step's first solve, a Newton pass from the predictor): whether they converged. Out
     /// of the step's body (the paper scheme's step, without passes, stays small), on the
     /// same AVX2 code path as the step.
     #[inline(never)]
@@ -848,13 +922,14 @@ impl Stepper {
         time: f64,
         active: bool,
         moments: Moments<'_>,
+        predicted: bool,
     ) -> Result<bool> {
         #[cfg(target_arch = "x86_64")]
         if self.wide {
             // SAFETY: `wide` is set only where the CPU reports AVX2 and FMA ([`Cpu::wide`]).
-            return unsafe { self.correct_avx2(rg, step, time, active, moments) };
+            return unsafe { self.correct_avx2(rg, step, time, active, moments, predicted) };
         }
-        self.correct_body(rg, step, time, active, moments)
+        self.correct_body(rg, step, time, active, moments, predicted)
     }
 
     /// [`Stepper::correct_body`] compiled for AVX2 and FMA (as [`Stepper::step_avx2`]).
@@ -867,8 +942,9 @@ impl Stepper {
         time: f64,
         active: bool,
         moments: Moments<'_>,
+        predicted: bool,
     ) -> Result<bool> {
-        self.correct_body(rg, step, time, active, moments)
+        self.correct_body(rg, step, time, active, moments, predicted)
     }
 
     #[inline(always)]
@@ -879,22 +955,55 @@ impl Stepper {
         time: f64,
         active: bool,
         moments: Moments<'_>,
+        predicted: bool,
     ) -> Result<bool> {
         let length = self.model.section.length;
-        let mut test = ConvergenceTest::new(self.scheme.corrector, length, self.model.l);
-        for _ in 0..self.scheme.iterations {
-            match self.scheme.corrector {
+        let corrector = self.scheme.corrector;
+        let mut test = ConvergenceTest::new(corrector, length, self.model.l);
+        // the step-accuracy Newton: the step's first solve is a Newton pass from the
+        // predictor, whose increment is the first of the convergence test (which has the
+        // contraction from the second on), and the second solve a chord pass on the first
+        // one's factorised tangent; the later passes are full Newton passes
+        let first = if predicted {
+            self.predict();
+            1
+        } else {
+            0
+        };
+        let mut strict = false;
+        for k in 0..self.scheme.iterations + first {
+            match corrector {
                 Corrector::FixedPoint => self.solve_pass(true, rg, step, time)?,
+                Corrector::Newton if predicted && k == 1 => self.chord_pass(rg),
                 Corrector::Newton | Corrector::NewtonFull => self.newton_pass(rg, step, time)?,
             }
             self.apply_control(active, moments);
-            self.stats.iterations += 1;
-            let local = if self.scheme.corrector == Corrector::Newton {
+            if k >= first {
+                self.stats.iterations += 1;
+            }
+            let local = if self.scheme.corrector == Corrector::Newton && !strict {
                 self.local_error(&self.work.d_try)
             } else {
                 0.0
             };
             let status = test.status(&self.work.d_try, &self.work.d_new, local);
+            if predicted && k == 0 && status == Convergence::Continue {
+                // the predictor is trusted within PREDICTOR_ANGLE of the element length
+                // (chord angles within that many rad: Newton's range; not so at a start on
+                // a fine mesh: start again from the lagged solve), and the step-accuracy stop
+                // only where it was nearer the step's solution than Dⁿ (undamped stiff
+                // acceleration content puts it farther off, in Newmark runs, a decaying or a
+                // controlled motion, where the two-increment contraction is no estimate):
+                // otherwise the step is converged to NEWTON_RTOL of the state
+                let (w, l) = (&self.work, self.model.l);
+                let off = scaled_distance(&w.d_try, &w.d_new, l);
+                if off > PREDICTOR_ANGLE * l {
+                    return Ok(false);
+                }
+                if off > scaled_distance(&w.d_try, &self.state.d, l) {
+                    strict = true;
+                }
+            }
             std::mem::swap(&mut self.work.d_new, &mut self.work.d_try);
             std::mem::swap(&mut self.state.force, &mut self.work.force_try);
             match status {
@@ -1225,6 +1334,16 @@ impl Stepper {
         self.model.kinetic_energy(&self.state.d, &self.state.v)
             + self.model.strain_energy(&self.state.d)
     }
+}
+
+/// ‖S(a − b)‖∞, S scaling the rotations by the element length `l` (the Newton norm).
+#[inline(always)]
+fn scaled_distance(a: &[f64], b: &[f64], l: f64) -> f64 {
+    a.iter()
+        .zip(b)
+        .enumerate()
+        .map(|(i, (x, y))| ((x - y) * if i % 3 == 2 { l } else { 1.0 }).abs())
+        .fold(0.0, f64::max)
 }
 
 /// Adds w F(θ_L) of the end load ([`crate::model::loads::tip_force`]) to the tip node's
