@@ -16,8 +16,9 @@ written only if it is periodic: the 160-element amplitudes over the last two sec
 (relative), and the 80-element check agrees with it to 2e-4 (``AGREE``). Every case's
 settings are written with its numbers. With a 10 % tip the 22 m/s cycle drifts with Δt at
 the 1e-3 level (the tip's axial modes enter as the step resolves them: 156.86, 156.70, 156.64,
-156.48, 156.32 mm at 1, 0.5, 0.25, 0.125, 0.0625 ms on 40 elements) and the 26 m/s one sits on
-the first axial mode's resonance (not periodic): only 24 m/s is written. About a minute per case
+156.48, 156.32 mm at 1, 0.5, 0.25, 0.125, 0.0625 ms on 40 elements), so its levels are 80 and
+160 elements at 0.03125 and 0.015625 ms; the 26 m/s one sits on the first axial mode's
+resonance (not periodic) and is not written. About a minute per case
 family on one core.
 """
 
@@ -42,7 +43,10 @@ DURATIONS = {"tip_mass": 10.0}
 LEVELS = ((80, 2.5e-4), (160, 1.25e-4))
 #: (check, reference) levels other than LEVELS, per case family: the tip mass's frequency
 #: converges more slowly in the mesh (80 → 160 elements: 1.8e-4), so its levels are one finer
-FAMILY_LEVELS = {"tip_mass": ((160, 1.25e-4), (320, 6.25e-5))}
+FAMILY_LEVELS = {"tip_mass": ((160, 1.25e-4), (320, 6.25e-5)),
+                 # at 22 m/s the tip's higher axial modes enter the cycle as the step resolves them:
+                 # the amplitude drifts by ~1e-3 per halving down to 0.0625 ms, so the levels are finer
+                 "tip_mass 22": ((80, 3.125e-5), (160, 1.5625e-5))}
 PERIODIC = 1e-4
 #: … and only if the check level's amplitude agrees with the reference's to this (relative)
 AGREE = 2e-4
@@ -81,8 +85,8 @@ def main(argv: list[str] | None = None) -> int:
     cases: list[dict[str, object]] = []
     for name in args.cases.split(","):
         pipe, changes = table[name]
-        levels = FAMILY_LEVELS.get(name, LEVELS)
         for v in (float(x) for x in args.speeds.split(",")):
+            levels = FAMILY_LEVELS.get(f"{name} {v:g}", FAMILY_LEVELS.get(name, LEVELS))
             duration = DURATIONS.get(name, DURATION)
             row: dict[str, object] = {"case": name, "pipe_changes": changes, "flow_speed": v}
             if duration != DURATION:

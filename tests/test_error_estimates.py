@@ -5,10 +5,11 @@ The references (``tests/reference/convergence_refs.json``, written by
 ``benches/convergence_refs.py`` with their settings) are the limit cycles of 5 s runs at 160
 elements and Δt = 0.125 ms on the default scheme, with the 80-element, 0.25 ms run beside
 each (within 1.5e-5 m, 7e-5 relative, in amplitude): the paper's pipe horizontal and standing under
-gravity, at 22, 24 and 26 m/s, the last second; and with a 10 % tip mass at 24 m/s (10 s runs;
-at 22 m/s that cycle drifts with Δt at the 1e-3 level as the step resolves the tip's axial
-modes, at 26 m/s it sits on the first axial mode's resonance: no reference is written there,
-see the bench). They come from runs far finer than any level
+gravity, at 22, 24 and 26 m/s, the last second; and with a 10 % tip mass at 22 and 24 m/s (10 s
+runs; 160 and 320 elements at 0.125 and 0.0625 ms at 24 m/s, 80 and 160 elements at 0.03125 and
+0.015625 ms at 22 m/s, where the cycle drifts with Δt at the 1e-3 level until the step resolves
+the tip's higher axial modes; at 26 m/s it sits on the first axial mode's resonance and is not
+periodic: no reference is written there, see the bench). They come from runs far finer than any level
 of the checks below (at most 80 elements at 1 ms), not from the estimator.
 
 Measured when written: from 10 elements the observed mesh order of the amplitude is 4.5 at
