@@ -61,7 +61,8 @@ def test_rho_inf_one_is_the_trapezoidal_rule(control):
 @pytest.mark.parametrize("v", [22.0, 24.0, 26.0])
 def test_newton_converges_in_at_most_three_passes(n_elements, v):
     """On the post-critical limit cycles the Newton corrector of the accurate scheme
-    converges in ≤ 3 passes per step after the predictor (solves per step ≤ 4)."""
+    converges in ≤ 3 passes per step after the first solve (solves per step ≤ 4; the default
+    takes about two, a start on a fine mesh more: its predictor is retried from the lagged solve)."""
     r = pf.simulate(pf.Pipe.lin_tsai_1997(n_elements=n_elements), v, 1.0 if n_elements == 10 else 0.2,
                     record=("tip",))
     d = r.diagnostics
@@ -72,18 +73,18 @@ def test_newton_converges_in_at_most_three_passes(n_elements, v):
 @pytest.mark.parametrize("v", [22.0, 26.0])
 def test_default_newton_stops_at_the_step_accuracy(v):
     """The default corrector stops once the iterate's estimated remaining error is below 1 %
-    of the step's local truncation error |β − 1/6| Δt² |Δa| (Zienkiewicz & Xie 1991): two
-    Newton passes per step (solves per step ≤ 3.1, against 3.98 when every step is converged
-    to 1e-9, ``corrector="newton_full"``), and the limit cycle is the fully converged one
-    to 1e-8, a hundred times below the run's own Δt error (the Δt/2 run moves it by more
-    than 1e-6)."""
+    of the step's local truncation error |β − 1/6| Δt² |Δa| (Zienkiewicz & Xie 1991): a Newton
+    pass from the predictor and a chord pass per step (solves per step ≤ 2.01, the excess from
+    the first steps after the release; against ≥ 3.9 when every step is converged to 1e-9,
+    ``corrector="newton_full"``), and the limit cycle is the fully converged one to 1e-8, a
+    hundred times below the run's own Δt error (the Δt/2 run moves it by more than 1e-6)."""
     p = pf.Pipe.lin_tsai_1997()
     full = dict(scheme="custom", formulation="consistent", integrator="generalized_alpha", rho_inf=0.9,
                 iterations=4, corrector="newton_full")
     runs = pf.sweep([pf.Simulation(p, v, 3.0, record=("tip",)), pf.Simulation(p, v, 3.0, record=("tip",), **full),
                      pf.Simulation(p, v, 3.0, dt=5e-4, record=("tip",))])
     step, converged, half = (limit_cycle(r, window=1.0).amplitude for r in runs)
-    assert runs[0].diagnostics.passes_per_step <= 3.1 and runs[1].diagnostics.passes_per_step >= 3.9
+    assert runs[0].diagnostics.passes_per_step <= 2.01 and runs[1].diagnostics.passes_per_step >= 3.9
     assert runs[0].diagnostics.unconverged_steps == 0
     assert step == pytest.approx(converged, rel=1e-8)
     assert abs(half - converged) > 100 * abs(step - converged) and abs(half / converged - 1) > 1e-6
