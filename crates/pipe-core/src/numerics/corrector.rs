@@ -34,12 +34,14 @@
 //! stiff acceleration content of a start on a fine mesh) or the passes do not
 //! converge, the step starts again from the lagged solve with full Newton passes; the
 //! solves of both attempts are counted, and a step is unconverged only if the second one
-//! is. Where the first pass moves the iterate by more than the step's motion ‖S(D₁ − Dⁿ)‖∞
-//! (the predictor farther off than Dⁿ: undamped stiff acceleration content in a Newmark
-//! run, a decaying or controlled motion), two increments are no estimate of the contraction
-//! and the step goes on (the chord pass, then Newton passes) to `NEWTON_RTOL` of the
-//! state (without this, Beck's follower-load runs on average-acceleration Newmark drifted
-//! by 12 % in amplitude over 10 periods). The control law (21), solved with each pass,
+//! is. On an integrator that leaves the stiff content undamped (Newmark, generalized-α at
+//! ρ∞ = 1), where the first pass moves the iterate by more than the step's motion
+//! ‖S(D₁ − Dⁿ)‖∞ (the predictor farther off than Dⁿ: undamped stiff acceleration content),
+//! two increments are no estimate of the contraction and the step goes on (the chord pass,
+//! then Newton passes) to `NEWTON_RTOL` of the state (without this, Beck's follower-load runs
+//! on average-acceleration Newmark drifted by 12 % in amplitude over 10 periods);
+//! generalized-α at ρ∞ < 1 damps that content and needs no such guard (controlled and
+//! decaying runs at ρ∞ = 0.9: 2.000 solves per step, within 3e-4 of their Δt error). The control law (21), solved with each pass,
 //! takes K̂⁻¹H from the pass's factorised matrix, the tangent at the predictor after the
 //! chord pass.
 

@@ -79,8 +79,12 @@ use pass::{perp, perp_t, rotation_scale, scale_rotations, ElementPass, ElementSe
 /// D₁, moves the iterate by at most this share of the element length l,
 /// ‖S(D₁ − D_p)‖∞ ≤ 0.05 l (the chord angles within about 0.05 rad); otherwise the step starts
 /// again from the lagged solve. Where it moves it by more than the step's motion
-/// ‖S(D₁ − Dⁿ)‖∞ (the predictor farther off than Dⁿ) the step is converged to
-/// [`crate::numerics::corrector::NEWTON_RTOL`] of the state.
+/// ‖S(D₁ − Dⁿ)‖∞ (the predictor farther off than Dⁿ) on an integrator that leaves the stiff
+/// content undamped (Newmark, generalized-α at ρ∞ = 1) the step is converged to
+/// [`crate::numerics::corrector::NEWTON_RTOL`] of the state; generalized-α at ρ∞ < 1 damps that
+/// content and needs no such guard (it fired only in the two steps after a release from rest,
+/// where the step's motion is tiny: 2.0008 → 2.0000 solves per step over 5 s at 22 m/s, the
+/// same cycle to 1e-6 of its Δt error).
 pub const PREDICTOR_ANGLE: f64 = 0.05;
 
 /// A displacement beyond this multiple of L is a divergence.
@@ -115,6 +119,9 @@ struct Scheme {
     /// Maximum corrector passes per step (0: the paper's one solve).
     iterations: usize,
     corrector: Corrector,
+    /// The integrator damps the stiff (unresolved) content (generalized-α with ρ∞ < 1): the
+    /// step-accuracy Newton then needs no guard against a predictor put off by it.
+    damps_stiff: bool,
 }
 
 impl Scheme {
@@ -126,7 +133,10 @@ impl Scheme {
     ) -> Result<Self> {
         let coeffs = integrator.coeffs(dt)?;
         let (alpha_m, alpha_f) = integrator.alphas();
+        // generalized-α's α_f = ρ∞/(1 + ρ∞) is below 1/2 exactly where ρ∞ < 1
+        let damps_stiff = matches!(integrator, Integrator::GeneralizedAlpha(_)) && alpha_f < 0.5;
         Ok(Scheme {
+            damps_stiff,
             coeffs,
             alpha_m,
             alpha_f,
@@ -991,16 +1001,16 @@ impl Stepper {
                 // the predictor is trusted within PREDICTOR_ANGLE of the element length
                 // (chord angles within that many rad: Newton's range; not so at a start on
                 // a fine mesh: start again from the lagged solve), and the step-accuracy stop
-                // only where it was nearer the step's solution than Dⁿ (undamped stiff
-                // acceleration content puts it farther off, in Newmark runs, a decaying or a
-                // controlled motion, where the two-increment contraction is no estimate):
+                // only where it was nearer the step's solution than Dⁿ on an integrator that
+                // leaves the stiff content undamped (it puts the predictor farther off in
+                // Newmark runs, where the two-increment contraction is no estimate):
                 // otherwise the step is converged to NEWTON_RTOL of the state
                 let (w, l) = (&self.work, self.model.l);
                 let off = scaled_distance(&w.d_try, &w.d_new, l);
                 if off > PREDICTOR_ANGLE * l {
                     return Ok(false);
                 }
-                if off > scaled_distance(&w.d_try, &self.state.d, l) {
+                if !self.scheme.damps_stiff && off > scaled_distance(&w.d_try, &self.state.d, l) {
                     strict = true;
                 }
             }
