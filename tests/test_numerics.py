@@ -74,8 +74,8 @@ def test_newton_converges_in_at_most_three_passes(n_elements, v):
 def test_default_newton_stops_at_the_step_accuracy(v):
     """The default corrector stops once the iterate's estimated remaining error is below 1 %
     of the step's local truncation error |β − 1/6| Δt² |Δa| (Zienkiewicz & Xie 1991): a Newton
-    pass from the predictor and a chord pass per step (solves per step ≤ 2.01, the excess from
-    the first steps after the release; against ≥ 3.9 when every step is converged to 1e-9,
+    pass from the predictor and a chord pass per step (solves per step ≤ 2 on average, the
+    issue's goal; against ≥ 3.9 when every step is converged to 1e-9,
     ``corrector="newton_full"``), and the limit cycle is the fully converged one to 1e-8, a
     hundred times below the run's own Δt error (the Δt/2 run moves it by more than 1e-6)."""
     p = pf.Pipe.lin_tsai_1997()
@@ -84,7 +84,7 @@ def test_default_newton_stops_at_the_step_accuracy(v):
     runs = pf.sweep([pf.Simulation(p, v, 3.0, record=("tip",)), pf.Simulation(p, v, 3.0, record=("tip",), **full),
                      pf.Simulation(p, v, 3.0, dt=5e-4, record=("tip",))])
     step, converged, half = (limit_cycle(r, window=1.0).amplitude for r in runs)
-    assert runs[0].diagnostics.passes_per_step <= 2.01 and runs[1].diagnostics.passes_per_step >= 3.9
+    assert runs[0].diagnostics.passes_per_step <= 2.0 and runs[1].diagnostics.passes_per_step >= 3.9
     assert runs[0].diagnostics.unconverged_steps == 0
     assert step == pytest.approx(converged, rel=1e-8)
     assert abs(half - converged) > 100 * abs(step - converged) and abs(half / converged - 1) > 1e-6
