@@ -75,7 +75,7 @@ def test_default_newton_stops_at_the_step_accuracy(v):
     """The default corrector stops once the iterate's estimated remaining error is below 1 %
     of the step's local truncation error |β − 1/6| Δt² |Δa| (Zienkiewicz & Xie 1991): a Newton
     pass from the predictor and a chord pass per step (solves per step ≤ 2 on average, the
-    issue's goal; against ≥ 3.9 when every step is converged to 1e-9,
+    step-accuracy goal; against ≥ 3.9 when every step is converged to 1e-9,
     ``corrector="newton_full"``), and the limit cycle is the fully converged one to 1e-8, a
     hundred times below the run's own Δt error (the Δt/2 run moves it by more than 1e-6)."""
     p = pf.Pipe.lin_tsai_1997()
