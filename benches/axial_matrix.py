@@ -42,6 +42,8 @@ import pipeflow as pf
 from pipeflow.analysis import limit_cycle
 from pipeflow.simulation import default_dt
 
+from axial_growth import peaks  # the spectral peaks of benches/axial_growth.py (run from benches/)
+
 #: EXUDYN 1.13.6 (ALE-ANCF cable, settings in tests/test_default_scheme_matrix.py's EXUDYN; Δt from
 #: 0.125 ms with a tip mass, 1 ms without): (tip share, v) → (amplitude [m], frequency [Hz]) at
 #: its finest mesh (32 or 16 elements)
@@ -120,11 +122,15 @@ def run(p: pf.Pipe, v: float, duration: float, dt: float, sim_kw: dict, record=(
     return r, any(issubclass(w.category, pf.NumericalWarning) for w in caught)
 
 
+def chord_strains(d: np.ndarray, p: pf.Pipe) -> np.ndarray:
+    """Chord strain ε of every element at every sample of the displacement record d (n, nodes, 3)."""
+    l = p.length / p.n_elements
+    return np.hypot(l + d[:, 1:, 0] - d[:, :-1, 0], d[:, 1:, 1] - d[:, :-1, 1]) / l - 1
+
+
 def chord_strain(r, p: pf.Pipe) -> float:
     """Largest chord strain |ε| of any element over the last two seconds (from the record)."""
-    l = p.length / p.n_elements
-    d = r.displacement[r.t > r.t[-1] - 2.0]
-    return float(np.abs(np.hypot(l + d[:, 1:, 0] - d[:, :-1, 0], d[:, 1:, 1] - d[:, :-1, 1]) / l - 1).max())
+    return float(np.abs(chord_strains(r.displacement[r.t > r.t[-1] - 2.0], p)).max())
 
 
 def measure(r, controlled: bool):
@@ -139,23 +145,12 @@ def measure(r, controlled: bool):
     return lc.amplitude, lc.frequency, 100 * abs(lc.amplitude / prev - 1), lc.state
 
 
-def peaks(x: np.ndarray, dt: float, fmin: float, count: int = 6) -> list[tuple[float, float]]:
-    """The `count` largest spectral peaks of x above fmin: (frequency [Hz], height / the largest)."""
-    n = len(x)
-    sp = np.abs(np.fft.rfft((x - x.mean()) * np.hanning(n), 16 * n))
-    fr = np.fft.rfftfreq(16 * n, dt)
-    pk = [j for j in range(1, len(sp) - 1) if sp[j] > sp[j - 1] and sp[j] >= sp[j + 1] and fr[j] > fmin]
-    pk = sorted(pk, key=lambda j: -sp[j])[:count]
-    return [(fr[j], sp[j] / sp[pk[0]]) for j in pk]
-
-
 def spectrum() -> None:
     """The 10 %-tip pipe at 30 m/s, 20 elements, Δt = 0.25 ms, 6 s, ρ∞ = 0.9 and 0: the root
     element's chord strain (largest per second, its spectral peaks early and late), the tip's
     peaks, the axial energy ratio; and the straight pipe's axial modes (``pf.modes``)."""
     dt, v = 2.5e-4, 30.0
     p = pipe(20, 0.1)
-    l = p.length / p.n_elements
     for rho in (0.9, 0.0):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", pf.NumericalWarning)
@@ -163,15 +158,15 @@ def spectrum() -> None:
                             rho_inf=rho, iterations=4, corrector="newton", record=("tip", "displacement"),
                             progress=False)
         d = r.displacement
-        strain = np.hypot(l + d[:, 1:, 0] - d[:, :-1, 0], d[:, 1:, 1] - d[:, :-1, 1]) / l - 1
+        strain = chord_strains(d, p)
         k = int(round(1.0 / dt))
         per_s = np.abs(strain[:len(strain) // k * k]).max(-1).reshape(-1, k).max(-1)
         print(f"ρ∞ = {rho}: axial energy ratio {r.diagnostics.axial_energy_ratio:.4f}; largest chord strain per second "
               + " ".join(f"{x:.1e}" for x in per_s))
         for a, b in ((0.5, 2.0), (4.5, 6.0)):
             sel = (r.t >= a) & (r.t < b)
-            print(f"   {a}-{b} s: tip w peaks " + ", ".join(f"{f:.2f} Hz ({h:.3f})" for f, h in peaks(r.tip[sel, 1], dt, 1.0))
-                  + "\n            root strain peaks " + ", ".join(f"{f:.1f} Hz ({h:.3f})" for f, h in peaks(strain[sel, 0], dt, 1.0)))
+            print(f"   {a}-{b} s: tip w peaks " + ", ".join(f"{f:.2f} Hz ({h:.3f})" for f, h in peaks(r.tip[sel, 1], dt, 1.0, count=6))
+                  + "\n            root strain peaks " + ", ".join(f"{f:.1f} Hz ({h:.3f})" for f, h in peaks(strain[sel, 0], dt, 1.0, count=6)))
     for tip, v_ in ((0.1, 30.0), (0.3, 15.0)):
         m = pf.modes(pipe(20, tip), v_)
         lam = np.asarray(m.eigenvalues)[np.asarray(m.is_axial)]
