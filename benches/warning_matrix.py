@@ -1,17 +1,23 @@
 """The clean/faulty matrix of the run diagnostics behind `pipeflow.NumericalWarning`: each
 case's axial energy ratio, high-frequency share, energy residual (the work–energy identity's
-imbalance per unit time, 1/s), unconverged steps and whether it warns.
+imbalance per unit time, 1/s), energy imbalance (the same as a share of the work that
+flowed), unconverged steps and whether it warns; and, independently of the diagnostics, how
+far its tip amplitude moves at Δt/4 (over the last second, as a share of the largest |w|).
 
     python benches/warning_matrix.py            # the table (about two minutes on one core)
 
 A run returned with ``on_failure="return"`` after a divergence does not warn: its status (−1)
 and message say it (the "warns" column names that).
 
-benches/warning_matrix.txt is the table of 2026-12-24 on main after the tangential Coriolis block
-(the axial-growth fix): no clean case warns (before it, 28 m/s on 10 elements and the hanging pipe
-with a tip mass did); the paper's scheme where it drifts does not warn either. An energy-balance
-limit of 0.5/s would separate these rows (the paper's 22 m/s run 0.19/s, the drifting ones
-0.9–2.8/s) but fires on the paper's controlled 0.9 s runs (0.73/s), so none is applied.
+benches/warning_matrix.txt is the table of 2026-12-24. No clean case warns; every faulty one
+does. The energy-imbalance limit (3e-3 of the work that flowed) separates the default scheme
+(≤ 5e-4, its Δt/4 change ≤ 0.03 %) and the paper's scheme where it is accurate (≤ 1.1e-3) from
+the paper's scheme on a limit cycle (1.1e-2 … 0.17, its Δt/4 change 8–10 %, the paper's own
+22 m/s run included). Runs with sampled inputs (control, base records) are not judged by it:
+a white base acceleration leaves 0.016 on a clean run (its Δt/4 change 0.03 %).
+
+"between": the paper's scheme at Δt = 0.25 ms moves by 1.8 % at Δt/4 (2.4 % off Δt → 0) and
+does not warn (imbalance 2.5e-3): the limit sits between that and the 1-ms runs' 8–10 %.
 
 Clean cases: the default (accurate) scheme at the paper's speeds and at 28–30 m/s on 10 and 20
 elements, and the model options (gravity, tip mass, springs, damping, end loads, control, the
@@ -23,6 +29,7 @@ from __future__ import annotations
 
 import warnings
 
+import numpy as np
 import pipeflow as pf
 
 T = 5.0
@@ -43,8 +50,14 @@ CASES = [
     case("accurate 22 m/s, controlled", 22.0, control=pf.Control((0.5,), q_over_w=6.0)),
     case("custom (paper formulation, Newmark, 4 Newton passes) 22 m/s", 22.0, scheme="custom", formulation="paper",
          iterations=4, corrector="newton"),
-    case("paper scheme 22 m/s, 10 el (the paper's run)", 22.0, scheme="paper", duration=0.9,
+    case("accurate 22 m/s, 0.05 s start", 22.0, duration=0.05),
+    case("accurate 18 m/s, base excited", 18.0, duration=2.0, initial_tip_displacement=0.0, base=True),
+    case("paper scheme 18 m/s, 10 el", 18.0, scheme="paper", duration=0.9),
+    case("paper scheme 22 m/s, controlled at mid-span", 22.0, scheme="paper", duration=0.9,
+         control=pf.Control((0.5,), q_over_w=6.0)),
+    case("paper scheme 22 m/s, 10 el (the paper's run)", 22.0, 10, "faulty", scheme="paper", duration=0.9,
          initial_tip_displacement=0.05),
+    case("paper scheme 22 m/s, 10 el, dt = 0.25 ms", 22.0, 10, "between", scheme="paper", duration=0.9, dt=2.5e-4),
     case("paper scheme 22.5 m/s, 20 el", 22.5, 20, "faulty", scheme="paper"),
     case("paper scheme 24 m/s, 10 el", 24.0, 10, "faulty", scheme="paper"),
     case("accurate 22 m/s, dt = 8 ms", 22.0, 10, "faulty", dt=8e-3),
@@ -52,19 +65,39 @@ CASES = [
 ]
 
 
+def _amplitude(res, duration):
+    window = duration - 1.0 if duration >= 2.0 else duration / 2
+    return np.abs(res.tip_displacement[res.t >= window - 1e-12]).max()
+
+
 def main() -> None:
-    print("| case | kind | axial ratio | HF share | energy residual [1/s] | unconverged | warns |")
-    print("|---|---|---|---|---|---|---|")
+    print("| case | kind | axial ratio | HF share | energy residual [1/s] | energy imbalance | unconverged | "
+          "Δt/4 change | warns |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for label, kind, pipe, v, duration, kw in CASES:
+        kw = dict(kw)
+        dt = kw.get("dt", pf.simulation.default_dt(pipe, kw.get("scheme", "accurate")))
+        if kw.pop("base", False):
+            kw["base_acceleration"] = pf.random_base_acceleration(duration, dt, std=1.0, seed=7)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            res = pf.simulate(pipe, v, duration, record=("tip",), on_failure="return", **kw)
+            res = pf.simulate(pipe, v, duration, record=("tip",), on_failure="return", progress=False, **kw)
+        fine = dict(kw, dt=dt / 4)
+        if "base_acceleration" in kw:  # the same signal, each sample held over four steps
+            ag = kw["base_acceleration"]
+            fine["base_acceleration"] = np.append(np.repeat(ag[:-1], 4), ag[-1])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ref = pf.simulate(pipe, v, duration, record=("tip",), on_failure="return", progress=False, **fine)
+        change = (abs(_amplitude(res, duration) - _amplitude(ref, duration)) / np.abs(ref.tip_displacement).max()
+                  if res.status != -1 and ref.status != -1 else float("nan"))
         d = res.diagnostics
         warned = any(issubclass(w.category, (pf.NumericalWarning, RuntimeWarning)) for w in caught)
         fail = "" if res.success else " (failed)"
         says = "yes" if warned else "diverged (status -1, its message)" if res.status == -1 else "no"
         print(f"| {label}{fail} | {kind} | {d.axial_energy_ratio:.3g} | {d.high_frequency_share:.3g} | "
-              f"{d.energy_residual:.3g} | {d.unconverged_steps} | {says} |", flush=True)
+              f"{d.energy_residual:.3g} | {d.energy_imbalance:.3g} | {d.unconverged_steps} | "
+              f"{change * 100:.2f} % | {says} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -51,6 +51,12 @@ import pipeflow as pf  # noqa: E402
 from pipeflow import _core  # noqa: E402
 from reference import numpy_pipe as ref  # noqa: E402
 
+#: The paper's lagged scheme (and a strongly dissipative ρ∞) gains or loses energy at its step: the
+#: diagnostics warn (pipeflow.results.ENERGY_IMBALANCE_LIMIT); tests of other properties of such runs
+#: leave that warning out.
+ENERGY_DRIFT = "ignore:.*the work–energy balance is off:pipeflow.NumericalWarning"
+
+
 V = 22.0
 DT = 1e-3
 BETA, GAMMA = 0.25, 0.5
@@ -277,6 +283,7 @@ def test_zero_weight_is_uncontrolled(pipe):
 # ---------------------------------------------------------------------------------------
 # 4. t_on
 # ---------------------------------------------------------------------------------------
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 def test_t_on_exact_before_switch(pipe):
     t_on = 0.5
     k_on = round(t_on / DT)  # the first controlled sample is the step landing at t_on
@@ -432,6 +439,7 @@ def _simulated_rate(p, control):
     return float(rate), (float(te[sel][0]), float(te[sel][-1]))
 
 
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 @pytest.mark.parametrize("name,control", SETTINGS, ids=[s[0] for s in SETTINGS])
 def test_closed_loop_matches_simulation(pipe, name, control):
     cl = pf.closed_loop(pipe, V, control=control, dt=DT, scheme="paper")
@@ -457,6 +465,7 @@ def test_closed_loop_matches_simulation(pipe, name, control):
         assert sim_rate <= b_rate + 0.05, (name, sim_rate, b_rate)
 
 
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 def test_large_weights_destabilise_again(pipe):
     rho, grows = {}, {}
     for q in (1, 2, 6, 10, 20, 50, 100):

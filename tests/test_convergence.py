@@ -32,6 +32,12 @@ import pipeflow as pf
 import pytest
 from pipeflow.convergence import ConvergenceReport, check_convergence, levels, richardson
 
+#: The paper's lagged scheme (and a strongly dissipative ρ∞) gains or loses energy at its step: the
+#: diagnostics warn (pipeflow.results.ENERGY_IMBALANCE_LIMIT); tests of other properties of such runs
+#: leave that warning out.
+ENERGY_DRIFT = "ignore:.*the work–energy balance is off:pipeflow.NumericalWarning"
+
+
 PIPE = pf.Pipe.lin_tsai_1997()
 V = 21.6
 DT = 1e-3
@@ -182,6 +188,7 @@ def test_controlled_run_reports_cost_and_peak_moment():
     assert "Controlled run" in text and "peak_moment" in text and repr(rep) == text
 
 
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 def test_failed_runs_are_reported():
     """2n = 12 000 and 4n = 24 000 elements are above the largest mesh: those runs fail, named."""
     sim = pf.Simulation(PIPE.replace(n_elements=6000), 22.0, 0.004, scheme="paper")

@@ -26,6 +26,12 @@ import pipeflow as pf  # noqa: E402
 from pipeflow.simulation import initial_state  # noqa: E402
 from reference import numpy_pipe as ref  # noqa: E402
 
+#: The paper's lagged scheme (and a strongly dissipative ρ∞) gains or loses energy at its step: the
+#: diagnostics warn (pipeflow.results.ENERGY_IMBALANCE_LIMIT); tests of other properties of such runs
+#: leave that warning out.
+ENERGY_DRIFT = "ignore:.*the work–energy balance is off:pipeflow.NumericalWarning"
+
+
 V = 22.0
 DT = 1e-3
 N_STEPS = 900
@@ -139,6 +145,7 @@ def test_global_matrices_with_weight_damping_and_tip_mass(formulation, extras):
         assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max(), (name, np.abs(a - b).max() / np.abs(b).max())
 
 
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 @pytest.mark.parametrize("formulation", ["paper", "consistent"])
 def test_trajectory_with_weight_damping_and_tip_mass(formulation):
     """900 steps of a hanging, damped pipe with a tip mass from its static start (which
@@ -208,6 +215,7 @@ def runs(pipe):
     return get
 
 
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 @pytest.mark.parametrize("name", list(CASES))
 def test_trajectory(runs, name, record_property):
     r, o, d0 = runs(name)

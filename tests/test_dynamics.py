@@ -35,6 +35,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import analytic  # noqa: E402
 import pipeflow as pf  # noqa: E402
 
+#: The paper's lagged scheme (and a strongly dissipative ρ∞) gains or loses energy at its step: the
+#: diagnostics warn (pipeflow.results.ENERGY_IMBALANCE_LIMIT); tests of other properties of such runs
+#: leave that warning out.
+ENERGY_DRIFT = "ignore:.*the work–energy balance is off:pipeflow.NumericalWarning"
+
+
 UNCONVERGED = "ignore:.*did not converge within:RuntimeWarning"
 
 
@@ -181,6 +187,7 @@ def _tip_at_end(pipe, dt, formulation, iterations, v=22.0, duration=0.5):
     "formulation, iterations, order",
     [("consistent", 20, 2), ("paper", 20, 2), ("paper", 0, 1)],
 )
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 def test_convergence_in_dt(pipe, formulation, iterations, order):
     """22 m/s, tip w at 0.5 s, Δt = 2e-3 … 2.5e-4: successive differences shrink by ≈ 2^order.
 
@@ -196,6 +203,7 @@ def test_convergence_in_dt(pipe, formulation, iterations, order):
     assert np.all(np.abs(ratios - target) <= 0.125 * target), ratios
 
 
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 @pytest.mark.parametrize("formulation, iterations", [("consistent", 20), ("paper", 0)])
 def test_convergence_in_elements(pipe, formulation, iterations):
     """22 m/s, Δt = 1e-3, tip w at 0.5 s with 10/20/40 elements: the differences shrink."""
@@ -254,6 +262,7 @@ def test_growth_at_22_matches_unstable_mode(pipe, formulation):
 # ---------------------------------------------------------------------------------------
 # 5. limit cycle at 22 m/s, bifurcation diagram
 # ---------------------------------------------------------------------------------------
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 @pytest.mark.parametrize("formulation", ["paper", "consistent"])
 def test_limit_cycle_at_22(pipe, formulation):
     """5 s runs from 0.01 m and 0.05 m: the same amplitude (max |tip w| in the last second)
@@ -321,6 +330,7 @@ def test_bifurcation_diagram(bifurcation, formulation, record_property):
     assert np.all(np.abs(settle) < 1e-3), settle  # the runs have reached their limit cycles
 
 
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 def test_paper_scheme_diverges_at_24(pipe):
     """The paper's one-solve scheme (R_f and matrices lagged) at Δt = 1e-3 is numerically
     unstable at the large limit-cycle amplitude of 24 m/s: after ≈ 6.7 s it blows up (the
@@ -424,6 +434,7 @@ def test_stepper_divergence_leaves_finite_state(pipe):
     assert np.isfinite(s.energy)
 
 
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 def test_results_are_finite(pipe):
     c = pf.Control(actuators=[0.5], q_over_w=6, w=1, weighting="nodal")
     ag = pf.random_base_acceleration(0.3, 1e-3, std=1.0, seed=3)

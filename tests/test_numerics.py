@@ -12,6 +12,12 @@ import pipeflow as pf
 import pytest
 from pipeflow.analysis import limit_cycle
 
+#: The paper's lagged scheme (and a strongly dissipative ρ∞) gains or loses energy at its step: the
+#: diagnostics warn (pipeflow.results.ENERGY_IMBALANCE_LIMIT); tests of other properties of such runs
+#: leave that warning out.
+ENERGY_DRIFT = "ignore:.*the work–energy balance is off:pipeflow.NumericalWarning"
+
+
 PIPE = pf.Pipe.lin_tsai_1997()
 
 
@@ -30,6 +36,7 @@ def _tip(dt: float, **kw) -> np.ndarray:
         (dict(scheme="paper"), 1.0),  # one lagged solve per step: first order
     ],
 )
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 def test_observed_order_in_dt(numerics, order):
     """Max-norm error of the tip trajectory at Δt = 2, 1, 0.5 ms against the same scheme
     at Δt/16 (0.125 ms): the observed order log2(e(Δt)/e(Δt/2)) from both pairs."""
@@ -147,18 +154,39 @@ def test_axial_stretch_against_the_inextensible_estimate():
     assert bad.diagnostics.stretch_ratio > 3 * bound
 
 
-def test_paper_runs_of_the_reproduction_are_quiet():
-    """The paper's own 0.9 s runs (uncontrolled, controlled at mid-span, base-excited)
-    are trustworthy and raise no warning."""
+def test_the_papers_controlled_runs_are_quiet_and_its_free_cycle_warns_of_its_step_error():
+    """The paper's controlled 0.9 s runs (mid-span, and base-excited) are trustworthy and
+    raise no warning. Its uncontrolled run at 22 m/s (first-order lagged scheme, Δt = 1 ms)
+    warns of its energy imbalance, and rightly: the amplitude over 0.45–0.9 s moves by more
+    than 5 % from Δt to Δt/4 and, with the first-order error e(Δt) ∝ Δt, the Richardson
+    estimate puts Δt = 1 ms more than 5 % off Δt → 0; at Δt/4 the imbalance is below the
+    limit and the run is quiet, as the warning's remedy says (so is the accurate scheme)."""
     ag = pf.random_base_acceleration(0.9, 1e-3, std=1.0, seed=1997)
-    sims = [pf.Simulation(PIPE, 22.0, 0.9, scheme="paper"),
-            pf.Simulation(PIPE, 22.0, 0.9, scheme="paper", control=pf.Control([0.5], q_over_w=6.0)),
+    sims = [pf.Simulation(PIPE, 22.0, 0.9, scheme="paper", control=pf.Control([0.5], q_over_w=6.0)),
             pf.Simulation(PIPE, 22.0, 0.9, scheme="paper", initial_tip_displacement=0.0, base_acceleration=ag,
                           control=pf.Control([0.5], q_over_w=1.0))]
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         for r in pf.sweep(sims):
             assert r.success, r.diagnostics
+    with pytest.warns(pf.NumericalWarning, match="work–energy balance is off") as caught:
+        free = pf.simulate(PIPE, 22.0, 0.9, scheme="paper", record=("tip",))
+    assert all("work–energy" in str(w.message) for w in caught if issubclass(w.category, pf.NumericalWarning))
+    assert free.status == 1 and free.diagnostics.energy_imbalance > pf.results.ENERGY_IMBALANCE_LIMIT
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fine = pf.simulate(PIPE, 22.0, 0.9, scheme="paper", dt=2.5e-4, record=("tip",))
+        accurate = pf.simulate(PIPE, 22.0, 0.9, record=("tip",))
+    assert fine.success and accurate.success
+    assert accurate.diagnostics.energy_imbalance < 0.1 * pf.results.ENERGY_IMBALANCE_LIMIT
+
+    def amplitude(r):
+        return np.abs(r.tip_displacement[r.t >= 0.45]).max()
+
+    a1, a4 = amplitude(free), amplitude(fine)
+    assert abs(a1 / a4 - 1) > 0.05, (a1, a4)
+    a0 = a4 - (a1 - a4) / 3  # first order: e(Δt) = 4 e(Δt/4)
+    assert abs(a1 / a0 - 1) > 0.05, (a1, a0)
 
 
 def test_energy_balance_of_the_trapezoidal_rule():
@@ -174,6 +202,7 @@ def test_energy_balance_of_the_trapezoidal_rule():
     assert flow.diagnostics.high_frequency_share < 1e-4
 
 
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 def test_high_frequency_share_of_a_step_response():
     """An impulsive start (the static shape of a large tip force, released) puts energy
     into the highest FE modes; generalized-α damps them (ρ∞ = 0.5), the trapezoidal rule
@@ -371,7 +400,8 @@ def test_a_warning_suggests_the_accurate_scheme_only_to_runs_not_on_it():
 
 def _residual(v, duration, dt=1e-3, scheme="paper", tip=0.05, **kw):
     res = pf.simulate(PIPE, v, duration, dt=dt, scheme=scheme, initial_tip_displacement=tip, record=("tip",), **kw)
-    assert res.success
+    # every step taken and converged (the paper's scheme on a cycle warns of its energy imbalance)
+    assert res.status != -1 and res.diagnostics.unconverged_steps == 0
     return res.diagnostics.energy_residual
 
 
@@ -382,6 +412,7 @@ def test_energy_residual_closes_to_round_off_for_the_trapezoidal_rule_on_a_linea
     assert _residual(v, 1.0, scheme="custom", tip=1e-8) < 1e-8
 
 
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 @pytest.mark.parametrize("v, tip, label", [(22.0, 0.05, "limit cycle"), (10.0, 1e-3, "damped free vibration")])
 def test_energy_residual_falls_at_the_integrators_order(v, tip, label):
     # halving Δt: the paper's lagged scheme is first order (ratio 2), generalized-α with
@@ -393,6 +424,7 @@ def test_energy_residual_falls_at_the_integrators_order(v, tip, label):
     assert accurate[0] / accurate[1] > 3.0, (label, accurate)
 
 
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 def test_energy_residual_does_not_grow_with_the_run_length_on_a_limit_cycle():
     short, long = _residual(22.0, 5.0), _residual(22.0, 10.0)
     assert 0.8 < long / short < 1.25, (short, long)

@@ -25,6 +25,12 @@ from pipeflow import paper
 from pipeflow.paper.reproduce import reproduce, run_sets, select_figures
 from pipeflow.spectral import peak_frequency
 
+#: The paper's lagged scheme (and a strongly dissipative ρ∞) gains or loses energy at its step: the
+#: diagnostics warn (pipeflow.results.ENERGY_IMBALANCE_LIMIT); tests of other properties of such runs
+#: leave that warning out.
+ENERGY_DRIFT = "ignore:.*the work–energy balance is off:pipeflow.NumericalWarning"
+
+
 #: claim id -> reason with its numbers, for claims pipeflow does not reproduce (strict xfail).
 NOT_REPRODUCED: dict[str, str] = {}
 
@@ -187,6 +193,7 @@ def test_paper_fig6_midspan_actuator_gives_the_smallest_tip_response(full):
     assert all(tip[0.5] < v for x, v in tip.items() if x != 0.5), tip
 
 
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 def test_paper_uncontrolled_vibration_grows_to_a_steady_amplitude():
     """Fig 6: without control "the pipe vibration, when subjected to disturbance, grows and
     reaches a steady state amplitude, known as the limit cycle" (22 m/s, the paper's scheme,

@@ -15,6 +15,12 @@ import pipeflow as pf
 import pytest
 from pipeflow import _progress
 
+#: The paper's lagged scheme (and a strongly dissipative ρ∞) gains or loses energy at its step: the
+#: diagnostics warn (pipeflow.results.ENERGY_IMBALANCE_LIMIT); tests of other properties of such runs
+#: leave that warning out.
+ENERGY_DRIFT = "ignore:.*the work–energy balance is off:pipeflow.NumericalWarning"
+
+
 PIPE = pf.Pipe.lin_tsai_1997()
 
 
@@ -23,6 +29,7 @@ def _counts(err: str) -> list[tuple[int, int]]:
     return [(int(a), int(b)) for a, b in re.findall(r"(\d+)/(\d+) \[", err)]
 
 
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 def test_a_run_with_progress_shows_a_bar_on_stderr_that_ends_at_its_steps(capsys):
     res = pf.simulate(PIPE, 22.0, 0.3, scheme="paper", record=("tip",), progress=True)
     out, err = capsys.readouterr()
@@ -41,11 +48,13 @@ def test_a_python_controller_run_counts_its_steps_too(capsys):
     assert _counts(capsys.readouterr().err)[-1] == (100, 100)
 
 
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 def test_a_run_without_progress_prints_nothing(capsys):
     pf.simulate(PIPE, 22.0, 0.3, scheme="paper", record=("tip",), progress=False)
     assert capsys.readouterr() == ("", "")
 
 
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 def test_by_default_only_runs_of_50000_steps_or_more_show_a_bar(capsys):
     pf.simulate(PIPE, 22.0, 0.5, scheme="paper", record=("tip",))  # 500 steps
     assert capsys.readouterr().err == ""
@@ -53,6 +62,7 @@ def test_by_default_only_runs_of_50000_steps_or_more_show_a_bar(capsys):
     assert _counts(capsys.readouterr().err)[-1] == (50_000, 50_000)
 
 
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 def test_a_sweep_counts_the_steps_of_all_its_cases(capsys):
     cases = [pf.Simulation(PIPE, v, 0.1, scheme="paper", record=("tip",)) for v in (18.0, 22.0, 24.0)]
     pf.sweep(cases, progress=True)

@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
 __all__ = ["SimulationResult", "Stats", "Diagnostics", "load", "ResultFileError", "MAX_LOAD_BYTES",
-           "SETTLING_THRESHOLD", "AXIAL_ENERGY_LIMIT", "HIGH_FREQUENCY_LIMIT"]
+           "SETTLING_THRESHOLD", "AXIAL_ENERGY_LIMIT", "HIGH_FREQUENCY_LIMIT", "ENERGY_IMBALANCE_LIMIT"]
 
 #: The recorded channels (None when a run did not record them).
 _CHANNELS: tuple[str, ...] = tuple(_core.RECORD_CHANNELS)
@@ -76,6 +76,12 @@ AXIAL_ENERGY_LIMIT = 1e-2
 #: … or when more than this share of its response energy lies above a quarter of the
 #: sampling rate (physical runs: ~1e-6 at Δt = 1 ms).
 HIGH_FREQUENCY_LIMIT = 1e-3
+#: … or when the work–energy identity is out of balance by more than this share of the
+#: work the forces did (:attr:`Diagnostics.energy_imbalance`; measured in
+#: benches/warning_matrix.py: ≤ 5e-4 for the accurate scheme at its default step on every
+#: model option and run length, ≤ 1.1e-3 for the paper's scheme where it is accurate, and
+#: 1.1e-2 … 0.13 where the paper's lagged scheme drifts, its amplitude 8–14 % off Δt → 0).
+ENERGY_IMBALANCE_LIMIT = 3e-3
 
 
 def divergence_remedy(scheme: str | None, dt: float) -> str:
@@ -132,7 +138,8 @@ class Diagnostics:
         round-off for the trapezoidal rule on a linear vibration, falls with Δt at the
         scheme's order (first for the paper's lagged scheme, second or better with converged
         correctors) and does not grow with the run length on a limit cycle. Reported, not a
-        warning.
+        warning (per unit time, it reads large on short runs: see
+        :attr:`energy_imbalance`).
     high_frequency_share : float
         Share of the response energy above a quarter of the sampling rate; a
         NumericalWarning above :data:`HIGH_FREQUENCY_LIMIT`.
@@ -142,6 +149,13 @@ class Diagnostics:
         Solves per step (1 + corrector passes).
     unconverged_steps : int
         Steps whose corrector did not converge.
+    energy_imbalance : float
+        The same imbalance as a share of the work that flowed, Σ_k |r_k| / Σ_k |W_k|
+        (dimensionless): the part of the energy exchanged between the forces and the motion
+        that the time integration does not account for. It needs no time scale (it reads
+        the same on a 0.01-s start and a 10-s cycle) and falls with Δt at the scheme's order;
+        a NumericalWarning above :data:`ENERGY_IMBALANCE_LIMIT`. NaN in a result saved
+        before it was measured.
     """
 
     max_axial_strain: float
@@ -153,6 +167,7 @@ class Diagnostics:
     high_frequency_share_late: float
     passes_per_step: float
     unconverged_steps: int
+    energy_imbalance: float = float("nan")
 
     @property
     def stretch_ratio(self) -> float:
@@ -171,7 +186,8 @@ class Diagnostics:
             return self.max_mean_stretch / self.max_inextensible_shortening
         return 0.0
 
-    def problems(self, scheme: str | None = None, n_elements: int | None = None) -> list[str]:
+    def problems(self, scheme: str | None = None, n_elements: int | None = None,
+                 sampled_inputs: bool = False) -> list[str]:
         """What makes the run untrustworthy, each with its remedy.
 
         Parameters
@@ -181,6 +197,13 @@ class Diagnostics:
             that is not on it.
         n_elements : int, optional
             The run's mesh; the axial warning of the accurate scheme names the refined one.
+        sampled_inputs : bool, optional
+            The run has inputs given at the steps (control moments, a base acceleration
+            record). Their work enters the identity by the trapezoidal rule while
+            generalized-α weights a step's loads by α_f, so a step-wise input leaves an
+            imbalance that measures its sampling, not the motion (measured: a white base
+            acceleration 0.022 and two actuators 0.005 at the accurate defaults): the energy
+            limit applies only to runs without them.
 
         Returns
         -------
@@ -214,6 +237,12 @@ class Diagnostics:
         if self.high_frequency_share > HIGH_FREQUENCY_LIMIT:
             out.append(f"{self.high_frequency_share:.3g} of the response energy lies above a quarter of the sampling "
                        f"rate (limit {HIGH_FREQUENCY_LIMIT:g}): unresolved high-frequency motion; {remedy}")
+        if self.energy_imbalance > ENERGY_IMBALANCE_LIMIT and not sampled_inputs:
+            out.append(f"the work–energy balance is off by {self.energy_imbalance:.3g} of the work the forces did "
+                       f"(limit {ENERGY_IMBALANCE_LIMIT:g}; ≤ 5e-4 for the accurate scheme at its default step): "
+                       f"the time integration gains or loses energy, and the response carries a Δt error of several "
+                       f"per cent (the paper's lagged scheme is first order: at 22 m/s and Δt = 1 ms its cycle is "
+                       f"10 % above the Δt → 0 one, its imbalance 0.011; Δt/4: 0.0025); {remedy}")
         if self.unconverged_steps:
             out.append(f"{self.unconverged_steps} steps did not converge within the corrector passes; raise "
                        f"`iterations` or use a smaller dt")
@@ -312,7 +341,8 @@ class SimulationResult:
         if status == 0:
             return "the run finished: every step taken, every corrector converged, no numerical warning"
         problems = ([] if self.diagnostics is None
-                    else self.diagnostics.problems(self.inputs.scheme, self.inputs.pipe.n_elements))
+                    else self.diagnostics.problems(self.inputs.scheme, self.inputs.pipe.n_elements,
+                                                   self.inputs.has_sampled_inputs))
         return "the run finished, but its numbers are not trustworthy: " + ("; ".join(problems) or "see diagnostics")
 
     # ------------------------------------------------------------------------------

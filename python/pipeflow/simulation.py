@@ -435,6 +435,13 @@ class Simulation:
         return int(self._core.n_steps)
 
     @property
+    def has_sampled_inputs(self) -> bool:
+        """The run has inputs given at the steps: control moments (the law (21) or a
+        Python controller) or a base acceleration record (see
+        :meth:`pipeflow.results.Diagnostics.problems`)."""
+        return self.control is not None or self.base_acceleration is not None
+
+    @property
     def n_samples(self) -> int:
         """Number of samples kept, t = 0 included (N // every + 1)."""
         return int(self._core.n_samples)
@@ -823,7 +830,7 @@ def _result(sim: Simulation, raw: dict[str, Any], success: bool | None = None,
             RuntimeWarning,
             stacklevel=4,
         )
-    found = diag.problems(sim.scheme, sim.pipe.n_elements)
+    found = diag.problems(sim.scheme, sim.pipe.n_elements, sim.has_sampled_inputs)
     problems = [p for p in found if "did not converge" not in p]
     if problems and success is None:
         warnings.warn(f"{sim!r}: " + "; ".join(problems), NumericalWarning, stacklevel=4)

@@ -78,6 +78,9 @@ pub struct Diagnostics {
     /// run's response energy (it grows when a parasitic mode grows; a decaying, controlled
     /// response leaves it small even where its own tail is numerical noise).
     pub high_frequency_share_late: f64,
+    /// Σ_k |r_k| / Σ_k |W_k|: the imbalance of the work–energy identity as a share of the
+    /// gross work that the assembled forces did over the steps (dimensionless).
+    pub energy_imbalance: f64,
 }
 
 /// The forces of the work–energy identity at one level, which the next level's pass
@@ -109,6 +112,7 @@ pub struct Accumulator {
     e_max: f64,
     kinetic: f64,
     res_sum: f64,
+    work_sum: f64,
     time: f64,
     ax_max: f64,
     bk_max: f64,
@@ -139,6 +143,7 @@ impl Accumulator {
             e_max: parts.axial + parts.bending + parts.kinetic,
             kinetic: parts.kinetic,
             res_sum: 0.0,
+            work_sum: 0.0,
             time: 0.0,
             ax_max: parts.axial,
             bk_max: parts.bending + parts.kinetic,
@@ -159,6 +164,7 @@ impl Accumulator {
         self.time += dt;
         let e = parts.axial + parts.bending + parts.kinetic;
         self.res_sum += (parts.kinetic - self.kinetic - work).abs();
+        self.work_sum += work.abs();
         self.kinetic = parts.kinetic;
         self.e_max = self.e_max.max(e);
         self.ax_max = self.ax_max.max(parts.axial);
@@ -254,6 +260,11 @@ impl Accumulator {
             },
             high_frequency_share: share(self.hh[0] + self.hh[1], self.hl[0] + self.hl[1]),
             high_frequency_share_late: share(self.hh[1], self.hl[0] + self.hl[1] + self.hh[0]),
+            energy_imbalance: if self.work_sum > 0.0 {
+                self.res_sum / self.work_sum
+            } else {
+                0.0
+            },
         }
     }
 }

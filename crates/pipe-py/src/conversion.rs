@@ -383,6 +383,7 @@ pub fn outcome_dict<'py>(py: Python<'py>, o: Outcome) -> PyResult<Bound<'py, PyD
     diag.set_item("energy_residual", g.energy_residual)?;
     diag.set_item("high_frequency_share", g.high_frequency_share)?;
     diag.set_item("high_frequency_share_late", g.high_frequency_share_late)?;
+    diag.set_item("energy_imbalance", g.energy_imbalance)?;
     d.set_item("diagnostics", diag)?;
     Ok(d)
 }

@@ -94,6 +94,9 @@ class ReportData:
         Figure (or ``"bifurcation"``) -> error, for what could not be built.
     diverged : dict
         Figure -> [(run, message)] for every failed run of its scenarios.
+    flagged : dict
+        Figure -> [(run, message)] for every run of its scenarios that took every step
+        but whose diagnostics flag its numbers (``status`` 1).
     bifurcation : dict
         Formulation -> :class:`~pipeflow.analysis.Bifurcation` (empty without extras).
     assumptions : list of str
@@ -123,6 +126,7 @@ class ReportData:
     claims: list[tuple[str, paper.Claim]]
     failures: dict[str, str] = field(default_factory=dict)
     diverged: dict[str, list[tuple[str, str]]] = field(default_factory=dict)
+    flagged: dict[str, list[tuple[str, str]]] = field(default_factory=dict)
     bifurcation: dict[str, Bifurcation] = field(default_factory=dict)
     assumptions: list[str] = field(default_factory=list)
     files: dict[str, str] = field(default_factory=dict)
@@ -442,6 +446,21 @@ def _failures_section(data: ReportData) -> list[Block]:
                                   for run, msg in rows)))
     else:
         out.append(_Para(("No run diverged.",)))
+    out.append(_Heading(2, "Runs the diagnostics flag"))
+    if data.flagged:
+        n = sum(len(rows) for rows in data.flagged.values())
+        out.append(_Para((
+            f"{n} runs took every step, but their diagnostics say their numbers carry a time-integration error "
+            "(status 1). The paper's scheme (average-acceleration Newmark with the frames and fictitious loads "
+            "of the step before, one solve per step) is first order in Δt: above the critical speed its "
+            "energy imbalance at Δt = 1 ms is about 1 % of the work that flows, and the limit cycle at 22 m/s "
+            "is about 10 % above its Δt → 0 value (92.4 mm at 1 ms, 85.3 at 0.25 ms, 84.3 at 0.125 ms over "
+            "0.45–0.9 s; docs/numerics.md). The figures reproduce the paper's method with that error; the "
+            "accurate scheme (the package's default) has none of it.",)))
+        out.append(_Bullets(tuple(((f"{name}: {run}: {msg}",), ()) for name, rows in data.flagged.items()
+                                  for run, msg in rows)))
+    else:
+        out.append(_Para(("No run's diagnostics flag its numbers.",)))
     return out
 
 

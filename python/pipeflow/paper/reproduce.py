@@ -161,6 +161,19 @@ def _diverged(runs: paper.Runs, names: Sequence[str]) -> dict[str, list[tuple[st
     return out
 
 
+def _flagged(runs: paper.Runs, names: Sequence[str]) -> dict[str, list[tuple[str, str]]]:
+    """Figure -> [(run, message)] for every run of its scenarios that took every step but
+    whose diagnostics flag its numbers (status 1: :meth:`pipeflow.SimulationResult.message`)."""
+    out = {}
+    for name in names:
+        d = paper.FIGURE_DURATIONS[name]
+        rows = [(f"{scenario}: {_describe(c)}", r.message) for scenario in paper.FIGURE_SCENARIOS[name]
+                for c, r in runs[scenario, d].ok.items() if getattr(r, "status", 0) == 1]
+        if rows:
+            out[name] = rows
+    return out
+
+
 def _gravity_extras(hanging: paper.Runs) -> dict[str, Any]:
     """The β–u map for :data:`GRAVITY_GAMMAS` and the runs of the paper's pipe hanging,
     5 % above its critical speed, with and without the paper's mid-span control (the
@@ -430,6 +443,7 @@ def _reproduce_into(folder: StagedFolder, names: list[str], extra: tuple[str, ..
         claims=claims,
         failures=failures,
         diverged=_diverged(runs, names),
+        flagged=_flagged(runs, names),
         bifurcation=bif,
         assumptions=_assumptions(),
         files=files,

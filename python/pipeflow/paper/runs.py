@@ -13,6 +13,8 @@ parallel. A case that fails (a divergence) comes back as a
 
 from __future__ import annotations
 
+import warnings
+
 import dataclasses
 import math
 from collections.abc import Iterable, Iterator, Mapping
@@ -266,8 +268,12 @@ def _compute(built: Mapping[_K, Mapping[Case, Any]], *, executor: Executor | Non
     for scenario in built.values():
         for sim in scenario.values():
             unique.setdefault(identity(sim), sim)
-    # looked up at call time, so that a test can count the sweeps
-    results = pf.sweep(list(unique.values()), executor=executor, progress=progress) if unique else []
+    # looked up at call time, so that a test can count the sweeps. What the diagnostics say of
+    # a run (a NumericalWarning: the paper's first-order scheme gains energy at Δt = 1 ms
+    # above v_cr) stays on the result (status 1 and its message), which the report lists.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", pf.NumericalWarning)
+        results = pf.sweep(list(unique.values()), executor=executor, progress=progress) if unique else []
     by_identity = dict(zip(unique, results, strict=True))
     # a key ends with (scenario name, duration); run_scenario_sets puts its set's name before them
     scenarios = {
