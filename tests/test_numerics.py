@@ -425,6 +425,24 @@ def test_energy_residual_falls_at_the_integrators_order(v, tip, label):
 
 
 @pytest.mark.filterwarnings(ENERGY_DRIFT)
+def test_energy_imbalance_falls_at_the_schemes_order_and_not_with_the_run_length():
+    """The share of the work that flowed, Σ|r_k| / Σ|W_k|, on the paper's 22 m/s cycle: it halves
+    with Δt (the lagged scheme is first order) and reads the same over 5 s as over 10 s; on
+    the default scheme (second order) it falls by more than 3 per halving."""
+    def imbalance(duration, dt, scheme="paper"):
+        r = pf.simulate(PIPE, 22.0, duration, dt=dt, scheme=scheme, record=("tip",))
+        assert r.status != -1 and r.diagnostics.unconverged_steps == 0
+        return r.diagnostics.energy_imbalance
+
+    paper = [imbalance(2.0, dt) for dt in (1e-3, 5e-4, 2.5e-4)]
+    assert all(1.6 < a / b < 2.6 for a, b in zip(paper, paper[1:])), paper
+    accurate = [imbalance(2.0, dt, "accurate") for dt in (1e-3, 5e-4)]
+    assert accurate[0] / accurate[1] > 3.0, accurate
+    short, long = imbalance(5.0, 1e-3), imbalance(10.0, 1e-3)
+    assert 0.8 < long / short < 1.25, (short, long)
+
+
+@pytest.mark.filterwarnings(ENERGY_DRIFT)
 def test_energy_residual_does_not_grow_with_the_run_length_on_a_limit_cycle():
     short, long = _residual(22.0, 5.0), _residual(22.0, 10.0)
     assert 0.8 < long / short < 1.25, (short, long)
