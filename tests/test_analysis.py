@@ -86,6 +86,25 @@ def test_limit_cycle_below_the_critical_speed_is_decaying_at_the_linear_rate():
     assert lc.state == "growing" and lc.growth_rate == pytest.approx(lam.real, rel=0.1)
 
 
+def test_limit_cycle_of_a_short_window_on_a_decaying_response_is_not_a_cycle():
+    """At 18 m/s (stable: the least damped eigenvalue of the linear model has Re λ < 0) the
+    response decays through windows that hold fewer than two cycle peaks (0.5 and 1 s of a
+    ~5 Hz decay falling 10⁴-fold per second); the state says it decays, never "limit cycle".
+    A steady sinusoid in a window of 1.3 periods stays a cycle, a growing one grows."""
+    pipe = pf.Pipe.lin_tsai_1997()
+    assert least_damped(pipe, 18.0).real < 0
+    res = pf.Simulation(pipe, 18.0, 2.0).run()
+    for window in (0.5, 1.0):
+        lc = limit_cycle(res, window=window)
+        assert lc.state == "decaying" and lc.decaying, (window, lc)
+        assert "fewer than two cycle peaks" in lc.reason
+    t = np.arange(0, 2.0 + 1e-12, 1e-3)
+    steady = limit_cycle(SimpleNamespace(t=t, tip_displacement=0.05 * np.sin(2 * np.pi * 10.0 * t)), window=0.13)
+    assert steady.state == "limit cycle" and steady.frequency == pytest.approx(10.0, rel=1e-2)
+    rising = SimpleNamespace(t=t, tip_displacement=0.05 * np.exp(3.0 * t) * np.sin(2 * np.pi * 10.0 * t))
+    assert limit_cycle(rising, window=0.13).state == "growing"
+
+
 def test_bifurcation_is_supercritical_near_onset():
     """Amplitude grows with v above v_cr; amplitude² is close to linear in v − v_cr and its
     zero lies within 0.2 m/s of the linear critical speed (a supercritical Hopf)."""

@@ -225,6 +225,18 @@ def limit_cycle(result: Any, *, window: float | None = None) -> LimitCycle:
             state = "growing"
             reason = (f"the cycle peaks grow at σ = {sigma:.3g} 1/s (by {change:.1%} over the {window:g} s window): "
                       f"not yet on the limit cycle")
+    else:
+        # fewer than two cycle peaks: no fit, so the window's first and last quarters judge
+        # whether the motion holds (a decay must not read as a cycle)
+        q = max(1, ws.size // 4)
+        first, last = np.abs(ws[:q]).max(), np.abs(ws[-q:]).max()
+        if abs(last / first - 1.0) > STEADY:
+            state = "decaying" if last < first else "growing"
+            reason = (f"fewer than two cycle peaks in the {window:g} s window, and |tip w| goes from {first:.3g} m in "
+                      f"its first quarter to {last:.3g} m in its last: no limit cycle (a longer window gives the rate)")
+        else:
+            reason = (f"fewer than two cycle peaks in the {window:g} s window: the cycle is judged steady from its "
+                      f"first and last quarters (|tip w| {first:.3g} and {last:.3g} m); a longer window tests it")
     return LimitCycle(amp, freq, window, state, sigma, reason)
 
 
