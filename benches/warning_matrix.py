@@ -4,17 +4,21 @@ imbalance per unit time, 1/s), energy imbalance (the same as a share of the work
 flowed), unconverged steps and whether it warns; and, independently of the diagnostics, how
 far its tip amplitude moves at Δt/4 (over the last second, as a share of the largest |w|).
 
-    python benches/warning_matrix.py            # the table (about two minutes on one core)
+    python benches/warning_matrix.py            # the table (seconds)
+    python benches/warning_matrix.py --scatter  # the energy limit's calibration (10 s):
+                                                # imbalance against the Δt/4 change, by family
 
 A run returned with ``on_failure="return"`` after a divergence does not warn: its status (−1)
 and message say it (the "warns" column names that).
 
 benches/warning_matrix.txt is the table of 2026-12-24. No clean case warns; every faulty one
-does. The energy-imbalance limit (3e-3 of the work that flowed) separates the default scheme
-(≤ 5e-4, its Δt/4 change ≤ 0.03 %) and the paper's scheme where it is accurate (≤ 1.1e-3) from
-the paper's scheme on a limit cycle (1.1e-2 … 0.17, its Δt/4 change 8–10 %, the paper's own
-22 m/s run included). Runs with sampled inputs (control, base records) are not judged by it:
-a white base acceleration leaves 0.016 on a clean run (its Δt/4 change 0.03 %).
+does. The energy-imbalance limit (3e-3 of the work that flowed) judges uncontrolled runs of a
+non-dissipative integrator (`Simulation.energy_limit_applies`): there it tells the paper's
+scheme on a limit cycle (1.1e-2 … 0.17, its Δt/4 change 8–10 %, the paper's own 22 m/s run
+included) from accurate runs (≤ 1.1e-3). benches/warning_scatter.txt (``--scatter``) is its
+calibration: 0 of 28 judged runs misjudged, against 5 of 34 on dissipative generalized-α
+(numerical dissipation by design) and 10 of 181 under control (the tip actuator's numerical
+closed-loop modes: up to 0.23 on runs within 1 %), which it therefore does not judge.
 
 "between": the paper's scheme at Δt = 0.25 ms moves by 1.8 % at Δt/4 (2.4 % off Δt → 0) and
 does not warn (imbalance 2.5e-3): the limit sits between that and the 1-ms runs' 8–10 %.
@@ -100,5 +104,60 @@ def main() -> None:
               f"{change * 100:.2f} % | {says} |", flush=True)
 
 
+def scatter() -> None:
+    """The energy imbalance against each run's Δt/4 amplitude change, for the family the limit
+    judges (uncontrolled, non-dissipative: the paper's scheme at 20–24 m/s and Δt = 1, 0.5,
+    0.25 ms over 0.9 and 3 s; generalized-α at ρ∞ = 1) and for the two it does not
+    (generalized-α at ρ∞ < 1 and coarse steps; the paper's scheme under control)."""
+    from pipeflow.results import ENERGY_IMBALANCE_LIMIT
+
+    pipe = pf.Pipe.lin_tsai_1997()
+    families: dict[str, list[tuple[float, float, str]]] = {"judged": [], "dissipative": [], "controlled": []}
+
+    def add(family, label, v, duration, **kw):
+        dt = kw.get("dt", 1e-3)
+        runs = []
+        for step in (dt, dt / 4):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                runs.append(pf.simulate(pipe, v, duration, record=("tip",), on_failure="return", progress=False,
+                                        **dict(kw, dt=step)))
+        if any(r.status == -1 for r in runs):
+            return
+        r, r4 = runs
+        change = abs(_amplitude(r, duration) - _amplitude(r4, duration)) / np.abs(r4.tip_displacement).max()
+        families[family].append((r.diagnostics.energy_imbalance, change, label))
+
+    for v in (20.0, 22.0, 23.0, 24.0):
+        for dt in (1e-3, 5e-4, 2.5e-4):
+            for duration in (0.9, 3.0):
+                add("judged", f"paper {v:g} m/s, dt {dt * 1e3:g} ms, {duration:g} s", v, duration, scheme="paper", dt=dt)
+                for x in (0.2, 0.5, 1.0):
+                    for q in (1.0, 3.0, 6.0):
+                        add("controlled", f"paper {v:g} m/s, dt {dt * 1e3:g} ms, {duration:g} s, x/L {x:g}, Q*/W {q:g}",
+                            v, duration, scheme="paper", dt=dt, control=pf.Control((x,), q_over_w=q))
+    for rho in (0.0, 0.3, 0.6, 0.9, 1.0):
+        for dt in (1e-3, 2e-3, 4e-3):
+            for v in (22.0, 26.0, 30.0):
+                add("judged" if rho == 1.0 else "dissipative", f"generalized-α ρ∞ {rho:g}, dt {dt * 1e3:g} ms, {v:g} m/s",
+                    v, 3.0, scheme="custom", formulation="consistent", integrator="generalized_alpha", rho_inf=rho,
+                    corrector="newton", iterations=4, dt=dt)
+    for family, rows in families.items():
+        clean = [r for r in rows if r[1] < 0.01]
+        faulty = [r for r in rows if r[1] > 0.03]
+        print(f"\n## {family}: {len(rows)} runs, {len(clean)} within 1 % of Δt/4, {len(faulty)} off by > 3 %")
+        if clean:
+            print(f"largest imbalance within 1 %: {max(clean)[0]:.3g} ({max(clean)[2]})")
+        if faulty:
+            print(f"smallest imbalance off by > 3 %: {min(faulty)[0]:.3g} ({min(faulty)[2]})")
+        wrong = sum(r[0] > ENERGY_IMBALANCE_LIMIT for r in clean) + sum(r[0] <= ENERGY_IMBALANCE_LIMIT for r in faulty)
+        print(f"at the limit {ENERGY_IMBALANCE_LIMIT:g}: {wrong} misjudged")
+        print("| imbalance | Δt/4 change | run |\n|---|---|---|")
+        for imb, change, label in sorted(rows):
+            print(f"| {imb:.3g} | {change * 100:.2f} % | {label} |")
+
+
 if __name__ == "__main__":
-    main()
+    import sys
+
+    scatter() if "--scatter" in sys.argv[1:] else main()

@@ -51,7 +51,7 @@ import pipeflow as pf  # noqa: E402
 from pipeflow import _core  # noqa: E402
 from reference import numpy_pipe as ref  # noqa: E402
 
-#: The paper's lagged scheme (and a strongly dissipative ρ∞) gains or loses energy at its step: the
+#: The paper's lagged scheme gains energy at its step on a limit cycle (uncontrolled): the
 #: diagnostics warn (pipeflow.results.ENERGY_IMBALANCE_LIMIT); tests of other properties of such runs
 #: leave that warning out.
 ENERGY_DRIFT = "ignore:.*the work–energy balance is off:pipeflow.NumericalWarning"

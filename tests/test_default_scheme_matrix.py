@@ -231,7 +231,7 @@ def test_the_high_frequency_warnings_remedy_lowers_the_high_frequency_share():
     31 Hz, three times the ~10 Hz flutter) warns of unresolved high-frequency motion and, being
     on the accurate scheme already, names "a smaller dt": at Δt = 4 ms the share of the response
     energy above a quarter of the sampling rate falls below the limit."""
-    from pipeflow.results import ENERGY_IMBALANCE_LIMIT, HIGH_FREQUENCY_LIMIT
+    from pipeflow.results import HIGH_FREQUENCY_LIMIT
 
     with pytest.warns(pf.NumericalWarning, match="use a smaller dt") as caught:
         r = pf.simulate(pipe(10), 22.0, 5.0, dt=8e-3, record=("tip",), progress=False)
@@ -241,9 +241,6 @@ def test_the_high_frequency_warnings_remedy_lowers_the_high_frequency_share():
           f"{fixed.diagnostics.high_frequency_share:.3g}")
     assert r.diagnostics.high_frequency_share > HIGH_FREQUENCY_LIMIT
     assert fixed.diagnostics.high_frequency_share < HIGH_FREQUENCY_LIMIT
-    # the same run's energy warning (its imbalance 9e-3) takes the same remedy
-    assert "work–energy balance is off" in str(caught[0].message)
-    assert fixed.diagnostics.energy_imbalance < ENERGY_IMBALANCE_LIMIT < r.diagnostics.energy_imbalance
 
 
 def test_a_heavy_tip_far_above_its_critical_speed_stretches_strongly_with_no_converged_cycle_in_exudyn_either():

@@ -25,7 +25,7 @@ from pipeflow import paper
 from pipeflow.paper.reproduce import reproduce, run_sets, select_figures
 from pipeflow.spectral import peak_frequency
 
-#: The paper's lagged scheme (and a strongly dissipative ρ∞) gains or loses energy at its step: the
+#: The paper's lagged scheme gains energy at its step on a limit cycle (uncontrolled): the
 #: diagnostics warn (pipeflow.results.ENERGY_IMBALANCE_LIMIT); tests of other properties of such runs
 #: leave that warning out.
 ENERGY_DRIFT = "ignore:.*the work–energy balance is off:pipeflow.NumericalWarning"

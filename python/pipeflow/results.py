@@ -77,10 +77,11 @@ AXIAL_ENERGY_LIMIT = 1e-2
 #: sampling rate (physical runs: ~1e-6 at Δt = 1 ms).
 HIGH_FREQUENCY_LIMIT = 1e-3
 #: … or when the work–energy identity is out of balance by more than this share of the
-#: work the forces did (:attr:`Diagnostics.energy_imbalance`; measured in
-#: benches/warning_matrix.py: ≤ 5e-4 for the accurate scheme at its default step on every
-#: model option and run length, ≤ 1.1e-3 for the paper's scheme where it is accurate, and
-#: 1.1e-2 … 0.13 where the paper's lagged scheme drifts, its amplitude 8–14 % off Δt → 0).
+#: work the forces did (:attr:`Diagnostics.energy_imbalance`), on the runs it judges
+#: (:attr:`pipeflow.Simulation.energy_limit_applies`: no control, a non-dissipative
+#: integrator). Measured in benches/warning_matrix.py: ≤ 1.1e-3 where the run's amplitude
+#: moves by < 1 % at Δt/4, ≥ 5.1e-3 where it moves by > 3 % (the paper's lagged scheme on a
+#: limit cycle: 1.1e-2 on its own 22 m/s run, its amplitude 10 % off Δt → 0).
 ENERGY_IMBALANCE_LIMIT = 3e-3
 
 
@@ -154,8 +155,9 @@ class Diagnostics:
         (dimensionless): the part of the energy exchanged between the forces and the motion
         that the time integration does not account for. It needs no time scale (it reads
         the same on a 0.01-s start and a 10-s cycle) and falls with Δt at the scheme's order;
-        a NumericalWarning above :data:`ENERGY_IMBALANCE_LIMIT`. NaN in a result saved
-        before it was measured.
+        a NumericalWarning above :data:`ENERGY_IMBALANCE_LIMIT` on the runs it judges
+        (:attr:`pipeflow.Simulation.energy_limit_applies`: no control, a non-dissipative
+        integrator). NaN in a result saved before it was measured.
     """
 
     max_axial_strain: float
@@ -187,7 +189,7 @@ class Diagnostics:
         return 0.0
 
     def problems(self, scheme: str | None = None, n_elements: int | None = None,
-                 sampled_inputs: bool = False) -> list[str]:
+                 energy_limit: bool = True) -> list[str]:
         """What makes the run untrustworthy, each with its remedy.
 
         Parameters
@@ -197,13 +199,10 @@ class Diagnostics:
             that is not on it.
         n_elements : int, optional
             The run's mesh; the axial warning of the accurate scheme names the refined one.
-        sampled_inputs : bool, optional
-            The run has inputs given at the steps (control moments, a base acceleration
-            record). Their work enters the identity by the trapezoidal rule while
-            generalized-α weights a step's loads by α_f, so a step-wise input leaves an
-            imbalance that measures its sampling, not the motion (measured: a white base
-            acceleration 0.022 and two actuators 0.005 at the accurate defaults): the energy
-            limit applies only to runs without them.
+        energy_limit : bool, optional
+            Whether :data:`ENERGY_IMBALANCE_LIMIT` judges the run
+            (:attr:`pipeflow.Simulation.energy_limit_applies`: uncontrolled runs on a
+            non-dissipative integrator).
 
         Returns
         -------
@@ -237,11 +236,11 @@ class Diagnostics:
         if self.high_frequency_share > HIGH_FREQUENCY_LIMIT:
             out.append(f"{self.high_frequency_share:.3g} of the response energy lies above a quarter of the sampling "
                        f"rate (limit {HIGH_FREQUENCY_LIMIT:g}): unresolved high-frequency motion; {remedy}")
-        if self.energy_imbalance > ENERGY_IMBALANCE_LIMIT and not sampled_inputs:
+        if self.energy_imbalance > ENERGY_IMBALANCE_LIMIT and energy_limit:
             out.append(f"the work–energy balance is off by {self.energy_imbalance:.3g} of the work the forces did "
-                       f"(limit {ENERGY_IMBALANCE_LIMIT:g}; ≤ 5e-4 for the accurate scheme at its default step): "
-                       f"the time integration gains or loses energy, and the response carries a Δt error of several "
-                       f"per cent (the paper's lagged scheme is first order: at 22 m/s and Δt = 1 ms its cycle is "
+                       f"(limit {ENERGY_IMBALANCE_LIMIT:g}; ≤ 1.1e-3 on runs within 1 % of their Δt/4 response): "
+                       f"the time integration gains or loses energy, and the response carries a Δt error of a per cent "
+                       f"or more (the paper's lagged scheme is first order: at 22 m/s and Δt = 1 ms its cycle is "
                        f"10 % above the Δt → 0 one, its imbalance 0.011; Δt/4: 0.0025); {remedy}")
         if self.unconverged_steps:
             out.append(f"{self.unconverged_steps} steps did not converge within the corrector passes; raise "
@@ -342,7 +341,7 @@ class SimulationResult:
             return "the run finished: every step taken, every corrector converged, no numerical warning"
         problems = ([] if self.diagnostics is None
                     else self.diagnostics.problems(self.inputs.scheme, self.inputs.pipe.n_elements,
-                                                   self.inputs.has_sampled_inputs))
+                                                   self.inputs.energy_limit_applies))
         return "the run finished, but its numbers are not trustworthy: " + ("; ".join(problems) or "see diagnostics")
 
     # ------------------------------------------------------------------------------

@@ -435,11 +435,26 @@ class Simulation:
         return int(self._core.n_steps)
 
     @property
-    def has_sampled_inputs(self) -> bool:
-        """The run has inputs given at the steps: control moments (the law (21) or a
-        Python controller) or a base acceleration record (see
-        :meth:`pipeflow.results.Diagnostics.problems`)."""
-        return self.control is not None or self.base_acceleration is not None
+    def energy_limit_applies(self) -> bool:
+        """Whether the energy-imbalance limit judges this run
+        (:data:`pipeflow.results.ENERGY_IMBALANCE_LIMIT`): a run without control on an
+        integrator that dissipates nothing by design — average-acceleration Newmark
+        (β, γ) = (1/4, 1/2) (the paper's) or generalized-α at ρ∞ = 1 — where the work–energy
+        identity closes exactly on the linear part, so that its imbalance is the error of the
+        lagged or unconverged steps alone (measured, ``benches/warning_matrix.py``: on the
+        paper's scheme every run whose amplitude moves by < 1 % at Δt/4 stays ≤ 1.1e-3, every
+        one that moves by > 3 % exceeds 5e-3). Not judged: generalized-α at ρ∞ < 1, which
+        removes energy on purpose (ρ∞ ≤ 0.6 at Δt = 2–4 ms: 6e-3 … 1.2e-2 on cycles within
+        0.8 % of Δt/4) and weights a step-wise input (a base record) off the identity's
+        trapezoidal rule (4e-3 … 1.6e-2 at the default ρ∞ = 0.9 on runs within 0.03 %); and a
+        controlled run, whose law's numerical closed-loop modes exchange work the trapezoidal
+        rule does not follow (the paper's tip actuator: 0.12 … 0.23 on runs within 0.5 %).
+        These runs' faults show in the other diagnostics."""
+        if self.control is not None:
+            return False
+        if self.integrator == "newmark":
+            return self.beta == 0.25 and self.gamma == 0.5
+        return self.rho_inf == 1.0
 
     @property
     def n_samples(self) -> int:
@@ -830,7 +845,7 @@ def _result(sim: Simulation, raw: dict[str, Any], success: bool | None = None,
             RuntimeWarning,
             stacklevel=4,
         )
-    found = diag.problems(sim.scheme, sim.pipe.n_elements, sim.has_sampled_inputs)
+    found = diag.problems(sim.scheme, sim.pipe.n_elements, sim.energy_limit_applies)
     problems = [p for p in found if "did not converge" not in p]
     if problems and success is None:
         warnings.warn(f"{sim!r}: " + "; ".join(problems), NumericalWarning, stacklevel=4)
