@@ -50,7 +50,11 @@ CASES = {
     "paper scheme 18 m/s (below v_cr)": (_pipe(), 18.0, 0.9, dict(scheme="paper")),
     "paper scheme 22 m/s, controlled at mid-span": (_pipe(), 22.0, 0.9,
                                                     dict(scheme="paper", control=pf.Control((0.5,), q_over_w=6.0))),
+    "generalized-α at ρ∞ = 1, 26 m/s": (_pipe(), 26.0, 3.0, dict(
+        scheme="custom", formulation="consistent", integrator="generalized_alpha", rho_inf=1.0, corrector="newton",
+        iterations=4)),
     "paper scheme 22 m/s (the paper's run)": (_pipe(), 22.0, 0.9, dict(scheme="paper")),
+    "paper scheme 22 m/s, dt = 0.5 ms": (_pipe(), 22.0, 3.0, dict(scheme="paper", dt=5e-4)),
     "paper scheme 24 m/s, 10 el": (_pipe(), 24.0, 5.0, dict(scheme="paper")),
     "paper scheme 22.5 m/s, 20 el (parasitic axial mode)": (_pipe(20), 22.5, 10.0, dict(scheme="paper")),
     "default 22 m/s, dt = 8 ms": (_pipe(), 22.0, 5.0, dict(dt=8e-3)),
