@@ -744,9 +744,12 @@ mod tests {
         assert_eq!(refused_for(&p), "length");
     }
 
+    /// A change of a pipe and the parameter its validator names for it.
+    type Case = (fn(&mut Pipe), &'static str);
+
     #[test]
     fn options_beyond_the_paper_are_checked_by_the_pipe_validator() {
-        let cases: [(fn(&mut Pipe), &str); 8] = [
+        let cases: [Case; 8] = [
             (|p| p.gravity = -1.0, "gravity"),
             (|p| p.gravity = f64::INFINITY, "gravity"),
             (|p| p.internal_damping = f64::NAN, "internal_damping"),
