@@ -96,6 +96,11 @@ pub struct Level {
     pub nodal: Vec<f64>,
     /// The displacements D.
     pub d: Vec<f64>,
+    /// The same per element pair, where the pass runs two elements at a time
+    /// ([`crate::step::pairs`]; `force`, `mass_rate`, `theta` then stay empty).
+    pub pairs: Vec<crate::step::pairs::PairLevel>,
+    /// Scratch of that pass: D and Ḋ padded with the root's and an idle lane's zeros.
+    pub pad: Vec<f64>,
 }
 
 /// The running sums behind [`Diagnostics`].

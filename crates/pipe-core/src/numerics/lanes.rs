@@ -6,9 +6,11 @@
 
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
 mod imp {
+    use super::L2;
     use std::arch::x86_64::{
-        __m128d, _mm_add_pd, _mm_cvtsd_f64, _mm_move_sd, _mm_mul_pd, _mm_set1_pd, _mm_set_pd,
-        _mm_setzero_pd, _mm_sub_pd, _mm_unpackhi_pd, _mm_unpacklo_pd, _mm_xor_pd,
+        __m128d, _mm_add_pd, _mm_andnot_pd, _mm_cvtsd_f64, _mm_load_pd, _mm_move_sd, _mm_mul_pd,
+        _mm_set1_pd, _mm_set_pd, _mm_setzero_pd, _mm_sub_pd, _mm_unpackhi_pd, _mm_unpacklo_pd,
+        _mm_xor_pd,
     };
 
     /// Two lanes (lo, hi).
@@ -16,8 +18,19 @@ mod imp {
     pub struct P(__m128d);
 
     // SAFETY (every `unsafe` block of this module): the intrinsics need SSE2 only, which
-    // the build target enables (the module's cfg); none touches memory.
+    // the build target enables (the module's cfg); none touches memory but `load`, which
+    // reads the two `f64` of an `L2` (16-byte aligned by its type).
     impl P {
+        /// The pair stored in `x`.
+        #[inline(always)]
+        pub fn load(x: &L2) -> P {
+            P(unsafe { _mm_load_pd(x.0.as_ptr()) })
+        }
+        /// |x| in each lane (exact).
+        #[inline(always)]
+        pub fn abs(self) -> P {
+            P(unsafe { _mm_andnot_pd(_mm_set1_pd(-0.0), self.0) })
+        }
         /// (lo, hi).
         #[inline(always)]
         pub fn new(lo: f64, hi: f64) -> P {
@@ -103,7 +116,19 @@ mod imp {
     #[derive(Clone, Copy)]
     pub struct P([f64; 2]);
 
+    use super::L2;
+
     impl P {
+        /// The pair stored in `x`.
+        #[inline(always)]
+        pub fn load(x: &L2) -> P {
+            P(x.0)
+        }
+        /// |x| in each lane (exact).
+        #[inline(always)]
+        pub fn abs(self) -> P {
+            P([self.0[0].abs(), self.0[1].abs()])
+        }
         /// (lo, hi).
         #[inline(always)]
         pub fn new(lo: f64, hi: f64) -> P {
@@ -184,3 +209,30 @@ mod imp {
 }
 
 pub use imp::P;
+
+/// A pair of `f64` in memory, 16-byte aligned (one aligned load into a [`P`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C, align(16))]
+pub struct L2(pub [f64; 2]);
+
+impl L2 {
+    /// (x, x).
+    pub fn splat(x: f64) -> L2 {
+        L2([x, x])
+    }
+}
+
+impl std::fmt::Debug for P {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_tuple("P")
+            .field(&self.lo())
+            .field(&self.hi())
+            .finish()
+    }
+}
+
+impl Default for P {
+    fn default() -> P {
+        P::zero()
+    }
+}

@@ -72,7 +72,7 @@ use crate::numerics::lanes::P;
 use crate::numerics::newmark::{Integrator, NewmarkCoeffs};
 use crate::spec::{FlowSpeed, Simulation};
 use actuation::Actuation;
-use pairs::Local;
+use pairs::Duo;
 use pass::{perp, perp_t, rotation_scale, scale_rotations, ElementPass, ElementSets};
 
 /// The step-accuracy Newton's predictor D_p is used only where the first pass from it, to
@@ -201,6 +201,19 @@ enum Moments<'a> {
     Prescribed(&'a [f64]),
     /// Those of the explicit law's actuator model ([`actuation::Explicit::moments`]).
     Commanded,
+}
+
+/// The sums of the diagnostics' element pass that [`EnergyParts`] does not keep.
+#[derive(Default)]
+struct Sums {
+    /// Σ d_defᵀ k_p d_def.
+    e_s: f64,
+    /// Σ |ε_j|, Σ (1 − cos θ_j).
+    stretch: f64,
+    shortening: f64,
+    /// Σ ΔD_jᵀ(f_jⁿ + f_jⁿ⁺¹), Σ Δθ_j (g_jⁿ + g_jⁿ⁺¹).
+    work: f64,
+    mass_work: f64,
 }
 
 /// The state (D, Ḋ, D̈, t) of a pipe at one flow speed and its stepping workspace.
@@ -1181,11 +1194,22 @@ impl Stepper {
         let inv_l = 1.0 / l;
         let sec = &model.section;
         let ne = model.n_elements();
-        let started = level.force.len() == ne;
+        let fast = self.sets.duo(0).is_some();
+        let started = if fast {
+            level.pairs.len() == ne.div_ceil(2)
+        } else {
+            level.force.len() == ne
+        };
         if !started {
-            level.force.resize(ne, [0.0; 6]);
-            level.mass_rate.resize(ne, 0.0);
-            level.theta.resize(ne, 0.0);
+            if fast {
+                level.pairs.resize(ne.div_ceil(2), Default::default());
+                level.pad.clear();
+                level.pad.resize(2 * (st.d.len() + 6), 0.0);
+            } else {
+                level.force.resize(ne, [0.0; 6]);
+                level.mass_rate.resize(ne, 0.0);
+                level.theta.resize(ne, 0.0);
+            }
             level.d.clear();
             level.d.extend_from_slice(&st.d);
         }
@@ -1200,125 +1224,91 @@ impl Stepper {
         let rg = model.rigid_load(base_acc);
         let moving_base = rg.iter().any(|&x| x != 0.0);
         let mut out = EnergyParts::default();
-        let (mut e_s, mut stretch, mut shortening) = (0.0, 0.0, 0.0);
-        let (mut work, mut mass_work) = (0.0, 0.0);
-        let dot = |a: &Vec6, b: &Vec6| {
-            (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
-        };
-        let d_prev = &level.d;
-        let (force, mass_rate, theta) = (
-            &mut level.force[..ne],
-            &mut level.mass_rate[..ne],
-            &mut level.theta[..ne],
-        );
-        let fast = !moving_base && self.sets.pairs(0).is_some();
-        for fr in ElementPass::new(model, &st.angles)
-            .frames()
-            .filter(|_| fast)
-        {
-            // the pass below in pair layout (`pairs`): the same operations, lane by lane
-            let (cs, sn) = (fr.angle.cos, fr.angle.sin);
-            let j = fr.j;
-            let ops = self.sets.pairs(fr.kind).unwrap();
-            let (pc, ps, pn) = (P::splat(cs), P::splat(sn), P::splat(-sn));
-            let (dg, vg) = (Local::dofs(&st.d, j), Local::dofs(&st.v, j));
-            let (dl, vl) = (dg.to_local(pc, ps, pn), vg.to_local(pc, ps, pn));
-            let th = fr.angle.theta;
-            let rigid = Local {
-                a: P::new(0.0, l * (1.0 - cs)),
-                w: P::new(0.0, l * sn),
-                t: P::splat(th),
-            };
-            let dd = dl - rigid;
-            let (kd, cv, mv, kpd) = (
-                ops.k.mul(&dl),
-                ops.c.mul(&vl),
-                ops.m.mul(&vl),
-                ops.kp.mul(&dd),
+        let mut sums = Sums::default();
+        if fast {
+            self.balance_pairs(
+                level,
+                started,
+                nodal,
+                static_strain,
+                &rg,
+                moving_base,
+                &mut out,
+                &mut sums,
             );
-            let fict = Local::from_vec6(&model.fictitious_load_local(j, fr.angle));
-            let mut fg = ((fict - kd) - cv).to_global(pc, ps);
-            if let (Some(nf), true) = (nodal, j == ne - 1) {
-                // −0 leaves every number as it is
-                fg.a = fg.a + P::new(-0.0, nf[0]);
-                fg.w = fg.w + P::new(-0.0, nf[1]);
-            }
-            e_s += dd.dot(kpd);
-            out.kinetic += vl.dot(mv);
-            let g = vl.perp().dot(mv);
-            if started {
-                let (dp, fp) = (Local::dofs(d_prev, j), Local::from_vec6(&force[j]));
-                work += (dg - dp).dot(fp + fg);
-                mass_work += (th - theta[j]) * (mass_rate[j] + g);
-            }
-            force[j] = fg.to_vec6();
-            mass_rate[j] = g;
-            theta[j] = th;
-            let eps = (dd.a.hi() - dd.a.lo()) * inv_l;
-            let eps_el = match static_strain {
-                None => eps,
-                Some((eg0, eg1)) => eps - (eg0 - j as f64 * eg1),
+        } else {
+            let dot = |a: &Vec6, b: &Vec6| {
+                (a[0] * b[0] + a[1] * b[1])
+                    + (a[2] * b[2] + a[3] * b[3])
+                    + (a[4] * b[4] + a[5] * b[5])
             };
-            out.max_strain = out.max_strain.max(eps.abs());
-            stretch += eps_el.abs();
-            shortening += 1.0 - cs;
-            out.axial += eps_el * eps_el;
-        }
-        for fr in ElementPass::new(model, &st.angles)
-            .frames()
-            .filter(|_| !fast)
-        {
-            let (cs, sn) = (fr.angle.cos, fr.angle.sin);
-            let j = fr.j;
-            let (dg, vg) = (fr.dofs(&st.d), fr.dofs(&st.v));
-            let (dl, vl) = (fr.local(&dg), fr.local(&vg));
-            let rigid = rigid_rotation(l, fr.angle.theta, cs, sn);
-            // the deformational part d_def = T D − d_rigid (see `Model::deformation`)
-            let dd: Vec6 = std::array::from_fn(|i| dl[i] - rigid[i]);
-            let ops = self.sets.ops(model, fr.kind);
-            let (kd, cv, mv, kpd) = ops.balance(&dl, &vl, &dd);
-            let fict = model.fictitious_load_local(j, fr.angle);
-            let mut f: Vec6 = std::array::from_fn(|i| fict[i] - kd[i] - cv[i]);
-            if moving_base {
-                let mr = ops.m(&fr.local(&rg));
-                for i in 0..6 {
-                    f[i] -= mr[i];
+            let d_prev = &level.d;
+            let (force, mass_rate, theta) = (
+                &mut level.force[..ne],
+                &mut level.mass_rate[..ne],
+                &mut level.theta[..ne],
+            );
+            for fr in ElementPass::new(model, &st.angles).frames() {
+                let (cs, sn) = (fr.angle.cos, fr.angle.sin);
+                let j = fr.j;
+                let (dg, vg) = (fr.dofs(&st.d), fr.dofs(&st.v));
+                let (dl, vl) = (fr.local(&dg), fr.local(&vg));
+                let rigid = rigid_rotation(l, fr.angle.theta, cs, sn);
+                // the deformational part d_def = T D − d_rigid (see `Model::deformation`)
+                let dd: Vec6 = std::array::from_fn(|i| dl[i] - rigid[i]);
+                let ops = self.sets.ops(model, fr.kind);
+                let (kd, cv, mv, kpd) = ops.balance(&dl, &vl, &dd);
+                let fict = model.fictitious_load_local(j, fr.angle);
+                let mut f: Vec6 = std::array::from_fn(|i| fict[i] - kd[i] - cv[i]);
+                if moving_base {
+                    let mr = ops.m(&fr.local(&rg));
+                    for i in 0..6 {
+                        f[i] -= mr[i];
+                    }
                 }
+                let mut fg = fr.global(&f);
+                if let (Some(nf), true) = (nodal, j == ne - 1) {
+                    fg[3] += nf[0];
+                    fg[4] += nf[1];
+                }
+                sums.e_s += dot(&dd, &kpd);
+                out.kinetic += dot(&vl, &mv);
+                let g = dot(&perp(&vl), &mv);
+                if started {
+                    let dp = fr.dofs(d_prev);
+                    let fp = &force[j];
+                    let ddg: Vec6 = std::array::from_fn(|i| dg[i] - dp[i]);
+                    let fs: Vec6 = std::array::from_fn(|i| fp[i] + fg[i]);
+                    sums.work += dot(&ddg, &fs);
+                    sums.mass_work += (fr.angle.theta - theta[j]) * (mass_rate[j] + g);
+                }
+                force[j] = fg;
+                mass_rate[j] = g;
+                theta[j] = fr.angle.theta;
+                let eps = (dd[3] - dd[0]) * inv_l;
+                let eps_el = match static_strain {
+                    None => eps,
+                    Some((eg0, eg1)) => eps - (eg0 - j as f64 * eg1),
+                };
+                out.max_strain = out.max_strain.max(eps.abs());
+                sums.stretch += eps_el.abs();
+                // An inextensible pipe keeps each chord's length l, so its projection on the
+                // undeformed axis shortens by Σ l(1 − cos θ_j): the kinematic scale that the
+                // stretch of a nearly inextensible pipe must stay far below.
+                sums.shortening += 1.0 - cs;
+                out.axial += eps_el * eps_el;
             }
-            let mut fg = fr.global(&f);
-            if let (Some(nf), true) = (nodal, j == ne - 1) {
-                fg[3] += nf[0];
-                fg[4] += nf[1];
-            }
-            e_s += dot(&dd, &kpd);
-            out.kinetic += dot(&vl, &mv);
-            let g = dot(&perp(&vl), &mv);
-            if started {
-                let dp = fr.dofs(d_prev);
-                let fp = &force[j];
-                let ddg: Vec6 = std::array::from_fn(|i| dg[i] - dp[i]);
-                let fs: Vec6 = std::array::from_fn(|i| fp[i] + fg[i]);
-                work += dot(&ddg, &fs);
-                mass_work += (fr.angle.theta - theta[j]) * (mass_rate[j] + g);
-            }
-            force[j] = fg;
-            mass_rate[j] = g;
-            theta[j] = fr.angle.theta;
-            let eps = (dd[3] - dd[0]) * inv_l;
-            let eps_el = match static_strain {
-                None => eps,
-                Some((eg0, eg1)) => eps - (eg0 - j as f64 * eg1),
-            };
-            out.max_strain = out.max_strain.max(eps.abs());
-            stretch += eps_el.abs();
-            // An inextensible pipe keeps each chord's length l, so its projection on the
-            // undeformed axis shortens by Σ l(1 − cos θ_j): the kinematic scale that the
-            // stretch of a nearly inextensible pipe must stay far below.
-            shortening += 1.0 - cs;
-            out.axial += eps_el * eps_el;
         }
+        let Sums {
+            e_s,
+            stretch,
+            shortening,
+            mut work,
+            mass_work,
+        } = sums;
         // the control moments' work on the nodal rotations
         if let Some(act) = &self.actuation {
+            let d_prev = &level.d;
             let nf = level.nodal.len();
             level.nodal.resize(st.force.len(), 0.0);
             for (i, f) in st.force.iter().enumerate() {
@@ -1329,7 +1319,9 @@ impl Stepper {
                 level.nodal[i] = *f;
             }
         }
-        level.d.copy_from_slice(&st.d);
+        if !fast || self.actuation.is_some() {
+            level.d.copy_from_slice(&st.d);
+        }
         let n = ne as f64;
         out.mean_stretch = stretch / n;
         out.mean_shortening = shortening / n;
@@ -1337,6 +1329,147 @@ impl Stepper {
         out.kinetic *= 0.5;
         out.bending = 0.5 * e_s - out.axial;
         (out, 0.5 * (work + mass_work))
+    }
+
+    /// The element pass of [`Stepper::balance_body`] two elements at a time
+    /// ([`pairs`]: the same operations lane by lane, the sums in element order).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn balance_pairs(
+        &self,
+        level: &mut Level,
+        started: bool,
+        nodal: Option<[f64; 2]>,
+        static_strain: Option<(f64, f64)>,
+        rg: &Vec6,
+        moving_base: bool,
+        out: &mut EnergyParts,
+        sums: &mut Sums,
+    ) {
+        let model = &self.model;
+        let st = &self.state;
+        let sec = &model.section;
+        let (l, ea, ei) = (model.l, sec.ea, sec.ei);
+        let ne = model.n_elements();
+        let n = st.d.len();
+        // D and Ḋ padded: the root's zeros, nodes 1 … n, the idle lane's zeros
+        let (pd, pv) = level.pad.split_at_mut(n + 6);
+        pd[3..n + 3].copy_from_slice(&st.d);
+        pv[3..n + 3].copy_from_slice(&st.v);
+        let (pd, pv) = (&*pd, &*pv);
+        // the constants of the fictitious load (A7) as `element::fictitious_load` forms them
+        let (k12, k6) = (P::splat(12.0 * ei / (l * l)), P::splat(6.0 * ei / l));
+        let (pl, pea, one) = (P::splat(l), P::splat(ea), P::splat(1.0));
+        let inv_l = P::splat(1.0 / l);
+        let rgd = Duo::splat(rg);
+        // the end load on lane `ne − 1 mod 2` of the last pair, −0 on the other (exact)
+        let end = nodal.map(|nf| {
+            let on = |x: f64| {
+                if ne % 2 == 1 {
+                    P::new(x, -0.0)
+                } else {
+                    P::new(-0.0, x)
+                }
+            };
+            (on(nf[0]), on(nf[1]))
+        });
+        let idle = Angle {
+            theta: 0.0,
+            cos: 1.0,
+            sin: 0.0,
+        };
+        let angles = &st.angles;
+        let np = ne.div_ceil(2);
+        for (p, lv) in level.pairs[..np].iter_mut().enumerate() {
+            let j = 2 * p;
+            let both = j + 1 < ne;
+            let (a0, a1) = (angles[j], if both { angles[j + 1] } else { idle });
+            let th = P::new(a0.theta, a1.theta);
+            let (c, s) = (P::new(a0.cos, a1.cos), P::new(a0.sin, a1.sin));
+            let ns = s.negated();
+            let ops = self.sets.duo(p).unwrap();
+            let (dg, vg) = (Duo::gather(pd, j), Duo::gather(pv, j));
+            let (dl, vl) = (dg.to_local(c, s, ns), vg.to_local(c, s, ns));
+            let z = P::zero();
+            let rigid = Duo([z, z, th, pl * (one - c), pl * s, th]);
+            // the deformational part d_def = T D − d_rigid (see `Model::deformation`)
+            let dd = dl - rigid;
+            let es = dd.dot(ops.kp.mul(&dd));
+            // the fictitious load (A7), `element::fictitious_load` lane by lane
+            let (ax, sm) = (pea * (one - c), th - s);
+            let (b, cc) = (k12 * sm, k6 * sm);
+            let mut fict = Duo([ax.negated(), b, cc, ax, b.negated(), cc]);
+            if let Some(kf) = &ops.kf {
+                fict = fict + kf.mul_rows(&rigid);
+            }
+            let mut f = (fict - ops.k.mul(&dl)) - ops.c.mul(&vl);
+            if moving_base {
+                f = f - ops.m.mul(&rgd.to_local(c, s, ns));
+            }
+            let mut fg = f.to_global(c, s);
+            if let (Some((e0, e1)), true) = (end, p == np - 1) {
+                fg.0[3] = fg.0[3] + e0;
+                fg.0[4] = fg.0[4] + e1;
+            }
+            let mv = ops.m.mul(&vl);
+            let kin = vl.dot(mv);
+            let g = vl.perp().dot(mv);
+            let (w, mw) = if started {
+                ((dg - lv.d).dot(lv.f + fg), (th - lv.theta) * (lv.g + g))
+            } else {
+                (z, z)
+            };
+            *lv = pairs::PairLevel {
+                d: dg,
+                f: fg,
+                theta: th,
+                g,
+            };
+            let eps = (dd.0[3] - dd.0[0]) * inv_l;
+            let eps_el = match static_strain {
+                None => eps,
+                Some((eg0, eg1)) => {
+                    eps - (P::splat(eg0) - P::new(j as f64, (j + 1) as f64) * P::splat(eg1))
+                }
+            };
+            let (ea_abs, short, ax2) = (eps_el.abs(), one - c, eps_el * eps_el);
+            let eps_abs = eps.abs();
+            // the sums in element order: lane lo, then lane hi where it is an element
+            let mut add = |x: f64, y: f64, z: f64, u: f64, v: f64, e: f64, a: f64, b: f64| {
+                sums.e_s += x;
+                out.kinetic += y;
+                if started {
+                    sums.work += z;
+                    sums.mass_work += u;
+                }
+                out.max_strain = out.max_strain.max(v);
+                sums.stretch += e;
+                sums.shortening += a;
+                out.axial += b;
+            };
+            add(
+                es.lo(),
+                kin.lo(),
+                w.lo(),
+                mw.lo(),
+                eps_abs.lo(),
+                ea_abs.lo(),
+                short.lo(),
+                ax2.lo(),
+            );
+            if both {
+                add(
+                    es.hi(),
+                    kin.hi(),
+                    w.hi(),
+                    mw.hi(),
+                    eps_abs.hi(),
+                    ea_abs.hi(),
+                    short.hi(),
+                    ax2.hi(),
+                );
+            }
+        }
     }
 
     /// Total energy ½ ḊᵀMḊ + Σ ½ d_defᵀ k_p d_def \[J\].

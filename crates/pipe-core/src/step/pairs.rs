@@ -1,200 +1,264 @@
-//! Element vectors and split element matrices in pair layout, for the per-step element
-//! pass of the run diagnostics ([`super::Stepper::balance`]).
+//! Two elements at a time: element vectors and split element matrices in element-pair
+//! layout, for the per-step element pass of the run diagnostics
+//! ([`super::Stepper::balance`]).
 //!
 //! ```text
-//! Vec6 order      (u1, w1, θ1, u2, w2, θ2)
-//! pair layout     a = (u1, u2),  w = (w1, w2),  t = (θ1, θ2)
+//! Vec6 order       (u1, w1, θ1, u2, w2, θ2)
+//! element pairs    (0, 1), (2, 3), …, the last element alone (with an idle lane) when
+//!                  the count is odd
+//! element-pair     x = [x_0, …, x_5], x_i = (component i of element j,
+//! layout                                   component i of element j + 1)
 //! ```
-//! In pair layout the rotation (2b) of both nodes, the differences and sums of element
-//! vectors and the products of a split matrix (axial 2 × 2, bending 4 × 4 blocks:
-//! [`crate::model::element::Split`]) are operations on pairs, each lane with the scalar
+//! Every operation of the scalar pass is then one operation on pairs — a rotation (2b)
+//! is four products and two sums for both elements, a split matrix product (axial 2 × 2,
+//! bending 4 × 4 blocks: [`crate::model::element::Split`]) multiplies by the matrices'
+//! entries stored pair by pair ([`DuoSplit`]: both elements' entries, the same one on a
+//! uniform mesh) — with no shuffles and no horizontal sums: each lane does the scalar
 //! code's operations in its order, so the numbers are the scalar code's to the bit (Rust
 //! never fuses a · b + c). On x86-64 a pair is an SSE2 register (SSE2 is part of the
 //! baseline target, so every code path has it); elsewhere two `f64`.
 
 use crate::model::element::{Mat6, Vec6};
+use crate::numerics::lanes::{L2, P};
 
-use crate::numerics::lanes::P;
+/// Two elements' vectors in element-pair layout (module docs).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Duo(pub [P; 6]);
 
-/// An element vector in pair layout (module docs).
-#[derive(Clone, Copy)]
-pub struct Local {
-    /// (u1, u2).
-    pub a: P,
-    /// (w1, w2).
-    pub w: P,
-    /// (θ1, θ2).
-    pub t: P,
-}
-
-impl std::ops::Add for Local {
-    type Output = Local;
+impl std::ops::Add for Duo {
+    type Output = Duo;
     #[inline(always)]
-    fn add(self, b: Local) -> Local {
-        Local {
-            a: self.a + b.a,
-            w: self.w + b.w,
-            t: self.t + b.t,
-        }
+    fn add(self, b: Duo) -> Duo {
+        Duo(std::array::from_fn(|i| self.0[i] + b.0[i]))
     }
 }
 
-impl std::ops::Sub for Local {
-    type Output = Local;
+impl std::ops::Sub for Duo {
+    type Output = Duo;
     #[inline(always)]
-    fn sub(self, b: Local) -> Local {
-        Local {
-            a: self.a - b.a,
-            w: self.w - b.w,
-            t: self.t - b.t,
-        }
+    fn sub(self, b: Duo) -> Duo {
+        Duo(std::array::from_fn(|i| self.0[i] - b.0[i]))
     }
 }
 
-impl Local {
-    /// From Vec6 order.
+impl Duo {
+    /// From element j's and element j + 1's vectors (Vec6 order).
     #[inline(always)]
-    pub fn from_vec6(x: &Vec6) -> Local {
-        Local {
-            a: P::new(x[0], x[3]),
-            w: P::new(x[1], x[4]),
-            t: P::new(x[2], x[5]),
-        }
+    pub fn from_vec6s(lo: &Vec6, hi: &Vec6) -> Duo {
+        Duo(std::array::from_fn(|i| P::new(lo[i], hi[i])))
     }
-    /// To Vec6 order.
+    /// The same vector in both lanes.
     #[inline(always)]
-    pub fn to_vec6(self) -> Vec6 {
-        [
-            self.a.lo(),
-            self.w.lo(),
-            self.t.lo(),
-            self.a.hi(),
-            self.w.hi(),
-            self.t.hi(),
-        ]
+    pub fn splat(x: &Vec6) -> Duo {
+        Duo(std::array::from_fn(|i| P::splat(x[i])))
     }
-    /// Element j's six DOFs of a global vector over nodes 1 … n (zeros at the clamped
-    /// root), as [`crate::model::assembly::Model::gather_dofs`].
+    /// One lane's vector (`hi`: element j + 1's) in Vec6 order.
     #[inline(always)]
-    pub fn dofs(x: &[f64], j: usize) -> Local {
-        if j == 0 {
-            let n: &[f64; 3] = x[..3].try_into().unwrap();
-            Local {
-                a: P::new(0.0, n[0]),
-                w: P::new(0.0, n[1]),
-                t: P::new(0.0, n[2]),
-            }
-        } else {
-            let n: &[f64; 6] = x[3 * j - 3..3 * j + 3].try_into().unwrap();
-            Local::from_vec6(n)
-        }
+    pub fn lane(&self, hi: bool) -> Vec6 {
+        std::array::from_fn(|i| if hi { self.0[i].hi() } else { self.0[i].lo() })
     }
-    /// T x for a global element vector x, `c`, `s`, `ns` = cos θ, sin θ, −sin θ splat
-    /// ([`crate::model::transform::to_local`]).
+    /// Elements j and j + 1's six DOFs of a padded global vector `x`: three zeros (the
+    /// clamped root), the values at nodes 1 … n, three zeros (the idle lane's second
+    /// node), so that element j's DOFs are `x[3j .. 3j + 6]`.
     #[inline(always)]
-    pub fn to_local(self, c: P, s: P, ns: P) -> Local {
-        Local {
-            a: c * self.a + s * self.w,
-            w: ns * self.a + c * self.w,
-            t: self.t,
-        }
+    pub fn gather(x: &[f64], j: usize) -> Duo {
+        let n: &[f64; 9] = x[3 * j..3 * j + 9].try_into().unwrap();
+        Duo(std::array::from_fn(|i| P::new(n[i], n[i + 3])))
     }
-    /// Tᵀ y for a local element vector y ([`crate::model::transform::to_global`]).
+    /// T x for global element vectors x, `c`, `s`, `ns` = cos θ, sin θ, −sin θ of the two
+    /// elements ([`crate::model::transform::to_local`]).
     #[inline(always)]
-    pub fn to_global(self, c: P, s: P) -> Local {
-        Local {
-            a: c * self.a - s * self.w,
-            w: s * self.a + c * self.w,
-            t: self.t,
-        }
+    pub fn to_local(self, c: P, s: P, ns: P) -> Duo {
+        let x = &self.0;
+        Duo([
+            c * x[0] + s * x[1],
+            ns * x[0] + c * x[1],
+            x[2],
+            c * x[3] + s * x[4],
+            ns * x[3] + c * x[4],
+            x[5],
+        ])
+    }
+    /// Tᵀ y for local element vectors y ([`crate::model::transform::to_global`]).
+    #[inline(always)]
+    pub fn to_global(self, c: P, s: P) -> Duo {
+        let y = &self.0;
+        Duo([
+            c * y[0] - s * y[1],
+            s * y[0] + c * y[1],
+            y[2],
+            c * y[3] - s * y[4],
+            s * y[3] + c * y[4],
+            y[5],
+        ])
     }
     /// perp(y) = (y1, −y0, 0, y4, −y3, 0) ([`super::pass::perp`]).
     #[inline(always)]
-    pub fn perp(self) -> Local {
-        Local {
-            a: self.w,
-            w: self.a.negated(),
-            t: P::zero(),
-        }
+    pub fn perp(self) -> Duo {
+        let y = &self.0;
+        Duo([
+            y[1],
+            y[0].negated(),
+            P::zero(),
+            y[4],
+            y[3].negated(),
+            P::zero(),
+        ])
     }
-    /// xᵀy summed as ((x0y0 + x1y1) + (x2y2 + x3y3)) + (x4y4 + x5y5) in Vec6 order.
+    /// xᵀy of each element, summed as ((x0y0 + x1y1) + (x2y2 + x3y3)) + (x4y4 + x5y5).
     #[inline(always)]
-    pub fn dot(self, y: Local) -> f64 {
-        let (pa, pw, pt) = (self.a * y.a, self.w * y.w, self.t * y.t);
-        // (p0, p2) + (p1, p3), and (p4, p5)
-        let s = P::los(pa, pt) + P::lo_hi(pw, pa);
-        let z = P::his(pw, pt);
-        (s.lo() + s.hi()) + (z.lo() + z.hi())
+    pub fn dot(self, y: Duo) -> P {
+        let (x, y) = (&self.0, &y.0);
+        ((x[0] * y[0] + x[1] * y[1]) + (x[2] * y[2] + x[3] * y[3])) + (x[4] * y[4] + x[5] * y[5])
     }
 }
 
-/// A split element matrix ([`crate::model::element::is_split`]) for products in pair
-/// layout, with the sums of [`crate::model::element::Split::mul`] in its order (16-byte
-/// aligned, so that each pair is one aligned load).
+/// Two elements' split matrices ([`crate::model::element::is_split`]) for products in
+/// element-pair layout: each entry as the pair (element j's, element j + 1's).
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[repr(C, align(16))]
-pub struct PairSplit {
-    /// (a00, a30), (a03, a33).
-    axial: [[f64; 2]; 2],
-    /// Column k of the bending block (k over w1, θ1, w2, θ2) on rows (w1, w2) …
-    w: [[f64; 2]; 4],
-    /// … and on rows (θ1, θ2).
-    t: [[f64; 2]; 4],
+pub struct DuoSplit {
+    /// a00, a03, a30, a33.
+    axial: [L2; 4],
+    /// Column k of the bending block over rows (1, 2, 4, 5), k over the same DOFs.
+    bending: [[L2; 4]; 4],
 }
 
-impl PairSplit {
-    /// The pair form of a split matrix `a`.
-    pub fn new(a: &Mat6) -> Self {
+impl DuoSplit {
+    /// The pair form of the split matrices `lo` (element j's) and `hi` (element j + 1's).
+    pub fn new(lo: &Mat6, hi: &Mat6) -> Self {
         const B: [usize; 4] = [1, 2, 4, 5];
-        PairSplit {
-            axial: [[a[0][0], a[3][0]], [a[0][3], a[3][3]]],
-            w: std::array::from_fn(|k| [a[1][B[k]], a[4][B[k]]]),
-            t: std::array::from_fn(|k| [a[2][B[k]], a[5][B[k]]]),
+        let e = |p: usize, q: usize| L2([lo[p][q], hi[p][q]]);
+        DuoSplit {
+            axial: [e(0, 0), e(0, 3), e(3, 0), e(3, 3)],
+            bending: std::array::from_fn(|k| std::array::from_fn(|i| e(B[i], B[k]))),
         }
     }
-    /// a x.
+    /// a x with the sums of [`crate::model::element::Split::mul`] in its order.
     #[inline(always)]
-    pub fn mul(&self, x: &Local) -> Local {
-        let p = |c: &[f64; 2]| P::new(c[0], c[1]);
-        let a = p(&self.axial[0]) * x.a.dup_lo() + p(&self.axial[1]) * x.a.dup_hi();
-        let xb = [x.w.dup_lo(), x.t.dup_lo(), x.w.dup_hi(), x.t.dup_hi()];
-        let (mut w, mut t) = (P::zero(), P::zero());
-        for k in 0..4 {
-            w = w + p(&self.w[k]) * xb[k];
-            t = t + p(&self.t[k]) * xb[k];
-        }
-        Local { a, w, t }
+    pub fn mul(&self, x: &Duo) -> Duo {
+        self.product(x, true)
     }
+    /// a x with the sums of [`crate::model::element::matvec_split`] in its order (the
+    /// rows' sums start at their first term rather than at 0).
+    #[inline(always)]
+    pub fn mul_rows(&self, x: &Duo) -> Duo {
+        self.product(x, false)
+    }
+    #[inline(always)]
+    fn product(&self, x: &Duo, from_zero: bool) -> Duo {
+        let x = &x.0;
+        let xb = [x[1], x[2], x[4], x[5]];
+        let b = &self.bending;
+        let yb: [P; 4] = std::array::from_fn(|i| {
+            let first = P::load(&b[0][i]) * xb[0];
+            let mut y = if from_zero { P::zero() + first } else { first };
+            for k in 1..4 {
+                y = y + P::load(&b[k][i]) * xb[k];
+            }
+            y
+        });
+        let a = &self.axial;
+        Duo([
+            P::load(&a[0]) * x[0] + P::load(&a[1]) * x[3],
+            yb[0],
+            yb[1],
+            P::load(&a[2]) * x[0] + P::load(&a[3]) * x[3],
+            yb[2],
+            yb[3],
+        ])
+    }
+}
+
+/// Two elements' k, c, m, k_p and (consistent formulation) k_f in pair form, for the
+/// element pass of the run diagnostics ([`super::Stepper::balance`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BalanceDuo {
+    /// k.
+    pub k: DuoSplit,
+    /// c.
+    pub c: DuoSplit,
+    /// m.
+    pub m: DuoSplit,
+    /// k_p.
+    pub kp: DuoSplit,
+    /// k_f of the fictitious load's k_f d_rigid ([`crate::model::assembly::Model::fictitious_load_local`]).
+    pub kf: Option<DuoSplit>,
+}
+
+/// One element pair's part of the diagnostics' level ([`crate::diagnostics::Level`]):
+/// the displacements D_j, the assembled forces f_j (global components), the chord angles
+/// θ_j and the mass-rate terms g_j of both elements.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PairLevel {
+    /// D_j.
+    pub d: Duo,
+    /// f_j.
+    pub f: Duo,
+    /// θ_j.
+    pub theta: P,
+    /// g_j = perp(v_l)ᵀ m v_l.
+    pub g: P,
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::element::{mass, pipe_stiffness, Split};
+    use crate::model::element::{mass, matvec_split, pipe_stiffness, Split};
     use crate::model::transform::{to_global, to_local};
 
-    /// The pair-layout operations give the scalar code's numbers to the bit.
+    /// The element-pair operations give the scalar code's numbers to the bit, lane by lane.
     #[test]
-    fn pair_layout_matches_the_scalar_operations_bit_for_bit() {
+    fn element_pair_layout_matches_the_scalar_operations_bit_for_bit() {
         let x = [0.3, -1.2, 0.7, 2.1, -0.4, 0.05];
+        let x1 = [-0.6, 0.25, 1.9, -3.1e-2, 4.4, -0.8];
         let y = [1.1e-3, 7.0, -0.25, 3.3, 0.9, -2.0];
-        let lx = Local::from_vec6(&x);
-        for a in [mass(0.06858, 1.7), pipe_stiffness(0.06858, 2.0e6, 3.5)] {
-            let s = Split::new(&a).unwrap();
-            assert_eq!(PairSplit::new(&a).mul(&lx).to_vec6(), s.mul(&x));
+        let y1 = [2.0, -0.5, 0.125, 9.0, -7.5e-4, 0.3];
+        let (dx, dy) = (Duo::from_vec6s(&x, &x1), Duo::from_vec6s(&y, &y1));
+        let (a, b) = (mass(0.06858, 1.7), pipe_stiffness(0.06858, 2.0e6, 3.5));
+        for (lo, hi) in [(a, b), (b, a), (a, a)] {
+            let d = DuoSplit::new(&lo, &hi);
+            let (p, q) = (d.mul(&dx), d.mul_rows(&dx));
+            assert_eq!(p.lane(false), Split::new(&lo).unwrap().mul(&x));
+            assert_eq!(p.lane(true), Split::new(&hi).unwrap().mul(&x1));
+            assert_eq!(q.lane(false), matvec_split(&lo, &x));
+            assert_eq!(q.lane(true), matvec_split(&hi, &x1));
         }
-        let (c, s) = (0.8f64.cos(), 0.8f64.sin());
-        let (pc, ps, pn) = (P::splat(c), P::splat(s), P::splat(-s));
-        assert_eq!(lx.to_local(pc, ps, pn).to_vec6(), to_local(c, s, &x));
-        assert_eq!(lx.to_global(pc, ps).to_vec6(), to_global(c, s, &x));
-        let dot =
-            (x[0] * y[0] + x[1] * y[1]) + (x[2] * y[2] + x[3] * y[3]) + (x[4] * y[4] + x[5] * y[5]);
-        assert_eq!(lx.dot(Local::from_vec6(&y)).to_bits(), dot.to_bits());
-        assert_eq!(lx.perp().to_vec6(), crate::step::pass::perp(&x));
-        let g: Vec<f64> = (1..=9).map(|i| i as f64 * 0.1).collect();
-        for j in 0..3 {
-            let d = crate::model::assembly::Model::gather_dofs(&g, j);
-            assert_eq!(Local::dofs(&g, j).to_vec6(), d);
+        let (t0, t1) = (0.8f64, -0.3f64);
+        let (c, s) = (P::new(t0.cos(), t1.cos()), P::new(t0.sin(), t1.sin()));
+        let (l0, l1) = (dx.to_local(c, s, s.negated()), dx.to_global(c, s));
+        assert_eq!(l0.lane(false), to_local(t0.cos(), t0.sin(), &x));
+        assert_eq!(l0.lane(true), to_local(t1.cos(), t1.sin(), &x1));
+        assert_eq!(l1.lane(false), to_global(t0.cos(), t0.sin(), &x));
+        assert_eq!(l1.lane(true), to_global(t1.cos(), t1.sin(), &x1));
+        let dot = |x: &Vec6, y: &Vec6| {
+            (x[0] * y[0] + x[1] * y[1]) + (x[2] * y[2] + x[3] * y[3]) + (x[4] * y[4] + x[5] * y[5])
+        };
+        let p = dx.dot(dy);
+        assert_eq!(p.lo().to_bits(), dot(&x, &y).to_bits());
+        assert_eq!(p.hi().to_bits(), dot(&x1, &y1).to_bits());
+        assert_eq!(dx.perp().lane(false), crate::step::pass::perp(&x));
+        assert_eq!(dx.perp().lane(true), crate::step::pass::perp(&x1));
+        // the padded gather: element j's DOFs at 3j … 3j + 5, the root's zeros first
+        let g: Vec<f64> = (0..18)
+            .map(|i| {
+                if (3..15).contains(&i) {
+                    i as f64 * 0.1
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let free = &g[3..15];
+        for j in [0, 2] {
+            let d = Duo::gather(&g, j);
+            assert_eq!(
+                d.lane(false),
+                crate::model::assembly::Model::gather_dofs(free, j)
+            );
+            assert_eq!(
+                d.lane(true),
+                crate::model::assembly::Model::gather_dofs(free, j + 1)
+            );
         }
     }
 }

@@ -21,7 +21,7 @@
 //! element matrix has uncoupled axial and bending blocks, their packed forms; [`Ops`] is
 //! the one place that chooses packed or dense products.
 
-use super::pairs::PairSplit;
+use super::pairs::{BalanceDuo, DuoSplit};
 use crate::model::assembly::{Angle, ElementLocal, Model};
 use crate::model::element::{Mat6, Split, Vec6};
 use crate::model::transform::{to_global, to_local};
@@ -214,20 +214,6 @@ pub struct Packed {
     kp: Split,
 }
 
-/// An element's k, c, m and k_p in pair layout, for the element pass of the run
-/// diagnostics ([`super::Stepper::balance`]).
-#[derive(Debug, Clone, Copy)]
-pub struct BalancePairs {
-    /// k.
-    pub k: PairSplit,
-    /// c.
-    pub c: PairSplit,
-    /// m.
-    pub m: PairSplit,
-    /// k_p.
-    pub kp: PairSplit,
-}
-
 /// The per-kind element matrices of a stepper (see the module docs).
 #[derive(Debug, Clone, Default)]
 pub struct ElementSets {
@@ -235,8 +221,10 @@ pub struct ElementSets {
     scaled: Vec<Mat6>,
     packed: Vec<Packed>,
     /// Where `packed` is, and only as built by [`ElementSets::new`]: the diagnostics'
-    /// matrices in pair layout.
-    pairs: Vec<BalancePairs>,
+    /// matrices of each distinct pair of element kinds in element-pair layout
+    /// ([`super::pairs`]), and the index among them of each element pair (2p, 2p + 1).
+    duos: Vec<BalanceDuo>,
+    duo_of: Vec<usize>,
 }
 
 impl ElementSets {
@@ -246,16 +234,7 @@ impl ElementSets {
         let mut s = ElementSets::default();
         s.refresh(model, coeffs, wm, wl);
         if !s.packed.is_empty() {
-            s.pairs = model
-                .kinds()
-                .iter()
-                .map(|e| BalancePairs {
-                    k: PairSplit::new(&e.k),
-                    c: PairSplit::new(&e.c),
-                    m: PairSplit::new(&e.m),
-                    kp: PairSplit::new(&e.kp),
-                })
-                .collect();
+            s.build_duos(model);
         }
         s
     }
@@ -270,7 +249,8 @@ impl ElementSets {
         self.khat.clear();
         self.scaled.clear();
         self.packed.clear();
-        self.pairs.clear();
+        self.duos.clear();
+        self.duo_of.clear();
         let split = model.is_split();
         for e in model.kinds() {
             let raw: Mat6 = std::array::from_fn(|p| {
@@ -297,7 +277,42 @@ impl ElementSets {
         // packed for every kind or for none: the products of one pass never mix
         if self.packed.len() != self.khat.len() {
             self.packed.clear();
-            self.pairs.clear();
+            self.duos.clear();
+            self.duo_of.clear();
+        }
+    }
+
+    /// The diagnostics' pair forms (element pairs (2p, 2p + 1); an odd last element pairs
+    /// with a copy of itself, its idle lane): one per distinct pair of kinds. None where
+    /// some elements have the consistent formulation's k_f and others not.
+    fn build_duos(&mut self, model: &Model) {
+        let kinds = model.kinds();
+        let with_kf = kinds.iter().filter(|e| e.kf_rigid.is_some()).count();
+        if with_kf != 0 && with_kf != kinds.len() {
+            return;
+        }
+        let ne = model.n_elements();
+        let mut keys: std::collections::BTreeMap<(usize, usize), usize> = Default::default();
+        for p in 0..ne.div_ceil(2) {
+            let (a, b) = (model.kind(2 * p), model.kind((2 * p + 1).min(ne - 1)));
+            let n = self.duos.len();
+            let i = *keys.entry((a, b)).or_insert(n);
+            if i == n {
+                let (ea, eb) = (&kinds[a], &kinds[b]);
+                let d = |x: &Mat6, y: &Mat6| DuoSplit::new(x, y);
+                self.duos.push(BalanceDuo {
+                    k: d(&ea.k, &eb.k),
+                    c: d(&ea.c, &eb.c),
+                    m: d(&ea.m, &eb.m),
+                    kp: d(&ea.kp, &eb.kp),
+                    kf: ea
+                        .kf_rigid
+                        .as_ref()
+                        .zip(eb.kf_rigid.as_ref())
+                        .map(|(x, y)| d(x, y)),
+                });
+            }
+            self.duo_of.push(i);
         }
     }
 
@@ -307,10 +322,11 @@ impl ElementSets {
         &self.scaled[kind]
     }
 
-    /// The diagnostics' matrices of kind `kind` in pair layout, where the model is split.
+    /// The diagnostics' matrices of element pair p (elements 2p, 2p + 1) in element-pair
+    /// layout ([`super::pairs`]), where they are built.
     #[inline(always)]
-    pub fn pairs(&self, kind: usize) -> Option<&BalancePairs> {
-        self.pairs.get(kind)
+    pub fn duo(&self, p: usize) -> Option<&BalanceDuo> {
+        self.duo_of.get(p).map(|&i| &self.duos[i])
     }
 
     /// K̂ of kind `kind`, unscaled.
