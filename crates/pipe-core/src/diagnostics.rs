@@ -96,8 +96,9 @@ pub struct Level {
     pub nodal: Vec<f64>,
     /// The displacements D.
     pub d: Vec<f64>,
-    /// The same per element pair, where the pass runs two elements at a time
-    /// ([`crate::step::pairs`]; `force`, `mass_rate`, `theta` then stay empty).
+    /// The displacements, chord angles and mass rates per element pair, where the pass
+    /// runs two elements at a time ([`crate::step::pairs`]; `mass_rate`, `theta` then
+    /// stay empty, and `force` has an entry for the idle lane of an odd count).
     pub pairs: Vec<crate::step::pairs::PairLevel>,
     /// Scratch of that pass: D and Ḋ padded with the root's and an idle lane's zeros.
     pub pad: Vec<f64>,

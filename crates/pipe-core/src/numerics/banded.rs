@@ -23,6 +23,8 @@
 //! and the pivot test would fail on fine meshes (always at 1000 elements); scaled, every
 //! row is ~EI/l³ and the elimination stays without interchanges.
 
+use crate::numerics::lanes::P;
+
 /// Smallest accepted |pivot| / |column maximum| of the elimination without interchanges.
 pub const PIVOT_THRESHOLD: f64 = 1e-3;
 
@@ -765,10 +767,20 @@ fn nodal_column<const N: usize, const A: usize, const B: usize>(
     for c in A + 1..N {
         u[c - A - 1] = blk[at(A, c)];
     }
+    // the row updates two columns at a time (`lanes`: each entry's a − l·u as before)
+    let up: [P; 2] = std::array::from_fn(|k| P::new(u[2 * k], u[(2 * k + 1).min(4)]));
     for r in A + 1..N {
         let l = blk[at(r, A)] * inv;
         blk[at(r, A)] = l;
-        for c in A + 1..N {
+        let pl = P::splat(l);
+        let mut c = A + 1;
+        while c + 1 < N {
+            let i = at(r, c);
+            let x: &mut [f64; 2] = (&mut blk[i..i + 2]).try_into().unwrap();
+            (P::get(x) - pl * up[(c - A - 1) / 2]).put(x);
+            c += 2;
+        }
+        if c < N {
             blk[at(r, c)] -= l * u[c - A - 1];
         }
     }

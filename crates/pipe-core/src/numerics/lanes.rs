@@ -2,15 +2,15 @@
 //! so every code path has it), elsewhere two `f64`. Each operation is the scalar one in
 //! each lane, so code on pairs gives the scalar code's numbers to the bit (Rust never
 //! fuses a · b + c). Used where an element pass runs two lanes at a time (the run
-//! diagnostics' pass and filters).
+//! diagnostics' pass and filters) and for the row updates of the band elimination.
 
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
 mod imp {
     use super::L2;
     use std::arch::x86_64::{
-        __m128d, _mm_add_pd, _mm_andnot_pd, _mm_cvtsd_f64, _mm_load_pd, _mm_move_sd, _mm_mul_pd,
-        _mm_set1_pd, _mm_set_pd, _mm_setzero_pd, _mm_sub_pd, _mm_unpackhi_pd, _mm_unpacklo_pd,
-        _mm_xor_pd,
+        __m128d, _mm_add_pd, _mm_andnot_pd, _mm_cvtsd_f64, _mm_load_pd, _mm_loadu_pd, _mm_move_sd,
+        _mm_mul_pd, _mm_set1_pd, _mm_set_pd, _mm_setzero_pd, _mm_storeu_pd, _mm_sub_pd,
+        _mm_unpackhi_pd, _mm_unpacklo_pd, _mm_xor_pd,
     };
 
     /// Two lanes (lo, hi).
@@ -19,8 +19,19 @@ mod imp {
 
     // SAFETY (every `unsafe` block of this module): the intrinsics need SSE2 only, which
     // the build target enables (the module's cfg); none touches memory but `load`, which
-    // reads the two `f64` of an `L2` (16-byte aligned by its type).
+    // reads the two `f64` of an `L2` (16-byte aligned by its type), and `get`, `put`,
+    // which read and write the two `f64` of a `[f64; 2]` (unaligned access).
     impl P {
+        /// (x[0], x[1]).
+        #[inline(always)]
+        pub fn get(x: &[f64; 2]) -> P {
+            P(unsafe { _mm_loadu_pd(x.as_ptr()) })
+        }
+        /// Stores (lo, hi) in x[0], x[1].
+        #[inline(always)]
+        pub fn put(self, x: &mut [f64; 2]) {
+            unsafe { _mm_storeu_pd(x.as_mut_ptr(), self.0) }
+        }
         /// The pair stored in `x`.
         #[inline(always)]
         pub fn load(x: &L2) -> P {
@@ -123,6 +134,16 @@ mod imp {
         #[inline(always)]
         pub fn load(x: &L2) -> P {
             P(x.0)
+        }
+        /// (x[0], x[1]).
+        #[inline(always)]
+        pub fn get(x: &[f64; 2]) -> P {
+            P(*x)
+        }
+        /// Stores (lo, hi) in x[0], x[1].
+        #[inline(always)]
+        pub fn put(self, x: &mut [f64; 2]) {
+            *x = self.0;
         }
         /// |x| in each lane (exact).
         #[inline(always)]

@@ -410,20 +410,43 @@ impl Stepper {
         let c = &self.scheme.coeffs.a;
         let (wm, wl) = (self.scheme.wm, self.scheme.wl);
         let st = &self.state;
-        // the free DOFs start at node 1: DOF 3k + a is component a of node k + 1
-        for ((((hx, hy), d), v), a) in self
-            .work
-            .hx
-            .chunks_exact_mut(3)
-            .zip(self.work.hy.chunks_exact_mut(3))
-            .zip(st.d.chunks_exact(3))
-            .zip(st.v.chunks_exact(3))
-            .zip(st.a.chunks_exact(3))
+        // the free DOFs start at node 1: DOF 3k + a is component a of node k + 1; two
+        // nodes at a time in pairs of DOFs (`lanes`: each DOF's operations as the scalar
+        // ones), whose components are (0, 1), (2, 0), (1, 2)
+        let k: [P; 6] = std::array::from_fn(|i| P::splat(c[i]));
+        let (pwm, pwl) = (P::splat(wm), P::splat(wl));
+        let wr = [
+            P::new(wl * rg[0], wl * rg[1]),
+            P::new(wl * rg[2], wl * rg[0]),
+            P::new(wl * rg[1], wl * rg[2]),
+        ];
+        let n6 = st.d.len() / 6 * 6;
+        let (hx, hy) = (&mut self.work.hx, &mut self.work.hy);
+        let (hxt, hyt) = (hx.split_at_mut(n6), hy.split_at_mut(n6));
+        for ((((hx, hy), d), v), a) in hxt
+            .0
+            .chunks_exact_mut(6)
+            .zip(hyt.0.chunks_exact_mut(6))
+            .zip(st.d.chunks_exact(6))
+            .zip(st.v.chunks_exact(6))
+            .zip(st.a.chunks_exact(6))
         {
-            for i in 0..3 {
-                hx[i] = wm * (c[0] * d[i] + c[2] * v[i] + c[3] * a[i]) - wl * rg[i];
-                hy[i] = wl * (c[1] * d[i] + c[4] * v[i] + c[5] * a[i]);
+            for (q, r) in wr.iter().enumerate() {
+                let i = 2 * q;
+                let two = |x: &[f64]| P::get(x[i..i + 2].try_into().unwrap());
+                let (d, v, a) = (two(d), two(v), two(a));
+                let x = pwm * (k[0] * d + k[2] * v + k[3] * a) - *r;
+                let y = pwl * (k[1] * d + k[4] * v + k[5] * a);
+                x.put((&mut hx[i..i + 2]).try_into().unwrap());
+                y.put((&mut hy[i..i + 2]).try_into().unwrap());
             }
+        }
+        // an odd last node
+        for (i, (hx, hy)) in hxt.1.iter_mut().zip(hyt.1.iter_mut()).enumerate() {
+            let g = n6 + i;
+            let (d, v, a) = (st.d[g], st.v[g], st.a[g]);
+            *hx = wm * (c[0] * d + c[2] * v + c[3] * a) - wl * rg[i];
+            *hy = wl * (c[1] * d + c[4] * v + c[5] * a);
         }
     }
 
@@ -900,18 +923,32 @@ impl Stepper {
         // (7), (8)
         let c = self.scheme.coeffs.a;
         let st = &mut self.state;
-        let mut probe = 0.0;
-        for (((d, v), a), dn) in
-            st.d.iter_mut()
-                .zip(st.v.iter_mut())
-                .zip(st.a.iter_mut())
-                .zip(&self.work.d_new)
-        {
+        // two DOFs at a time (`lanes`: each DOF's operations as the scalar ones)
+        let k: [P; 8] = std::array::from_fn(|i| P::splat(c[i]));
+        let (n, z) = (st.d.len(), P::zero());
+        let n2 = n / 2 * 2;
+        let mut lanes = z;
+        for i in (0..n2).step_by(2) {
+            let dn = P::get(self.work.d_new[i..i + 2].try_into().unwrap());
+            let d: &mut [f64; 2] = (&mut st.d[i..i + 2]).try_into().unwrap();
+            let v: &mut [f64; 2] = (&mut st.v[i..i + 2]).try_into().unwrap();
+            let a: &mut [f64; 2] = (&mut st.a[i..i + 2]).try_into().unwrap();
+            let (pd, pv, pa) = (P::get(d), P::get(v), P::get(a));
+            let an = k[0] * (dn - pd) - k[2] * pv - k[3] * pa;
+            let vn = pv + (k[6] * pa + k[7] * an);
+            vn.put(v);
+            an.put(a);
+            dn.put(d);
+            // 0 · x is ±0 for a finite x and NaN otherwise
+            lanes = lanes + (vn * z + an * z);
+        }
+        let mut probe = lanes.lo() + lanes.hi();
+        for i in n2..n {
+            let (d, v, a, dn) = (&mut st.d[i], &mut st.v[i], &mut st.a[i], self.work.d_new[i]);
             let an = c[0] * (dn - *d) - c[2] * *v - c[3] * *a;
             *v += c[6] * *a + c[7] * an;
             *a = an;
-            *d = *dn;
-            // 0 · x is ±0 for a finite x and NaN otherwise
+            *d = dn;
             probe += *v * 0.0 + an * 0.0;
         }
         self.model.chord_angles(&st.d, &mut st.angles);
@@ -1203,6 +1240,8 @@ impl Stepper {
         if !started {
             if fast {
                 level.pairs.resize(ne.div_ceil(2), Default::default());
+                // one entry per element and the idle lane's
+                level.force.resize(2 * ne.div_ceil(2), [0.0; 6]);
                 level.pad.clear();
                 level.pad.resize(2 * (st.d.len() + 6), 0.0);
             } else {
@@ -1380,6 +1419,7 @@ impl Stepper {
         };
         let angles = &st.angles;
         let np = ne.div_ceil(2);
+        let force = &mut level.force[..2 * np];
         for (p, lv) in level.pairs[..np].iter_mut().enumerate() {
             let j = 2 * p;
             let both = j + 1 < ne;
@@ -1415,16 +1455,18 @@ impl Stepper {
             let kin = vl.dot(mv);
             let g = vl.perp().dot(mv);
             let (w, mw) = if started {
-                ((dg - lv.d).dot(lv.f + fg), (th - lv.theta) * (lv.g + g))
+                let (f0, f1) = (&force[j], &force[j + 1]);
+                let fp = Duo(std::array::from_fn(|i| P::new(f0[i], f1[i])));
+                ((dg - lv.d).dot(fp + fg), (th - lv.theta) * (lv.g + g))
             } else {
                 (z, z)
             };
             *lv = pairs::PairLevel {
                 d: dg,
-                f: fg,
                 theta: th,
                 g,
             };
+            (force[j], force[j + 1]) = (fg.lane(false), fg.lane(true));
             let eps = (dd.0[3] - dd.0[0]) * inv_l;
             let eps_el = match static_strain {
                 None => eps,

@@ -186,14 +186,12 @@ pub struct BalanceDuo {
 }
 
 /// One element pair's part of the diagnostics' level ([`crate::diagnostics::Level`]):
-/// the displacements D_j, the assembled forces f_j (global components), the chord angles
-/// θ_j and the mass-rate terms g_j of both elements.
+/// the displacements D_j, the chord angles θ_j and the mass-rate terms g_j of both
+/// elements (their forces stay in the level's per-element `force`).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct PairLevel {
     /// D_j.
     pub d: Duo,
-    /// f_j.
-    pub f: Duo,
     /// θ_j.
     pub theta: P,
     /// g_j = perp(v_l)ᵀ m v_l.
