@@ -12,6 +12,7 @@
 //! T is orthogonal: its inverse is its transpose, and no inverse is ever formed.
 
 use crate::model::element::{Mat6, Vec6, ZERO6};
+use crate::numerics::lanes::P;
 
 /// The matrix (2b) for cos θ = `c`, sin θ = `s`.
 pub fn rotation(c: f64, s: f64) -> Mat6 {
@@ -92,26 +93,38 @@ pub fn congruence(c: f64, s: f64, a: &Mat6) -> Mat6 {
 #[inline(always)]
 pub fn congruence_split(c: f64, s: f64, a: &Mat6) -> Mat6 {
     let (cc, ss, cs) = (c * c, s * s, c * s);
-    // the 3 × 3 block of nodes (p, q) (every entry written: no zero fill)
-    let block = |p: usize, q: usize| -> [[f64; 3]; 3] {
-        let (ax, bw) = (a[p][q], a[p + 1][q + 1]);
-        let d = (ax - bw) * cs;
-        let (wt, tw) = (a[p + 1][q + 2], a[p + 2][q + 1]);
+    let [pc, pcc, pss, pcs, pns] = [c, cc, ss, cs, -s].map(P::splat);
+    // the 3 × 3 blocks of nodes (p, 0) and (p, 3) in two lanes (`lanes`: each entry's
+    // operations as the scalar ones; every entry written: no zero fill)
+    let blocks = |p: usize| -> [[P; 3]; 3] {
+        let e = |r: usize, k: usize| P::new(a[p + r][k], a[p + r][3 + k]);
+        let (ax, bw) = (e(0, 0), e(1, 1));
+        let d = (ax - bw) * pcs;
+        let (wt, tw) = (e(1, 2), e(2, 1));
         [
-            [ax * cc + bw * ss, d, -s * wt],
-            [d, ax * ss + bw * cc, c * wt],
-            [-s * tw, c * tw, a[p + 2][q + 2]],
+            [ax * pcc + bw * pss, d, pns * wt],
+            [d, ax * pss + bw * pcc, pc * wt],
+            [pns * tw, pc * tw, e(2, 2)],
         ]
     };
-    let (b00, b01, b10, b11) = (block(0, 0), block(0, 3), block(3, 0), block(3, 3));
-    let row = |x: &[f64; 3], y: &[f64; 3]| [x[0], x[1], x[2], y[0], y[1], y[2]];
+    let (top, bottom) = (blocks(0), blocks(3));
+    let row = |x: &[P; 3]| {
+        [
+            x[0].lo(),
+            x[1].lo(),
+            x[2].lo(),
+            x[0].hi(),
+            x[1].hi(),
+            x[2].hi(),
+        ]
+    };
     [
-        row(&b00[0], &b01[0]),
-        row(&b00[1], &b01[1]),
-        row(&b00[2], &b01[2]),
-        row(&b10[0], &b11[0]),
-        row(&b10[1], &b11[1]),
-        row(&b10[2], &b11[2]),
+        row(&top[0]),
+        row(&top[1]),
+        row(&top[2]),
+        row(&bottom[0]),
+        row(&bottom[1]),
+        row(&bottom[2]),
     ]
 }
 
