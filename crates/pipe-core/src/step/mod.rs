@@ -1231,7 +1231,9 @@ impl Stepper {
         let inv_l = 1.0 / l;
         let sec = &model.section;
         let ne = model.n_elements();
-        let fast = self.sets.duo(0).is_some();
+        // (an unsteady flow's sets lose their pair forms at the first refresh: its passes
+        // are all scalar, so that a run never changes the layout of its level)
+        let fast = self.flow.is_none() && self.sets.duo(0).is_some();
         let started = if fast {
             level.pairs.len() == ne.div_ceil(2)
         } else {
