@@ -22,12 +22,12 @@ mod imp {
     // reads the two `f64` of an `L2` (16-byte aligned by its type), and `get`, `put`,
     // which read and write the two `f64` of a `[f64; 2]` (unaligned access).
     impl P {
-        /// (x[0], x[1]).
+        /// (`x[0]`, `x[1]`).
         #[inline(always)]
         pub fn get(x: &[f64; 2]) -> P {
             P(unsafe { _mm_loadu_pd(x.as_ptr()) })
         }
-        /// Stores (lo, hi) in x[0], x[1].
+        /// Stores (lo, hi) in `x[0]`, `x[1]`.
         #[inline(always)]
         pub fn put(self, x: &mut [f64; 2]) {
             unsafe { _mm_storeu_pd(x.as_mut_ptr(), self.0) }
@@ -135,12 +135,12 @@ mod imp {
         pub fn load(x: &L2) -> P {
             P(x.0)
         }
-        /// (x[0], x[1]).
+        /// (`x[0]`, `x[1]`).
         #[inline(always)]
         pub fn get(x: &[f64; 2]) -> P {
             P(*x)
         }
-        /// Stores (lo, hi) in x[0], x[1].
+        /// Stores (lo, hi) in `x[0]`, `x[1]`.
         #[inline(always)]
         pub fn put(self, x: &mut [f64; 2]) {
             *x = self.0;

@@ -44,7 +44,7 @@
 //!
 //! The step is in layers: [`pass`] is the one element pass (chord angle → rotation →
 //! gather → local product → scatter) with the element operators it applies, [`pairs`] the
-//! element vectors and matrices in pair layout of the diagnostics' pass
+//! element vectors and matrices of two elements at a time of the diagnostics' pass
 //! ([`Stepper::balance`]), and [`actuation`] the control law, sensors, actuator model and
 //! estimator. The corrector's
 //! convergence test is [`crate::numerics::corrector::ConvergenceTest`].
@@ -1206,8 +1206,8 @@ impl Stepper {
     /// stretch is not a parasitic axial motion); the bending energy keeps the rest, so
     /// that axial + bending is the strain energy.
     ///
-    /// Where the element matrices are split and the base does not move, the pass runs in
-    /// pair layout ([`pairs`]: two lanes at a time, the same numbers to the bit).
+    /// Where the element matrices are split (and the flow is steady) the pass runs two
+    /// elements at a time ([`pairs`]: lane = element j, j + 1, the same numbers to the bit).
     pub fn balance(&self, base_acc: f64, level: &mut Level) -> (EnergyParts, f64) {
         #[cfg(target_arch = "x86_64")]
         if self.wide {
