@@ -99,9 +99,23 @@ pub struct Level {
     /// The displacements, chord angles and mass rates per element pair, where the pass
     /// runs two elements at a time ([`crate::step::pairs`]; `mass_rate`, `theta` then
     /// stay empty, and `force` has an entry for the idle lane of an odd count).
-    pub pairs: Vec<crate::step::pairs::PairLevel>,
+    pub pairs: Vec<PairLevel>,
     /// Scratch of that pass: D and Ḋ padded with the root's and an idle lane's zeros.
     pub pad: Vec<f64>,
+}
+
+/// One element pair's part of a [`Level`] (the pass two elements at a time,
+/// [`crate::step::pairs`]): the displacements D_j (component i of elements j and j + 1 in
+/// the two lanes of `d[i]`), the chord angles θ_j and the mass-rate terms g_j of both
+/// elements (their forces stay in the level's per-element `force`).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PairLevel {
+    /// D_j.
+    pub d: [P; 6],
+    /// θ_j.
+    pub theta: P,
+    /// g_j = perp(v_l)ᵀ m v_l.
+    pub g: P,
 }
 
 /// The running sums behind [`Diagnostics`].

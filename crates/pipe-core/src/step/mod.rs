@@ -1459,12 +1459,12 @@ impl Stepper {
             let (w, mw) = if started {
                 let (f0, f1) = (&force[j], &force[j + 1]);
                 let fp = Duo(std::array::from_fn(|i| P::new(f0[i], f1[i])));
-                ((dg - lv.d).dot(fp + fg), (th - lv.theta) * (lv.g + g))
+                ((dg - Duo(lv.d)).dot(fp + fg), (th - lv.theta) * (lv.g + g))
             } else {
                 (z, z)
             };
-            *lv = pairs::PairLevel {
-                d: dg,
+            *lv = crate::diagnostics::PairLevel {
+                d: dg.0,
                 theta: th,
                 g,
             };

@@ -185,19 +185,6 @@ pub struct BalanceDuo {
     pub kf: Option<DuoSplit>,
 }
 
-/// One element pair's part of the diagnostics' level ([`crate::diagnostics::Level`]):
-/// the displacements D_j, the chord angles θ_j and the mass-rate terms g_j of both
-/// elements (their forces stay in the level's per-element `force`).
-#[derive(Debug, Clone, Copy, Default)]
-pub struct PairLevel {
-    /// D_j.
-    pub d: Duo,
-    /// θ_j.
-    pub theta: P,
-    /// g_j = perp(v_l)ᵀ m v_l.
-    pub g: P,
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
