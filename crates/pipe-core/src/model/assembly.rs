@@ -165,21 +165,6 @@ pub fn chord_atan2(dy: f64, dx: f64) -> f64 {
     }
 }
 
-/// fdlibm's atan coefficients (odd series in t, see [`chord_atan2`]).
-const ATAN_T: [f64; 11] = [
-    3.33333333333329318027e-01,
-    -1.99999999998764832476e-01,
-    1.42857142725034663711e-01,
-    -1.11111104054623557880e-01,
-    9.09088713343650656196e-02,
-    -7.69187620504482999495e-02,
-    6.66107313738753120669e-02,
-    -5.83357013379057348645e-02,
-    4.97687799461593236017e-02,
-    -3.65315727442169155270e-02,
-    1.62858201153657823623e-02,
-];
-
 /// fdlibm's atan (see [`chord_atan2`]) for a non-NaN `x`: atan x = atanhi + atanlo +
 /// atan t with t the reduced argument, the last as t − t (s₁ + s₂), s₁, s₂ the even and
 /// odd halves of the polynomial in t².
@@ -198,7 +183,19 @@ fn atan(x: f64) -> f64 {
         1.39033110312309984516e-17,
         6.12323399573676603587e-17,
     ];
-
+    const T: [f64; 11] = [
+        3.33333333333329318027e-01,
+        -1.99999999998764832476e-01,
+        1.42857142725034663711e-01,
+        -1.11111104054623557880e-01,
+        9.09088713343650656196e-02,
+        -7.69187620504482999495e-02,
+        6.66107313738753120669e-02,
+        -5.83357013379057348645e-02,
+        4.97687799461593236017e-02,
+        -3.65315727442169155270e-02,
+        1.62858201153657823623e-02,
+    ];
     let ax = x.abs();
     // |x| ≥ 2⁶⁶: ±π/2 (also ±∞); NaN passes through the reduction
     if ax >= 7.378697629483821e19 {
@@ -219,60 +216,13 @@ fn atan(x: f64) -> f64 {
     } else {
         (Some(3), -1.0 / ax)
     };
-    let ts = atan_series(t, |c| c);
-    match id {
-        None => t - ts,
-        Some(i) => (HI[i] - ((ts - LO[i]) - t)).copysign(x),
-    }
-}
-
-/// atan t = t − t (s₁ + s₂) of fdlibm's first interval, |t| < 0.4375, for `f64` or for
-/// two lanes (`c` makes a constant).
-#[inline(always)]
-fn atan_reduced<X>(t: X, c: impl Fn(f64) -> X) -> X
-where
-    X: Copy + std::ops::Add<Output = X> + std::ops::Sub<Output = X> + std::ops::Mul<Output = X>,
-{
-    t - atan_series(t, c)
-}
-
-/// t (s₁ + s₂), the series part of fdlibm's atan (see [`chord_atan2`]).
-#[inline(always)]
-fn atan_series<X>(t: X, c: impl Fn(f64) -> X) -> X
-where
-    X: Copy + std::ops::Add<Output = X> + std::ops::Mul<Output = X>,
-{
     let z = t * t;
     let w = z * z;
-    let k = |i: usize| c(ATAN_T[i]);
-    let s1 = z * (k(0) + w * (k(2) + w * (k(4) + w * (k(6) + w * (k(8) + w * k(10))))));
-    let s2 = w * (k(1) + w * (k(3) + w * (k(5) + w * (k(7) + w * k(9)))));
-    t * (s1 + s2)
-}
-
-/// The chord angle of element j from its DOFs `e`, its chord (dx, dy), atan2(dy, dx) =
-/// `raw` and |chord| = `h` (see [`Model::chord_angle`]).
-#[inline(always)]
-fn chord_finish(e: &Vec6, dx: f64, dy: f64, raw: f64, h: f64) -> Angle {
-    let mean = 0.5 * (e[2] + e[5]);
-    let two_pi = std::f64::consts::TAU;
-    // the branch of atan2 nearest the nodal rotations' mean (the same θ as rounding
-    // (mean − raw)/2π, without the rounding where they are within π of each other)
-    let diff = mean - raw;
-    let theta = if diff.abs() < std::f64::consts::PI {
-        raw
-    } else {
-        raw + two_pi * (diff / two_pi).round()
-    };
-    // cos θ, sin θ from the chord itself (any branch of θ has the same ones)
-    if h > 0.0 && h.is_finite() {
-        Angle {
-            theta,
-            cos: dx / h,
-            sin: dy / h,
-        }
-    } else {
-        Angle::new(theta)
+    let s1 = z * (T[0] + w * (T[2] + w * (T[4] + w * (T[6] + w * (T[8] + w * T[10])))));
+    let s2 = w * (T[1] + w * (T[3] + w * (T[5] + w * (T[7] + w * T[9]))));
+    match id {
+        None => t - t * (s1 + s2),
+        Some(i) => (HI[i] - ((t * (s1 + s2) - LO[i]) - t)).copysign(x),
     }
 }
 
@@ -524,40 +474,34 @@ impl Model {
     pub fn chord_angle(&self, d: &[f64], j: usize) -> Angle {
         let e = self.gather(d, j);
         let (dx, dy) = (self.l + e[3] - e[0], e[4] - e[1]);
+        let raw = chord_atan2(dy, dx);
+        let mean = 0.5 * (e[2] + e[5]);
+        let two_pi = std::f64::consts::TAU;
+        // the branch of atan2 nearest the nodal rotations' mean (the same θ as rounding
+        // (mean − raw)/2π, without the rounding where they are within π of each other)
+        let diff = mean - raw;
+        let theta = if diff.abs() < std::f64::consts::PI {
+            raw
+        } else {
+            raw + two_pi * (diff / two_pi).round()
+        };
+        // cos θ, sin θ from the chord itself (any branch of θ has the same ones)
         let h = (dx * dx + dy * dy).sqrt();
-        chord_finish(&e, dx, dy, chord_atan2(dy, dx), h)
+        if h > 0.0 && h.is_finite() {
+            Angle {
+                theta,
+                cos: dx / h,
+                sin: dy / h,
+            }
+        } else {
+            Angle::new(theta)
+        }
     }
-    /// All chord angles: two elements at a time where both chords take fdlibm's first
-    /// interval, 2⁻²⁷ ≤ |Δw/(l + Δu)| < 0.4375 (`lanes`: each lane the operations of
-    /// [`Model::chord_angle`] in their order, so the same angles), else one at a time.
+    /// All chord angles.
     #[inline(always)]
     pub fn chord_angles(&self, d: &[f64], out: &mut [Angle]) {
-        use crate::numerics::lanes::P;
-        let ne = out.len();
-        let l = P::splat(self.l);
-        let mut j = 0;
-        while j + 1 < ne {
-            let (e0, e1) = (self.gather(d, j), self.gather(d, j + 1));
-            let p = |i: usize| P::new(e0[i], e1[i]);
-            let (dx, dy) = ((l + p(3)) - p(0), p(4) - p(1));
-            let t = dy / dx;
-            let a = t.abs();
-            let first = |x: f64, ax: f64| {
-                x > 0.0 && x.is_finite() && (7.450580596923828e-9..0.4375).contains(&ax)
-            };
-            if first(dx.lo(), a.lo()) && first(dx.hi(), a.hi()) {
-                let raw = atan_reduced(t, |c| P::splat(c));
-                let h = (dx * dx + dy * dy).sqrt();
-                out[j] = chord_finish(&e0, dx.lo(), dy.lo(), raw.lo(), h.lo());
-                out[j + 1] = chord_finish(&e1, dx.hi(), dy.hi(), raw.hi(), h.hi());
-            } else {
-                out[j] = self.chord_angle(d, j);
-                out[j + 1] = self.chord_angle(d, j + 1);
-            }
-            j += 2;
-        }
-        if j < ne {
-            out[j] = self.chord_angle(d, j);
+        for (j, a) in out.iter_mut().enumerate() {
+            *a = self.chord_angle(d, j);
         }
     }
 
@@ -791,26 +735,6 @@ mod tests {
         assert_eq!(chord_atan2(0.0, 1.0), 0.0);
         assert_eq!(chord_atan2(1.0, 1.0), std::f64::consts::FRAC_PI_4);
         assert!(chord_atan2(f64::NAN, 1.0).is_nan());
-        // all chord angles at once (two at a time where both chords allow it) are the
-        // single ones to the bit, on a shape with small, large, zero and folded-back chords
-        let mut p = Pipe::lin_tsai_1997();
-        p.n_elements = 9;
-        let m = Model::new(p.section(22.0), Formulation::Paper);
-        let mut d = vec![0.0; 27];
-        for (k, x) in d.iter_mut().enumerate() {
-            *x = [1e-4, -3e-2, 0.2, 0.0, 0.05, -0.1, -0.2, 1e-12, 0.3][k % 9] * (k as f64 + 1.0);
-        }
-        d[12] = -0.5; // node 5's u: element 4's chord points back
-        let mut all = vec![Angle::default(); 9];
-        m.chord_angles(&d, &mut all);
-        for (j, a) in all.iter().enumerate() {
-            let b = m.chord_angle(&d, j);
-            assert_eq!(
-                [a.theta, a.cos, a.sin],
-                [b.theta, b.cos, b.sin],
-                "element {j}"
-            );
-        }
     }
 
     fn max_abs(m: &Mat<f64>) -> f64 {

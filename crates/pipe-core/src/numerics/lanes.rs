@@ -8,9 +8,9 @@
 mod imp {
     use super::L2;
     use std::arch::x86_64::{
-        __m128d, _mm_add_pd, _mm_andnot_pd, _mm_cvtsd_f64, _mm_div_pd, _mm_load_pd, _mm_loadu_pd,
-        _mm_move_sd, _mm_mul_pd, _mm_set1_pd, _mm_set_pd, _mm_setzero_pd, _mm_sqrt_pd,
-        _mm_storeu_pd, _mm_sub_pd, _mm_unpackhi_pd, _mm_unpacklo_pd, _mm_xor_pd,
+        __m128d, _mm_add_pd, _mm_andnot_pd, _mm_cvtsd_f64, _mm_load_pd, _mm_loadu_pd, _mm_move_sd,
+        _mm_mul_pd, _mm_set1_pd, _mm_set_pd, _mm_setzero_pd, _mm_storeu_pd, _mm_sub_pd,
+        _mm_unpackhi_pd, _mm_unpacklo_pd, _mm_xor_pd,
     };
 
     /// Two lanes (lo, hi).
@@ -41,11 +41,6 @@ mod imp {
         #[inline(always)]
         pub fn abs(self) -> P {
             P(unsafe { _mm_andnot_pd(_mm_set1_pd(-0.0), self.0) })
-        }
-        /// √x in each lane (correctly rounded, as `f64::sqrt`).
-        #[inline(always)]
-        pub fn sqrt(self) -> P {
-            P(unsafe { _mm_sqrt_pd(self.0) })
         }
         /// (lo, hi).
         #[inline(always)]
@@ -124,13 +119,6 @@ mod imp {
             P(unsafe { _mm_mul_pd(self.0, b.0) })
         }
     }
-    impl std::ops::Div for P {
-        type Output = P;
-        #[inline(always)]
-        fn div(self, b: P) -> P {
-            P(unsafe { _mm_div_pd(self.0, b.0) })
-        }
-    }
 }
 
 #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
@@ -161,11 +149,6 @@ mod imp {
         #[inline(always)]
         pub fn abs(self) -> P {
             P([self.0[0].abs(), self.0[1].abs()])
-        }
-        /// √x in each lane (correctly rounded, as `f64::sqrt`).
-        #[inline(always)]
-        pub fn sqrt(self) -> P {
-            P([self.0[0].sqrt(), self.0[1].sqrt()])
         }
         /// (lo, hi).
         #[inline(always)]
@@ -242,13 +225,6 @@ mod imp {
         #[inline(always)]
         fn mul(self, b: P) -> P {
             P([self.0[0] * b.0[0], self.0[1] * b.0[1]])
-        }
-    }
-    impl std::ops::Div for P {
-        type Output = P;
-        #[inline(always)]
-        fn div(self, b: P) -> P {
-            P([self.0[0] / b.0[0], self.0[1] / b.0[1]])
         }
     }
 }
