@@ -44,7 +44,7 @@
 //!
 //! The step is in layers: [`pass`] is the one element pass (chord angle → rotation →
 //! gather → local product → scatter) with the element operators it applies, [`pairs`] the
-//! element vectors and matrices in pair layout of the diagnostics' pass
+//! element vectors and matrices of two elements at a time of the diagnostics' pass
 //! ([`Stepper::balance`]), and [`actuation`] the control law, sensors, actuator model and
 //! estimator. The corrector's
 //! convergence test is [`crate::numerics::corrector::ConvergenceTest`].
@@ -72,7 +72,7 @@ use crate::numerics::lanes::P;
 use crate::numerics::newmark::{Integrator, NewmarkCoeffs};
 use crate::spec::{FlowSpeed, Simulation};
 use actuation::Actuation;
-use pairs::Local;
+use pairs::Duo;
 use pass::{perp, perp_t, rotation_scale, scale_rotations, ElementPass, ElementSets};
 
 /// The step-accuracy Newton's predictor D_p is used only where the first pass from it, to
@@ -201,6 +201,19 @@ enum Moments<'a> {
     Prescribed(&'a [f64]),
     /// Those of the explicit law's actuator model ([`actuation::Explicit::moments`]).
     Commanded,
+}
+
+/// The sums of the diagnostics' element pass that [`EnergyParts`] does not keep.
+#[derive(Default)]
+struct Sums {
+    /// Σ d_defᵀ k_p d_def.
+    e_s: f64,
+    /// Σ |ε_j|, Σ (1 − cos θ_j).
+    stretch: f64,
+    shortening: f64,
+    /// Σ ΔD_jᵀ(f_jⁿ + f_jⁿ⁺¹), Σ Δθ_j (g_jⁿ + g_jⁿ⁺¹).
+    work: f64,
+    mass_work: f64,
 }
 
 /// The state (D, Ḋ, D̈, t) of a pipe at one flow speed and its stepping workspace.
@@ -397,20 +410,43 @@ impl Stepper {
         let c = &self.scheme.coeffs.a;
         let (wm, wl) = (self.scheme.wm, self.scheme.wl);
         let st = &self.state;
-        // the free DOFs start at node 1: DOF 3k + a is component a of node k + 1
-        for ((((hx, hy), d), v), a) in self
-            .work
-            .hx
-            .chunks_exact_mut(3)
-            .zip(self.work.hy.chunks_exact_mut(3))
-            .zip(st.d.chunks_exact(3))
-            .zip(st.v.chunks_exact(3))
-            .zip(st.a.chunks_exact(3))
+        // the free DOFs start at node 1: DOF 3k + a is component a of node k + 1; two
+        // nodes at a time in pairs of DOFs (`lanes`: each DOF's operations as the scalar
+        // ones), whose components are (0, 1), (2, 0), (1, 2)
+        let k: [P; 6] = std::array::from_fn(|i| P::splat(c[i]));
+        let (pwm, pwl) = (P::splat(wm), P::splat(wl));
+        let wr = [
+            P::new(wl * rg[0], wl * rg[1]),
+            P::new(wl * rg[2], wl * rg[0]),
+            P::new(wl * rg[1], wl * rg[2]),
+        ];
+        let n6 = st.d.len() / 6 * 6;
+        let (hx, hy) = (&mut self.work.hx, &mut self.work.hy);
+        let (hxt, hyt) = (hx.split_at_mut(n6), hy.split_at_mut(n6));
+        for ((((hx, hy), d), v), a) in hxt
+            .0
+            .chunks_exact_mut(6)
+            .zip(hyt.0.chunks_exact_mut(6))
+            .zip(st.d.chunks_exact(6))
+            .zip(st.v.chunks_exact(6))
+            .zip(st.a.chunks_exact(6))
         {
-            for i in 0..3 {
-                hx[i] = wm * (c[0] * d[i] + c[2] * v[i] + c[3] * a[i]) - wl * rg[i];
-                hy[i] = wl * (c[1] * d[i] + c[4] * v[i] + c[5] * a[i]);
+            for (q, r) in wr.iter().enumerate() {
+                let i = 2 * q;
+                let two = |x: &[f64]| P::get(x[i..i + 2].try_into().unwrap());
+                let (d, v, a) = (two(d), two(v), two(a));
+                let x = pwm * (k[0] * d + k[2] * v + k[3] * a) - *r;
+                let y = pwl * (k[1] * d + k[4] * v + k[5] * a);
+                x.put((&mut hx[i..i + 2]).try_into().unwrap());
+                y.put((&mut hy[i..i + 2]).try_into().unwrap());
             }
+        }
+        // an odd last node
+        for (i, (hx, hy)) in hxt.1.iter_mut().zip(hyt.1.iter_mut()).enumerate() {
+            let g = n6 + i;
+            let (d, v, a) = (st.d[g], st.v[g], st.a[g]);
+            *hx = wm * (c[0] * d + c[2] * v + c[3] * a) - wl * rg[i];
+            *hy = wl * (c[1] * d + c[4] * v + c[5] * a);
         }
     }
 
@@ -887,18 +923,32 @@ impl Stepper {
         // (7), (8)
         let c = self.scheme.coeffs.a;
         let st = &mut self.state;
-        let mut probe = 0.0;
-        for (((d, v), a), dn) in
-            st.d.iter_mut()
-                .zip(st.v.iter_mut())
-                .zip(st.a.iter_mut())
-                .zip(&self.work.d_new)
-        {
+        // two DOFs at a time (`lanes`: each DOF's operations as the scalar ones)
+        let k: [P; 8] = std::array::from_fn(|i| P::splat(c[i]));
+        let (n, z) = (st.d.len(), P::zero());
+        let n2 = n / 2 * 2;
+        let mut lanes = z;
+        for i in (0..n2).step_by(2) {
+            let dn = P::get(self.work.d_new[i..i + 2].try_into().unwrap());
+            let d: &mut [f64; 2] = (&mut st.d[i..i + 2]).try_into().unwrap();
+            let v: &mut [f64; 2] = (&mut st.v[i..i + 2]).try_into().unwrap();
+            let a: &mut [f64; 2] = (&mut st.a[i..i + 2]).try_into().unwrap();
+            let (pd, pv, pa) = (P::get(d), P::get(v), P::get(a));
+            let an = k[0] * (dn - pd) - k[2] * pv - k[3] * pa;
+            let vn = pv + (k[6] * pa + k[7] * an);
+            vn.put(v);
+            an.put(a);
+            dn.put(d);
+            // 0 · x is ±0 for a finite x and NaN otherwise
+            lanes = lanes + (vn * z + an * z);
+        }
+        let mut probe = lanes.lo() + lanes.hi();
+        for i in n2..n {
+            let (d, v, a, dn) = (&mut st.d[i], &mut st.v[i], &mut st.a[i], self.work.d_new[i]);
             let an = c[0] * (dn - *d) - c[2] * *v - c[3] * *a;
             *v += c[6] * *a + c[7] * an;
             *a = an;
-            *d = *dn;
-            // 0 · x is ±0 for a finite x and NaN otherwise
+            *d = dn;
             probe += *v * 0.0 + an * 0.0;
         }
         self.model.chord_angles(&st.d, &mut st.angles);
@@ -1156,8 +1206,8 @@ impl Stepper {
     /// stretch is not a parasitic axial motion); the bending energy keeps the rest, so
     /// that axial + bending is the strain energy.
     ///
-    /// Where the element matrices are split and the base does not move, the pass runs in
-    /// pair layout ([`pairs`]: two lanes at a time, the same numbers to the bit).
+    /// Where the element matrices are split (and the flow is steady) the pass runs two
+    /// elements at a time ([`pairs`]: lane = element j, j + 1, the same numbers to the bit).
     pub fn balance(&self, base_acc: f64, level: &mut Level) -> (EnergyParts, f64) {
         #[cfg(target_arch = "x86_64")]
         if self.wide {
@@ -1181,11 +1231,26 @@ impl Stepper {
         let inv_l = 1.0 / l;
         let sec = &model.section;
         let ne = model.n_elements();
-        let started = level.force.len() == ne;
+        // (an unsteady flow's sets lose their pair forms at the first refresh: its passes
+        // are all scalar, so that a run never changes the layout of its level)
+        let fast = self.flow.is_none() && self.sets.duo(0).is_some();
+        let started = if fast {
+            level.pairs.len() == ne.div_ceil(2)
+        } else {
+            level.force.len() == ne
+        };
         if !started {
-            level.force.resize(ne, [0.0; 6]);
-            level.mass_rate.resize(ne, 0.0);
-            level.theta.resize(ne, 0.0);
+            if fast {
+                level.pairs.resize(ne.div_ceil(2), Default::default());
+                // one entry per element and the idle lane's
+                level.force.resize(2 * ne.div_ceil(2), [0.0; 6]);
+                level.pad.clear();
+                level.pad.resize(2 * (st.d.len() + 6), 0.0);
+            } else {
+                level.force.resize(ne, [0.0; 6]);
+                level.mass_rate.resize(ne, 0.0);
+                level.theta.resize(ne, 0.0);
+            }
             level.d.clear();
             level.d.extend_from_slice(&st.d);
         }
@@ -1200,125 +1265,91 @@ impl Stepper {
         let rg = model.rigid_load(base_acc);
         let moving_base = rg.iter().any(|&x| x != 0.0);
         let mut out = EnergyParts::default();
-        let (mut e_s, mut stretch, mut shortening) = (0.0, 0.0, 0.0);
-        let (mut work, mut mass_work) = (0.0, 0.0);
-        let dot = |a: &Vec6, b: &Vec6| {
-            (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
-        };
-        let d_prev = &level.d;
-        let (force, mass_rate, theta) = (
-            &mut level.force[..ne],
-            &mut level.mass_rate[..ne],
-            &mut level.theta[..ne],
-        );
-        let fast = !moving_base && self.sets.pairs(0).is_some();
-        for fr in ElementPass::new(model, &st.angles)
-            .frames()
-            .filter(|_| fast)
-        {
-            // the pass below in pair layout (`pairs`): the same operations, lane by lane
-            let (cs, sn) = (fr.angle.cos, fr.angle.sin);
-            let j = fr.j;
-            let ops = self.sets.pairs(fr.kind).unwrap();
-            let (pc, ps, pn) = (P::splat(cs), P::splat(sn), P::splat(-sn));
-            let (dg, vg) = (Local::dofs(&st.d, j), Local::dofs(&st.v, j));
-            let (dl, vl) = (dg.to_local(pc, ps, pn), vg.to_local(pc, ps, pn));
-            let th = fr.angle.theta;
-            let rigid = Local {
-                a: P::new(0.0, l * (1.0 - cs)),
-                w: P::new(0.0, l * sn),
-                t: P::splat(th),
-            };
-            let dd = dl - rigid;
-            let (kd, cv, mv, kpd) = (
-                ops.k.mul(&dl),
-                ops.c.mul(&vl),
-                ops.m.mul(&vl),
-                ops.kp.mul(&dd),
+        let mut sums = Sums::default();
+        if fast {
+            self.balance_pairs(
+                level,
+                started,
+                nodal,
+                static_strain,
+                &rg,
+                moving_base,
+                &mut out,
+                &mut sums,
             );
-            let fict = Local::from_vec6(&model.fictitious_load_local(j, fr.angle));
-            let mut fg = ((fict - kd) - cv).to_global(pc, ps);
-            if let (Some(nf), true) = (nodal, j == ne - 1) {
-                // −0 leaves every number as it is
-                fg.a = fg.a + P::new(-0.0, nf[0]);
-                fg.w = fg.w + P::new(-0.0, nf[1]);
-            }
-            e_s += dd.dot(kpd);
-            out.kinetic += vl.dot(mv);
-            let g = vl.perp().dot(mv);
-            if started {
-                let (dp, fp) = (Local::dofs(d_prev, j), Local::from_vec6(&force[j]));
-                work += (dg - dp).dot(fp + fg);
-                mass_work += (th - theta[j]) * (mass_rate[j] + g);
-            }
-            force[j] = fg.to_vec6();
-            mass_rate[j] = g;
-            theta[j] = th;
-            let eps = (dd.a.hi() - dd.a.lo()) * inv_l;
-            let eps_el = match static_strain {
-                None => eps,
-                Some((eg0, eg1)) => eps - (eg0 - j as f64 * eg1),
+        } else {
+            let dot = |a: &Vec6, b: &Vec6| {
+                (a[0] * b[0] + a[1] * b[1])
+                    + (a[2] * b[2] + a[3] * b[3])
+                    + (a[4] * b[4] + a[5] * b[5])
             };
-            out.max_strain = out.max_strain.max(eps.abs());
-            stretch += eps_el.abs();
-            shortening += 1.0 - cs;
-            out.axial += eps_el * eps_el;
-        }
-        for fr in ElementPass::new(model, &st.angles)
-            .frames()
-            .filter(|_| !fast)
-        {
-            let (cs, sn) = (fr.angle.cos, fr.angle.sin);
-            let j = fr.j;
-            let (dg, vg) = (fr.dofs(&st.d), fr.dofs(&st.v));
-            let (dl, vl) = (fr.local(&dg), fr.local(&vg));
-            let rigid = rigid_rotation(l, fr.angle.theta, cs, sn);
-            // the deformational part d_def = T D − d_rigid (see `Model::deformation`)
-            let dd: Vec6 = std::array::from_fn(|i| dl[i] - rigid[i]);
-            let ops = self.sets.ops(model, fr.kind);
-            let (kd, cv, mv, kpd) = ops.balance(&dl, &vl, &dd);
-            let fict = model.fictitious_load_local(j, fr.angle);
-            let mut f: Vec6 = std::array::from_fn(|i| fict[i] - kd[i] - cv[i]);
-            if moving_base {
-                let mr = ops.m(&fr.local(&rg));
-                for i in 0..6 {
-                    f[i] -= mr[i];
+            let d_prev = &level.d;
+            let (force, mass_rate, theta) = (
+                &mut level.force[..ne],
+                &mut level.mass_rate[..ne],
+                &mut level.theta[..ne],
+            );
+            for fr in ElementPass::new(model, &st.angles).frames() {
+                let (cs, sn) = (fr.angle.cos, fr.angle.sin);
+                let j = fr.j;
+                let (dg, vg) = (fr.dofs(&st.d), fr.dofs(&st.v));
+                let (dl, vl) = (fr.local(&dg), fr.local(&vg));
+                let rigid = rigid_rotation(l, fr.angle.theta, cs, sn);
+                // the deformational part d_def = T D − d_rigid (see `Model::deformation`)
+                let dd: Vec6 = std::array::from_fn(|i| dl[i] - rigid[i]);
+                let ops = self.sets.ops(model, fr.kind);
+                let (kd, cv, mv, kpd) = ops.balance(&dl, &vl, &dd);
+                let fict = model.fictitious_load_local(j, fr.angle);
+                let mut f: Vec6 = std::array::from_fn(|i| fict[i] - kd[i] - cv[i]);
+                if moving_base {
+                    let mr = ops.m(&fr.local(&rg));
+                    for i in 0..6 {
+                        f[i] -= mr[i];
+                    }
                 }
+                let mut fg = fr.global(&f);
+                if let (Some(nf), true) = (nodal, j == ne - 1) {
+                    fg[3] += nf[0];
+                    fg[4] += nf[1];
+                }
+                sums.e_s += dot(&dd, &kpd);
+                out.kinetic += dot(&vl, &mv);
+                let g = dot(&perp(&vl), &mv);
+                if started {
+                    let dp = fr.dofs(d_prev);
+                    let fp = &force[j];
+                    let ddg: Vec6 = std::array::from_fn(|i| dg[i] - dp[i]);
+                    let fs: Vec6 = std::array::from_fn(|i| fp[i] + fg[i]);
+                    sums.work += dot(&ddg, &fs);
+                    sums.mass_work += (fr.angle.theta - theta[j]) * (mass_rate[j] + g);
+                }
+                force[j] = fg;
+                mass_rate[j] = g;
+                theta[j] = fr.angle.theta;
+                let eps = (dd[3] - dd[0]) * inv_l;
+                let eps_el = match static_strain {
+                    None => eps,
+                    Some((eg0, eg1)) => eps - (eg0 - j as f64 * eg1),
+                };
+                out.max_strain = out.max_strain.max(eps.abs());
+                sums.stretch += eps_el.abs();
+                // An inextensible pipe keeps each chord's length l, so its projection on the
+                // undeformed axis shortens by Σ l(1 − cos θ_j): the kinematic scale that the
+                // stretch of a nearly inextensible pipe must stay far below.
+                sums.shortening += 1.0 - cs;
+                out.axial += eps_el * eps_el;
             }
-            let mut fg = fr.global(&f);
-            if let (Some(nf), true) = (nodal, j == ne - 1) {
-                fg[3] += nf[0];
-                fg[4] += nf[1];
-            }
-            e_s += dot(&dd, &kpd);
-            out.kinetic += dot(&vl, &mv);
-            let g = dot(&perp(&vl), &mv);
-            if started {
-                let dp = fr.dofs(d_prev);
-                let fp = &force[j];
-                let ddg: Vec6 = std::array::from_fn(|i| dg[i] - dp[i]);
-                let fs: Vec6 = std::array::from_fn(|i| fp[i] + fg[i]);
-                work += dot(&ddg, &fs);
-                mass_work += (fr.angle.theta - theta[j]) * (mass_rate[j] + g);
-            }
-            force[j] = fg;
-            mass_rate[j] = g;
-            theta[j] = fr.angle.theta;
-            let eps = (dd[3] - dd[0]) * inv_l;
-            let eps_el = match static_strain {
-                None => eps,
-                Some((eg0, eg1)) => eps - (eg0 - j as f64 * eg1),
-            };
-            out.max_strain = out.max_strain.max(eps.abs());
-            stretch += eps_el.abs();
-            // An inextensible pipe keeps each chord's length l, so its projection on the
-            // undeformed axis shortens by Σ l(1 − cos θ_j): the kinematic scale that the
-            // stretch of a nearly inextensible pipe must stay far below.
-            shortening += 1.0 - cs;
-            out.axial += eps_el * eps_el;
         }
+        let Sums {
+            e_s,
+            stretch,
+            shortening,
+            mut work,
+            mass_work,
+        } = sums;
         // the control moments' work on the nodal rotations
         if let Some(act) = &self.actuation {
+            let d_prev = &level.d;
             let nf = level.nodal.len();
             level.nodal.resize(st.force.len(), 0.0);
             for (i, f) in st.force.iter().enumerate() {
@@ -1329,7 +1360,9 @@ impl Stepper {
                 level.nodal[i] = *f;
             }
         }
-        level.d.copy_from_slice(&st.d);
+        if !fast || self.actuation.is_some() {
+            level.d.copy_from_slice(&st.d);
+        }
         let n = ne as f64;
         out.mean_stretch = stretch / n;
         out.mean_shortening = shortening / n;
@@ -1337,6 +1370,150 @@ impl Stepper {
         out.kinetic *= 0.5;
         out.bending = 0.5 * e_s - out.axial;
         (out, 0.5 * (work + mass_work))
+    }
+
+    /// The element pass of [`Stepper::balance_body`] two elements at a time
+    /// ([`pairs`]: the same operations lane by lane, the sums in element order).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn balance_pairs(
+        &self,
+        level: &mut Level,
+        started: bool,
+        nodal: Option<[f64; 2]>,
+        static_strain: Option<(f64, f64)>,
+        rg: &Vec6,
+        moving_base: bool,
+        out: &mut EnergyParts,
+        sums: &mut Sums,
+    ) {
+        let model = &self.model;
+        let st = &self.state;
+        let sec = &model.section;
+        let (l, ea, ei) = (model.l, sec.ea, sec.ei);
+        let ne = model.n_elements();
+        let n = st.d.len();
+        // D and Ḋ padded: the root's zeros, nodes 1 … n, the idle lane's zeros
+        let (pd, pv) = level.pad.split_at_mut(n + 6);
+        pd[3..n + 3].copy_from_slice(&st.d);
+        pv[3..n + 3].copy_from_slice(&st.v);
+        let (pd, pv) = (&*pd, &*pv);
+        // the constants of the fictitious load (A7) as `element::fictitious_load` forms them
+        let (k12, k6) = (P::splat(12.0 * ei / (l * l)), P::splat(6.0 * ei / l));
+        let (pl, pea, one) = (P::splat(l), P::splat(ea), P::splat(1.0));
+        let inv_l = P::splat(1.0 / l);
+        let rgd = Duo::splat(rg);
+        // the end load on lane `ne − 1 mod 2` of the last pair, −0 on the other (exact)
+        let end = nodal.map(|nf| {
+            let on = |x: f64| {
+                if ne % 2 == 1 {
+                    P::new(x, -0.0)
+                } else {
+                    P::new(-0.0, x)
+                }
+            };
+            (on(nf[0]), on(nf[1]))
+        });
+        let idle = Angle {
+            theta: 0.0,
+            cos: 1.0,
+            sin: 0.0,
+        };
+        let angles = &st.angles;
+        let np = ne.div_ceil(2);
+        let force = &mut level.force[..2 * np];
+        for (p, lv) in level.pairs[..np].iter_mut().enumerate() {
+            let j = 2 * p;
+            let both = j + 1 < ne;
+            let (a0, a1) = (angles[j], if both { angles[j + 1] } else { idle });
+            let th = P::new(a0.theta, a1.theta);
+            let (c, s) = (P::new(a0.cos, a1.cos), P::new(a0.sin, a1.sin));
+            let ns = s.negated();
+            let ops = self.sets.duo(p).unwrap();
+            let (dg, vg) = (Duo::gather(pd, j), Duo::gather(pv, j));
+            let (dl, vl) = (dg.to_local(c, s, ns), vg.to_local(c, s, ns));
+            let z = P::zero();
+            let rigid = Duo([z, z, th, pl * (one - c), pl * s, th]);
+            // the deformational part d_def = T D − d_rigid (see `Model::deformation`)
+            let dd = dl - rigid;
+            let es = dd.dot(ops.kp.mul(&dd));
+            // the fictitious load (A7), `element::fictitious_load` lane by lane
+            let (ax, sm) = (pea * (one - c), th - s);
+            let (b, cc) = (k12 * sm, k6 * sm);
+            let mut fict = Duo([ax.negated(), b, cc, ax, b.negated(), cc]);
+            if let Some(kf) = &ops.kf {
+                fict = fict + kf.mul_rows(&rigid);
+            }
+            let mut f = (fict - ops.k.mul(&dl)) - ops.c.mul(&vl);
+            if moving_base {
+                f = f - ops.m.mul(&rgd.to_local(c, s, ns));
+            }
+            let mut fg = f.to_global(c, s);
+            if let (Some((e0, e1)), true) = (end, p == np - 1) {
+                fg.0[3] = fg.0[3] + e0;
+                fg.0[4] = fg.0[4] + e1;
+            }
+            let mv = ops.m.mul(&vl);
+            let kin = vl.dot(mv);
+            let g = vl.perp().dot(mv);
+            let (w, mw) = if started {
+                let (f0, f1) = (&force[j], &force[j + 1]);
+                let fp = Duo(std::array::from_fn(|i| P::new(f0[i], f1[i])));
+                ((dg - Duo(lv.d)).dot(fp + fg), (th - lv.theta) * (lv.g + g))
+            } else {
+                (z, z)
+            };
+            *lv = crate::diagnostics::PairLevel {
+                d: dg.0,
+                theta: th,
+                g,
+            };
+            (force[j], force[j + 1]) = (fg.lane(false), fg.lane(true));
+            let eps = (dd.0[3] - dd.0[0]) * inv_l;
+            let eps_el = match static_strain {
+                None => eps,
+                Some((eg0, eg1)) => {
+                    eps - (P::splat(eg0) - P::new(j as f64, (j + 1) as f64) * P::splat(eg1))
+                }
+            };
+            let (ea_abs, short, ax2) = (eps_el.abs(), one - c, eps_el * eps_el);
+            let eps_abs = eps.abs();
+            // the sums in element order: lane lo, then lane hi where it is an element
+            let mut add = |x: f64, y: f64, z: f64, u: f64, v: f64, e: f64, a: f64, b: f64| {
+                sums.e_s += x;
+                out.kinetic += y;
+                if started {
+                    sums.work += z;
+                    sums.mass_work += u;
+                }
+                out.max_strain = out.max_strain.max(v);
+                sums.stretch += e;
+                sums.shortening += a;
+                out.axial += b;
+            };
+            add(
+                es.lo(),
+                kin.lo(),
+                w.lo(),
+                mw.lo(),
+                eps_abs.lo(),
+                ea_abs.lo(),
+                short.lo(),
+                ax2.lo(),
+            );
+            if both {
+                add(
+                    es.hi(),
+                    kin.hi(),
+                    w.hi(),
+                    mw.hi(),
+                    eps_abs.hi(),
+                    ea_abs.hi(),
+                    short.hi(),
+                    ax2.hi(),
+                );
+            }
+        }
     }
 
     /// Total energy ½ ḊᵀMḊ + Σ ½ d_defᵀ k_p d_def \[J\].
