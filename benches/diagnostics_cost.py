@@ -5,6 +5,7 @@ baseline path (``PIPEFLOW_CPU=baseline``) as the difference of two run lengths, 
 start, the static shape and Python's fixed costs cancel:
 
     python benches/diagnostics_cost.py                 # runs valgrind twice (900 and 2700 steps)
+    python benches/diagnostics_cost.py --cpu native    # the same on the path this CPU selects
     python benches/diagnostics_cost.py --steps 900     # one call, nothing printed (what valgrind runs)
 
 Per step = (I(2700) − I(900)) / 1800. The wheel has no symbols: the diagnostics' share is
@@ -37,10 +38,14 @@ def call(n_steps: int) -> None:
                 scheme="paper", record=("tip",))
 
 
-def count(n_steps: int) -> int:
+def count(n_steps: int, cpu: str = "baseline") -> int:
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "cg.out")
-        env = dict(os.environ, PIPEFLOW_CPU="baseline", OPENBLAS_NUM_THREADS="1")
+        env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+        if cpu == "baseline":
+            env["PIPEFLOW_CPU"] = "baseline"
+        else:  # the path this CPU selects (AVX2 + FMA where it has them)
+            env.pop("PIPEFLOW_CPU", None)
         run = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable,
                               __file__, "--steps", str(n_steps)], env=env, check=True, capture_output=True, text=True)
     return int(re.search(r"Collected : (\d+)", run.stderr).group(1))
@@ -49,14 +54,16 @@ def count(n_steps: int) -> int:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, help="make one call of this many steps and print nothing")
+    ap.add_argument("--cpu", choices=("baseline", "native"), default="baseline",
+                    help="the portable SSE2 path (the goal's measure, default) or the one this CPU selects")
     args = ap.parse_args()
     if args.steps is not None:
         if args.steps < 1:
             ap.error(f"--steps = {args.steps} is invalid: expected an integer >= 1")
         call(args.steps)
         return
-    t1, t2 = count(STEPS[0]), count(STEPS[1])
-    print(f"simulate() path: {(t2 - t1) / (STEPS[1] - STEPS[0]):.0f} instructions per step")
+    t1, t2 = count(STEPS[0], args.cpu), count(STEPS[1], args.cpu)
+    print(f"simulate() path ({args.cpu}): {(t2 - t1) / (STEPS[1] - STEPS[0]):.0f} instructions per step")
 
 
 if __name__ == "__main__":
