@@ -27,22 +27,34 @@ pub fn rotation(c: f64, s: f64) -> Mat6 {
     t
 }
 
-/// Global → local: `T x`.
-#[inline]
-pub fn to_local(c: f64, s: f64, x: &Vec6) -> Vec6 {
+/// The arithmetic the rotations need: `f64`, and the two-lane [`P`] of the pair passes, so
+/// that one definition serves both (each lane with the scalar operations, in order).
+pub trait Lane:
+    Copy + std::ops::Add<Output = Self> + std::ops::Sub<Output = Self> + std::ops::Mul<Output = Self>
+{
+}
+impl<
+        T: Copy + std::ops::Add<Output = T> + std::ops::Sub<Output = T> + std::ops::Mul<Output = T>,
+    > Lane for T
+{
+}
+
+/// Global → local, `T x`, with `ns` = −sin θ given (a lane type need not negate).
+#[inline(always)]
+pub fn to_local_lanes<T: Lane>(c: T, s: T, ns: T, x: &[T; 6]) -> [T; 6] {
     [
         c * x[0] + s * x[1],
-        -s * x[0] + c * x[1],
+        ns * x[0] + c * x[1],
         x[2],
         c * x[3] + s * x[4],
-        -s * x[3] + c * x[4],
+        ns * x[3] + c * x[4],
         x[5],
     ]
 }
 
-/// Local → global: `Tᵀ y`.
-#[inline]
-pub fn to_global(c: f64, s: f64, y: &Vec6) -> Vec6 {
+/// Local → global, `Tᵀ y`.
+#[inline(always)]
+pub fn to_global_lanes<T: Lane>(c: T, s: T, y: &[T; 6]) -> [T; 6] {
     [
         c * y[0] - s * y[1],
         s * y[0] + c * y[1],
@@ -51,6 +63,18 @@ pub fn to_global(c: f64, s: f64, y: &Vec6) -> Vec6 {
         s * y[3] + c * y[4],
         y[5],
     ]
+}
+
+/// Global → local: `T x`.
+#[inline]
+pub fn to_local(c: f64, s: f64, x: &Vec6) -> Vec6 {
+    to_local_lanes(c, s, -s, x)
+}
+
+/// Local → global: `Tᵀ y`.
+#[inline]
+pub fn to_global(c: f64, s: f64, y: &Vec6) -> Vec6 {
+    to_global_lanes(c, s, y)
 }
 
 /// The congruence `Tᵀ a T` (2a), using the block structure of T.

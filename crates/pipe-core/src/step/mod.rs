@@ -568,14 +568,9 @@ impl Stepper {
             |fr, band| {
                 let ops = sets.ops(model, fr.kind);
                 let de = fr.dofs(d_new);
-                // (the history of the step's first pass: d, v, a and a_g do not change)
-                let (x, y) = fr.dofs_rooted2(hx, root, hy, [0.0; 3]);
-                let (yd, yx, yy) = (fr.local(&de), fr.local(&x), fr.local(&y));
                 // q = k̂ y_d − R̂_j, and ∂q/∂θ: T' x = perp(T x) and the fictitious load's
                 // derivative
-                let (kd, mx, cy) = ops.khat_m_c(&yd, &yx, &yy);
-                let load = step_load(&mx, &cy, &model.fictitious_load_local(fr.j, fr.angle), wl);
-                let q: Vec6 = std::array::from_fn(|i| kd[i] - load[i]);
+                let (q, [yd, yx, yy]) = element_residual(model, &ops, fr, &de, (hx, hy), root, wl);
                 let (kd1, mx1, cy1) = ops.khat_m_c(&perp(&yd), &perp(&yx), &perp(&yy));
                 let df = model.fictitious_load_local_dtheta(fr.j, fr.angle);
                 let dload = step_load(&mx1, &cy1, &df, wl);
@@ -602,6 +597,7 @@ impl Stepper {
                 q
             },
         );
+        factored(done, step, time, "singular step tangent")?;
         for (r, h) in res.iter_mut().zip(hist) {
             *r -= h;
         }
@@ -609,7 +605,6 @@ impl Stepper {
             res[tip] -= wl * f[0];
             res[tip + 1] -= wl * f[1];
         }
-        factored(done, step, time, "singular step tangent")?;
         self.lu.solve(res);
         for (r, dn) in res.iter_mut().zip(d_new) {
             *r = dn - *r;
@@ -639,12 +634,7 @@ impl Stepper {
             #[inline(always)]
             |fr| {
                 let ops = sets.ops(model, fr.kind);
-                let de = fr.dofs(d_new);
-                let (x, y) = fr.dofs_rooted2(hx, root, hy, [0.0; 3]);
-                let (yd, yx, yy) = (fr.local(&de), fr.local(&x), fr.local(&y));
-                let (kd, mx, cy) = ops.khat_m_c(&yd, &yx, &yy);
-                let load = step_load(&mx, &cy, &model.fictitious_load_local(fr.j, fr.angle), wl);
-                std::array::from_fn(|i| kd[i] - load[i])
+                element_residual(model, &ops, fr, &fr.dofs(d_new), (hx, hy), root, wl).0
             },
         );
         for (r, h) in res.iter_mut().zip(hist) {
@@ -1552,6 +1542,27 @@ fn add_end_load(model: &Model, d: &[f64], w: f64, out: &mut [f64]) {
 #[inline(always)]
 fn step_load(mx: &Vec6, cy: &Vec6, f: &Vec6, wl: f64) -> Vec6 {
     std::array::from_fn(|i| mx[i] + cy[i] + wl * f[i])
+}
+
+/// Element j's part of the step residual r(D) = K̂ D − R̂ at the iterate's DOFs `de`
+/// (global components), q = k̂ y_d − (m y_x + c y_y + w_l f_l(θ_j)), with the local vectors
+/// (y_d, y_x, y_y) it used: y_x, y_y the history terms `hist` = (x, y) of the step's first
+/// pass (d, v, a and a_g do not change over its passes), x rooted at `root`.
+#[inline(always)]
+fn element_residual(
+    model: &Model,
+    ops: &pass::Ops<'_>,
+    fr: &pass::Frame,
+    de: &Vec6,
+    hist: (&[f64], &[f64]),
+    root: [f64; 3],
+    wl: f64,
+) -> (Vec6, [Vec6; 3]) {
+    let (x, y) = fr.dofs_rooted2(hist.0, root, hist.1, [0.0; 3]);
+    let (yd, yx, yy) = (fr.local(de), fr.local(&x), fr.local(&y));
+    let (kd, mx, cy) = ops.khat_m_c(&yd, &yx, &yy);
+    let load = step_load(&mx, &cy, &model.fictitious_load_local(fr.j, fr.angle), wl);
+    (std::array::from_fn(|i| kd[i] - load[i]), [yd, yx, yy])
 }
 
 /// A state that is not finite, or a displacement beyond [`DIVERGENCE_LIMIT`] lengths

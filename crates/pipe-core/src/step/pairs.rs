@@ -69,28 +69,12 @@ impl Duo {
     /// elements ([`crate::model::transform::to_local`]).
     #[inline(always)]
     pub fn to_local(self, c: P, s: P, ns: P) -> Duo {
-        let x = &self.0;
-        Duo([
-            c * x[0] + s * x[1],
-            ns * x[0] + c * x[1],
-            x[2],
-            c * x[3] + s * x[4],
-            ns * x[3] + c * x[4],
-            x[5],
-        ])
+        Duo(crate::model::transform::to_local_lanes(c, s, ns, &self.0))
     }
     /// Tᵀ y for local element vectors y ([`crate::model::transform::to_global`]).
     #[inline(always)]
     pub fn to_global(self, c: P, s: P) -> Duo {
-        let y = &self.0;
-        Duo([
-            c * y[0] - s * y[1],
-            s * y[0] + c * y[1],
-            y[2],
-            c * y[3] - s * y[4],
-            s * y[3] + c * y[4],
-            y[5],
-        ])
+        Duo(crate::model::transform::to_global_lanes(c, s, &self.0))
     }
     /// perp(y) = (y1, −y0, 0, y4, −y3, 0) ([`super::pass::perp`]).
     #[inline(always)]
