@@ -82,8 +82,8 @@ def _reference(pipe, v, duration, kw, r):
     kw = dict(kw)
     dt = r.inputs.dt
     if kw.pop("base", None):
-        kw["base_acceleration"] = np.repeat(r.inputs.base_acceleration[:-1], 4)
-        kw["base_acceleration"] = np.append(kw["base_acceleration"], r.inputs.base_acceleration[-1])
+        ag = r.inputs.base_acceleration
+        kw["base_acceleration"] = np.append(np.repeat(ag[:-1], 4), ag[-1])
     if kw.get("corrector") == "fixed_point":
         kw["iterations"] = 50
     kw["dt"] = dt / 4

@@ -153,6 +153,12 @@ def _scatter(r: np.ndarray) -> float:
     return 0.0 if math.isinf(out) else out
 
 
+def _quarter_peaks(w: np.ndarray) -> tuple[float, float]:
+    """max |w| over the first and over the last quarter of a window's samples."""
+    q = max(1, w.size // 4)
+    return float(np.abs(w[:q]).max()), float(np.abs(w[-q:]).max())
+
+
 def limit_cycle(result: Any, *, window: float | None = None) -> LimitCycle:
     """The limit cycle at the end of `result`: its last `window` seconds.
 
@@ -194,7 +200,7 @@ def limit_cycle(result: Any, *, window: float | None = None) -> LimitCycle:
                           f"record's {peak:.3g} m: the response has decayed to round-off")
     tz = upward_crossings(ts, ws)
     if len(tz) < 2:
-        first, last = np.abs(ws[: max(1, ws.size // 4)]).max(), np.abs(ws[-max(1, ws.size // 4):]).max()
+        first, last = _quarter_peaks(ws)
         if last < first:
             return LimitCycle(amp, math.nan, window, "decaying", math.nan,
                               f"no oscillation in the last {window:g} s (fewer than two upward crossings of the "
@@ -228,8 +234,7 @@ def limit_cycle(result: Any, *, window: float | None = None) -> LimitCycle:
     else:
         # fewer than two cycle peaks: no fit, so the window's first and last quarters judge
         # whether the motion holds (a decay must not read as a cycle)
-        q = max(1, ws.size // 4)
-        first, last = np.abs(ws[:q]).max(), np.abs(ws[-q:]).max()
+        first, last = _quarter_peaks(ws)
         if abs(last / first - 1.0) > STEADY:
             state = "decaying" if last < first else "growing"
             reason = (f"fewer than two cycle peaks in the {window:g} s window, and |tip w| goes from {first:.3g} m in "

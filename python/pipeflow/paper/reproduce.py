@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from collections.abc import Collection, Sequence
+from collections.abc import Callable, Collection, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -150,28 +150,29 @@ def _describe(case: paper.Case) -> str:
     return ", ".join(parts)
 
 
-def _diverged(runs: paper.Runs, names: Sequence[str]) -> dict[str, list[tuple[str, str]]]:
+def _by_figure(runs: paper.Runs, names: Sequence[str],
+               rows: Callable[[paper.ScenarioRuns], dict[Any, str]]) -> dict[str, list[tuple[str, str]]]:
+    """Figure -> [(run, message)] over its scenarios' runs that `rows` picks (case -> message)."""
     out = {}
     for name in names:
         d = paper.FIGURE_DURATIONS[name]
-        rows = [(f"{scenario}: {_describe(c)}", msg) for scenario in paper.FIGURE_SCENARIOS[name]
-                for c, msg in _failures(runs[scenario, d]).items()]
-        if rows:
-            out[name] = rows
+        found = [(f"{scenario}: {_describe(c)}", msg) for scenario in paper.FIGURE_SCENARIOS[name]
+                 for c, msg in rows(runs[scenario, d]).items()]
+        if found:
+            out[name] = found
     return out
+
+
+def _diverged(runs: paper.Runs, names: Sequence[str]) -> dict[str, list[tuple[str, str]]]:
+    """Figure -> [(run, message)] for every failed run of its scenarios."""
+    return _by_figure(runs, names, _failures)
 
 
 def _flagged(runs: paper.Runs, names: Sequence[str]) -> dict[str, list[tuple[str, str]]]:
     """Figure -> [(run, message)] for every run of its scenarios that took every step but
     whose diagnostics flag its numbers (status 1: :meth:`pipeflow.SimulationResult.message`)."""
-    out = {}
-    for name in names:
-        d = paper.FIGURE_DURATIONS[name]
-        rows = [(f"{scenario}: {_describe(c)}", r.message) for scenario in paper.FIGURE_SCENARIOS[name]
-                for c, r in runs[scenario, d].ok.items() if getattr(r, "status", 0) == 1]
-        if rows:
-            out[name] = rows
-    return out
+    return _by_figure(runs, names, lambda sr: {c: r.message for c, r in sr.ok.items()
+                                               if getattr(r, "status", 0) == 1})
 
 
 def _gravity_extras(hanging: paper.Runs) -> dict[str, Any]:
