@@ -36,16 +36,12 @@
 //! undamped shows in all three: the axial ratio, the high-frequency share and, once it
 //! grows, the energy balance.
 
-/// The energy split of the current state and its largest chord strains (see
-/// [`crate::step::Stepper::balance`]).
+/// The chord strains of the current state ([`crate::step::Stepper::strains`]), which the
+/// run evaluates at every step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct EnergyParts {
+pub struct Strains {
     /// Axial strain energy Σ ½ EA ε_j² l \[J\].
     pub axial: f64,
-    /// Bending strain energy (the deformational strain energy less the axial part) \[J\].
-    pub bending: f64,
-    /// Kinetic energy ½ ḊᵀMḊ \[J\].
-    pub kinetic: f64,
     /// Largest chord stretch |ε_j| = |(d_def)_u2 − (d_def)_u1| / l of any element.
     pub max_strain: f64,
     /// Mean chord stretch Σ_j |ε_j| l / L.
@@ -53,6 +49,26 @@ pub struct EnergyParts {
     /// Mean shortening of the chords' projection on the undeformed axis that an
     /// inextensible pipe would show, Σ_j l (1 − cos θ_j) / L.
     pub mean_shortening: f64,
+}
+
+/// The energy split of the current state with its chord strains (see
+/// [`crate::step::Stepper::balance`]), which the run evaluates on the sampled pairs of
+/// steps ([`Accumulator::energy_due`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EnergyParts {
+    /// The chord strains, the axial strain energy among them.
+    pub strains: Strains,
+    /// Bending strain energy (the deformational strain energy less the axial part) \[J\].
+    pub bending: f64,
+    /// Kinetic energy ½ ḊᵀMḊ \[J\].
+    pub kinetic: f64,
+}
+
+impl EnergyParts {
+    /// E = T + Σ ½ d_defᵀ k_p d_def \[J\].
+    pub fn total(&self) -> f64 {
+        self.strains.axial + self.bending + self.kinetic
+    }
 }
 
 use crate::numerics::lanes::P;
@@ -121,6 +137,31 @@ pub struct PairLevel {
     pub g: P,
 }
 
+/// The stride m of the energy balance's sampled steps. A run evaluates the energies and
+/// the work ([`crate::step::Stepper::balance`]) around one step in each block of m steps,
+/// the step into k = b m + 1 + o_b at a pseudo-random offset 0 ≤ o_b < m (the levels
+/// k − 1 and k, [`Accumulator::energy_due`]), and so the identity's r_k on one step in m.
+/// Σ_k |r_k| and Σ_k |W_k| are estimated from them by jittered (stratified) sampling: each
+/// step of a block is equally likely, so no periodic part of r_k can bias the estimate
+/// (every m-th step would be biased: the paper's controlled run exchanges work at a
+/// 7–8-step period, and every 8th r_k misreads its sum by half), and its scatter falls
+/// as the run holds more blocks (measured in
+/// `tests::the_sampled_energy_balance_estimates_the_every_step_sums`). The strains and
+/// the high-frequency filters run at every step.
+pub const ENERGY_STRIDE: usize = 8;
+
+/// The step that closes block `b`'s sampled pair for the stride `m`,
+/// b m + 1 + o_b with o_b from a fixed hash of b (splitmix64), 0 ≤ o_b < m: the same
+/// schedule in every run; every step for m = 1.
+#[inline]
+fn pair_close(b: usize, m: usize) -> usize {
+    let mut z = (b as u64).wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^= z >> 31;
+    b * m + 1 + (z % m as u64) as usize
+}
+
 /// The running sums behind [`Diagnostics`].
 #[derive(Debug, Clone)]
 pub struct Accumulator {
@@ -129,6 +170,13 @@ pub struct Accumulator {
     prev2: Vec<f64>,
     k: usize,
     half: usize,
+    /// The stride of the energy balance's sampled steps, the step that closes the next
+    /// sampled pair, the step of the balance's last level and the number of sampled pairs
+    /// so far.
+    stride: usize,
+    close: usize,
+    level_k: usize,
+    pairs: usize,
     e_max: f64,
     kinetic: f64,
     res_sum: f64,
@@ -147,7 +195,7 @@ pub struct Accumulator {
 impl Accumulator {
     /// Starts at t = 0 for a run of `n_steps` steps: the displacements `d` (global u, w, θ
     /// of nodes 1 … n) and their energy split `parts`; `l` is the element length (the
-    /// rotations' scale).
+    /// rotations' scale). The energy balance is sampled with the stride [`ENERGY_STRIDE`].
     pub fn new(d: &[f64], parts: EnergyParts, n_steps: usize, l: f64) -> Self {
         // the displacements with the rotations scaled by l (see `update`)
         let d: Vec<f64> = d
@@ -160,62 +208,95 @@ impl Accumulator {
             prev: d,
             k: 0,
             half: n_steps / 2,
-            e_max: parts.axial + parts.bending + parts.kinetic,
+            stride: ENERGY_STRIDE,
+            close: pair_close(0, ENERGY_STRIDE),
+            level_k: 0,
+            pairs: 0,
+            e_max: parts.total(),
             kinetic: parts.kinetic,
             res_sum: 0.0,
             work_sum: 0.0,
             time: 0.0,
-            ax_max: parts.axial,
+            ax_max: parts.strains.axial,
             bk_max: parts.bending + parts.kinetic,
-            eps_max: parts.max_strain,
-            stretch_max: parts.mean_stretch,
-            short_max: parts.mean_shortening,
+            eps_max: parts.strains.max_strain,
+            stretch_max: parts.strains.mean_stretch,
+            short_max: parts.strains.mean_shortening,
             hl: [0.0; 2],
             hh: [0.0; 2],
             scale_theta: l,
         }
     }
 
-    /// Adds the state after a step of `dt`: the displacements `d`, their energy split
-    /// `parts` and the work of the assembled forces over the step, `work`
-    /// ([`crate::step::Stepper::balance`]).
-    pub fn update(&mut self, d: &[f64], parts: EnergyParts, work: f64, dt: f64) {
+    /// The same with one sampled step in each block of `stride` steps (1: the balance at
+    /// every step, the exact sums).
+    pub fn with_energy_stride(mut self, stride: usize) -> Self {
+        self.stride = stride.max(1);
+        self.close = pair_close(0, self.stride);
+        self
+    }
+
+    /// Whether the run evaluates the energy balance ([`crate::step::Stepper::balance`],
+    /// then [`Accumulator::energy`]) after step `k` ≥ 1: on the sampled pairs of steps
+    /// ([`ENERGY_STRIDE`]; at every step for a stride of 1).
+    #[inline]
+    pub fn energy_due(&self, k: usize) -> bool {
+        k + 1 == self.close || k == self.close
+    }
+
+    /// Adds the energy split `parts` of the state after the current step and the work of
+    /// the assembled forces since the balance's last level, `work`
+    /// ([`crate::step::Stepper::balance`]); it counts in the identity's sums where that
+    /// level is the previous step's (a sampled pair). Called after [`Accumulator::update`]
+    /// on the steps [`Accumulator::energy_due`] names.
+    #[inline]
+    pub fn energy(&mut self, parts: &EnergyParts, work: f64) {
+        if self.k == self.close {
+            if self.level_k + 1 == self.k {
+                self.res_sum += (parts.kinetic - self.kinetic - work).abs();
+                self.work_sum += work.abs();
+                self.pairs += 1;
+            }
+            // the next block's (its first level may be this one)
+            self.close = pair_close((self.k - 1) / self.stride + 1, self.stride);
+        }
+        self.level_k = self.k;
+        self.kinetic = parts.kinetic;
+        self.e_max = self.e_max.max(parts.total());
+        self.bk_max = self.bk_max.max(parts.bending + parts.kinetic);
+    }
+
+    /// Adds the state after a step of `dt`: the displacements `d` and their chord strains
+    /// `strains` ([`crate::step::Stepper::strains`]).
+    pub fn update(&mut self, d: &[f64], strains: &Strains, dt: f64) {
         self.k += 1;
         self.time += dt;
-        let e = parts.axial + parts.bending + parts.kinetic;
-        self.res_sum += (parts.kinetic - self.kinetic - work).abs();
-        self.work_sum += work.abs();
-        self.kinetic = parts.kinetic;
-        self.e_max = self.e_max.max(e);
-        self.ax_max = self.ax_max.max(parts.axial);
-        self.bk_max = self.bk_max.max(parts.bending + parts.kinetic);
-        self.eps_max = self.eps_max.max(parts.max_strain);
-        self.stretch_max = self.stretch_max.max(parts.mean_stretch);
-        self.short_max = self.short_max.max(parts.mean_shortening);
+        self.ax_max = self.ax_max.max(strains.axial);
+        self.eps_max = self.eps_max.max(strains.max_strain);
+        self.stretch_max = self.stretch_max.max(strains.mean_stretch);
+        self.short_max = self.short_max.max(strains.mean_shortening);
         // the filters on the scaled displacements (rotations by l), each scaled once: the
         // history keeps them. The factor ¼ of L and H is left out: it is exact (a power of
         // two), so Σ|L|², Σ|H|² are 16 times the filters' sums to the bit, and the shares
         // are ratios of them.
         let scale = self.scale_theta;
         if self.k >= 2 {
-            let (mut l2, mut h2) = (0.0, 0.0);
-            // two nodes (three pairs of DOFs) at a time, lane by lane the scalar operations;
-            // the sums in DOF order
+            // two nodes (three pairs of DOFs) at a time, each lane summing every other DOF
+            let (mut l2p, mut h2p) = (P::zero(), P::zero());
             let (s0, s1, s2) = (P::splat(1.0), P::new(scale, 1.0), P::new(1.0, scale));
             let two = P::splat(2.0);
             let mut add = |x: P, y: &mut [f64], z: &mut [f64], s: P| {
+                let (y, z): (&mut [f64; 2], &mut [f64; 2]) =
+                    (y.try_into().unwrap(), z.try_into().unwrap());
                 let a = x * s;
-                let (b, c) = (P::new(y[0], y[1]), P::new(z[0], z[1]));
+                let (b, c) = (P::get(y), P::get(z));
                 let lo = a + two * b + c;
                 let hi = a - two * b + c;
-                let (lo2, hi2) = (lo * lo, hi * hi);
-                l2 += lo2.lo();
-                l2 += lo2.hi();
-                h2 += hi2.lo();
-                h2 += hi2.hi();
+                l2p = l2p + lo * lo;
+                h2p = h2p + hi * hi;
                 // the history moves on: D_{k−1} → D_{k−2}, D_k → D_{k−1}
-                (z[0], z[1]) = (b.lo(), b.hi());
-                (y[0], y[1]) = (a.lo(), a.hi());
+                b.put(z);
+                a.put(y);
             };
             let n6 = d.len() / 6 * 6;
             let (y, yt) = self.prev.split_at_mut(n6);
@@ -233,6 +314,7 @@ impl Accumulator {
                 add(P::new(x[2], x[3]), y1, z1, s1);
                 add(P::new(x[4], x[5]), y2, z2, s2);
             }
+            let (mut l2, mut h2) = (l2p.lo() + l2p.hi(), h2p.lo() + h2p.hi());
             // an odd last node
             for ((x, y), z) in d[n6..]
                 .chunks_exact(3)
@@ -273,8 +355,9 @@ impl Accumulator {
             } else {
                 0.0
             },
-            energy_residual: if self.e_max > 0.0 && self.time > 0.0 {
-                self.res_sum / (self.e_max * self.time)
+            // Σ_k |r_k| over the run, estimated from the sampled pairs
+            energy_residual: if self.e_max > 0.0 && self.time > 0.0 && self.pairs > 0 {
+                self.res_sum * (self.k as f64 / self.pairs as f64) / (self.e_max * self.time)
             } else {
                 0.0
             },
@@ -291,11 +374,12 @@ impl Accumulator {
 
 #[cfg(test)]
 mod tests {
-    use super::{Accumulator, EnergyParts, Level};
+    use super::{Accumulator, EnergyParts, Level, Strains};
 
     /// The high-frequency shares of [`Accumulator`] are those of the binomial filters
-    /// L = (D_k + 2D_{k−1} + D_{k−2})/4, H = (D_k − 2D_{k−1} + D_{k−2})/4 as written, to the
-    /// bit, on odd and even node counts (the filters run two nodes at a time); and a
+    /// L = (D_k + 2D_{k−1} + D_{k−2})/4, H = (D_k − 2D_{k−1} + D_{k−2})/4 as written, to
+    /// round-off (the filters run two nodes at a time, and sum in another order), on odd and
+    /// even node counts; and a
     /// sampled sinusoid of ω Δt = π/4 gives the filters' gain ratio
     /// sin⁴(ω/2) / (sin⁴(ω/2) + cos⁴(ω/2)) (on D_k = cos ωk, L_k = cos²(ω/2) cos ω(k−1)
     /// and H_k = −sin²(ω/2) cos ω(k−1)).
@@ -315,7 +399,7 @@ mod tests {
             let mut acc = Accumulator::new(&d(0), EnergyParts::default(), steps, l);
             let (mut lo, mut hi) = ([0.0; 2], [0.0; 2]);
             for k in 1..=steps {
-                acc.update(&d(k), EnergyParts::default(), 0.0, 1e-3);
+                acc.update(&d(k), &Strains::default(), 1e-3);
                 if k >= 2 {
                     let (x, y, z) = (d(k), d(k - 1), d(k - 2));
                     let (mut l2, mut h2) = (0.0, 0.0);
@@ -333,13 +417,12 @@ mod tests {
             }
             let out = acc.finish();
             let (h, t) = (hi[0] + hi[1], lo[0] + lo[1]);
-            assert_eq!(out.high_frequency_share, h / (h + t), "{nodes} nodes");
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-14 * b.abs();
+            let share = out.high_frequency_share;
+            assert!(close(share, h / (h + t)), "{nodes} nodes: {share}");
             let rest = lo[0] + lo[1] + hi[0];
-            assert_eq!(
-                out.high_frequency_share_late,
-                hi[1] / (hi[1] + rest),
-                "{nodes} nodes"
-            );
+            let late = out.high_frequency_share_late;
+            assert!(close(late, hi[1] / (hi[1] + rest)), "{nodes} nodes: {late}");
         }
         // one DOF: D_k = cos(ω k)
         let w = std::f64::consts::FRAC_PI_4;
@@ -347,7 +430,7 @@ mod tests {
         let node = |k: usize| [(w * k as f64).cos(), 0.0, 0.0];
         let mut acc = Accumulator::new(&node(0), EnergyParts::default(), steps, l);
         for k in 1..=steps {
-            acc.update(&node(k), EnergyParts::default(), 0.0, 1e-3);
+            acc.update(&node(k), &Strains::default(), 1e-3);
         }
         let (s4, c4) = ((w / 2.0).sin().powi(4), (w / 2.0).cos().powi(4));
         let share = acc.finish().high_frequency_share;
@@ -357,6 +440,98 @@ mod tests {
     use crate::spec::{Simulation, Start};
     use crate::step::Stepper;
     use crate::Formulation;
+
+    /// The sampled pairs of [`super::ENERGY_STRIDE`]: one closing step in each block of m
+    /// steps, each of the block's m steps equally often over many blocks (jittered
+    /// sampling: no step phase is left out, so no periodic part of r_k biases the sums),
+    /// the same schedule in every run, every step for m = 1.
+    #[test]
+    fn the_sampled_pairs_take_one_step_per_block_at_each_phase_equally_often() {
+        use super::{pair_close, ENERGY_STRIDE};
+        for m in [ENERGY_STRIDE, 3, 11] {
+            let blocks = 4000;
+            let mut count = vec![0usize; m];
+            for b in 0..blocks {
+                let c = pair_close(b, m);
+                assert!((b * m + 1..=b * m + m).contains(&c), "block {b}: {c}");
+                count[c - b * m - 1] += 1;
+            }
+            // binomial scatter of blocks/m counts: 5 σ
+            let (mean, sd) = (blocks as f64 / m as f64, (blocks as f64 / m as f64).sqrt());
+            for n in &count {
+                assert!((*n as f64 - mean).abs() < 5.0 * sd, "m = {m}: {count:?}");
+            }
+        }
+        // driven as the run drives it: the steps it evaluates, and the pairs it counts
+        let run = |m: usize| {
+            let mut a =
+                Accumulator::new(&[0.0; 3], EnergyParts::default(), 400, 0.1).with_energy_stride(m);
+            let mut due = Vec::new();
+            for k in 1..=400 {
+                a.update(&[0.0; 3], &Strains::default(), 1e-3);
+                if a.energy_due(k) {
+                    due.push(k);
+                    a.energy(&EnergyParts::default(), 0.0);
+                }
+            }
+            (due, a.pairs)
+        };
+        assert_eq!(run(1), ((1..=400).collect(), 400));
+        let (due, pairs) = run(ENERGY_STRIDE);
+        assert_eq!(pairs, 400 / ENERGY_STRIDE);
+        for b in 0..pairs {
+            let c = pair_close(b, ENERGY_STRIDE);
+            assert!(
+                due.contains(&c) && (c == 1 || due.contains(&(c - 1))),
+                "{due:?}"
+            );
+        }
+        assert!(due.len() <= 2 * pairs);
+    }
+
+    /// The run's energy residual and imbalance, estimated from the sampled pairs
+    /// ([`super::ENERGY_STRIDE`]), against the every-step sums Σ_k |r_k| / (t max_t E) and
+    /// Σ_k |r_k| / Σ_k |W_k| formed here from [`Stepper::balance`] at every step, on the
+    /// paper's runs at 22 m/s (Δt = 1 ms, 0.05 m static start): the free limit cycle,
+    /// 1 and 3 s, and the controlled run of Fig. 4 (law (21) at x/L = 0.5, Q*/W = 6),
+    /// whose imbalance is dominated by its first few hundred steps and has a 7–8-step
+    /// exchange that every 8th step would alias. Within 5 %.
+    #[test]
+    fn the_sampled_energy_balance_estimates_the_every_step_sums() {
+        use crate::spec::Control;
+        for (controlled, n) in [(false, 1000), (false, 3000), (true, 1000)] {
+            let mut sim = Simulation::paper(Pipe::lin_tsai_1997(), 22.0, n);
+            sim.start = Start::StaticTip(0.05);
+            if controlled {
+                sim.control = Some(Control::instantaneous(vec![0.5], 6.0, 1.0));
+            }
+            let sampled = sim.run().unwrap().diagnostics;
+            let mut s = Stepper::new(&sim).unwrap();
+            let mut level = Level::default();
+            let (e0, _) = s.balance(0.0, &mut level);
+            let (mut kin, mut e_max, mut res, mut work) = (e0.kinetic, e0.total(), 0.0, 0.0);
+            for _ in 0..n {
+                s.step(0.0).unwrap();
+                let (e, w) = s.balance(0.0, &mut level);
+                res += (e.kinetic - kin - w).abs();
+                work += w.abs();
+                kin = e.kinetic;
+                e_max = e_max.max(e.total());
+            }
+            let residual = res / (e_max * n as f64 * sim.dt);
+            let (a, b) = (sampled.energy_residual, sampled.energy_imbalance);
+            let what = format!("controlled {controlled}, {n} steps");
+            assert!(
+                (a / residual - 1.0).abs() < 0.05,
+                "{what}: {a} for {residual}"
+            );
+            assert!(
+                (b / (res / work) - 1.0).abs() < 0.05,
+                "{what}: {b} for {}",
+                res / work
+            );
+        }
+    }
 
     /// The power of the fluid forces that the stepper assembles, Σ_j v_jᵀ(f_j(U) − f_j(0))
     /// (the element forces of [`Stepper::balance`] at flow speed U less those at rest),

@@ -78,8 +78,14 @@ impl Simulation {
                 }
                 return Err(Failure::late(error, out, (cost, cost_integral), &s, &diag));
             }
-            let (parts, work) = s.balance(self.base_acceleration_at(k), &mut level);
-            diag.update(s.displacement(), parts, work, self.dt);
+            // the strains at every step, the energy balance on its sampled pairs of steps
+            if diag.energy_due(k) {
+                let (parts, work) = s.balance(self.base_acceleration_at(k), &mut level);
+                diag.update(s.displacement(), &parts.strains, self.dt);
+                diag.energy(&parts, work);
+            } else {
+                diag.update(s.displacement(), &s.strains(), self.dt);
+            }
             let j = s.sample_cost();
             cost += j * cost_scale;
             cost_integral += j * self.dt;

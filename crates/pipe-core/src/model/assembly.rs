@@ -141,6 +141,13 @@ pub struct Angle {
 }
 
 impl Angle {
+    /// θ = 0 (the idle lane of a pair pass).
+    pub const REST: Angle = Angle {
+        theta: 0.0,
+        cos: 1.0,
+        sin: 0.0,
+    };
+
     /// The angle θ.
     pub fn new(theta: f64) -> Self {
         let (sin, cos) = theta.sin_cos();

@@ -360,13 +360,13 @@ mod tests {
             let mut s = crate::step::Stepper::new(&sim).unwrap();
             let mut level = crate::diagnostics::Level::default();
             let (e0, _) = s.balance(0.0, &mut level);
-            let (k0, mut e_max) = (e0.kinetic, e0.kinetic + e0.bending + e0.axial);
+            let (k0, mut e_max) = (e0.kinetic, e0.total());
             let (mut work, mut p_max) = (0.0, 0.0f64);
             for _ in 0..800 {
                 s.step(0.0).unwrap();
                 let (e, w) = s.balance(0.0, &mut level);
                 work += w;
-                e_max = e_max.max(e.kinetic + e.bending + e.axial);
+                e_max = e_max.max(e.total());
                 // the end load's own power F · (u̇_L, ẇ_L)
                 let (d, v) = (s.displacement(), s.velocity());
                 let tip = d.len() - 3;

@@ -8,9 +8,9 @@
 mod imp {
     use super::L2;
     use std::arch::x86_64::{
-        __m128d, _mm_add_pd, _mm_andnot_pd, _mm_cvtsd_f64, _mm_load_pd, _mm_loadu_pd, _mm_move_sd,
-        _mm_mul_pd, _mm_set1_pd, _mm_set_pd, _mm_setzero_pd, _mm_storeu_pd, _mm_sub_pd,
-        _mm_unpackhi_pd, _mm_unpacklo_pd, _mm_xor_pd,
+        __m128d, _mm_add_pd, _mm_andnot_pd, _mm_cvtsd_f64, _mm_load_pd, _mm_loadu_pd, _mm_max_pd,
+        _mm_move_sd, _mm_mul_pd, _mm_set1_pd, _mm_set_pd, _mm_setzero_pd, _mm_shuffle_pd,
+        _mm_storeu_pd, _mm_sub_pd, _mm_unpackhi_pd, _mm_unpacklo_pd, _mm_xor_pd,
     };
 
     /// Two lanes (lo, hi).
@@ -91,6 +91,16 @@ mod imp {
         #[inline(always)]
         pub fn lo_hi(a: P, b: P) -> P {
             P(unsafe { _mm_move_sd(b.0, a.0) })
+        }
+        /// (a.hi, b.lo).
+        #[inline(always)]
+        pub fn hi_lo(a: P, b: P) -> P {
+            P(unsafe { _mm_shuffle_pd::<0b01>(a.0, b.0) })
+        }
+        /// In each lane x where x > self, else self (a NaN x leaves self).
+        #[inline(always)]
+        pub fn at_least(self, x: P) -> P {
+            P(unsafe { _mm_max_pd(x.0, self.0) })
         }
         /// The sign flipped (exact).
         #[inline(always)]
@@ -199,6 +209,17 @@ mod imp {
         #[inline(always)]
         pub fn lo_hi(a: P, b: P) -> P {
             P([a.0[0], b.0[1]])
+        }
+        /// (a.hi, b.lo).
+        #[inline(always)]
+        pub fn hi_lo(a: P, b: P) -> P {
+            P([a.0[1], b.0[0]])
+        }
+        /// In each lane x where x > self, else self (a NaN x leaves self).
+        #[inline(always)]
+        pub fn at_least(self, x: P) -> P {
+            let m = |a: f64, x: f64| if x > a { x } else { a };
+            P([m(self.0[0], x.0[0]), m(self.0[1], x.0[1])])
         }
         /// The sign flipped (exact).
         #[inline(always)]

@@ -61,7 +61,7 @@ pub mod pairs;
 pub mod pass;
 
 use crate::control::law::ControlSpec;
-use crate::diagnostics::{EnergyParts, Level};
+use crate::diagnostics::{EnergyParts, Level, Strains};
 use crate::error::{Error, Result};
 use crate::model::assembly::{Angle, FluidBasis, Model};
 use crate::model::element::{rigid_rotation, Vec6};
@@ -208,9 +208,6 @@ enum Moments<'a> {
 struct Sums {
     /// Σ d_defᵀ k_p d_def.
     e_s: f64,
-    /// Σ |ε_j|, Σ (1 − cos θ_j).
-    stretch: f64,
-    shortening: f64,
     /// Σ ΔD_jᵀ(f_jⁿ + f_jⁿ⁺¹), Σ Δθ_j (g_jⁿ + g_jⁿ⁺¹).
     work: f64,
     mass_work: f64,
@@ -1177,6 +1174,82 @@ impl Stepper {
         self.stats
     }
 
+    /// The chord strains of the current state ([`Strains`], see [`crate::diagnostics`]):
+    /// per element j at its chord angle θ_j, the stretch of the deformational part
+    /// d_def = T_j D_j − d_rigid (2b), ε_j = ((d_def)_u2 − (d_def)_u1) / l
+    /// = (c_j Δu_j + s_j Δw_j − l (1 − c_j)) / l, the axial energy Σ ½ EA ε_j² l, the
+    /// largest |ε_j|, the mean Σ |ε_j| / n and the mean shortening Σ (1 − c_j) / n. With
+    /// gravity along the pipe or an end load, the axial energy and the mean stretch count
+    /// the strain beyond the straight pipe's static strain under them,
+    /// ε_g = (g_x (μ (L − x) + M_tip) − P)/EA at the element's middle (that stretch is not a
+    /// parasitic axial motion); the largest |ε_j| counts the whole strain.
+    pub fn strains(&self) -> Strains {
+        let model = &self.model;
+        match crate::model::loads::static_strain(&model.section) {
+            None => self.strains_less::<false>((0.0, 0.0)),
+            Some(eg) => self.strains_less::<true>(eg),
+        }
+    }
+
+    /// [`Stepper::strains`], less the static strain ε_g,j = e₀ − j e₁ where `STATIC`: two
+    /// elements at a time (lane = element j, j + 1; an odd count's last pair has an idle
+    /// lane at rest, c = 1, which adds nothing).
+    #[inline(always)]
+    fn strains_less<const STATIC: bool>(&self, (eg0, eg1): (f64, f64)) -> Strains {
+        let l = self.model.l;
+        let (pl, inv_l, one) = (P::splat(l), P::splat(1.0 / l), P::splat(1.0));
+        let z = P::zero();
+        let (mut stretch, mut shortening, mut axial, mut max_strain) = (z, z, z, z);
+        let angles = &self.state.angles[..];
+        let ne = angles.len();
+        let d = &self.state.d[..3 * ne];
+        // element pair (j, j + 1) at (c, s) with its second nodes' (u, w) and static
+        // strains; nodes j, j + 1's (u, w) are (u_prev.hi, u.lo), the root's zeros first
+        let (mut u_prev, mut w_prev) = (z, z);
+        let mut pair = |u2: P, w2: P, c: P, s: P, eg: P| {
+            let (u1, w1) = (P::hi_lo(u_prev, u2), P::hi_lo(w_prev, w2));
+            (u_prev, w_prev) = (u2, w2);
+            // the same operations as (T D − d_rigid)_u2 − (…)_u1 of `to_local`
+            let eps = (((c * u2 + s * w2) - pl * (one - c)) - (c * u1 + s * w1)) * inv_l;
+            let eps_el = if STATIC { eps - eg } else { eps };
+            max_strain = max_strain.at_least(eps.abs());
+            stretch = stretch + eps_el.abs();
+            // An inextensible pipe keeps each chord's length l, so its projection on the
+            // undeformed axis shortens by Σ l(1 − cos θ_j): the kinematic scale that the
+            // stretch of a nearly inextensible pipe must stay far below.
+            shortening = shortening + (one - c);
+            axial = axial + eps_el * eps_el;
+        };
+        let eg = |j: usize| eg0 - j as f64 * eg1;
+        let statics = |j: usize| if STATIC { P::new(eg(j), eg(j + 1)) } else { z };
+        let (full, tail) = (d.chunks_exact(6), angles.chunks_exact(2));
+        let (d_tail, a_tail) = (full.remainder(), tail.remainder());
+        for (j, (x, a)) in full.zip(tail).enumerate() {
+            let (c, s) = (P::new(a[0].cos, a[1].cos), P::new(a[0].sin, a[1].sin));
+            pair(P::new(x[0], x[3]), P::new(x[1], x[4]), c, s, statics(2 * j));
+        }
+        // an odd count's last element, with an idle lane at rest (c = 1: it adds nothing)
+        if let ([u, w, _], [a]) = (d_tail, a_tail) {
+            let r = Angle::REST;
+            let eg = if STATIC { P::new(eg(ne - 1), 0.0) } else { z };
+            pair(
+                P::new(*u, 0.0),
+                P::new(*w, 0.0),
+                P::new(a.cos, r.cos),
+                P::new(a.sin, r.sin),
+                eg,
+            );
+        }
+        let sum = |x: P| x.lo() + x.hi();
+        let n = ne as f64;
+        Strains {
+            axial: 0.5 * self.model.section.ea * l * sum(axial),
+            max_strain: max_strain.lo().max(max_strain.hi()),
+            mean_stretch: sum(stretch) / n,
+            mean_shortening: sum(shortening) / n,
+        }
+    }
+
     /// The energy split of the current state with its largest chord strains
     /// ([`EnergyParts`]), and the work that the assembled forces did since the level in
     /// `level` (see [`crate::diagnostics`], "work–energy identity"), which is then moved
@@ -1190,11 +1263,8 @@ impl Stepper {
     /// load on its second node; its work ½ (ΔD_j)ᵀ(f_jⁿ + f_jⁿ⁺¹) over the step; the
     /// kinetic energy ½ v_lᵀ m v_l and the power of the rotating mass matrix
     /// ½ vᵀ Ṁ v = Σ_j θ̇_j perp(v_l)ᵀ m v_l (trapezoidal in time, as the work); and the
-    /// strain energy ½ d_defᵀ k_p d_def. With gravity along the pipe, the axial energy and
-    /// the mean stretch count the strain beyond the straight pipe's static strain under
-    /// its weight, ε_g = g_x (μ (L − x) + M_tip)/EA at the element's middle (the weight's
-    /// stretch is not a parasitic axial motion); the bending energy keeps the rest, so
-    /// that axial + bending is the strain energy.
+    /// strain energy ½ d_defᵀ k_p d_def. The axial part is that of [`Stepper::strains`];
+    /// the bending energy keeps the rest, so that axial + bending is the strain energy.
     ///
     /// Where the element matrices are split (and the flow is steady) the pass runs two
     /// elements at a time ([`pairs`]: lane = element j, j + 1, the same numbers to the bit).
@@ -1217,8 +1287,7 @@ impl Stepper {
     fn balance_body(&self, base_acc: f64, level: &mut Level) -> (EnergyParts, f64) {
         let model = &self.model;
         let st = &self.state;
-        let (l, ea) = (model.l, model.section.ea);
-        let inv_l = 1.0 / l;
+        let l = model.l;
         let sec = &model.section;
         let ne = model.n_elements();
         // (an unsteady flow's sets lose their pair forms at the first refresh: its passes
@@ -1250,23 +1319,12 @@ impl Stepper {
         if let Some((f, _)) = crate::model::loads::tip_force(sec, st.d[tip + 2]) {
             nodal = Some([f[0], f[1]]);
         }
-        // ε_g,j = e₀ − j e₁, the straight pipe's static stretch under the loads
-        let static_strain = crate::model::loads::static_strain(sec);
         let rg = model.rigid_load(base_acc);
         let moving_base = rg.iter().any(|&x| x != 0.0);
         let mut out = EnergyParts::default();
         let mut sums = Sums::default();
         if fast {
-            self.balance_pairs(
-                level,
-                started,
-                nodal,
-                static_strain,
-                &rg,
-                moving_base,
-                &mut out,
-                &mut sums,
-            );
+            self.balance_pairs(level, started, nodal, &rg, moving_base, &mut out, &mut sums);
         } else {
             let dot = |a: &Vec6, b: &Vec6| {
                 (a[0] * b[0] + a[1] * b[1])
@@ -1316,24 +1374,10 @@ impl Stepper {
                 force[j] = fg;
                 mass_rate[j] = g;
                 theta[j] = fr.angle.theta;
-                let eps = (dd[3] - dd[0]) * inv_l;
-                let eps_el = match static_strain {
-                    None => eps,
-                    Some((eg0, eg1)) => eps - (eg0 - j as f64 * eg1),
-                };
-                out.max_strain = out.max_strain.max(eps.abs());
-                sums.stretch += eps_el.abs();
-                // An inextensible pipe keeps each chord's length l, so its projection on the
-                // undeformed axis shortens by Σ l(1 − cos θ_j): the kinematic scale that the
-                // stretch of a nearly inextensible pipe must stay far below.
-                sums.shortening += 1.0 - cs;
-                out.axial += eps_el * eps_el;
             }
         }
         let Sums {
             e_s,
-            stretch,
-            shortening,
             mut work,
             mass_work,
         } = sums;
@@ -1353,12 +1397,9 @@ impl Stepper {
         if !fast || self.actuation.is_some() {
             level.d.copy_from_slice(&st.d);
         }
-        let n = ne as f64;
-        out.mean_stretch = stretch / n;
-        out.mean_shortening = shortening / n;
-        out.axial *= 0.5 * ea * l;
+        out.strains = self.strains();
         out.kinetic *= 0.5;
-        out.bending = 0.5 * e_s - out.axial;
+        out.bending = 0.5 * e_s - out.strains.axial;
         (out, 0.5 * (work + mass_work))
     }
 
@@ -1371,7 +1412,6 @@ impl Stepper {
         level: &mut Level,
         started: bool,
         nodal: Option<[f64; 2]>,
-        static_strain: Option<(f64, f64)>,
         rg: &Vec6,
         moving_base: bool,
         out: &mut EnergyParts,
@@ -1391,7 +1431,6 @@ impl Stepper {
         // the constants of the fictitious load (A7) as `element::fictitious_load` forms them
         let (k12, k6) = (P::splat(12.0 * ei / (l * l)), P::splat(6.0 * ei / l));
         let (pl, pea, one) = (P::splat(l), P::splat(ea), P::splat(1.0));
-        let inv_l = P::splat(1.0 / l);
         let rgd = Duo::splat(rg);
         // the end load on lane `ne − 1 mod 2` of the last pair, −0 on the other (exact)
         let end = nodal.map(|nf| {
@@ -1404,18 +1443,13 @@ impl Stepper {
             };
             (on(nf[0]), on(nf[1]))
         });
-        let idle = Angle {
-            theta: 0.0,
-            cos: 1.0,
-            sin: 0.0,
-        };
         let angles = &st.angles;
         let np = ne.div_ceil(2);
         let force = &mut level.force[..2 * np];
         for (p, lv) in level.pairs[..np].iter_mut().enumerate() {
             let j = 2 * p;
             let both = j + 1 < ne;
-            let (a0, a1) = (angles[j], if both { angles[j + 1] } else { idle });
+            let (a0, a1) = (angles[j], if both { angles[j + 1] } else { Angle::REST });
             let th = P::new(a0.theta, a1.theta);
             let (c, s) = (P::new(a0.cos, a1.cos), P::new(a0.sin, a1.sin));
             let ns = s.negated();
@@ -1459,49 +1493,18 @@ impl Stepper {
                 g,
             };
             (force[j], force[j + 1]) = (fg.lane(false), fg.lane(true));
-            let eps = (dd.0[3] - dd.0[0]) * inv_l;
-            let eps_el = match static_strain {
-                None => eps,
-                Some((eg0, eg1)) => {
-                    eps - (P::splat(eg0) - P::new(j as f64, (j + 1) as f64) * P::splat(eg1))
-                }
-            };
-            let (ea_abs, short, ax2) = (eps_el.abs(), one - c, eps_el * eps_el);
-            let eps_abs = eps.abs();
             // the sums in element order: lane lo, then lane hi where it is an element
-            let mut add = |x: f64, y: f64, z: f64, u: f64, v: f64, e: f64, a: f64, b: f64| {
+            let mut add = |x: f64, y: f64, z: f64, u: f64| {
                 sums.e_s += x;
                 out.kinetic += y;
                 if started {
                     sums.work += z;
                     sums.mass_work += u;
                 }
-                out.max_strain = out.max_strain.max(v);
-                sums.stretch += e;
-                sums.shortening += a;
-                out.axial += b;
             };
-            add(
-                es.lo(),
-                kin.lo(),
-                w.lo(),
-                mw.lo(),
-                eps_abs.lo(),
-                ea_abs.lo(),
-                short.lo(),
-                ax2.lo(),
-            );
+            add(es.lo(), kin.lo(), w.lo(), mw.lo());
             if both {
-                add(
-                    es.hi(),
-                    kin.hi(),
-                    w.hi(),
-                    mw.hi(),
-                    eps_abs.hi(),
-                    ea_abs.hi(),
-                    short.hi(),
-                    ax2.hi(),
-                );
+                add(es.hi(), kin.hi(), w.hi(), mw.hi());
             }
         }
     }
@@ -1651,7 +1654,7 @@ mod tests {
                 for _ in 0..n {
                     s.step(0.0).unwrap();
                     let (parts, w) = s.balance(0.0, &mut level);
-                    energy.push([parts.kinetic, parts.bending, parts.axial, w]);
+                    energy.push([parts.kinetic, parts.bending, parts.strains.axial, w]);
                 }
             }
             let [(a, ea), (b, eb)] = &runs;
