@@ -138,8 +138,11 @@ class Diagnostics:
         Newmark (see ``pipe_core::diagnostics``); E = T + strain energy. It closes to
         round-off for the trapezoidal rule on a linear vibration, falls with Δt at the
         scheme's order (first for the paper's lagged scheme, second or better with converged
-        correctors) and does not grow with the run length on a limit cycle. Reported, not a
-        warning (per unit time, it reads large on short runs: see
+        correctors) and does not grow with the run length on a limit cycle. Estimated from
+        one pair of consecutive steps in each block of up to 8 steps, at a jittered place
+        in the block (``pipe_core::diagnostics::ENERGY_STRIDE``; runs of up to 127 steps
+        take every step): within 3 % of the every-step sum on the paper's 22 m/s runs.
+        Reported, not a warning (per unit time, it reads large on short runs: see
         :attr:`energy_imbalance`).
     high_frequency_share : float
         Share of the response energy above a quarter of the sampling rate; a
@@ -157,7 +160,9 @@ class Diagnostics:
         the same on a 0.01-s start and a 10-s cycle) and falls with Δt at the scheme's order;
         a NumericalWarning above :data:`ENERGY_IMBALANCE_LIMIT` on the runs it judges
         (:attr:`pipeflow.Simulation.energy_limit_applies`: no control, a non-dissipative
-        integrator). NaN in a result saved before it was measured.
+        integrator). Both sums over the sampled steps of :attr:`energy_residual` (within
+        1 % of the every-step ratio on the paper's 22 m/s runs). NaN in a result saved
+        before it was measured.
     """
 
     max_axial_strain: float

@@ -1,5 +1,8 @@
-//! Run diagnostics, accumulated at every step from the full-rate internal state (never
-//! from a decimated record), so that a run can say when its numbers are not trustworthy.
+//! Run diagnostics, accumulated from the full-rate internal state (never from a decimated
+//! record), so that a run can say when its numbers are not trustworthy: the strains and the
+//! high-frequency filters at every step, the energy balance on one pair of consecutive
+//! steps in each block of up to [`ENERGY_STRIDE`] steps, at a jittered place in the block
+//! (the balance's element pass costs about twice the rest of the diagnostics together).
 //!
 //! ```text
 //! axial strain        ε_j = (T_j D_j − d_rigid)_u2 − (…)_u1) / l          max over j, t
@@ -17,6 +20,8 @@
 //!                     one of average-acceleration Newmark: for a linear model it closes to
 //!                     round-off; otherwise each step leaves r_k, the integrator's error
 //! energy residual     Σ_k |r_k| / (t · max_t E), E = T + Σ ½ d_defᵀ k_p d_def  [1/s]
+//!                     (Σ_k |r_k| and max_t E from the sampled steps: the mean |r_k| of
+//!                     the sampled steps times the step count, [`ENERGY_STRIDE`])
 //!                     (per unit simulated time: it does not grow with the run on a limit
 //!                     cycle, and falls at the scheme's order with Δt: 1st for the paper's
 //!                     lagged scheme, 2nd or better with converged correctors). Benjamin's
@@ -86,7 +91,8 @@ pub struct Diagnostics {
     /// max_t E_ax / max_t (E_b + E_k).
     pub axial_energy_ratio: f64,
     /// Σ_k |r_k| / (t · max_t E) \[1/s\]: the imbalance of the work–energy identity of the
-    /// assembled forces (see the module docs) per unit simulated time.
+    /// assembled forces (see the module docs) per unit simulated time, estimated from the
+    /// sampled pairs of steps ([`ENERGY_STRIDE`]).
     pub energy_residual: f64,
     /// Share of the response energy above a quarter of the sampling rate, whole run.
     pub high_frequency_share: f64,
@@ -95,7 +101,8 @@ pub struct Diagnostics {
     /// response leaves it small even where its own tail is numerical noise).
     pub high_frequency_share_late: f64,
     /// Σ_k |r_k| / Σ_k |W_k|: the imbalance of the work–energy identity as a share of the
-    /// gross work that the assembled forces did over the steps (dimensionless).
+    /// gross work that the assembled forces did over the steps (dimensionless), both sums
+    /// over the sampled pairs of steps ([`ENERGY_STRIDE`]).
     pub energy_imbalance: f64,
 }
 
@@ -150,6 +157,18 @@ pub struct PairLevel {
 /// the high-frequency filters run at every step.
 pub const ENERGY_STRIDE: usize = 8;
 
+/// The least number of sampled pairs that a run of `n_steps` steps takes, where it has
+/// that many steps: the stride is n_steps / [`ENERGY_SAMPLES`] between 1 and
+/// [`ENERGY_STRIDE`] ([`energy_stride`]), so that runs of up to 127 steps (a 0.1 s start
+/// at Δt = 1 ms) have the exact every-step sums and longer ones at least 64 samples.
+pub const ENERGY_SAMPLES: usize = 64;
+
+/// The stride of the energy balance's sampled pairs for a run of `n_steps` steps
+/// ([`ENERGY_STRIDE`], [`ENERGY_SAMPLES`]).
+pub fn energy_stride(n_steps: usize) -> usize {
+    (n_steps / ENERGY_SAMPLES).clamp(1, ENERGY_STRIDE)
+}
+
 /// The step that closes block `b`'s sampled pair for the stride `m`,
 /// b m + 1 + o_b with o_b from a fixed hash of b (splitmix64), 0 ≤ o_b < m: the same
 /// schedule in every run; every step for m = 1.
@@ -195,7 +214,8 @@ pub struct Accumulator {
 impl Accumulator {
     /// Starts at t = 0 for a run of `n_steps` steps: the displacements `d` (global u, w, θ
     /// of nodes 1 … n) and their energy split `parts`; `l` is the element length (the
-    /// rotations' scale). The energy balance is sampled with the stride [`ENERGY_STRIDE`].
+    /// rotations' scale). The energy balance is sampled with the stride
+    /// [`energy_stride`]`(n_steps)`.
     pub fn new(d: &[f64], parts: EnergyParts, n_steps: usize, l: f64) -> Self {
         // the displacements with the rotations scaled by l (see `update`)
         let d: Vec<f64> = d
@@ -208,8 +228,8 @@ impl Accumulator {
             prev: d,
             k: 0,
             half: n_steps / 2,
-            stride: ENERGY_STRIDE,
-            close: pair_close(0, ENERGY_STRIDE),
+            stride: energy_stride(n_steps),
+            close: pair_close(0, energy_stride(n_steps)),
             level_k: 0,
             pairs: 0,
             e_max: parts.total(),
