@@ -16,8 +16,8 @@ does. The energy-imbalance limit (3e-3 of the work that flowed) judges uncontrol
 non-dissipative integrator (`Simulation.energy_limit_applies`): there it tells the paper's
 scheme on a limit cycle (1.1e-2 … 0.17, its Δt/4 change 8–10 %, the paper's own 22 m/s run
 included) from accurate runs (≤ 1.1e-3). benches/warning_scatter.txt (``--scatter``) is its
-calibration: 0 of 28 judged runs misjudged, against 5 of 34 on dissipative generalized-α
-(numerical dissipation by design) and 10 of 181 under control (the tip actuator's numerical
+calibration: 0 of 28 judged runs misjudged, against 4 of 34 on dissipative generalized-α
+(numerical dissipation by design) and 11 of 181 under control (the tip actuator's numerical
 closed-loop modes: up to 0.23 on runs within 1 %), which it therefore does not judge.
 
 "between": the paper's scheme at Δt = 0.25 ms moves by 1.8 % at Δt/4 (2.4 % off Δt → 0) and

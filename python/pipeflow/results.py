@@ -80,7 +80,7 @@ HIGH_FREQUENCY_LIMIT = 1e-3
 #: work the forces did (:attr:`Diagnostics.energy_imbalance`), on the runs it judges
 #: (:attr:`pipeflow.Simulation.energy_limit_applies`: no control, a non-dissipative
 #: integrator). Measured in benches/warning_matrix.py: ≤ 1.1e-3 where the run's amplitude
-#: moves by < 1 % at Δt/4, ≥ 5.1e-3 where it moves by > 3 % (the paper's lagged scheme on a
+#: moves by < 1 % at Δt/4, ≥ 5.0e-3 where it moves by > 3 % (the paper's lagged scheme on a
 #: limit cycle: 1.1e-2 on its own 22 m/s run, its amplitude 10 % off Δt → 0).
 ENERGY_IMBALANCE_LIMIT = 3e-3
 
@@ -246,7 +246,7 @@ class Diagnostics:
                        f"(limit {ENERGY_IMBALANCE_LIMIT:g}; ≤ 1.1e-3 on runs within 1 % of their Δt/4 response): "
                        f"the time integration gains or loses energy, and the response carries a Δt error of a per cent "
                        f"or more (the paper's lagged scheme is first order: at 22 m/s and Δt = 1 ms its cycle is "
-                       f"10 % above the Δt → 0 one, its imbalance 0.011; Δt/4: 0.0025); {remedy}")
+                       f"10 % above the Δt → 0 one, its imbalance 0.011; Δt/4: 0.0024); {remedy}")
         if self.unconverged_steps:
             out.append(f"{self.unconverged_steps} steps did not converge within the corrector passes; raise "
                        f"`iterations` or use a smaller dt")

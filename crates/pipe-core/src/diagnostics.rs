@@ -1,8 +1,9 @@
 //! Run diagnostics, accumulated from the full-rate internal state (never from a decimated
 //! record), so that a run can say when its numbers are not trustworthy: the strains and the
 //! high-frequency filters at every step, the energy balance on one pair of consecutive
-//! steps in each block of up to [`ENERGY_STRIDE`] steps, at a jittered place in the block
-//! (the balance's element pass costs about twice the rest of the diagnostics together).
+//! steps in each block of [`ENERGY_STRIDE`] steps after the first [`ENERGY_EXACT_STEPS`], at
+//! a jittered place in the block (the balance's element pass costs about twice the rest of
+//! the diagnostics together).
 //!
 //! ```text
 //! axial strain        ε_j = (T_j D_j − d_rigid)_u2 − (…)_u1) / l          max over j, t
@@ -20,8 +21,8 @@
 //!                     one of average-acceleration Newmark: for a linear model it closes to
 //!                     round-off; otherwise each step leaves r_k, the integrator's error
 //! energy residual     Σ_k |r_k| / (t · max_t E), E = T + Σ ½ d_defᵀ k_p d_def  [1/s]
-//!                     (Σ_k |r_k| and max_t E from the sampled steps: the mean |r_k| of
-//!                     the sampled steps times the step count, [`ENERGY_STRIDE`])
+//!                     (Σ_k |r_k| and max_t E from the sampled steps, each sampled r_k
+//!                     standing for its block's steps, [`ENERGY_STRIDE`])
 //!                     (per unit simulated time: it does not grow with the run on a limit
 //!                     cycle, and falls at the scheme's order with Δt: 1st for the paper's
 //!                     lagged scheme, 2nd or better with converged correctors). Benjamin's
@@ -145,29 +146,24 @@ pub struct PairLevel {
 }
 
 /// The stride m of the energy balance's sampled steps. A run evaluates the energies and
-/// the work ([`crate::step::Stepper::balance`]) around one step in each block of m steps,
-/// the step into k = b m + 1 + o_b at a pseudo-random offset 0 ≤ o_b < m (the levels
-/// k − 1 and k, [`Accumulator::energy_due`]), and so the identity's r_k on one step in m.
-/// Σ_k |r_k| and Σ_k |W_k| are estimated from them by jittered (stratified) sampling: each
-/// step of a block is equally likely, so no periodic part of r_k can bias the estimate
-/// (every m-th step would be biased: the paper's controlled run exchanges work at a
-/// 7–8-step period, and every 8th r_k misreads its sum by half), and its scatter falls
-/// as the run holds more blocks (measured in
+/// the work ([`crate::step::Stepper::balance`]) at every one of its first
+/// [`ENERGY_EXACT_STEPS`] steps and then around one step in each block of m steps, the step
+/// into k = E + b m + 1 + o_b at a pseudo-random offset 0 ≤ o_b < m (the levels k − 1 and
+/// k, [`Accumulator::energy_due`]), and so the identity's r_k on one step in m, which
+/// stands for its block's m steps in the sums. Σ_k |r_k| and Σ_k |W_k| are estimated so
+/// by jittered (stratified) sampling: each step of a block is equally likely, so no
+/// periodic part of r_k can bias the estimate (every m-th step would be biased: the
+/// paper's controlled run exchanges work at a 7–8-step period, and every 8th r_k misreads
+/// its sum by half), and its scatter falls as the run holds more blocks (measured in
 /// `tests::the_sampled_energy_balance_estimates_the_every_step_sums`). The strains and
 /// the high-frequency filters run at every step.
 pub const ENERGY_STRIDE: usize = 8;
 
-/// The least number of sampled pairs that a run of `n_steps` steps takes, where it has
-/// that many steps: the stride is n_steps / [`ENERGY_SAMPLES`] between 1 and
-/// [`ENERGY_STRIDE`] ([`energy_stride`]), so that runs of up to 127 steps (a 0.1 s start
-/// at Δt = 1 ms) have the exact every-step sums and longer ones at least 64 samples.
-pub const ENERGY_SAMPLES: usize = 64;
-
-/// The stride of the energy balance's sampled pairs for a run of `n_steps` steps
-/// ([`ENERGY_STRIDE`], [`ENERGY_SAMPLES`]).
-pub fn energy_stride(n_steps: usize) -> usize {
-    (n_steps / ENERGY_SAMPLES).clamp(1, ENERGY_STRIDE)
-}
+/// The steps at the start of a run whose energy balance is evaluated at every step
+/// (E in [`ENERGY_STRIDE`]): a run of up to that many steps (0.128 s at Δt = 1 ms) has
+/// the exact sums, and a decaying response, whose Σ_k |r_k| its first steps dominate,
+/// has them where they weigh most.
+pub const ENERGY_EXACT_STEPS: usize = 128;
 
 /// The step that closes block `b`'s sampled pair for the stride `m`,
 /// b m + 1 + o_b with o_b from a fixed hash of b (splitmix64), 0 ≤ o_b < m: the same
@@ -190,12 +186,12 @@ pub struct Accumulator {
     k: usize,
     half: usize,
     /// The stride of the energy balance's sampled steps, the step that closes the next
-    /// sampled pair, the step of the balance's last level and the number of sampled pairs
-    /// so far.
+    /// sampled pair, the step of the balance's last level and the number of steps that
+    /// the sampled pairs so far stand for.
     stride: usize,
     close: usize,
     level_k: usize,
-    pairs: usize,
+    covered: usize,
     e_max: f64,
     kinetic: f64,
     res_sum: f64,
@@ -215,7 +211,7 @@ impl Accumulator {
     /// Starts at t = 0 for a run of `n_steps` steps: the displacements `d` (global u, w, θ
     /// of nodes 1 … n) and their energy split `parts`; `l` is the element length (the
     /// rotations' scale). The energy balance is sampled with the stride
-    /// [`energy_stride`]`(n_steps)`.
+    /// [`ENERGY_STRIDE`] after the first [`ENERGY_EXACT_STEPS`].
     pub fn new(d: &[f64], parts: EnergyParts, n_steps: usize, l: f64) -> Self {
         // the displacements with the rotations scaled by l (see `update`)
         let d: Vec<f64> = d
@@ -228,10 +224,10 @@ impl Accumulator {
             prev: d,
             k: 0,
             half: n_steps / 2,
-            stride: energy_stride(n_steps),
-            close: pair_close(0, energy_stride(n_steps)),
+            stride: ENERGY_STRIDE,
+            close: 1,
             level_k: 0,
-            pairs: 0,
+            covered: 0,
             e_max: parts.total(),
             kinetic: parts.kinetic,
             res_sum: 0.0,
@@ -248,11 +244,10 @@ impl Accumulator {
         }
     }
 
-    /// The same with one sampled step in each block of `stride` steps (1: the balance at
-    /// every step, the exact sums).
+    /// The same with one sampled step in each block of `stride` steps after the first
+    /// [`ENERGY_EXACT_STEPS`] (1: the balance at every step, the exact sums).
     pub fn with_energy_stride(mut self, stride: usize) -> Self {
         self.stride = stride.max(1);
-        self.close = pair_close(0, self.stride);
         self
     }
 
@@ -272,13 +267,21 @@ impl Accumulator {
     #[inline]
     pub fn energy(&mut self, parts: &EnergyParts, work: f64) {
         if self.k == self.close {
+            let (e, m) = (ENERGY_EXACT_STEPS, self.stride);
             if self.level_k + 1 == self.k {
-                self.res_sum += (parts.kinetic - self.kinetic - work).abs();
-                self.work_sum += work.abs();
-                self.pairs += 1;
+                // the steps this one stands for
+                let n = if self.k <= e { 1 } else { m };
+                let w = n as f64;
+                self.res_sum += w * (parts.kinetic - self.kinetic - work).abs();
+                self.work_sum += w * work.abs();
+                self.covered += n;
             }
             // the next block's (its first level may be this one)
-            self.close = pair_close((self.k - 1) / self.stride + 1, self.stride);
+            self.close = match self.k.checked_sub(e) {
+                None => self.k + 1,
+                Some(0) => e + pair_close(0, m),
+                Some(i) => e + pair_close((i - 1) / m + 1, m),
+            };
         }
         self.level_k = self.k;
         self.kinetic = parts.kinetic;
@@ -376,8 +379,8 @@ impl Accumulator {
                 0.0
             },
             // Σ_k |r_k| over the run, estimated from the sampled pairs
-            energy_residual: if self.e_max > 0.0 && self.time > 0.0 && self.pairs > 0 {
-                self.res_sum * (self.k as f64 / self.pairs as f64) / (self.e_max * self.time)
+            energy_residual: if self.e_max > 0.0 && self.time > 0.0 && self.covered > 0 {
+                self.res_sum * (self.k as f64 / self.covered as f64) / (self.e_max * self.time)
             } else {
                 0.0
             },
@@ -482,45 +485,52 @@ mod tests {
                 assert!((*n as f64 - mean).abs() < 5.0 * sd, "m = {m}: {count:?}");
             }
         }
-        // driven as the run drives it: the steps it evaluates, and the pairs it counts
+        // driven as the run drives it: the steps it evaluates, and the steps its pairs
+        // stand for
+        let e = super::ENERGY_EXACT_STEPS;
+        let n = e + 50 * ENERGY_STRIDE;
         let run = |m: usize| {
             let mut a =
-                Accumulator::new(&[0.0; 3], EnergyParts::default(), 400, 0.1).with_energy_stride(m);
+                Accumulator::new(&[0.0; 3], EnergyParts::default(), n, 0.1).with_energy_stride(m);
             let mut due = Vec::new();
-            for k in 1..=400 {
+            for k in 1..=n {
                 a.update(&[0.0; 3], &Strains::default(), 1e-3);
                 if a.energy_due(k) {
                     due.push(k);
                     a.energy(&EnergyParts::default(), 0.0);
                 }
             }
-            (due, a.pairs)
+            (due, a.covered)
         };
-        assert_eq!(run(1), ((1..=400).collect(), 400));
-        let (due, pairs) = run(ENERGY_STRIDE);
-        assert_eq!(pairs, 400 / ENERGY_STRIDE);
-        for b in 0..pairs {
-            let c = pair_close(b, ENERGY_STRIDE);
-            assert!(
-                due.contains(&c) && (c == 1 || due.contains(&(c - 1))),
-                "{due:?}"
-            );
+        assert_eq!(run(1), ((1..=n).collect(), n));
+        let (due, covered) = run(ENERGY_STRIDE);
+        assert_eq!(covered, n);
+        assert!((1..=e).all(|k| due.contains(&k)), "{due:?}");
+        for b in 0..50 {
+            let c = e + pair_close(b, ENERGY_STRIDE);
+            assert!(due.contains(&c) && due.contains(&(c - 1)), "{due:?}");
         }
-        assert!(due.len() <= 2 * pairs);
+        assert!(due.len() <= e + 2 * 50);
     }
 
     /// The run's energy residual and imbalance, estimated from the sampled pairs
     /// ([`super::ENERGY_STRIDE`]), against the every-step sums Σ_k |r_k| / (t max_t E) and
     /// Σ_k |r_k| / Σ_k |W_k| formed here from [`Stepper::balance`] at every step, on the
-    /// paper's runs at 22 m/s (Δt = 1 ms, 0.05 m static start): the free limit cycle,
-    /// 1 and 3 s, and the controlled run of Fig. 4 (law (21) at x/L = 0.5, Q*/W = 6),
-    /// whose imbalance is dominated by its first few hundred steps and has a 7–8-step
-    /// exchange that every 8th step would alias. Within 5 %.
+    /// paper's runs (Δt = 1 ms, 0.05 m static start): the free limit cycle at 22 m/s, 1
+    /// and 3 s, the controlled run of Fig. 4 (law (21) at x/L = 0.5, Q*/W = 6), whose
+    /// imbalance its first few hundred steps dominate and which has a 7–8-step exchange
+    /// that every 8th step would alias, and the decaying free response at 18 m/s. Within
+    /// 5 %.
     #[test]
     fn the_sampled_energy_balance_estimates_the_every_step_sums() {
         use crate::spec::Control;
-        for (controlled, n) in [(false, 1000), (false, 3000), (true, 1000)] {
-            let mut sim = Simulation::paper(Pipe::lin_tsai_1997(), 22.0, n);
+        for (v, controlled, n) in [
+            (22.0, false, 1000),
+            (22.0, false, 3000),
+            (22.0, true, 1000),
+            (18.0, false, 1000),
+        ] {
+            let mut sim = Simulation::paper(Pipe::lin_tsai_1997(), v, n);
             sim.start = Start::StaticTip(0.05);
             if controlled {
                 sim.control = Some(Control::instantaneous(vec![0.5], 6.0, 1.0));
@@ -540,7 +550,7 @@ mod tests {
             }
             let residual = res / (e_max * n as f64 * sim.dt);
             let (a, b) = (sampled.energy_residual, sampled.energy_imbalance);
-            let what = format!("controlled {controlled}, {n} steps");
+            let what = format!("{v} m/s, controlled {controlled}, {n} steps");
             assert!(
                 (a / residual - 1.0).abs() < 0.05,
                 "{what}: {a} for {residual}"
