@@ -139,9 +139,10 @@ class Diagnostics:
         round-off for the trapezoidal rule on a linear vibration, falls with Δt at the
         scheme's order (first for the paper's lagged scheme, second or better with converged
         correctors) and does not grow with the run length on a limit cycle. Estimated from
-        one pair of consecutive steps in each block of up to 8 steps, at a jittered place
-        in the block (``pipe_core::diagnostics::ENERGY_STRIDE``; runs of up to 127 steps
-        take every step): within 3 % of the every-step sum on the paper's 22 m/s runs.
+        every one of the first 128 steps and then one pair of consecutive steps in each
+        block of 8, at a pseudo-random place in the block, each sample standing for its
+        block (``pipe_core::diagnostics::ENERGY_STRIDE``): within 1 % of the every-step sum
+        on the paper's runs.
         Reported, not a warning (per unit time, it reads large on short runs: see
         :attr:`energy_imbalance`).
     high_frequency_share : float
@@ -161,7 +162,8 @@ class Diagnostics:
         a NumericalWarning above :data:`ENERGY_IMBALANCE_LIMIT` on the runs it judges
         (:attr:`pipeflow.Simulation.energy_limit_applies`: no control, a non-dissipative
         integrator). Both sums over the sampled steps of :attr:`energy_residual` (within
-        1 % of the every-step ratio on the paper's 22 m/s runs). NaN in a result saved
+        3 % of the every-step ratio on the paper's runs, a median 0.9 % over the 243 runs of
+        ``benches/warning_matrix.py --scatter``). NaN in a result saved
         before it was measured.
     """
 
