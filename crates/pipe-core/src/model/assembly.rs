@@ -176,7 +176,7 @@ pub fn chord_atan2(dy: f64, dx: f64) -> f64 {
 /// atan t with t the reduced argument, the last as t − t (s₁ + s₂), s₁, s₂ the even and
 /// odd halves of the polynomial in t².
 #[inline(always)]
-#[allow(clippy::excessive_precision)] // fdlibm's constants (s_atan.c) as published, digit for digit
+#[allow(clippy::excessive_precision, clippy::approx_constant)] // fdlibm's constants (s_atan.c) as published, digit for digit
 fn atan(x: f64) -> f64 {
     /// atan 0.5, atan 1, atan 1.5, atan ∞ = π/2, high and low parts.
     const HI: [f64; 4] = [
