@@ -41,6 +41,7 @@ Requirements checked (each test names its own):
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import math
@@ -847,6 +848,97 @@ def test_reproduce_interrupted_leaves_the_previous_report_untouched_and_no_tempo
         assert p.returncode in (130, 143, -signal.SIGINT, -signal.SIGTERM), (sig, p.returncode, err[-500:])
         assert {f.name: f.stat().st_mtime_ns for f in out.iterdir()} == before, sig
     assert not stale.exists()
+
+
+@pytest.fixture
+def _ctrl_c_raises_keyboard_interrupt():
+    """SIGINT at Python's default handler (KeyboardInterrupt) for the test, whatever this
+    process inherited (a run started in the background ignores SIGINT)."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
+def _lose_ctrl_c_in_matplotlib():
+    """A real Ctrl-C handled where matplotlib loses it: in the Python ``__array__`` of a Bbox
+    that pybind11 converts for ``_path.affine_transform`` (what fig4's colorbar calls,
+    through ``colorbar.make_axes`` and ``Transform.transform_affine``); the conversion fails
+    and pybind11 raises its own TypeError instead (or, were it fixed, the KeyboardInterrupt)."""
+    from matplotlib._path import affine_transform
+    from matplotlib.transforms import Affine2D, Bbox
+
+    class Interrupting(Bbox):
+        def __array__(self, *args, **kw):
+            signal.raise_signal(signal.SIGINT)  # the handler raises KeyboardInterrupt here
+            return super().__array__(*args, **kw)
+
+    affine_transform(Interrupting([[0.0, 0.0], [1.0, 1.0]]), Affine2D().get_matrix())
+
+
+def _convert_ctrl_c():
+    """Native code that turns the KeyboardInterrupt of a callback into its own error."""
+    try:
+        signal.raise_signal(signal.SIGINT)
+    except KeyboardInterrupt:
+        raise TypeError("incompatible function arguments") from None
+
+
+def _swallow_ctrl_c():
+    """Native code that clears the KeyboardInterrupt of a callback and goes on."""
+    with contextlib.suppress(KeyboardInterrupt):
+        signal.raise_signal(signal.SIGINT)
+
+
+@pytest.mark.parametrize("lose", [_lose_ctrl_c_in_matplotlib, _convert_ctrl_c, _swallow_ctrl_c],
+                         ids=["matplotlib-pybind11", "converted", "swallowed"])
+def test_reproduce_stops_on_a_ctrl_c_that_the_code_it_interrupted_lost_and_keeps_the_old_report(
+        tmp_path, monkeypatch, _ctrl_c_raises_keyboard_interrupt, lose):
+    """R-reproduce: a Ctrl-C whose KeyboardInterrupt is raised inside a callback of native code
+    that turns it into its own error (or drops it) while a figure is built still stops the run
+    with KeyboardInterrupt; the previous report stays as it was and no staging folder is left.
+    (Before: the figure was listed as failed, the run went on and replaced the report.)"""
+    from pipeflow import paper
+    from pipeflow.paper.reproduce import reproduce
+
+    out = tmp_path / "paper"
+    reproduce(out, only="fig2", progress=False)
+    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
+    assert set(before) == {"fig2.png", "report.md", "report.html"}
+    built = paper.figure_result
+
+    def figure_result(name, runs, **kw):
+        lose()
+        return built(name, runs, **kw)
+
+    monkeypatch.setattr(paper, "figure_result", figure_result)
+    with pytest.raises(KeyboardInterrupt):
+        reproduce(out, only="fig2", progress=False)
+    assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before
+
+
+def test_reproduce_command_exits_130_on_a_ctrl_c_that_became_another_error(tmp_path, monkeypatch, capsys,
+                                                                         _ctrl_c_raises_keyboard_interrupt):
+    """R-reproduce: a Ctrl-C that native code turned into a ValueError while a figure was saved
+    (matplotlib's Agg converter: "Invalid affine transformation matrix") is status 130,
+    "interrupted", not status 2 naming that error; the previous report stays."""
+    from pipeflow.cli import main
+    from pipeflow.paper import reproduce as reproduce_module
+
+    out = tmp_path / "paper"
+    assert main(["reproduce", "--only", "fig2", "--no-progress", "--out", str(out)]) == 0
+    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
+
+    def save(fig, target, fmt):
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt:
+            raise ValueError("Invalid affine transformation matrix") from None
+
+    monkeypatch.setattr(reproduce_module, "_save", save)
+    capsys.readouterr()
+    assert main(["reproduce", "--only", "fig2", "--no-progress", "--out", str(out)]) == 130
+    assert "interrupted" in capsys.readouterr().err
+    assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before
 
 
 def test_reproduce_checks_its_folder_before_computing(tmp_path, monkeypatch):

@@ -40,7 +40,9 @@ folder** and published together (:func:`staged_folder`): a hidden folder
 complete are they moved into place, each by :func:`publish`, in the order given (the file
 that describes the others last). Leaving the block in any other way (an exception,
 Ctrl-C, SIGTERM or SIGHUP, which raise :class:`SystemExit` while the block runs) removes
-the staging folder and leaves the output folder as it was. A staging folder left by a
+the staging folder and leaves the output folder as it was; a signal always ends the block
+with its own exception, even when the code it interrupted lost it (native code can turn a
+KeyboardInterrupt into a TypeError: :class:`TerminationSignals`). A staging folder left by a
 process killed beyond catching (SIGKILL) is removed by the next :func:`staged_folder` on
 that folder: its maker holds a lock on it (:func:`fcntl.flock`, which the system releases
 when the process dies), so a free lock with no process of its PID alive, or a free lock on
@@ -62,10 +64,10 @@ import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 __all__ = ["StagedFolder", "TerminationSignals", "atomic_path", "atomic_write_bytes", "atomic_write_text", "publish",
-           "remove_stale_staging", "resolve_target", "staged_folder"]
+           "raise_if_signalled", "remove_stale_staging", "resolve_target", "staged_folder"]
 
 
 def _temporary_name(path: Path) -> Path:
@@ -437,39 +439,98 @@ def remove_stale_staging(out: Path, prefix: str) -> None:
 
 class TerminationSignals:
     """While active (main thread only), SIGTERM and SIGHUP raise SystemExit(128 + signal)
-    instead of killing the process, so that ``finally`` blocks remove temporary files.
+    instead of killing the process, so that ``finally`` blocks remove temporary files; and
+    every signal it handles (SIGINT too, which still raises KeyboardInterrupt) is recorded,
+    so that it is raised again (:meth:`raise_if_received`) even when the code it interrupted
+    lost its exception.
 
-    A handler set by the program (anything but the default) is left alone.
+    Third-party native code can lose a Ctrl-C: the exception that a signal handler raises in
+    a Python function called from C is that function's error, and C code that tries other
+    ways on an error turns it into one of its own (pybind11's argument conversion in
+    matplotlib's ``_path.affine_transform``: a KeyboardInterrupt raised in the ``__array__``
+    of a ``Bbox`` becomes ``TypeError: incompatible function arguments``), which a caller
+    that tolerates failures (one figure of :func:`pipeflow.paper.reproduce.reproduce`) then
+    takes for an ordinary error. The block therefore never ends normally, nor with another
+    exception, after a signal: leaving it raises the signal's exception (chained to the
+    exception it replaces), and :meth:`raise_if_received` (called by the code that commits
+    work, e.g. :meth:`StagedFolder.publish`) raises it at once.
+
+    A handler set by the program (anything but the default; for SIGINT, anything but
+    :func:`signal.default_int_handler`) is left alone, and SIGINT ignored stays ignored.
     """
+
+    #: The active instances, innermost last (:func:`raise_if_signalled`).
+    _active: ClassVar[list[TerminationSignals]] = []
 
     def __enter__(self) -> TerminationSignals:
         import signal
         import threading
 
         self.saved: dict[int, Any] = {}
+        self.received: int | None = None
         if threading.current_thread() is not threading.main_thread():
             return self
-        for name in ("SIGTERM", "SIGHUP"):
+        for name in ("SIGINT", "SIGTERM", "SIGHUP"):
             sig = getattr(signal, name, None)
             if sig is None:
                 continue
+            default = signal.default_int_handler if sig == signal.SIGINT else signal.SIG_DFL
             try:
-                if signal.getsignal(sig) is signal.SIG_DFL:
-                    self.saved[sig] = signal.signal(sig, self._raise)
+                if signal.getsignal(sig) is default:
+                    self.saved[sig] = signal.signal(sig, self._record)
             except (OSError, ValueError):
                 pass
+        TerminationSignals._active.append(self)
         return self
 
     @staticmethod
-    def _raise(signum: int, frame: Any) -> None:
-        raise SystemExit(128 + signum)
-
-    def __exit__(self, *exc: object) -> Literal[False]:
+    def _exception(signum: int) -> BaseException:
+        """What signal `signum` raises: KeyboardInterrupt for SIGINT, else SystemExit(128 + signum)."""
         import signal
 
+        return KeyboardInterrupt() if signum == signal.SIGINT else SystemExit(128 + signum)
+
+    def _record(self, signum: int, frame: Any) -> None:
+        if self.received is None:
+            self.received = signum
+        raise self._exception(signum)
+
+    def _signal(self) -> int | None:
+        """The first signal received while this one is active (by it, or by an enclosing one
+        whose handlers stay installed), or None."""
+        for guard in (self, *TerminationSignals._active):
+            if guard.received is not None:
+                return guard.received
+        return None
+
+    def raise_if_received(self) -> None:
+        """Raise the exception of the first signal received while active (KeyboardInterrupt
+        for SIGINT, SystemExit(128 + signal) for SIGTERM and SIGHUP), whatever the code it
+        interrupted did with it; nothing if none was."""
+        signum = self._signal()
+        if signum is not None:
+            raise self._exception(signum)
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: Any) -> Literal[False]:
+        import signal
+
+        signum = self._signal()
         for sig, handler in self.saved.items():
             signal.signal(sig, handler)
+        if self in TerminationSignals._active:
+            TerminationSignals._active.remove(self)
+        if signum is not None and not isinstance(exc, (KeyboardInterrupt, SystemExit)):
+            raise self._exception(signum) from exc
         return False
+
+
+def raise_if_signalled() -> None:
+    """Raise the exception of a signal that the innermost active :class:`TerminationSignals`
+    received (KeyboardInterrupt for Ctrl-C), if any: for code that tolerates errors (``except
+    Exception``), whose exception may be a Ctrl-C that native code turned into another one."""
+    if TerminationSignals._active:
+        TerminationSignals._active[-1].raise_if_received()
 
 
 @dataclass(frozen=True)
@@ -486,6 +547,7 @@ class StagedFolder:
 
     out: Path
     staging: Path
+    signals: TerminationSignals | None = None
 
     def path(self, name: str) -> Path:
         """Where to make the file `name` (a bare file name): inside the staging folder."""
@@ -493,8 +555,13 @@ class StagedFolder:
 
     def publish(self, *names: str) -> None:
         """Move the complete staged files `names` into the output folder, in this order, each
-        atomically (:func:`publish`: fsynced, keeping the permissions of the file it replaces)."""
+        atomically (:func:`publish`: fsynced, keeping the permissions of the file it replaces).
+
+        Nothing is moved after a signal (:meth:`TerminationSignals.raise_if_received`): a
+        Ctrl-C that the code before lost still raises KeyboardInterrupt here."""
         for name in names:
+            if self.signals is not None:
+                self.signals.raise_if_received()
             publish(self.staging / name, self.out / name)
 
 
@@ -522,7 +589,9 @@ def staged_folder(out_dir: str | os.PathLike[str], files: Sequence[str], *, pref
     that cannot be written fails now, naming `out_dir`. The block makes its files in
     :meth:`StagedFolder.path` and moves them in with :meth:`StagedFolder.publish`. Whatever
     the block does not publish is removed with the staging folder when it ends, however it
-    ends; SIGTERM and SIGHUP raise :class:`SystemExit` meanwhile (:class:`TerminationSignals`).
+    ends; SIGTERM and SIGHUP raise :class:`SystemExit` meanwhile, and a signal (Ctrl-C too)
+    always ends the block with its exception and publishes nothing more, even when the code
+    it interrupted lost that exception (:class:`TerminationSignals`).
 
     Parameters
     ----------
@@ -562,8 +631,8 @@ def staged_folder(out_dir: str | os.PathLike[str], files: Sequence[str], *, pref
         raise type(exc)(exc.errno, f"cannot write in the output folder: {exc.strerror}", raw) from None
     lock = _lock_staging(staging)  # released by the system if this process is killed
     try:
-        with TerminationSignals():
-            yield StagedFolder(out, staging)
+        with TerminationSignals() as signals:
+            yield StagedFolder(out, staging, signals)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
         if lock is not None:

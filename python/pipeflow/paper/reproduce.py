@@ -28,7 +28,7 @@ import numpy as np
 
 import pipeflow._core as _core
 from pipeflow import paper
-from pipeflow._io import StagedFolder, staged_folder
+from pipeflow._io import StagedFolder, raise_if_signalled, staged_folder
 from pipeflow._progress import progress as _progress
 from pipeflow.analysis import Bifurcation, bifurcation_diagram
 from pipeflow.errors import InvalidParameterError
@@ -324,6 +324,7 @@ def _claims_of(names: Sequence[str], runs: paper.Runs) -> dict[str, paper.Claim]
         try:
             _, claims = figure_data(name, runs)
         except Exception:  # noqa: BLE001 -- a variant that fails leaves its claims out
+            raise_if_signalled()  # unless it failed because of a Ctrl-C (see _reproduce_into)
             continue
         out.update({c.id: c for c in claims})
     return out
@@ -385,6 +386,10 @@ def _reproduce_into(folder: StagedFolder, names: list[str], extra: tuple[str, ..
         try:
             res = paper.figure_result(name, runs)
         except Exception as exc:  # noqa: BLE001 -- one failing figure must not abort the others
+            # unless it failed because of a Ctrl-C (or SIGTERM) that native code turned into
+            # another error (matplotlib's pybind11 argument conversion makes a TypeError of a
+            # KeyboardInterrupt raised in a Bbox's __array__): the run stops here
+            raise_if_signalled()
             failures[name] = f"{type(exc).__name__}: {exc}"
             continue
         results[name] = res
@@ -398,6 +403,7 @@ def _reproduce_into(folder: StagedFolder, names: list[str], extra: tuple[str, ..
                 scenario = runs[f"bifurcation_{form}", paper.BIFURCATION_DURATION]
                 bif[form] = bifurcation_diagram(list(scenario.values()))
         except (RuntimeError, ValueError) as exc:
+            raise_if_signalled()
             failures["bifurcation"] = f"{type(exc).__name__}: {exc}"
             bif = {}
     if bif:
@@ -411,6 +417,7 @@ def _reproduce_into(folder: StagedFolder, names: list[str], extra: tuple[str, ..
         try:
             extras_data["controllers"] = compare_controllers(pipe, progress=progress)
         except (RuntimeError, ValueError) as exc:
+            raise_if_signalled()
             failures["controllers"] = f"{type(exc).__name__}: {exc}"
         else:
             file = f"controllers.{fmt}"
@@ -420,6 +427,7 @@ def _reproduce_into(folder: StagedFolder, names: list[str], extra: tuple[str, ..
         try:
             extras_data["gravity"] = _gravity_extras(computed["hanging"])
         except (RuntimeError, ValueError) as exc:
+            raise_if_signalled()
             failures["gravity"] = f"{type(exc).__name__}: {exc}"
         else:
             file = f"gravity_map.{fmt}"
