@@ -468,7 +468,8 @@ class TerminationSignals:
 
         self.saved: dict[int, Any] = {}
         self.received: int | None = None
-        if threading.current_thread() is not threading.main_thread():
+        self.main = threading.current_thread() is threading.main_thread()
+        if not self.main:
             return self
         for name in ("SIGINT", "SIGTERM", "SIGHUP"):
             sig = getattr(signal, name, None)
@@ -497,7 +498,10 @@ class TerminationSignals:
 
     def _signal(self) -> int | None:
         """The first signal received while this one is active (by it, or by an enclosing one
-        whose handlers stay installed), or None."""
+        whose handlers stay installed), or None; always None off the main thread, which
+        receives no signal."""
+        if not self.main:
+            return None
         for guard in (self, *TerminationSignals._active):
             if guard.received is not None:
                 return guard.received
@@ -528,8 +532,11 @@ class TerminationSignals:
 def raise_if_signalled() -> None:
     """Raise the exception of a signal that the innermost active :class:`TerminationSignals`
     received (KeyboardInterrupt for Ctrl-C), if any: for code that tolerates errors (``except
-    Exception``), whose exception may be a Ctrl-C that native code turned into another one."""
-    if TerminationSignals._active:
+    Exception``), whose exception may be a Ctrl-C that native code turned into another one.
+    Nothing off the main thread."""
+    import threading
+
+    if TerminationSignals._active and threading.current_thread() is threading.main_thread():
         TerminationSignals._active[-1].raise_if_received()
 
 
