@@ -276,11 +276,10 @@ impl Accumulator {
                 self.work_sum += w * work.abs();
                 self.covered += n;
             }
-            // the next block's (its first level may be this one)
+            // the next block's, b = ⌈(k − E)/m⌉ (its first level may be this one)
             self.close = match self.k.checked_sub(e) {
                 None => self.k + 1,
-                Some(0) => e + pair_close(0, m),
-                Some(i) => e + pair_close((i - 1) / m + 1, m),
+                Some(i) => e + pair_close(i.div_ceil(m), m),
             };
         }
         self.level_k = self.k;
